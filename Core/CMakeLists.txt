@@ -1,0 +1,38 @@
+# rbfcore: the VTK-free core (namespace rbf): octree, evaluator, bounds, file format, fitter,
+# ray-cast kernels and the CPU/CUDA dispatch. Sources are globbed so each part can grow
+# without touching this file.
+file(GLOB _rbf_core_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cxx")
+file(GLOB _rbf_core_headers CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/include/rbf/*.h")
+add_library(rbfcore ${_rbf_core_sources} ${_rbf_core_headers})
+add_library(RBFVolume::Core ALIAS rbfcore)
+set_target_properties(rbfcore PROPERTIES EXPORT_NAME Core OUTPUT_NAME RBFVolumeCore
+  VERSION ${PROJECT_VERSION} SOVERSION 1)
+target_include_directories(rbfcore PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbfvolume>)
+target_link_libraries(rbfcore PUBLIC OpenMP::OpenMP_CXX)
+if(TARGET glm::glm)
+  target_link_libraries(rbfcore PRIVATE glm::glm)
+endif()
+
+if(RBF_ENABLE_CUDA)
+  file(GLOB _rbf_cuda_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cuda/*.cu")
+  if(_rbf_cuda_sources)
+    target_sources(rbfcore PRIVATE ${_rbf_cuda_sources})
+    set_target_properties(rbfcore PROPERTIES CUDA_SEPARABLE_COMPILATION OFF
+      CUDA_RUNTIME_LIBRARY Shared)
+    target_compile_options(rbfcore PRIVATE
+      $<$<COMPILE_LANGUAGE:CUDA>:-diag-suppress=20012 --expt-relaxed-constexpr -lineinfo>)
+    target_link_libraries(rbfcore PUBLIC CUDA::cudart)
+  endif()
+  target_compile_definitions(rbfcore PUBLIC RBF_HAVE_CUDA=1)
+endif()
+configure_file(include/rbf/Config.h.in include/rbf/Config.h @ONLY)
+
+install(TARGETS rbfcore EXPORT RBFVolumeCore
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES ${_rbf_core_headers} "${CMAKE_CURRENT_BINARY_DIR}/include/rbf/Config.h"
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbfvolume/rbf)

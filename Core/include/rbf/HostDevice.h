@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Host/device qualification for code shared by the CPU (OpenMP) and CUDA paths.
+// Under a plain C++ compiler the macros vanish, so the same function body is
+// compiled for both (the NanoVDB __hostdev__ / pbrt-v4 PBRT_CPU_GPU idiom).
+#pragma once
+
+#if defined(__CUDACC__)
+#define RBF_HOSTDEV __host__ __device__
+#define RBF_DEVICE __device__
+#define RBF_INLINE __forceinline__
+#else
+#define RBF_HOSTDEV
+#define RBF_DEVICE
+#define RBF_INLINE inline
+#endif
+
+#include <cstdint>
+#include <cmath>
+
+namespace rbf
+{
+
+/// Minimal POD 3-vector usable in device code (GLM is used on the host side only).
+struct Vec3
+{
+  float x, y, z;
+};
+
+RBF_HOSTDEV RBF_INLINE Vec3 make_vec3(float x, float y, float z)
+{
+  Vec3 v;
+  v.x = x;
+  v.y = y;
+  v.z = z;
+  return v;
+}
+RBF_HOSTDEV RBF_INLINE Vec3 operator+(Vec3 a, Vec3 b) { return make_vec3(a.x + b.x, a.y + b.y, a.z + b.z); }
+RBF_HOSTDEV RBF_INLINE Vec3 operator-(Vec3 a, Vec3 b) { return make_vec3(a.x - b.x, a.y - b.y, a.z - b.z); }
+RBF_HOSTDEV RBF_INLINE Vec3 operator*(Vec3 a, float s) { return make_vec3(a.x * s, a.y * s, a.z * s); }
+RBF_HOSTDEV RBF_INLINE Vec3 operator*(float s, Vec3 a) { return make_vec3(a.x * s, a.y * s, a.z * s); }
+RBF_HOSTDEV RBF_INLINE float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+RBF_HOSTDEV RBF_INLINE float get(const Vec3& v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
+RBF_HOSTDEV RBF_INLINE void set(Vec3& v, int a, float s)
+{
+  if (a == 0)
+    v.x = s;
+  else if (a == 1)
+    v.y = s;
+  else
+    v.z = s;
+}
+
+} // namespace rbf

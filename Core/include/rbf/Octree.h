@@ -1,0 +1,114 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The RBF octree: a breadth-first linear buffer of PackedNode plus the metadata that maps
+// it to the world. OctreeView is the trivially copyable handle that the evaluator and the
+// CPU/CUDA ray casters read (on the GPU the node buffer is uploaded as-is).
+#pragma once
+
+#include "rbf/Node.h"
+
+#include <string>
+#include <vector>
+
+namespace rbf
+{
+
+/**
+ * Geometry conventions (used by every piece of code in the project):
+ * - The input has dims (nx, ny, nz) samples, world position origin + spacing * index.
+ * - It is embedded in a cube of N = 2^log2N samples per axis (N >= max dim, log2N >= 1),
+ *   samples outside the input are padding and carry no weight anywhere.
+ * - Octree space is the unit cube; full-resolution sample i sits at u = (i + 0.5) / N.
+ * - A node at depth d covers the cell [k, k+1) / 2^d and was fitted to the 2^3 samples of
+ *   the level-d pyramid volume (2^(d+1) samples per axis) inside it plus a 1-sample border.
+ *   Depth log2N - 1 is the full resolution, so an octree has at most log2N levels.
+ */
+struct OctreeView
+{
+  const PackedNode* nodes;
+  uint32_t nodeCount;
+  int32_t levels;   // number of depths present (root only: 1)
+  float boundLo;    // vmin/vmax dequantisation: value = boundLo + q * boundScale
+  float boundScale; // (boundHi - boundLo) / 65535
+};
+
+/// How the fitter chose widths; stored in the file for provenance.
+enum class WidthMethod : uint32_t
+{
+  MLE = 0,
+  Iterative = 1, // anisotropic 'balloon' growth (paper 3.3)
+  Isotropic = 2  // iterative, one width for all axes (paper 3.2)
+};
+
+enum class ThresholdMode : uint32_t
+{
+  NodeRMS = 0,    // paper: per-node RMS on full-resolution samples
+  GlobalRMS = 1,  // target RMS of the whole volume
+  MaxAbsolute = 2 // bound on max |error| everywhere
+};
+
+enum class ConstantMode : uint32_t
+{
+  Zero = 0,
+  Minimum = 1,
+  Mean = 2
+};
+
+struct FitParameters
+{
+  WidthMethod widthMethod = WidthMethod::MLE;
+  ThresholdMode thresholdMode = ThresholdMode::NodeRMS;
+  ConstantMode constantMode = ConstantMode::Zero;
+  uint32_t blend = 8;      // reconstruction the error was measured with: 1, 4 or 8
+  double threshold = 0.02; // fraction of the value range (0.02 = 2 %)
+  uint32_t maxLevels = 0;  // 0 = down to full resolution
+};
+
+struct FitResults
+{
+  double rmsPercent = -1.0; // over the input samples, % of (valueMax - valueMin); < 0 unknown
+  double maxPercent = -1.0;
+  double seconds = 0.0;
+};
+
+struct OctreeInfo
+{
+  int32_t dims[3] = { 0, 0, 0 };
+  double origin[3] = { 0, 0, 0 };
+  double spacing[3] = { 1, 1, 1 };
+  uint32_t log2N = 1;
+  double valueMin = 0.0, valueMax = 0.0; // range of the input samples
+  double boundLo = 0.0, boundHi = 0.0;   // quantisation range of node vmin/vmax
+  FitParameters fit;
+  FitResults results;
+};
+
+class Octree
+{
+public:
+  OctreeInfo info;
+  std::vector<PackedNode> nodes; // breadth-first
+
+  int levels() const;                         // number of depths present
+  std::vector<uint64_t> nodesPerLevel() const; // size levels()
+  uint32_t cubeSide() const { return 1u << info.log2N; }
+
+  OctreeView view() const;
+
+  /// World position to octree space (may fall outside [0,1] for points outside the data).
+  void worldToOctree(const double world[3], double u[3]) const;
+  void octreeToWorld(const double u[3], double world[3]) const;
+  /// World-space bounds of the input samples (xmin, xmax, ymin, ...).
+  void worldBounds(double bounds[6]) const;
+
+  /// Check structure (strict BFS child numbering, depth <= log2N, finite parameters,
+  /// positive widths). Returns an empty string when valid, else the first problem.
+  std::string validate() const;
+
+  /// Drop every level deeper than maxLevels (BFS order makes that a prefix).
+  void truncateLevels(int maxLevels);
+};
+
+/// Smallest log2N with 2^log2N >= max(dims), at least 1.
+uint32_t cubeLog2ForDims(const int dims[3]);
+
+} // namespace rbf

@@ -1,0 +1,16 @@
+# One class per vtk*.h/.cxx pair; the list is globbed so classes can be added independently.
+file(GLOB _rbf_filters_headers RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGURE_DEPENDS
+  "${CMAKE_CURRENT_SOURCE_DIR}/vtk*.h")
+set(classes)
+foreach(_h IN LISTS _rbf_filters_headers)
+  get_filename_component(_c "${_h}" NAME_WE)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_c}.cxx")
+    list(APPEND classes "${_c}")
+  endif()
+endforeach()
+file(GLOB _rbf_filters_private RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGURE_DEPENDS
+  "${CMAKE_CURRENT_SOURCE_DIR}/Private/*.cxx")
+vtk_module_add_module(RBFVolume::Filters
+  CLASSES ${classes}
+  PRIVATE_SOURCES ${_rbf_filters_private})
+vtk_module_link(RBFVolume::Filters PUBLIC rbfcore)

@@ -1,0 +1,12 @@
+# Core unit tests: plain executables (no VTK), one per Test*.cxx; also built under the
+# sanitizers by .ci/run (-DRBF_BUILD_VTK=OFF).
+file(GLOB _rbf_core_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/Test*.cxx")
+foreach(_src IN LISTS _rbf_core_tests)
+  get_filename_component(_name "${_src}" NAME_WE)
+  add_executable(core${_name} "${_src}")
+  target_link_libraries(core${_name} PRIVATE rbfcore)
+  target_include_directories(core${_name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  add_test(NAME core.${_name} COMMAND core${_name})
+  set_tests_properties(core.${_name} PROPERTIES LABELS "core" TIMEOUT 300
+    ENVIRONMENT "RBF_TEST_DATA_DIR=${RBF_TEST_DATA_DIR}")
+endforeach()

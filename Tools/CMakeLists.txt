@@ -1,0 +1,3 @@
+if(TARGET RBFVolume::Filters)
+  add_subdirectory(rbf)
+endif()

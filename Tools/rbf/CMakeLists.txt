@@ -1,0 +1,14 @@
+# The `rbf` command-line tool. Each subcommand lives in its own Command*.cxx and registers
+# itself (see Command.h), so subcommands are added without touching the others.
+file(GLOB _rbf_tool_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cxx")
+add_executable(rbf ${_rbf_tool_sources})
+target_link_libraries(rbf PRIVATE RBFVolume::Filters rbfcore)
+if(TARGET RBFVolume::Rendering)
+  target_link_libraries(rbf PRIVATE RBFVolume::Rendering)
+  target_compile_definitions(rbf PRIVATE RBF_TOOL_HAVE_RENDERING=1)
+endif()
+target_link_libraries(rbf PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOImage
+  VTK::IOLegacy VTK::ImagingCore)
+vtk_module_autoinit(TARGETS rbf MODULES VTK::CommonCore VTK::RenderingOpenGL2
+  VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
+install(TARGETS rbf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
