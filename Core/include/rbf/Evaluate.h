@@ -103,11 +103,14 @@ RBF_HOSTDEV RBF_INLINE float nodeValue(const PackedNode& n, float ux, float uy, 
 }
 
 /**
- * F(u) and, if grad is non-null, dF/du (octree units). u is clamped to the unit cube.
- * maxLevel: deepest depth used (0 = root only); values >= levels use the whole octree.
+ * The terms of F(u) from depths minLevel..maxLevel and, if grad is non-null, their gradient
+ * (octree units). u is clamped to the unit cube. maxLevel: deepest depth used (0 = root
+ * only); values >= levels use the whole octree. minLevel > 0 gives one level's increment
+ * (what the fitter adds level by level); the full F is minLevel = 0.
  */
 template <int Blend>
-RBF_HOSTDEV inline float evaluateBlend(const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad)
+RBF_HOSTDEV inline float evaluateBlendRange(
+  const OctreeView& tree, Vec3 u, int minLevel, int maxLevel, Vec3* grad)
 {
   float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
   float value = 0.0f, gx = 0.0f, gy = 0.0f, gz = 0.0f;
@@ -173,6 +176,8 @@ RBF_HOSTDEV inline float evaluateBlend(const OctreeView& tree, Vec3 u, int maxLe
     ownPrev[0] = ax.own;
     ownPrev[1] = ay.own;
     ownPrev[2] = az.own;
+    if (d < minLevel)
+      continue;
 
     // Partition-of-unity weights of the slots and their gradients.
     float wt[8], wgx[8], wgy[8], wgz[8];
@@ -237,14 +242,26 @@ RBF_HOSTDEV inline float evaluateBlend(const OctreeView& tree, Vec3 u, int maxLe
   return value;
 }
 
+template <int Blend>
+RBF_HOSTDEV RBF_INLINE float evaluateBlend(const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad)
+{
+  return evaluateBlendRange<Blend>(tree, u, 0, maxLevel, grad);
+}
+
 /// Runtime blend dispatch: blend is 1, 4 or 8 (anything else is treated as 8).
-RBF_HOSTDEV inline float evaluate(const OctreeView& tree, Vec3 u, int maxLevel, int blend, Vec3* grad)
+RBF_HOSTDEV inline float evaluateRange(
+  const OctreeView& tree, Vec3 u, int minLevel, int maxLevel, int blend, Vec3* grad)
 {
   if (blend == 1)
-    return evaluateBlend<1>(tree, u, maxLevel, grad);
+    return evaluateBlendRange<1>(tree, u, minLevel, maxLevel, grad);
   if (blend == 4)
-    return evaluateBlend<4>(tree, u, maxLevel, grad);
-  return evaluateBlend<8>(tree, u, maxLevel, grad);
+    return evaluateBlendRange<4>(tree, u, minLevel, maxLevel, grad);
+  return evaluateBlendRange<8>(tree, u, minLevel, maxLevel, grad);
+}
+
+RBF_HOSTDEV inline float evaluate(const OctreeView& tree, Vec3 u, int maxLevel, int blend, Vec3* grad)
+{
+  return evaluateRange(tree, u, 0, maxLevel, blend, grad);
 }
 
 /// The deepest node (<= maxLevel) whose cell contains u: what empty-space skipping reads.
