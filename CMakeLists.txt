@@ -66,6 +66,9 @@ if(RBF_BUILD_VTK)
       list(APPEND _rbf_requested "RBFVolume::${_m}")
     endif()
   endforeach()
+  if(NOT _rbf_module_files)
+    message(FATAL_ERROR "RBFVolume: no VTK module has classes yet")
+  endif()
   vtk_module_scan(
     MODULE_FILES ${_rbf_module_files}
     REQUEST_MODULES ${_rbf_requested}
