@@ -1,0 +1,243 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Device management of the CUDA backend: probing, the persistent node buffer, and the grid
+// sampler (rbf::evaluate on the GPU; the same function the CPU sampler calls).
+#include "rbf/CudaDevice.h"
+#include "rbf/CudaLaunch.h"
+#include "rbf/Evaluate.h"
+
+#include <cuda_runtime.h>
+
+#include <cstdio>
+
+namespace rbf
+{
+
+using cudadetail::ok;
+
+bool cudaProbe(std::size_t requiredBytes, CudaDeviceInfo* info, std::string* reason)
+{
+  CudaDeviceInfo local;
+  CudaDeviceInfo& in = info ? *info : local;
+  in = CudaDeviceInfo();
+  cudaDriverGetVersion(&in.driverVersion); // 0 when no driver is installed
+  cudaRuntimeGetVersion(&in.runtimeVersion);
+  int count = 0;
+  cudaError_t st = cudaGetDeviceCount(&count);
+  if (st != cudaSuccess || count == 0)
+  {
+    cudaGetLastError();
+    if (reason)
+    {
+      if (in.driverVersion == 0)
+        *reason = "no CUDA driver found (libcuda not installed or not loadable)";
+      else if (st == cudaErrorInsufficientDriver)
+        *reason = "the CUDA driver (" + std::to_string(in.driverVersion) +
+          ") is older than the runtime this was built with (" +
+          std::to_string(in.runtimeVersion) + ")";
+      else if (st != cudaSuccess)
+        *reason = std::string("no usable CUDA device: ") + cudaGetErrorName(st) + " (" +
+          cudaGetErrorString(st) + ")";
+      else
+        *reason = "no CUDA device present";
+    }
+    return false;
+  }
+  if (!ok(cudaGetDevice(&in.device), "cudaGetDevice", reason))
+    return false;
+  cudaDeviceProp prop;
+  if (!ok(cudaGetDeviceProperties(&prop, in.device), "cudaGetDeviceProperties", reason))
+    return false;
+  in.name = prop.name;
+  in.computeMajor = prop.major;
+  in.computeMinor = prop.minor;
+  in.multiprocessors = prop.multiProcessorCount;
+  // The library carries sm_90 code and compute_90 PTX: older devices cannot run it.
+  if (prop.major < 9)
+  {
+    if (reason)
+      *reason = "CUDA device " + in.name + " has compute capability " +
+        std::to_string(prop.major) + "." + std::to_string(prop.minor) +
+        "; this build needs 9.0 or newer";
+    return false;
+  }
+  // The first runtime call that needs a context creates it; a failure here (device busy
+  // in exclusive mode, out of memory for the context) is reported, not fatal.
+  if (!ok(cudaMemGetInfo(&in.freeBytes, &in.totalBytes), "cudaMemGetInfo", reason))
+    return false;
+  if (in.freeBytes < requiredBytes)
+  {
+    if (reason)
+    {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+        "not enough device memory on %s: %.1f MiB needed, %.1f MiB free", in.name.c_str(),
+        requiredBytes / 1048576.0, in.freeBytes / 1048576.0);
+      *reason = buf;
+    }
+    return false;
+  }
+  return true;
+}
+
+std::string cudaDescribe(const CudaDeviceInfo& in)
+{
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "%s (sm_%d%d, %d SMs, %.1f of %.1f GiB free, driver %d, runtime %d)",
+    in.name.c_str(), in.computeMajor, in.computeMinor, in.multiprocessors,
+    in.freeBytes / 1073741824.0, in.totalBytes / 1073741824.0, in.driverVersion,
+    in.runtimeVersion);
+  return buf;
+}
+
+CudaOctreeBuffer::~CudaOctreeBuffer() { this->release(); }
+
+void CudaOctreeBuffer::release()
+{
+  if (this->Nodes)
+    cudaFree(this->Nodes);
+  this->Nodes = nullptr;
+  this->Bytes = 0;
+  this->View = OctreeView{};
+  this->Version = 0;
+  this->Held = false;
+}
+
+bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::string* err)
+{
+  if (this->Held && version == this->Version && host.nodeCount == this->View.nodeCount &&
+    host.levels == this->View.levels)
+  {
+    // Bounds scale may change without the nodes changing (re-quantised elsewhere): cheap.
+    this->View.boundLo = host.boundLo;
+    this->View.boundScale = host.boundScale;
+    return true;
+  }
+  this->release();
+  if (host.nodeCount > 0 && !host.nodes)
+  {
+    if (err)
+      *err = "CudaOctreeBuffer: null node pointer";
+    return false;
+  }
+  const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(PackedNode);
+  if (bytes > 0)
+  {
+    std::size_t freeB = 0, totalB = 0;
+    if (!ok(cudaMemGetInfo(&freeB, &totalB), "cudaMemGetInfo", err))
+      return false;
+    if (bytes > freeB)
+    {
+      if (err)
+      {
+        char buf[256];
+        std::snprintf(buf, sizeof buf,
+          "not enough device memory for the octree: %.1f MiB needed, %.1f MiB free",
+          bytes / 1048576.0, freeB / 1048576.0);
+        *err = buf;
+      }
+      return false;
+    }
+    if (!ok(cudaMalloc(&this->Nodes, bytes), "cudaMalloc(octree nodes)", err))
+    {
+      this->Nodes = nullptr;
+      return false;
+    }
+    if (!ok(cudaMemcpy(this->Nodes, host.nodes, bytes, cudaMemcpyHostToDevice),
+          "cudaMemcpy(octree nodes)", err))
+    {
+      this->release();
+      return false;
+    }
+  }
+  this->Bytes = bytes;
+  this->View = host;
+  this->View.nodes = static_cast<const PackedNode*>(this->Nodes);
+  this->Version = version;
+  this->Held = true;
+  ++this->Uploads;
+  return true;
+}
+
+namespace
+{
+
+struct SampleFunctor
+{
+  OctreeView tree;
+  CudaSampleGrid grid;
+  float* values;
+  float* gradients;
+
+  // One launch covers the whole lattice: the launch's rows are (y, z) pairs.
+  __device__ void operator()(int x, int row) const
+  {
+    const int y = row % grid.dims[1], slice = row / grid.dims[1];
+    Vec3 u = make_vec3(grid.origin[0] + x * grid.step[0], grid.origin[1] + y * grid.step[1],
+      grid.origin[2] + slice * grid.step[2]);
+    const std::size_t i =
+      (static_cast<std::size_t>(slice) * grid.dims[1] + y) * grid.dims[0] + x;
+    if (gradients)
+    {
+      Vec3 g;
+      values[i] = evaluate(tree, u, grid.maxLevel, grid.blend, &g);
+      gradients[3 * i + 0] = g.x;
+      gradients[3 * i + 1] = g.y;
+      gradients[3 * i + 2] = g.z;
+    }
+    else
+      values[i] = evaluate(tree, u, grid.maxLevel, grid.blend, nullptr);
+  }
+};
+
+} // namespace
+
+CudaKernelStats cudaSamplerStats() { return cudadetail::statsFor<SampleFunctor>(); }
+
+bool cudaSampleGrid(const CudaOctreeBuffer& tree, const CudaSampleGrid& grid, float* values,
+  float* gradients, std::string* err)
+{
+  if (!tree.valid())
+  {
+    if (err)
+      *err = "cudaSampleGrid: octree not uploaded";
+    return false;
+  }
+  if (grid.dims[0] <= 0 || grid.dims[1] <= 0 || grid.dims[2] <= 0 || !values)
+  {
+    if (err)
+      *err = "cudaSampleGrid: empty grid or no output";
+    return false;
+  }
+  const std::size_t n =
+    static_cast<std::size_t>(grid.dims[0]) * grid.dims[1] * grid.dims[2];
+  cudadetail::DeviceBuffer dv, dg;
+  if (!dv.reserve(n * sizeof(float), "cudaMalloc(sample values)", err))
+    return false;
+  if (gradients && !dg.reserve(3 * n * sizeof(float), "cudaMalloc(sample gradients)", err))
+    return false;
+  SampleFunctor f;
+  f.tree = tree.deviceView();
+  f.grid = grid;
+  f.values = static_cast<float*>(dv.ptr);
+  f.gradients = gradients ? static_cast<float*>(dg.ptr) : nullptr;
+  if (static_cast<long long>(grid.dims[1]) * grid.dims[2] > (1ll << 30))
+  {
+    if (err)
+      *err = "cudaSampleGrid: lattice too large";
+    return false;
+  }
+  if (!cudadetail::parallelFor2D(f, grid.dims[0], grid.dims[1] * grid.dims[2], 0, err))
+    return false;
+  if (!ok(cudaDeviceSynchronize(), "sampler kernel", err))
+    return false;
+  if (!ok(cudaMemcpy(values, dv.ptr, n * sizeof(float), cudaMemcpyDeviceToHost),
+        "cudaMemcpy(sample values)", err))
+    return false;
+  if (gradients &&
+    !ok(cudaMemcpy(gradients, dg.ptr, 3 * n * sizeof(float), cudaMemcpyDeviceToHost),
+      "cudaMemcpy(sample gradients)", err))
+    return false;
+  return true;
+}
+
+} // namespace rbf
