@@ -12,5 +12,5 @@ file(GLOB _rbf_filters_private RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGURE_
   "${CMAKE_CURRENT_SOURCE_DIR}/Private/*.cxx")
 vtk_module_add_module(RBFVolume::Filters
   CLASSES ${classes}
-  PRIVATE_SOURCES ${_rbf_filters_private})
+  SOURCES ${_rbf_filters_private}) # vtk_module_add_module has no PRIVATE_SOURCES: SOURCES are private
 vtk_module_link(RBFVolume::Filters PUBLIC rbfcore)

@@ -9,3 +9,6 @@ write_basic_package_version_file("${CMAKE_BINARY_DIR}/RBFVolumeConfigVersion.cma
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES "${CMAKE_BINARY_DIR}/RBFVolumeConfig.cmake"
   "${CMAKE_BINARY_DIR}/RBFVolumeConfigVersion.cmake" DESTINATION "${RBF_INSTALL_CMAKE_DIR}")
+# Build-tree export of the core too: vtk_module_build's export() of the modules that link
+# rbfcore fails at generate time unless rbfcore is exported from the build tree as well.
+export(EXPORT RBFVolumeCore NAMESPACE RBFVolume:: FILE "${CMAKE_BINARY_DIR}/RBFVolumeCoreTargets.cmake")

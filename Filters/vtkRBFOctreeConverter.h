@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @class   vtkRBFOctreeConverter
+ * @brief   converts between rbf::Octree (the packed node buffer) and vtkHyperTreeGrid
+ *
+ * The RBF octree travels through VTK and ParaView pipelines as a vtkHyperTreeGrid with one
+ * root cell (dimensions 2,2,2), branch factor 2, 3D, whose coordinates are the octree's unit
+ * cube in world space (Octree::octreeToWorld of u = 0 and 1, i.e. half a voxel outside the
+ * first and last input sample). The global cell index of every HTG cell equals its node's
+ * breadth-first index in the packed buffer, and VTK's child numbering (x fastest) equals the
+ * octant order x + 2y + 4z of rbf::PackedNode.
+ *
+ * Cell arrays (one tuple per node):
+ * - w0, w1 (float): constant term and RBF weight
+ * - Centre (3 x float, world), Sigma (3 x float, world units: what a user can read)
+ * - Minimum, Maximum (float): the node's conservative bounds of the function over its cell
+ * - Depth (int)
+ * - CentreCode (3 x uint8), BoundCode (2 x uint16: vmin, vmax), OctreeSigma (3 x float,
+ *   octree units): the exact stored values, so HyperTreeGrid -> Octree is bit exact.
+ *
+ * Field data carries the OctreeInfo (RBFDimensions, RBFOrigin, RBFSpacing, RBFLog2N,
+ * RBFValueRange, RBFBoundRange, fit parameters and results, RBFCount, RBFNodeBytes) and a
+ * human-readable RBFDescription string.
+ *
+ * FromHyperTreeGrid reads only the exact arrays and the field data, rebuilds the breadth-
+ * first buffer from the tree's structure (so it also accepts grids whose global indices
+ * were renumbered, e.g. after an XML round trip) and validates the result with
+ * rbf::Octree::validate().
+ *
+ * HTG API relied on (present in both VTK 9.1 and 9.2): SetDimensions, SetBranchFactor,
+ * Set[XYZ]Coordinates, GetTree(0, true), vtkHyperTree::SetGlobalIndexStart,
+ * SubdivideLeaf, IsLeaf, GetElderChildIndex, GetGlobalIndexFromLocal, GetNumberOfVertices,
+ * vtkHyperTreeGrid::GetCellData, GetMaxNumberOfTrees, GetCellDims, HasMask/GetMask.
+ */
+
+#ifndef vtkRBFOctreeConverter_h
+#define vtkRBFOctreeConverter_h
+
+#include "RBFVolumeFiltersModule.h" // For export macro
+#include "vtkObject.h"
+
+#ifndef __VTK_WRAP__
+#include <string>
+namespace rbf
+{
+class Octree;
+struct OctreeInfo;
+}
+#endif
+
+class vtkFieldData;
+class vtkHyperTreeGrid;
+
+class RBFVOLUMEFILTERS_EXPORT vtkRBFOctreeConverter : public vtkObject
+{
+public:
+  static vtkRBFOctreeConverter* New();
+  vtkTypeMacro(vtkRBFOctreeConverter, vtkObject);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  /**
+   * True when the grid looks like an RBF octree (one 3D binary tree and the field data and
+   * arrays this class writes). Cheap: does not validate every node.
+   */
+  static bool IsRBFOctree(vtkHyperTreeGrid* htg);
+
+#ifndef __VTK_WRAP__
+  /**
+   * Replace the contents of htg with the octree (structure, cell arrays, field data).
+   * Returns false (with a message in err when given) if the octree fails validate().
+   */
+  static bool ToHyperTreeGrid(const rbf::Octree& tree, vtkHyperTreeGrid* htg, std::string* err = nullptr);
+
+  /**
+   * Rebuild the octree from a grid written by ToHyperTreeGrid (or any grid with the same
+   * arrays and field data). Returns false with a message in err for anything malformed.
+   */
+  static bool FromHyperTreeGrid(vtkHyperTreeGrid* htg, rbf::Octree& tree, std::string* err = nullptr);
+
+  /// Write / read only the OctreeInfo as field data arrays.
+  static void InfoToFieldData(const rbf::OctreeInfo& info, vtkFieldData* fd);
+  static bool InfoFromFieldData(vtkFieldData* fd, rbf::OctreeInfo& info, std::string* err = nullptr);
+#endif
+
+protected:
+  vtkRBFOctreeConverter() = default;
+  ~vtkRBFOctreeConverter() override = default;
+
+private:
+  vtkRBFOctreeConverter(const vtkRBFOctreeConverter&) = delete;
+  void operator=(const vtkRBFOctreeConverter&) = delete;
+};
+
+#endif
