@@ -1,0 +1,692 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The single-source ray-cast kernel of the paper's section 4: one function castRay() that
+// the CPU backend (OpenMP loop over pixels, RenderCPU.cxx) and the CUDA backend (one thread
+// per pixel) both call with the same RenderParams. VTK-free, pointer-free POD parameters
+// apart from the node buffer and the per-pixel input/output arrays, which each backend points
+// at its own memory (host or device).
+#pragma once
+
+#include "rbf/Evaluate.h"
+#include "rbf/TransferFunction.h"
+
+namespace rbf
+{
+
+enum class BlendMode : int32_t
+{
+  Composite = 0,
+  MaximumIntensity = 1,
+  MinimumIntensity = 2,
+  Isosurface = 3
+};
+
+constexpr int MaxClipPlanes = 6;
+constexpr int MaxIsoValues = 8;
+
+/**
+ * Everything one frame needs. Layout rule: fields are only ever appended (the CUDA
+ * backend copies this struct as-is).
+ *
+ * Rays. For pixel (x, y) (row 0 at the bottom, VTK's convention) let p = (x + 0.5, y + 0.5):
+ *   start(p) = rayOrigin + p.x * rayOriginDx + p.y * rayOriginDy       (octree space)
+ *   span(p)  = rayDir    + p.x * rayDirDx    + p.y * rayDirDy          (octree space)
+ * The ray runs from start (the near clipping plane) to start + span (the far plane); both are
+ * affine in p for perspective and parallel projections alike, so one formula serves both.
+ * Distances along the ray (t, sampleDistance, LOD distance, depth limit/output) are WORLD
+ * units measured from the start: the kernel divides span by its world length, which needs
+ * octreeScale (du/dworld per axis, the diagonal of the world-to-octree map).
+ */
+struct RenderParams
+{
+  OctreeView tree;
+  int32_t width, height;
+
+  Vec3 rayOrigin, rayOriginDx, rayOriginDy;
+  Vec3 rayDir, rayDirDx, rayDirDy;
+  Vec3 octreeScale; // du / dworld per axis (> 0)
+
+  /// The data region in octree space: sample centres of the input, [0.5/N, (dims-0.5)/N].
+  Vec3 volumeLo, volumeHi;
+
+  float sampleDistance; // world units, > 0
+  int32_t blend;        // 1, 4 or 8
+  int32_t maxLevel;     // deepest depth evaluated (>= levels: all)
+
+  BlendMode blendMode;
+  int32_t isoCount; // Isosurface: number of isoValues used
+  float isoValues[MaxIsoValues];
+
+  /// Colour and opacity per sample step (composite/isosurface: opacity corrected for
+  /// sampleDistance; MIP/MinIP: raw).
+  TransferTable tf;
+
+  int32_t shade;
+  float ambient, diffuse, specular, specularPower;
+  Vec3 lightDirection; // world, unit, pointing from the surface towards the light
+
+  /// Composite: stop when the accumulated opacity reaches this (> 1 disables).
+  float earlyTermination;
+
+  /// Empty-space skipping by node bounds against [visibleLo, visibleHi] (composite), the
+  /// running extremum (MIP/MinIP) or the iso values (isosurface). Never changes the image.
+  int32_t skipEmpty;
+  float visibleLo, visibleHi;
+
+  /// View-dependent level of detail (paper 4.2): every lodDistance (world) travelled inside
+  /// the volume the maximum depth drops by one level and the step doubles, at most
+  /// lodMaxReduction times and never below depth lodMinLevel.
+  int32_t lod;
+  float lodDistance;
+  int32_t lodMaxReduction;
+  int32_t lodMinLevel;
+
+  /// Jitter of the sample grid per pixel (against wood-grain), in [0, 1) steps.
+  int32_t jitter;
+  uint32_t jitterSeed;
+
+  /// vtkVolumeMapper cropping: planes (xmin, xmax, ymin, ymax, zmin, zmax) in octree space
+  /// and the 27-bit region mask (bit of region x + 3y + 9z, 0 = below the min plane).
+  int32_t cropping;
+  uint32_t croppingFlags;
+  float croppingPlanes[6];
+
+  /// Clipping planes in octree space: a point u is kept when dot(n, u) + d >= 0,
+  /// clipPlanes[i] = (n.x, n.y, n.z, d).
+  int32_t clipCount;
+  float clipPlanes[MaxClipPlanes][4];
+
+  /// Optional per-pixel ray end (world distance from the ray start, e.g. opaque geometry
+  /// from the z-buffer); null = none.
+  const float* depthLimit;
+
+  /// Outputs (any may be null): premultiplied RGBA, 4 per pixel, row-major from the bottom
+  /// row; depthOut = world distance of the first sample that contributed (composite,
+  /// isosurface) or of the extremum (MIP/MinIP), -1 when nothing did.
+  float* rgbaOut;
+  uint8_t* rgba8Out;
+  float* depthOut;
+};
+
+namespace detail
+{
+
+RBF_HOSTDEV RBF_INLINE float hashToUnit(uint32_t x, uint32_t y, uint32_t seed)
+{
+  uint32_t h = x * 0x8da6b343u ^ y * 0xd8163841u ^ seed * 0xcb1ab31fu;
+  h ^= h >> 16;
+  h *= 0x7feb352du;
+  h ^= h >> 15;
+  h *= 0x846ca68bu;
+  h ^= h >> 16;
+  return static_cast<float>(h >> 8) * (1.0f / 16777216.0f);
+}
+
+RBF_HOSTDEV RBF_INLINE float vlength(Vec3 v) { return sqrtf(dot(v, v)); }
+
+/// Intersect [*t0, *t1] with the slab lo <= o + t d <= hi on every axis.
+RBF_HOSTDEV RBF_INLINE void clipToBox(Vec3 o, Vec3 d, Vec3 lo, Vec3 hi, float* t0, float* t1)
+{
+  for (int a = 0; a < 3; ++a)
+  {
+    float oa = get(o, a), da = get(d, a), la = get(lo, a), ha = get(hi, a);
+    if (da == 0.0f)
+    {
+      if (oa < la || oa > ha)
+      {
+        *t1 = -1.0f;
+        *t0 = 0.0f;
+        return;
+      }
+      continue;
+    }
+    float inv = 1.0f / da;
+    float ta = (la - oa) * inv, tb = (ha - oa) * inv;
+    if (ta > tb)
+    {
+      float s = ta;
+      ta = tb;
+      tb = s;
+    }
+    if (ta > *t0)
+      *t0 = ta;
+    if (tb < *t1)
+      *t1 = tb;
+  }
+}
+
+/// Distance along the ray from u (inside the cell) to the exit of the depth-d cell c.
+RBF_HOSTDEV RBF_INLINE float cellExit(Vec3 u, Vec3 d, const int c[3], int depth)
+{
+  float size = 1.0f / static_cast<float>(1 << depth);
+  float best = 3.0e38f;
+  for (int a = 0; a < 3; ++a)
+  {
+    float da = get(d, a);
+    if (da == 0.0f)
+      continue;
+    float face = (da > 0.0f ? static_cast<float>(c[a] + 1) : static_cast<float>(c[a])) * size;
+    float ta = (face - get(u, a)) / da;
+    if (ta < best)
+      best = ta;
+  }
+  return best < 0.0f ? 0.0f : best;
+}
+
+/// Is u inside a visible cropping region?
+RBF_HOSTDEV RBF_INLINE bool cropVisible(const RenderParams& p, Vec3 u)
+{
+  int idx = 0, mul = 1;
+  for (int a = 0; a < 3; ++a)
+  {
+    float v = get(u, a);
+    int r = v < p.croppingPlanes[2 * a] ? 0 : (v > p.croppingPlanes[2 * a + 1] ? 2 : 1);
+    idx += r * mul;
+    mul *= 3;
+  }
+  return (p.croppingFlags >> idx) & 1u;
+}
+
+/// LOD reduction (levels dropped) at distance t.
+RBF_HOSTDEV RBF_INLINE int lodReduction(const RenderParams& p, float t, float tEntry)
+{
+  if (!p.lod || !(p.lodDistance > 0.0f))
+    return 0;
+  float r = (t - tEntry) / p.lodDistance;
+  if (!(r > 0.0f))
+    return 0;
+  int ri = r >= static_cast<float>(p.lodMaxReduction) ? p.lodMaxReduction : static_cast<int>(r);
+  return ri < 0 ? 0 : (ri > 20 ? 20 : ri);
+}
+
+/**
+ * The sample lattice with LOD: sample k (at t = (k + jitter) * step) is taken when k is a
+ * multiple of 2^r(t_k). r grows with t, so this set depends only on positions: whichever
+ * sample the march (or an empty-space jump) starts from, the next member is the same. Each
+ * member stands for the base steps up to the next member (the paper's integer step ratio),
+ * so jumps over empty space never change the image, with or without LOD.
+ */
+RBF_HOSTDEV RBF_INLINE int nextMember(
+  const RenderParams& p, int c, float jit, float tEntry)
+{
+  for (int guard = 0; guard < 32; ++guard)
+  {
+    int r = lodReduction(p, (static_cast<float>(c) + jit) * p.sampleDistance, tEntry);
+    int m = (1 << r) - 1;
+    int up = (c + m) & ~m;
+    if (up == c)
+      return c;
+    c = up;
+  }
+  return c;
+}
+
+struct RayShade
+{
+  Vec3 viewWorld; // unit, towards the eye
+};
+
+/// Phong shading with two-sided lighting (VTK's default for volumes) of colour c.
+RBF_HOSTDEV RBF_INLINE void shadeColor(const RenderParams& p, Vec3 gradOct, Vec3 view, float* r,
+  float* g, float* b)
+{
+  Vec3 n = make_vec3(gradOct.x * p.octreeScale.x, gradOct.y * p.octreeScale.y,
+    gradOct.z * p.octreeScale.z);
+  float len = vlength(n);
+  float kd = 0.0f, ks = 0.0f;
+  if (len > 0.0f)
+  {
+    n = n * (1.0f / len);
+    float nl = dot(n, p.lightDirection);
+    kd = fabsf(nl);
+    Vec3 h = p.lightDirection + view;
+    float hl = vlength(h);
+    if (hl > 0.0f && p.specular > 0.0f)
+    {
+      float nh = fabsf(dot(n, h)) / hl;
+      ks = powf(nh, p.specularPower);
+    }
+  }
+  float s = p.ambient + p.diffuse * kd;
+  float sp = p.specular * ks;
+  *r = *r * s + sp;
+  *g = *g * s + sp;
+  *b = *b * s + sp;
+  *r = *r > 1.0f ? 1.0f : *r;
+  *g = *g > 1.0f ? 1.0f : *g;
+  *b = *b > 1.0f ? 1.0f : *b;
+}
+
+/// Shallowest node on the path to u whose bounds make it skippable by pred; returns its
+/// depth (and cell) or -1. Descends by location code like rbf::locate.
+template <typename Pred>
+RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cell[3], Pred pred)
+{
+  float px = clamp01(u.x), py = clamp01(u.y), pz = clamp01(u.z);
+  uint32_t node = 0;
+  for (int d = 0; d < tree.levels; ++d)
+  {
+    const int res = 1 << d;
+    int c[3];
+    c[0] = static_cast<int>(floorf(px * res));
+    c[1] = static_cast<int>(floorf(py * res));
+    c[2] = static_cast<int>(floorf(pz * res));
+    for (int a = 0; a < 3; ++a)
+      c[a] = c[a] < 0 ? 0 : (c[a] > res - 1 ? res - 1 : c[a]);
+    if (d > 0)
+    {
+      uint32_t first = tree.nodes[node].firstChild;
+      if (first == 0)
+        return -1;
+      node = first + static_cast<uint32_t>((c[0] & 1) | ((c[1] & 1) << 1) | ((c[2] & 1) << 2));
+    }
+    float lo, hi;
+    nodeBounds(tree, node, &lo, &hi);
+    if (pred(lo, hi))
+    {
+      cell[0] = c[0];
+      cell[1] = c[1];
+      cell[2] = c[2];
+      return d;
+    }
+  }
+  return -1;
+}
+
+struct CompositeSkip
+{
+  float lo, hi;
+  RBF_HOSTDEV bool operator()(float a, float b) const { return b < lo || a > hi; }
+};
+struct MaxSkip
+{
+  float cur;
+  RBF_HOSTDEV bool operator()(float, float b) const { return b <= cur; }
+};
+struct MinSkip
+{
+  float cur;
+  RBF_HOSTDEV bool operator()(float a, float) const { return a >= cur; }
+};
+struct IsoSkip
+{
+  const float* iso;
+  int n;
+  RBF_HOSTDEV bool operator()(float a, float b) const
+  {
+    for (int i = 0; i < n; ++i)
+      if (iso[i] >= a && iso[i] <= b)
+        return false;
+    return true;
+  }
+};
+
+RBF_HOSTDEV RBF_INLINE void writePixel(
+  const RenderParams& p, int idx, float r, float g, float b, float a, float depth)
+{
+  if (p.rgbaOut)
+  {
+    float* o = p.rgbaOut + 4 * static_cast<size_t>(idx);
+    o[0] = r;
+    o[1] = g;
+    o[2] = b;
+    o[3] = a;
+  }
+  if (p.rgba8Out)
+  {
+    uint8_t* o = p.rgba8Out + 4 * static_cast<size_t>(idx);
+    float c[4] = { r, g, b, a };
+    for (int i = 0; i < 4; ++i)
+    {
+      float v = c[i] * 255.0f + 0.5f;
+      v = v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v);
+      o[i] = static_cast<uint8_t>(v);
+    }
+  }
+  if (p.depthOut)
+    p.depthOut[idx] = depth;
+}
+
+/// Where the sample lattice of one ray starts and ends.
+struct RaySetup
+{
+  Vec3 start, dir; // octree space; dir advances one WORLD unit per unit of t
+  Vec3 viewWorld;  // unit world vector towards the eye
+  float t0, t1;    // world distances from start
+  float jit;       // lattice offset in steps
+};
+
+RBF_HOSTDEV RBF_INLINE bool setupRay(const RenderParams& p, int x, int y, RaySetup* s)
+{
+  float fx = static_cast<float>(x) + 0.5f, fy = static_cast<float>(y) + 0.5f;
+  Vec3 o = p.rayOrigin + fx * p.rayOriginDx + fy * p.rayOriginDy;
+  Vec3 d = p.rayDir + fx * p.rayDirDx + fy * p.rayDirDy;
+  Vec3 dw = make_vec3(d.x / p.octreeScale.x, d.y / p.octreeScale.y, d.z / p.octreeScale.z);
+  float len = vlength(dw);
+  if (!(len > 0.0f) || !(p.sampleDistance > 0.0f))
+    return false;
+  s->start = o;
+  s->dir = d * (1.0f / len);
+  s->viewWorld = dw * (-1.0f / len);
+  float t0 = 0.0f, t1 = len;
+  if (p.depthLimit)
+  {
+    float lim = p.depthLimit[static_cast<size_t>(y) * p.width + x];
+    if (lim < t1)
+      t1 = lim;
+  }
+  clipToBox(o, s->dir, p.volumeLo, p.volumeHi, &t0, &t1);
+  for (int i = 0; i < p.clipCount && i < MaxClipPlanes && t0 <= t1; ++i)
+  {
+    Vec3 n = make_vec3(p.clipPlanes[i][0], p.clipPlanes[i][1], p.clipPlanes[i][2]);
+    float dn = dot(n, s->dir);
+    float f0 = dot(n, o) + p.clipPlanes[i][3]; // value at t = 0
+    if (dn == 0.0f)
+    {
+      if (f0 < 0.0f)
+        t1 = -1.0f;
+      continue;
+    }
+    float tc = -f0 / dn;
+    if (dn > 0.0f)
+      t0 = tc > t0 ? tc : t0;
+    else
+      t1 = tc < t1 ? tc : t1;
+  }
+  if (!(t0 <= t1))
+    return false;
+  s->t0 = t0;
+  s->t1 = t1;
+  s->jit = p.jitter ? hashToUnit(static_cast<uint32_t>(x), static_cast<uint32_t>(y), p.jitterSeed) : 0.0f;
+  return true;
+}
+
+template <int Blend>
+RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const RaySetup& s)
+{
+  const float step = p.sampleDistance;
+  const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
+  float cr = 0.0f, cg = 0.0f, cb = 0.0f, ca = 0.0f, depth = -1.0f;
+  CompositeSkip skip;
+  skip.lo = p.visibleLo;
+  skip.hi = p.visibleHi;
+  int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
+  k = nextMember(p, k, s.jit, s.t0);
+  while (true)
+  {
+    float t = (static_cast<float>(k) + s.jit) * step;
+    if (t > s.t1)
+      break;
+    Vec3 u = s.start + t * s.dir;
+    if (p.skipEmpty)
+    {
+      int cell[3];
+      int d = skippableCell(p.tree, u, cell, skip);
+      if (d >= 0)
+      {
+        float te = t + cellExit(u, s.dir, cell, d);
+        // A hair before the exit: a sample that rounds onto the face is still evaluated.
+        int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
+        kn = kn > k + 1 ? kn : k + 1;
+        k = nextMember(p, kn, s.jit, s.t0);
+        continue;
+      }
+    }
+    int red = lodReduction(p, t, s.t0);
+    int next = nextMember(p, k + 1, s.jit, s.t0);
+    if (!p.cropping || cropVisible(p, u))
+    {
+      int level = depthMax - red;
+      if (level < p.lodMinLevel && red > 0)
+        level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
+      Vec3 g;
+      float v = evaluateBlend<Blend>(p.tree, u, level, p.shade ? &g : nullptr);
+      float a = lookupOpacity(p.tf, v);
+      if (a > 0.0f)
+      {
+        float r, gg, b;
+        lookupColor(p.tf, v, &r, &gg, &b);
+        if (p.shade)
+          shadeColor(p, g, s.viewWorld, &r, &gg, &b);
+        if (depth < 0.0f)
+          depth = t;
+        // The integer step ratio: one sample composited once per base step it stands for.
+        for (int i = k; i < next; ++i)
+        {
+          float w = (1.0f - ca) * a;
+          cr += w * r;
+          cg += w * gg;
+          cb += w * b;
+          ca += w;
+        }
+        if (ca >= p.earlyTermination)
+          break;
+      }
+    }
+    k = next;
+  }
+  writePixel(p, idx, cr, cg, cb, ca, depth);
+}
+
+template <int Blend, bool Max>
+RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const RaySetup& s)
+{
+  const float step = p.sampleDistance;
+  const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
+  float best = Max ? -3.0e38f : 3.0e38f, depth = -1.0f;
+  bool any = false;
+  int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
+  k = nextMember(p, k, s.jit, s.t0);
+  while (true)
+  {
+    float t = (static_cast<float>(k) + s.jit) * step;
+    if (t > s.t1)
+      break;
+    Vec3 u = s.start + t * s.dir;
+    if (p.skipEmpty && any)
+    {
+      int cell[3], d;
+      if (Max)
+      {
+        MaxSkip m;
+        m.cur = best;
+        d = skippableCell(p.tree, u, cell, m);
+      }
+      else
+      {
+        MinSkip m;
+        m.cur = best;
+        d = skippableCell(p.tree, u, cell, m);
+      }
+      if (d >= 0)
+      {
+        float te = t + cellExit(u, s.dir, cell, d);
+        int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
+        kn = kn > k + 1 ? kn : k + 1;
+        k = nextMember(p, kn, s.jit, s.t0);
+        continue;
+      }
+    }
+    int red = lodReduction(p, t, s.t0);
+    int next = nextMember(p, k + 1, s.jit, s.t0);
+    if (!p.cropping || cropVisible(p, u))
+    {
+      int level = depthMax - red;
+      if (level < p.lodMinLevel && red > 0)
+        level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
+      float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
+      if (Max ? v > best : v < best)
+      {
+        best = v;
+        depth = t;
+      }
+      any = true;
+    }
+    k = next;
+  }
+  if (!any)
+  {
+    writePixel(p, idx, 0, 0, 0, 0, -1.0f);
+    return;
+  }
+  float a = lookupOpacity(p.tf, best), r, g, b;
+  lookupColor(p.tf, best, &r, &g, &b);
+  writePixel(p, idx, r * a, g * a, b * a, a, depth);
+}
+
+template <int Blend>
+RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetup& s)
+{
+  const float step = p.sampleDistance;
+  const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
+  const int nIso = p.isoCount < MaxIsoValues ? p.isoCount : MaxIsoValues;
+  float cr = 0.0f, cg = 0.0f, cb = 0.0f, ca = 0.0f, depth = -1.0f;
+  IsoSkip skip;
+  skip.iso = p.isoValues;
+  skip.n = nIso;
+  bool havePrev = false;
+  float vPrev = 0.0f, tPrev = 0.0f;
+  int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
+  k = nextMember(p, k, s.jit, s.t0);
+  while (nIso > 0)
+  {
+    float t = (static_cast<float>(k) + s.jit) * step;
+    if (t > s.t1)
+      break;
+    Vec3 u = s.start + t * s.dir;
+    int red = lodReduction(p, t, s.t0);
+    int next = nextMember(p, k + 1, s.jit, s.t0);
+    int level = depthMax - red;
+    if (level < p.lodMinLevel && red > 0)
+      level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
+    bool inCrop = !p.cropping || cropVisible(p, u);
+    if (!inCrop)
+    {
+      havePrev = false;
+      k = next;
+      continue;
+    }
+    float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
+    if (havePrev)
+    {
+      // Crossings inside (tPrev, t], nearest first (iso values sorted by crossing distance).
+      float done = -1.0f;
+      for (int pass = 0; pass < nIso; ++pass)
+      {
+        float bestF = 2.0f;
+        int bi = -1;
+        for (int i = 0; i < nIso; ++i)
+        {
+          float iso = p.isoValues[i];
+          bool cross = (vPrev < iso && v >= iso) || (vPrev > iso && v <= iso);
+          if (!cross)
+            continue;
+          float f = (iso - vPrev) / (v - vPrev);
+          if (f > done && f < bestF)
+          {
+            bestF = f;
+            bi = i;
+          }
+        }
+        if (bi < 0)
+          break;
+        done = bestF;
+        float tc = tPrev + bestF * (t - tPrev);
+        Vec3 uc = s.start + tc * s.dir;
+        float iso = p.isoValues[bi];
+        float a = lookupOpacity(p.tf, iso);
+        if (a > 0.0f)
+        {
+          float r, g, b;
+          lookupColor(p.tf, iso, &r, &g, &b);
+          if (p.shade)
+          {
+            Vec3 grad;
+            evaluateBlend<Blend>(p.tree, uc, level, &grad);
+            shadeColor(p, grad, s.viewWorld, &r, &g, &b);
+          }
+          if (depth < 0.0f)
+            depth = tc;
+          float w = (1.0f - ca) * a;
+          cr += w * r;
+          cg += w * g;
+          cb += w * b;
+          ca += w;
+        }
+      }
+      if (ca >= p.earlyTermination)
+        break;
+    }
+    havePrev = true;
+    vPrev = v;
+    tPrev = t;
+    if (p.skipEmpty)
+    {
+      int cell[3];
+      int d = skippableCell(p.tree, u, cell, skip);
+      if (d >= 0)
+      {
+        // No crossing inside the cell: resume at the last lattice sample inside it, so the
+        // crossing test at the cell exit sees the same pair of samples as without skipping.
+        float te = t + cellExit(u, s.dir, cell, d);
+        int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
+        int last = k, c = next;
+        while (c < kn)
+        {
+          last = c;
+          c = nextMember(p, c + 1, s.jit, s.t0);
+        }
+        if (last > k)
+        {
+          k = last;
+          continue;
+        }
+      }
+    }
+    k = next;
+  }
+  writePixel(p, idx, cr, cg, cb, ca, depth);
+}
+
+template <int Blend>
+RBF_HOSTDEV inline void castRayBlend(const RenderParams& p, int idx, const RaySetup& s)
+{
+  switch (p.blendMode)
+  {
+    case BlendMode::MaximumIntensity:
+      castRayExtremum<Blend, true>(p, idx, s);
+      break;
+    case BlendMode::MinimumIntensity:
+      castRayExtremum<Blend, false>(p, idx, s);
+      break;
+    case BlendMode::Isosurface:
+      castRayIso<Blend>(p, idx, s);
+      break;
+    default:
+      castRayComposite<Blend>(p, idx, s);
+      break;
+  }
+}
+
+} // namespace detail
+
+/// Trace the ray of pixel (x, y) and write its outputs. Pixels outside the image are ignored.
+RBF_HOSTDEV inline void castRay(const RenderParams& p, int x, int y)
+{
+  if (x < 0 || y < 0 || x >= p.width || y >= p.height)
+    return;
+  const int idx = y * p.width + x;
+  detail::RaySetup s;
+  if (p.tree.nodeCount == 0 || !detail::setupRay(p, x, y, &s))
+  {
+    detail::writePixel(p, idx, 0, 0, 0, 0, -1.0f);
+    return;
+  }
+  if (p.blend == 1)
+    detail::castRayBlend<1>(p, idx, s);
+  else if (p.blend == 4)
+    detail::castRayBlend<4>(p, idx, s);
+  else
+    detail::castRayBlend<8>(p, idx, s);
+}
+
+} // namespace rbf

@@ -1,0 +1,361 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The ray-cast kernel against analytic truths: MIP of one Gaussian (closed-form maximum along
+// each ray), composite of a constant field (Beer-Lambert opacity of the chord length),
+// isosurface depth of a Gaussian ball (closed-form radius), clipping/cropping geometry, and
+// the promises that empty-space skipping and early termination never change the image
+// (random octrees with conservative bounds, with and without LOD).
+#include "Check.h"
+#include "HandBuilt.h"
+
+#include "rbf/Bounds.h"
+#include "rbf/Render.h"
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+namespace
+{
+
+struct Frame
+{
+  std::unique_ptr<rbf::RenderParams> p{ new rbf::RenderParams };
+  std::vector<float> rgba, depth;
+};
+
+// Greyscale identity ramp over [lo, hi] with constant opacity a (opacity per unit world distance).
+void grayRamp(rbf::RenderParams& p, double lo, double hi, double a)
+{
+  rbf::fillTransferTable(p.tf, lo, hi, { { lo, 0, 0, 0 }, { hi, 1, 1, 1 } }, { { lo, a }, { hi, a } });
+}
+
+// Camera looking down -z (from +z) at the cube centre, parallel, covering [0, N]^2 exactly.
+void topParallel(rbf::RenderParams& p, const rbf::Octree& t, int w, int h)
+{
+  double n = t.cubeSide(), c = (n - 1) * 0.5;
+  double eye[3] = { c, c, c + 4 * n }, focal[3] = { c, c, c }, up[3] = { 0, 1, 0 };
+  RBF_CHECK(rbf::setLookAtCamera(p, t, eye, focal, up, 30, true, (n - 1) * 0.5, 1.0, 10 * n, w, h));
+}
+
+void renderFrame(Frame& f, rbf::Backend b = rbf::Backend::CPU)
+{
+  f.rgba.assign(4 * size_t(f.p->width) * f.p->height, -7.0f);
+  f.depth.assign(size_t(f.p->width) * f.p->height, -7.0f);
+  f.p->rgbaOut = f.rgba.data();
+  f.p->depthOut = f.depth.data();
+  std::string err;
+  bool ok = rbf::render(*f.p, b, nullptr, &err);
+  if (!ok)
+    std::fprintf(stderr, "render: %s\n", err.c_str());
+  RBF_CHECK(ok);
+}
+
+double maxDiff(const std::vector<float>& a, const std::vector<float>& b)
+{
+  double m = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    m = std::max(m, double(std::fabs(a[i] - b[i])));
+  return m;
+}
+
+void testMIPGaussian()
+{
+  // Root-only tree: F = w0 + w1 exp(-r^2/2) (blending does not change a single root).
+  const float w0 = 0.1f, w1 = 0.8f, sx = 0.15f, sy = 0.2f, sz = 0.1f;
+  rbf::Octree t = rbftest::singleRoot(w0, w1, 0.5f, 0.5f, 0.5f, sx, sy, sz, 5);
+  rbf::computeConservativeBounds(t);
+  for (int skip = 0; skip < 2; ++skip)
+  {
+    Frame f;
+    rbf::setDefaultParams(*f.p);
+    rbf::setOctree(*f.p, t);
+    f.p->blendMode = rbf::BlendMode::MaximumIntensity;
+    f.p->sampleDistance = 0.05f;
+    f.p->skipEmpty = skip;
+    grayRamp(*f.p, 0.0, 1.0, 1.0);
+    topParallel(*f.p, t, 31, 31);
+    renderFrame(f);
+    double worst = 0;
+    const double n = t.cubeSide();
+    for (int y = 0; y < 31; ++y)
+      for (int x = 0; x < 31; ++x)
+      {
+        // Pixel centre in world: the view spans [0, n-1] over 31 pixels.
+        double wx = (x + 0.5) / 31.0 * (n - 1), wy = (y + 0.5) / 31.0 * (n - 1);
+        double ux = (wx + 0.5) / n - 0.5, uy = (wy + 0.5) / n - 0.5;
+        double truth = w0 + w1 * std::exp(-0.5 * (ux * ux / (sx * sx) + uy * uy / (sy * sy)));
+        const float* px = &f.rgba[4 * (y * 31 + x)];
+        // Colour = value (identity ramp) times opacity 1.
+        worst = std::max(worst, std::fabs(px[0] - truth));
+        RBF_CHECK_NEAR(px[3], 1.0, 1e-6);
+      }
+    std::printf("MIP of a Gaussian (skip %d): max |value - analytic| = %.2e\n", skip, worst);
+    // Samples every 0.05 world units: the maximum is missed by at most w1 * (0.025/(n sz))^2/2.
+    RBF_CHECK(worst < 2e-3);
+  }
+}
+
+void testCompositeConstant()
+{
+  // Constant field F = 0.5: opacity a per unit distance over a chord of length L gives
+  // 1 - (1 - a)^(L) up to one step. Perspective camera so chords vary per pixel.
+  rbf::Octree t = rbftest::singleRoot(0.5f, 0.0f, 0.5f, 0.5f, 0.5f, 1, 1, 1, 4);
+  rbf::computeConservativeBounds(t);
+  Frame f;
+  rbf::setDefaultParams(*f.p);
+  rbf::setOctree(*f.p, t);
+  const double a = 0.05, step = 0.01;
+  f.p->sampleDistance = float(step);
+  f.p->earlyTermination = 2.0f;
+  grayRamp(*f.p, 0.0, 1.0, a);
+  rbf::correctOpacity(f.p->tf, step, 1.0);
+  rbf::updateVisibleInterval(*f.p);
+  double eye[3] = { 7.5, 7.5, 40 }, focal[3] = { 7.5, 7.5, 7.5 }, up[3] = { 0, 1, 0 };
+  const int W = 41;
+  RBF_CHECK(rbf::setLookAtCamera(*f.p, t, eye, focal, up, 40, false, 1, 0.5, 100, W, W));
+  renderFrame(f);
+  // Reference chord length through the data box [0, 15]^3 (sample centres) in float64.
+  double worst = 0;
+  int hit = 0;
+  const double th = std::tan(20.0 * M_PI / 180.0);
+  for (int y = 0; y < W; ++y)
+    for (int x = 0; x < W; ++x)
+    {
+      double nx = 2 * (x + 0.5) / W - 1, ny = 2 * (y + 0.5) / W - 1;
+      double d[3] = { nx * th, ny * th, -1 };
+      double dl = std::sqrt(d[0] * d[0] + d[1] * d[1] + 1);
+      double t0 = 0, t1 = 1e30;
+      for (int ax = 0; ax < 3; ++ax)
+      {
+        double dd = d[ax] / dl, o = eye[ax];
+        if (std::fabs(dd) < 1e-15)
+        {
+          if (o < 0 || o > 15)
+            t1 = -1;
+          continue;
+        }
+        double ta = (0 - o) / dd, tb = (15 - o) / dd;
+        t0 = std::max(t0, std::min(ta, tb));
+        t1 = std::min(t1, std::max(ta, tb));
+      }
+      double L = std::max(0.0, t1 - t0);
+      double truth = 1 - std::pow(1 - a, L);
+      double got = f.rgba[4 * (y * W + x) + 3];
+      // One step of slack at each end of the chord.
+      double slack = (1 - std::pow(1 - a, L + 2 * step)) - (1 - std::pow(1 - a, std::max(0.0, L - 2 * step)));
+      if (std::fabs(got - truth) > slack + 1e-4)
+      {
+        if (worst == 0)
+          std::fprintf(stderr, "pixel %d,%d: alpha %.5f vs %.5f (L %.3f)\n", x, y, got, truth, L);
+        worst = std::max(worst, std::fabs(got - truth));
+      }
+      // Colour is premultiplied: 0.5 * alpha.
+      RBF_CHECK_NEAR(f.rgba[4 * (y * W + x)], 0.5 * got, 1e-4);
+      if (L > 0)
+        ++hit;
+    }
+  std::printf("composite of a constant field: %d rays hit, worst excess error %.2e\n", hit, worst);
+  RBF_CHECK(worst == 0);
+  RBF_CHECK(hit > 100);
+}
+
+void testIsoDepth()
+{
+  // F = w1 exp(-r^2 / (2 s^2)), isotropic, centred: the iso value c is crossed at radius
+  // r = s sqrt(2 ln(w1 / c)) (octree units); world radius = r * n.
+  const float w1 = 1.0f, s = 0.2f, iso = 0.5f;
+  rbf::Octree t = rbftest::singleRoot(0.0f, w1, 0.5f, 0.5f, 0.5f, s, s, s, 5);
+  rbf::computeConservativeBounds(t);
+  const double n = t.cubeSide();
+  const double rWorld = s * std::sqrt(2 * std::log(w1 / iso)) * n;
+  for (int skip = 0; skip < 2; ++skip)
+  {
+    Frame f;
+    rbf::setDefaultParams(*f.p);
+    rbf::setOctree(*f.p, t);
+    f.p->blendMode = rbf::BlendMode::Isosurface;
+    f.p->isoCount = 1;
+    f.p->isoValues[0] = iso;
+    f.p->shade = 1;
+    f.p->skipEmpty = skip;
+    f.p->sampleDistance = 0.25f;
+    grayRamp(*f.p, 0.0, 1.0, 1.0);
+    topParallel(*f.p, t, 33, 33);
+    renderFrame(f);
+    // The centre pixel's ray goes through the centre (world (n/2 - 0.5) in x, y).
+    double c = (n - 1) * 0.5;
+    double worst = 0;
+    int hits = 0, misses = 0;
+    for (int y = 0; y < 33; ++y)
+      for (int x = 0; x < 33; ++x)
+      {
+        double wx = (x + 0.5) / 33.0 * (n - 1), wy = (y + 0.5) / 33.0 * (n - 1);
+        // The sphere centre is at u = 0.5, world 0.5 * n - 0.5 = c.
+        double r2 = (wx - c) * (wx - c) + (wy - c) * (wy - c);
+        float dpt = f.depth[y * 33 + x];
+        if (r2 < rWorld * rWorld * 0.95)
+        {
+          // Near plane at 1 from the eye at z = c + 4n; the surface at z = c + sqrt(R^2 - r^2).
+          double truth = (4 * n - 1) - std::sqrt(rWorld * rWorld - r2);
+          worst = std::max(worst, std::fabs(dpt - truth));
+          ++hits;
+        }
+        else if (r2 > rWorld * rWorld * 1.05)
+        {
+          if (dpt >= 0)
+            ++misses;
+        }
+      }
+    std::printf("isosurface of a Gaussian ball (skip %d): %d hits, depth error %.3f world, %d false hits\n",
+      skip, hits, worst, misses);
+    RBF_CHECK(hits > 50);
+    RBF_CHECK(misses == 0);
+    RBF_CHECK(worst < 0.1); // linear interpolation between samples 0.25 apart
+  }
+}
+
+void testSkipAndTerminationInvariance()
+{
+  for (int blend : { 1, 4, 8 })
+    for (int lod = 0; lod < 2; ++lod)
+      for (int mode = 0; mode < 4; ++mode)
+      {
+        rbf::Octree t = rbftest::randomTree(5, 12, 0.6);
+        rbf::computeConservativeBounds(t);
+        Frame ref, fast;
+        for (Frame* f : { &ref, &fast })
+        {
+          rbf::setDefaultParams(*f->p);
+          rbf::setOctree(*f->p, t);
+          f->p->blend = blend;
+          f->p->blendMode = static_cast<rbf::BlendMode>(mode);
+          f->p->shade = 1;
+          f->p->sampleDistance = 0.2f;
+          f->p->lod = lod;
+          f->p->lodDistance = 6.0f;
+          f->p->jitter = 1;
+          f->p->jitterSeed = 3;
+          f->p->isoCount = 2;
+          f->p->isoValues[0] = 0.3f;
+          f->p->isoValues[1] = -0.4f;
+          // Opacity only over [0.05, 0.6]: much of a random tree is skippable.
+          rbf::fillTransferTable(f->p->tf, -2, 2,
+            { { -2, 0, 0, 1 }, { 0, 0, 1, 0 }, { 2, 1, 0, 0 } },
+            { { -2, 0 }, { 0.05, 0 }, { 0.3, 0.9 }, { 0.6, 0 }, { 2, 0 } });
+          if (mode != 0)
+            rbf::fillTransferTable(f->p->tf, -2, 2, { { -2, 1, 1, 1 } }, { { -2, 0.6 } });
+          rbf::correctOpacity(f->p->tf, 0.2, 1.0);
+          rbf::updateVisibleInterval(*f->p);
+          double eye[3] = { 40, 22, 50 }, focal[3] = { 16, 15, 14 }, up[3] = { 0, 1, 0 };
+          RBF_CHECK(rbf::setLookAtCamera(*f->p, t, eye, focal, up, 35, false, 1, 1, 200, 48, 40));
+        }
+        ref.p->skipEmpty = 0;
+        ref.p->earlyTermination = 2.0f; // off
+        fast.p->skipEmpty = 1;
+        renderFrame(ref);
+        renderFrame(fast);
+        double d = maxDiff(ref.rgba, fast.rgba);
+        double covered = 0;
+        for (size_t i = 3; i < ref.rgba.size(); i += 4)
+          covered += ref.rgba[i] > 0.01f;
+        std::printf("blend %d lod %d mode %d: skip+ET vs none max diff %.2e (%.0f covered px)\n",
+          blend, lod, mode, d, covered);
+        RBF_CHECK(d <= 1.0 / 255.0);
+        RBF_CHECK(covered > 50);
+      }
+}
+
+void testClipAndCrop()
+{
+  rbf::Octree t = rbftest::singleRoot(0.5f, 0.0f, 0.5f, 0.5f, 0.5f, 1, 1, 1, 4);
+  rbf::computeConservativeBounds(t);
+  for (int which = 0; which < 2; ++which)
+  {
+    Frame f;
+    rbf::setDefaultParams(*f.p);
+    rbf::setOctree(*f.p, t);
+    f.p->sampleDistance = 0.1f;
+    grayRamp(*f.p, 0, 1, 0.5);
+    topParallel(*f.p, t, 30, 30);
+    const double n = t.cubeSide();
+    if (which == 0)
+    {
+      // Keep world x >= 7.5, i.e. u.x >= (7.5 + 0.5) / n.
+      f.p->clipCount = 1;
+      f.p->clipPlanes[0][0] = 1;
+      f.p->clipPlanes[0][1] = 0;
+      f.p->clipPlanes[0][2] = 0;
+      f.p->clipPlanes[0][3] = -float(8.0 / n);
+    }
+    else
+    {
+      // Cropping: keep only the region with x below the min plane (world x < 7.5).
+      f.p->cropping = 1;
+      float c = float(8.0 / n);
+      float pl[6] = { c, c + 0.1f, 0, 1, 0, 1 };
+      for (int i = 0; i < 6; ++i)
+        f.p->croppingPlanes[i] = pl[i];
+      uint32_t flags = 0;
+      for (int y = 0; y < 3; ++y)
+        for (int z = 0; z < 3; ++z)
+          flags |= 1u << (0 + 3 * y + 9 * z);
+      f.p->croppingFlags = flags;
+    }
+    renderFrame(f);
+    int bad = 0;
+    for (int y = 0; y < 30; ++y)
+      for (int x = 0; x < 30; ++x)
+      {
+        double wx = (x + 0.5) / 30.0 * (n - 1);
+        float a = f.rgba[4 * (y * 30 + x) + 3];
+        bool keep = which == 0 ? wx > 7.6 : wx < 7.4;
+        bool drop = which == 0 ? wx < 7.4 : wx > 7.6;
+        if ((keep && !(a > 0.9f)) || (drop && a != 0.0f))
+          ++bad;
+      }
+    std::printf("%s: %d wrong pixels\n", which == 0 ? "clipping plane" : "cropping", bad);
+    RBF_CHECK(bad == 0);
+  }
+}
+
+void testBadInput()
+{
+  rbf::Octree t = rbftest::singleRoot(0.5f, 0.0f, 0.5f, 0.5f, 0.5f, 1, 1, 1, 4);
+  Frame f;
+  rbf::setDefaultParams(*f.p);
+  rbf::setOctree(*f.p, t);
+  topParallel(*f.p, t, 8, 8);
+  std::vector<float> out(4 * 64);
+  f.p->rgbaOut = out.data();
+  std::string err;
+  f.p->blend = 3;
+  RBF_CHECK(!rbf::render(*f.p, rbf::Backend::CPU, nullptr, &err) && !err.empty());
+  f.p->blend = 4;
+  f.p->sampleDistance = 0;
+  RBF_CHECK(!rbf::render(*f.p, rbf::Backend::CPU, nullptr, &err) && !err.empty());
+  f.p->sampleDistance = 1e-12f;
+  RBF_CHECK(!rbf::render(*f.p, rbf::Backend::CPU, nullptr, &err) && !err.empty());
+  f.p->sampleDistance = 1;
+  f.p->width = 0;
+  RBF_CHECK(!rbf::render(*f.p, rbf::Backend::CPU, nullptr, &err) && !err.empty());
+#ifndef RBF_HAVE_CUDA
+  f.p->width = 8;
+  RBF_CHECK(!rbf::render(*f.p, rbf::Backend::CUDA, nullptr, &err) && !err.empty());
+  rbf::Backend used = rbf::Backend::CUDA;
+  RBF_CHECK(rbf::render(*f.p, rbf::Backend::Auto, &used, &err) && used == rbf::Backend::CPU);
+#endif
+}
+
+} // namespace
+
+int main()
+{
+  testMIPGaussian();
+  testCompositeConstant();
+  testIsoDepth();
+  testSkipAndTerminationInvariance();
+  testClipAndCrop();
+  testBadInput();
+  return RBF_TEST_RESULT();
+}
