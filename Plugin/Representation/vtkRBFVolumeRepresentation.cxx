@@ -1,0 +1,236 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkRBFVolumeRepresentation.h"
+
+#include "vtkAlgorithmOutput.h"
+#include "vtkContourValues.h"
+#include "vtkHyperTreeGrid.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkMath.h"
+#include "vtkObjectFactory.h"
+#include "vtkOutlineSource.h"
+#include "vtkPVLODVolume.h"
+#include "vtkPVRenderView.h"
+#include "vtkPolyDataMapper.h"
+#include "vtkRBFOctreeConverter.h"
+#include "vtkRBFVolumeMapper.h"
+#include "vtkRenderer.h"
+#include "vtkVolumeProperty.h"
+
+vtkStandardNewMacro(vtkRBFVolumeRepresentation);
+
+//------------------------------------------------------------------------------
+vtkRBFVolumeRepresentation::vtkRBFVolumeRepresentation()
+{
+  this->Actor->SetMapper(this->VolumeMapper);
+  // The outline stands in for the volume where the octree is not delivered (the client of a
+  // remote-rendering session) and during LOD interaction when ParaView asks for it.
+  this->Actor->SetLODMapper(this->OutlineMapper);
+}
+
+//------------------------------------------------------------------------------
+vtkRBFVolumeRepresentation::~vtkRBFVolumeRepresentation() = default;
+
+//------------------------------------------------------------------------------
+int vtkRBFVolumeRepresentation::FillInputPortInformation(int, vtkInformation* info)
+{
+  info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkHyperTreeGrid");
+  info->Set(vtkAlgorithm::INPUT_IS_OPTIONAL(), 1);
+  return 1;
+}
+
+//------------------------------------------------------------------------------
+int vtkRBFVolumeRepresentation::RequestData(
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  vtkMath::UninitializeBounds(this->DataBounds);
+  this->DataSize = 0;
+  this->Cache = nullptr;
+
+  vtkHyperTreeGrid* input = inputVector[0]->GetNumberOfInformationObjects() == 1
+    ? vtkHyperTreeGrid::GetData(inputVector[0], 0)
+    : nullptr;
+  if (input && input->GetNumberOfCells() > 0)
+  {
+    if (!vtkRBFOctreeConverter::IsRBFOctree(input))
+    {
+      vtkErrorMacro("The input is a vtkHyperTreeGrid but not an RBF octree (it lacks the arrays"
+                    " and field data of vtkRBFOctreeConverter): nothing to draw.");
+    }
+    else
+    {
+      this->Cache = vtkSmartPointer<vtkHyperTreeGrid>::New();
+      this->Cache->ShallowCopy(input);
+      this->Cache->GetBounds(this->DataBounds);
+      this->DataSize = this->Cache->GetActualMemorySize();
+      this->OutlineSource->SetBounds(this->DataBounds);
+      this->OutlineSource->Update();
+      this->Actor->SetEnableLOD(0);
+    }
+  }
+  if (!this->Cache)
+  {
+    // No octree on this process (client or render server): draw the delivered outline only.
+    this->VolumeMapper->RemoveAllInputConnections(0);
+    this->Actor->SetEnableLOD(1);
+  }
+  return this->Superclass::RequestData(request, inputVector, outputVector);
+}
+
+//------------------------------------------------------------------------------
+int vtkRBFVolumeRepresentation::ProcessViewRequest(
+  vtkInformationRequestKey* requestType, vtkInformation* inInfo, vtkInformation* outInfo)
+{
+  if (!this->Superclass::ProcessViewRequest(requestType, inInfo, outInfo))
+  {
+    return 0;
+  }
+  if (requestType == vtkPVView::REQUEST_UPDATE())
+  {
+    // The size reported is the octree's, so ParaView's remote-rendering threshold sees what
+    // rendering would have to move.
+    vtkPVRenderView::SetPiece(inInfo, this, this->Cache, this->DataSize, 0);
+    vtkPVRenderView::SetPiece(inInfo, this, this->OutlineSource->GetOutputDataObject(0), 0, 1);
+    outInfo->Set(vtkPVRenderView::NEED_ORDERED_COMPOSITING(), 1);
+    vtkPVRenderView::SetGeometryBounds(inInfo, this, this->DataBounds);
+    // The ray caster needs the octree where it renders: render on the server in
+    // client-server mode instead of shipping the octree to the client.
+    vtkPVRenderView::SetRequiresDistributedRendering(inInfo, this, true);
+  }
+  else if (requestType == vtkPVView::REQUEST_UPDATE_LOD())
+  {
+    vtkPVRenderView::SetRequiresDistributedRenderingLOD(inInfo, this, true);
+  }
+  else if (requestType == vtkPVView::REQUEST_RENDER())
+  {
+    vtkAlgorithmOutput* volume = vtkPVRenderView::GetPieceProducer(inInfo, this, 0);
+    vtkHyperTreeGrid* delivered = nullptr;
+    if (volume && volume->GetProducer())
+    {
+      volume->GetProducer()->Update(volume->GetIndex());
+      delivered = vtkHyperTreeGrid::SafeDownCast(
+        volume->GetProducer()->GetOutputDataObject(volume->GetIndex()));
+    }
+    const bool haveOctree = delivered && delivered->GetNumberOfCells() > 0;
+    if (haveOctree)
+    {
+      this->VolumeMapper->SetInputConnection(volume);
+    }
+    else
+    {
+      this->VolumeMapper->RemoveAllInputConnections(0);
+    }
+    this->Actor->SetEnableLOD(haveOctree ? 0 : 1);
+    this->OutlineMapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 1));
+  }
+  return 1;
+}
+
+//------------------------------------------------------------------------------
+bool vtkRBFVolumeRepresentation::AddToView(vtkView* view)
+{
+  vtkPVRenderView* rview = vtkPVRenderView::SafeDownCast(view);
+  if (!rview)
+  {
+    return false;
+  }
+  rview->GetRenderer()->AddActor(this->Actor);
+  return this->Superclass::AddToView(view);
+}
+
+//------------------------------------------------------------------------------
+bool vtkRBFVolumeRepresentation::RemoveFromView(vtkView* view)
+{
+  vtkPVRenderView* rview = vtkPVRenderView::SafeDownCast(view);
+  if (!rview)
+  {
+    return false;
+  }
+  rview->GetRenderer()->RemoveActor(this->Actor);
+  return this->Superclass::RemoveFromView(view);
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::SetAmbient(double v)
+{
+  this->Property->SetAmbient(v);
+}
+void vtkRBFVolumeRepresentation::SetDiffuse(double v)
+{
+  this->Property->SetDiffuse(v);
+}
+void vtkRBFVolumeRepresentation::SetSpecular(double v)
+{
+  this->Property->SetSpecular(v);
+}
+void vtkRBFVolumeRepresentation::SetSpecularPower(double v)
+{
+  this->Property->SetSpecularPower(v);
+}
+void vtkRBFVolumeRepresentation::SetShade(bool v)
+{
+  this->Property->SetShade(v);
+}
+void vtkRBFVolumeRepresentation::SetIsosurfaceValue(int i, double value)
+{
+  this->Property->GetIsoSurfaceValues()->SetValue(i, value);
+}
+void vtkRBFVolumeRepresentation::SetNumberOfIsosurfaces(int number)
+{
+  this->Property->GetIsoSurfaceValues()->SetNumberOfContours(number);
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::SetBlendMode(int mode)
+{
+  this->VolumeMapper->SetBlendMode(mode);
+}
+void vtkRBFVolumeRepresentation::SetBackend(int backend)
+{
+  this->VolumeMapper->SetBackend(backend);
+}
+void vtkRBFVolumeRepresentation::SetReconstructionBlend(int samples)
+{
+  this->VolumeMapper->SetBlend(samples);
+}
+void vtkRBFVolumeRepresentation::SetMaximumLevel(int level)
+{
+  this->VolumeMapper->SetMaximumLevel(level);
+}
+void vtkRBFVolumeRepresentation::SetLevelOfDetail(bool on)
+{
+  this->VolumeMapper->SetLevelOfDetail(on);
+}
+void vtkRBFVolumeRepresentation::SetLODDistance(double distance)
+{
+  this->VolumeMapper->SetLODDistance(distance);
+}
+void vtkRBFVolumeRepresentation::SetSampleDistance(double distance)
+{
+  this->VolumeMapper->SetSampleDistance(distance);
+}
+void vtkRBFVolumeRepresentation::SetAutoAdjustSampleDistances(bool on)
+{
+  this->VolumeMapper->SetAutoAdjustSampleDistances(on);
+}
+void vtkRBFVolumeRepresentation::SetJittering(bool on)
+{
+  this->VolumeMapper->SetJittering(on);
+}
+vtkRBFVolumeMapper* vtkRBFVolumeRepresentation::GetVolumeMapper()
+{
+  return this->VolumeMapper;
+}
+const char* vtkRBFVolumeRepresentation::GetLastBackendUsed()
+{
+  return this->VolumeMapper->GetLastBackendUsed();
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "Cache: " << this->Cache.GetPointer() << "\n";
+  os << indent << "VolumeMapper:\n";
+  this->VolumeMapper->PrintSelf(os, indent.GetNextIndent());
+}
