@@ -48,6 +48,38 @@ __global__ void forEach2D(F f, int width, int height)
     f(x, y);
 }
 
+/// The same with a register budget: at most 256 threads a block and MinBlocks resident
+/// blocks per multiprocessor (65536 / (256 * MinBlocks) registers a thread).
+template <typename F, int MinBlocks>
+__global__ void __launch_bounds__(256, MinBlocks) forEach2DBounded(F f, int width, int height)
+{
+  const int x = blockIdx.x * blockDim.x + threadIdx.x;
+  const int y = blockIdx.y * blockDim.y + threadIdx.y;
+  if (x < width && y < height)
+    f(x, y);
+}
+
+/// A functor may ask for a register budget with `static constexpr int MinBlocksPerSM = N;`.
+template <typename F, typename = void>
+struct MinBlocksOf
+{
+  static constexpr int value = 0;
+};
+template <typename F>
+struct MinBlocksOf<F, decltype(void(F::MinBlocksPerSM))>
+{
+  static constexpr int value = F::MinBlocksPerSM;
+};
+
+template <typename F>
+auto kernelFor()
+{
+  if constexpr (MinBlocksOf<F>::value > 0)
+    return forEach2DBounded<F, MinBlocksOf<F>::value>;
+  else
+    return forEach2D<F>;
+}
+
 struct LaunchShape
 {
   int blockSize = 0;
@@ -61,7 +93,7 @@ const LaunchShape& shapeFor()
   // Function-local static: computed once per functor type, thread-safe initialisation.
   static const LaunchShape shape = [] {
     LaunchShape s;
-    s.status = cudaOccupancyMaxPotentialBlockSize(&s.minGridSize, &s.blockSize, forEach2D<F>, 0, 0);
+    s.status = cudaOccupancyMaxPotentialBlockSize(&s.minGridSize, &s.blockSize, kernelFor<F>(), 0, 0);
     if (s.status == cudaSuccess)
     {
       // Whole rows of the 8-wide tile and at least one warp.
@@ -92,7 +124,7 @@ bool parallelFor2D(const F& f, int width, int height, cudaStream_t stream, std::
       *err = "parallelFor2D: height too large for one launch";
     return false;
   }
-  forEach2D<F><<<grid, block, 0, stream>>>(f, width, height);
+  kernelFor<F>()<<<grid, block, 0, stream>>>(f, width, height);
   return ok(cudaGetLastError(), "kernel launch", err);
 }
 
@@ -104,7 +136,7 @@ CudaKernelStats statsFor()
   st.blockSize = s.blockSize;
   st.minGridSize = s.minGridSize;
   cudaFuncAttributes attr;
-  if (cudaFuncGetAttributes(&attr, forEach2D<F>) == cudaSuccess)
+  if (cudaFuncGetAttributes(&attr, kernelFor<F>()) == cudaSuccess)
   {
     st.registers = attr.numRegs;
     st.localBytes = static_cast<int>(attr.localSizeBytes);
@@ -113,7 +145,7 @@ CudaKernelStats statsFor()
     cudaGetLastError();
   int blocks = 0;
   if (s.blockSize > 0 &&
-    cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, forEach2D<F>, s.blockSize, 0) == cudaSuccess)
+    cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernelFor<F>(), s.blockSize, 0) == cudaSuccess)
     st.activeBlocksPerSM = blocks;
   else
     cudaGetLastError();

@@ -1,0 +1,325 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The CUDA backend of rbf::render: one thread per pixel runs rbf::castRay (RayCast.h), the
+// same function body as the CPU backend. The node buffer stays on the device between frames;
+// parameters (camera, transfer function) go up every frame, the outputs come back.
+#include "rbf/CudaDevice.h"
+#include "rbf/CudaLaunch.h"
+#include "rbf/CudaRender.h"
+#include "rbf/Render.h"
+
+#include <cuda_runtime.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+
+namespace rbf
+{
+
+using cudadetail::ok;
+
+namespace
+{
+
+// castRay reads the parameters through a pointer into device global memory rather than
+// from the kernel's parameter bank: the transfer-function lookups index the 16 KB table with
+// a different entry per thread, which the constant cache would serialise across a warp.
+struct RayFunctor
+{
+  const RenderParams* __restrict__ p;
+  __device__ void operator()(int x, int y) const { castRay(*p, x, y); }
+};
+
+// Register-budgeted variants for measurement (RBF_CUDA_KERNEL=b2|b3|b4: 128, 85 or 64
+// registers a thread at 256 threads a block). Passing RenderParams by value instead was
+// ruled out at compile time: castRay takes it by reference, so nvcc copied the 16 KB struct
+// into each thread's stack frame (16880 bytes of local memory).
+template <int MinBlocks>
+struct RayFunctorBounded
+{
+  static constexpr int MinBlocksPerSM = MinBlocks;
+  const RenderParams* __restrict__ p;
+  __device__ void operator()(int x, int y) const { castRay(*p, x, y); }
+};
+
+int kernelVariant()
+{
+  static const int v = [] {
+    const char* e = std::getenv("RBF_CUDA_KERNEL");
+    if (!e)
+      return 0;
+    if (std::strcmp(e, "b2") == 0)
+      return 2;
+    if (std::strcmp(e, "b3") == 0)
+      return 3;
+    if (std::strcmp(e, "b4") == 0)
+      return 4;
+    return 0;
+  }();
+  return v;
+}
+
+template <typename F>
+bool launchRays(const RenderParams* dp, int w, int h, CudaKernelStats* ks, std::string* err)
+{
+  F f;
+  f.p = dp;
+  if (!cudadetail::parallelFor2D(f, w, h, 0, err))
+    return false;
+  *ks = cudadetail::statsFor<F>();
+  return true;
+}
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// Device buffers reused from frame to frame (they only grow).
+struct FrameBuffers
+{
+  cudadetail::DeviceBuffer params, depthLimit, rgba, rgba8, depth;
+  cudaEvent_t start = nullptr, stop = nullptr;
+  bool events(std::string* err)
+  {
+    if (start)
+      return true;
+    if (!ok(cudaEventCreate(&start), "cudaEventCreate", err))
+      return false;
+    if (!ok(cudaEventCreate(&stop), "cudaEventCreate", err))
+    {
+      cudaEventDestroy(start);
+      start = nullptr;
+      return false;
+    }
+    return true;
+  }
+  void release()
+  {
+    params.release();
+    depthLimit.release();
+    rgba.release();
+    rgba8.release();
+    depth.release();
+    if (start)
+      cudaEventDestroy(start);
+    if (stop)
+      cudaEventDestroy(stop);
+    start = stop = nullptr;
+  }
+};
+
+std::mutex& cacheMutex()
+{
+  static std::mutex m;
+  return m;
+}
+FrameBuffers& frameBuffers()
+{
+  static FrameBuffers f;
+  return f;
+}
+CudaOctreeBuffer& hookNodes()
+{
+  static CudaOctreeBuffer b;
+  return b;
+}
+CudaRenderStats& hookStats()
+{
+  static CudaRenderStats s;
+  return s;
+}
+
+/// A stand-in for a data version when the caller has none: FNV-1a over the pointer, the
+/// sizes and up to 4096 nodes spread over the buffer (including first and last).
+uint64_t nodeFingerprint(const OctreeView& v)
+{
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, std::size_t n) {
+    const unsigned char* c = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      h ^= c[i];
+      h *= 1099511628211ull;
+    }
+  };
+  const void* ptr = v.nodes;
+  mix(&ptr, sizeof ptr);
+  mix(&v.nodeCount, sizeof v.nodeCount);
+  mix(&v.levels, sizeof v.levels);
+  if (v.nodes && v.nodeCount)
+  {
+    const uint32_t samples = v.nodeCount < 4096u ? v.nodeCount : 4096u;
+    for (uint32_t s = 0; s < samples; ++s)
+    {
+      uint64_t i = samples > 1 ? static_cast<uint64_t>(s) * (v.nodeCount - 1) / (samples - 1) : 0;
+      mix(&v.nodes[i], sizeof(PackedNode));
+    }
+  }
+  return h == 0 ? 1 : h; // 0 never matches a held buffer's "nothing"
+}
+
+bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version,
+  FrameBuffers& fb, std::string* err, CudaRenderStats* stats)
+{
+  const Clock::time_point t0 = Clock::now();
+  CudaRenderStats st;
+  if (p.width <= 0 || p.height <= 0)
+  {
+    if (err)
+      *err = "cudaRender: empty image";
+    return false;
+  }
+  if (p.tree.nodeCount > 0 && !p.tree.nodes)
+  {
+    if (err)
+      *err = "cudaRender: no node buffer";
+    return false;
+  }
+  const int before = nodes.uploads();
+  if (!nodes.ensure(p.tree, version, err))
+    return false;
+  st.nodesUploaded = nodes.uploads() != before;
+
+  const std::size_t pixels = static_cast<std::size_t>(p.width) * p.height;
+  RenderParams d = p;
+  d.tree = nodes.deviceView();
+  d.depthLimit = nullptr;
+  d.rgbaOut = nullptr;
+  d.rgba8Out = nullptr;
+  d.depthOut = nullptr;
+  if (p.depthLimit)
+  {
+    if (!fb.depthLimit.reserve(pixels * sizeof(float), "cudaMalloc(depth limit)", err) ||
+      !ok(cudaMemcpyAsync(fb.depthLimit.ptr, p.depthLimit, pixels * sizeof(float),
+            cudaMemcpyHostToDevice, 0),
+        "cudaMemcpy(depth limit)", err))
+      return false;
+    d.depthLimit = static_cast<const float*>(fb.depthLimit.ptr);
+  }
+  if (p.rgbaOut)
+  {
+    if (!fb.rgba.reserve(pixels * 4 * sizeof(float), "cudaMalloc(RGBA)", err))
+      return false;
+    d.rgbaOut = static_cast<float*>(fb.rgba.ptr);
+  }
+  if (p.rgba8Out)
+  {
+    if (!fb.rgba8.reserve(pixels * 4, "cudaMalloc(RGBA8)", err))
+      return false;
+    d.rgba8Out = static_cast<uint8_t*>(fb.rgba8.ptr);
+  }
+  if (p.depthOut)
+  {
+    if (!fb.depth.reserve(pixels * sizeof(float), "cudaMalloc(depth)", err))
+      return false;
+    d.depthOut = static_cast<float*>(fb.depth.ptr);
+  }
+  if (!fb.events(err))
+    return false;
+
+  if (!fb.params.reserve(sizeof(RenderParams), "cudaMalloc(parameters)", err) ||
+    !ok(cudaMemcpyAsync(fb.params.ptr, &d, sizeof(RenderParams), cudaMemcpyHostToDevice, 0),
+      "cudaMemcpy(parameters)", err))
+    return false;
+  st.uploadMs = msSince(t0);
+
+  if (!ok(cudaEventRecord(fb.start, 0), "cudaEventRecord", err))
+    return false;
+  const RenderParams* dp = static_cast<const RenderParams*>(fb.params.ptr);
+  bool launched;
+  switch (kernelVariant())
+  {
+    case 2:
+      launched = launchRays<RayFunctorBounded<2>>(dp, p.width, p.height, &st.kernel, err);
+      break;
+    case 3:
+      launched = launchRays<RayFunctorBounded<3>>(dp, p.width, p.height, &st.kernel, err);
+      break;
+    case 4:
+      launched = launchRays<RayFunctorBounded<4>>(dp, p.width, p.height, &st.kernel, err);
+      break;
+    default:
+      launched = launchRays<RayFunctor>(dp, p.width, p.height, &st.kernel, err);
+      break;
+  }
+  if (!launched)
+    return false;
+  if (!ok(cudaEventRecord(fb.stop, 0), "cudaEventRecord", err) ||
+    !ok(cudaEventSynchronize(fb.stop), "ray-cast kernel", err))
+    return false;
+  float kms = 0;
+  cudaEventElapsedTime(&kms, fb.start, fb.stop);
+  st.kernelMs = kms;
+
+  const Clock::time_point t1 = Clock::now();
+  if (p.rgbaOut &&
+    !ok(cudaMemcpy(p.rgbaOut, fb.rgba.ptr, pixels * 4 * sizeof(float), cudaMemcpyDeviceToHost),
+      "cudaMemcpy(RGBA)", err))
+    return false;
+  if (p.rgba8Out &&
+    !ok(cudaMemcpy(p.rgba8Out, fb.rgba8.ptr, pixels * 4, cudaMemcpyDeviceToHost),
+      "cudaMemcpy(RGBA8)", err))
+    return false;
+  if (p.depthOut &&
+    !ok(cudaMemcpy(p.depthOut, fb.depth.ptr, pixels * sizeof(float), cudaMemcpyDeviceToHost),
+      "cudaMemcpy(depth)", err))
+    return false;
+  st.downloadMs = msSince(t1);
+  st.totalMs = msSince(t0);
+  if (stats)
+    *stats = st;
+  return true;
+}
+
+} // namespace
+
+bool cudaRender(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version,
+  std::string* err, CudaRenderStats* stats)
+{
+  std::lock_guard<std::mutex> lock(cacheMutex());
+  return renderImpl(p, nodes, version, frameBuffers(), err, stats);
+}
+
+bool cudaRender(const RenderParams& p, std::string* err)
+{
+  if (!cudaDeviceUsable())
+  {
+    if (err)
+    {
+      std::string why;
+      cudaProbe(0, nullptr, &why);
+      *err = why;
+    }
+    return false;
+  }
+  std::lock_guard<std::mutex> lock(cacheMutex());
+  CudaRenderStats st;
+  bool r = renderImpl(p, hookNodes(), nodeFingerprint(p.tree), frameBuffers(), err, &st);
+  hookStats() = st;
+  return r;
+}
+
+bool cudaDeviceUsable()
+{
+  // A device does not appear or vanish while a process runs; probe once.
+  static const bool usable = cudaProbe(0, nullptr, nullptr);
+  return usable;
+}
+
+void cudaReleaseRenderCache()
+{
+  std::lock_guard<std::mutex> lock(cacheMutex());
+  hookNodes().release();
+  frameBuffers().release();
+}
+
+CudaRenderStats cudaLastRenderStats()
+{
+  std::lock_guard<std::mutex> lock(cacheMutex());
+  return hookStats();
+}
+
+} // namespace rbf
