@@ -12,5 +12,5 @@ file(GLOB _rbf_rendering_private RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGUR
   "${CMAKE_CURRENT_SOURCE_DIR}/Private/*.cxx")
 vtk_module_add_module(RBFVolume::Rendering
   CLASSES ${classes}
-  PRIVATE_SOURCES ${_rbf_rendering_private})
+  SOURCES ${_rbf_rendering_private}) # vtk_module_add_module has no PRIVATE_SOURCES: SOURCES are private
 vtk_module_link(RBFVolume::Rendering PUBLIC rbfcore)
