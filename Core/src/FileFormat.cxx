@@ -1,0 +1,615 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "rbf/FileFormat.h"
+
+#include "rbf/Crc32.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace rbf
+{
+
+const unsigned char FileMagic[8] = { 0x89, 'R', 'B', 'F', '\r', '\n', 0x1a, '\n' };
+
+namespace
+{
+
+// Header byte offsets (Docs/FileFormat.md has the table).
+enum Offset : size_t
+{
+  OffMagic = 0,
+  OffVersion = 8,
+  OffEndian = 12,
+  OffHeaderSize = 16,
+  OffNodeSize = 20,
+  OffNodeCount = 24,
+  OffLevelCount = 32,
+  OffLog2N = 36,
+  OffDims = 40,
+  OffReserved0 = 52,
+  OffOrigin = 56,
+  OffSpacing = 80,
+  OffValueMin = 104,
+  OffValueMax = 112,
+  OffBoundLo = 120,
+  OffBoundHi = 128,
+  OffWidthMethod = 136,
+  OffThresholdMode = 140,
+  OffConstantMode = 144,
+  OffBlend = 148,
+  OffThreshold = 152,
+  OffFitMaxLevels = 160,
+  OffReserved1 = 164,
+  OffRmsPercent = 168,
+  OffMaxPercent = 176,
+  OffFitSeconds = 184,
+  OffNodesPerLevel = 192, // uint64[MaxLevels]
+  OffLevelCrc = 384,      // uint32[MaxLevels]
+  OffReserved2 = 480,     // 28 zero bytes
+  OffHeaderCrc = 508,     // CRC-32 of bytes [0, 508)
+};
+static_assert(OffNodesPerLevel + 8 * MaxLevels == OffLevelCrc, "header layout");
+static_assert(OffLevelCrc + 4 * MaxLevels == OffReserved2, "header layout");
+static_assert(OffHeaderCrc + 4 == FileHeaderSize, "header layout");
+
+// Explicit little-endian encoding: the file is the same on every host.
+void put32(unsigned char* p, uint32_t v)
+{
+  for (int i = 0; i < 4; ++i)
+    p[i] = static_cast<unsigned char>(v >> (8 * i));
+}
+void put16(unsigned char* p, uint16_t v)
+{
+  p[0] = static_cast<unsigned char>(v);
+  p[1] = static_cast<unsigned char>(v >> 8);
+}
+void put64(unsigned char* p, uint64_t v)
+{
+  for (int i = 0; i < 8; ++i)
+    p[i] = static_cast<unsigned char>(v >> (8 * i));
+}
+void putF32(unsigned char* p, float f)
+{
+  uint32_t v;
+  std::memcpy(&v, &f, 4);
+  put32(p, v);
+}
+void putF64(unsigned char* p, double d)
+{
+  uint64_t v;
+  std::memcpy(&v, &d, 8);
+  put64(p, v);
+}
+uint32_t get32(const unsigned char* p)
+{
+  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
+    (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);
+}
+uint16_t get16(const unsigned char* p)
+{
+  return static_cast<uint16_t>(p[0] | (p[1] << 8));
+}
+uint64_t get64(const unsigned char* p)
+{
+  return static_cast<uint64_t>(get32(p)) | (static_cast<uint64_t>(get32(p + 4)) << 32);
+}
+float getF32(const unsigned char* p)
+{
+  uint32_t v = get32(p);
+  float f;
+  std::memcpy(&f, &v, 4);
+  return f;
+}
+double getF64(const unsigned char* p)
+{
+  uint64_t v = get64(p);
+  double d;
+  std::memcpy(&d, &v, 8);
+  return d;
+}
+
+void encodeNode(unsigned char* p, const PackedNode& n)
+{
+  put32(p + 0, n.firstChild);
+  put16(p + 4, n.vmax);
+  put16(p + 6, n.vmin);
+  putF32(p + 8, n.w0);
+  putF32(p + 12, n.w1);
+  p[16] = n.mu[0];
+  p[17] = n.mu[1];
+  p[18] = n.mu[2];
+  p[19] = 0;
+  putF32(p + 20, n.sigma[0]);
+  putF32(p + 24, n.sigma[1]);
+  putF32(p + 28, n.sigma[2]);
+}
+
+void decodeNode(const unsigned char* p, PackedNode& n)
+{
+  n.firstChild = get32(p + 0);
+  n.vmax = get16(p + 4);
+  n.vmin = get16(p + 6);
+  n.w0 = getF32(p + 8);
+  n.w1 = getF32(p + 12);
+  n.mu[0] = p[16];
+  n.mu[1] = p[17];
+  n.mu[2] = p[18];
+  n.pad = p[19];
+  n.sigma[0] = getF32(p + 20);
+  n.sigma[1] = getF32(p + 24);
+  n.sigma[2] = getF32(p + 28);
+}
+
+bool fail(std::string* err, const std::string& msg)
+{
+  if (err)
+    *err = msg;
+  return false;
+}
+
+bool allZero(const unsigned char* p, size_t n)
+{
+  for (size_t i = 0; i < n; ++i)
+    if (p[i])
+      return false;
+  return true;
+}
+
+std::string errnoText(const char* what, const std::string& path)
+{
+  std::ostringstream s;
+  s << what << " '" << path << "': " << std::strerror(errno);
+  return s.str();
+}
+
+bool writeAll(int fd, const unsigned char* p, size_t n)
+{
+  while (n > 0)
+  {
+    ssize_t w = ::write(fd, p, n > (size_t(1) << 30) ? (size_t(1) << 30) : n);
+    if (w < 0)
+    {
+      if (errno == EINTR)
+        continue;
+      return false;
+    }
+    p += w;
+    n -= static_cast<size_t>(w);
+  }
+  return true;
+}
+
+bool readAll(int fd, unsigned char* p, size_t n)
+{
+  while (n > 0)
+  {
+    ssize_t r = ::read(fd, p, n > (size_t(1) << 30) ? (size_t(1) << 30) : n);
+    if (r < 0)
+    {
+      if (errno == EINTR)
+        continue;
+      return false;
+    }
+    if (r == 0)
+      return false;
+    p += r;
+    n -= static_cast<size_t>(r);
+  }
+  return true;
+}
+
+} // namespace
+
+//------------------------------------------------------------------------------
+uint64_t fileSizeFor(const Octree& tree)
+{
+  return FileHeaderSize + static_cast<uint64_t>(FileNodeSize) * tree.nodes.size();
+}
+
+//------------------------------------------------------------------------------
+std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err)
+{
+  std::vector<unsigned char> out;
+  std::string problem = tree.validate();
+  if (!problem.empty())
+  {
+    fail(err, "cannot write an invalid octree: " + problem);
+    return out;
+  }
+  const std::vector<uint64_t> perLevel = tree.nodesPerLevel();
+  if (perLevel.empty() || perLevel.size() > static_cast<size_t>(MaxLevels))
+  {
+    fail(err, "cannot write an octree of more than 24 levels");
+    return out;
+  }
+  out.assign(fileSizeFor(tree), 0);
+  unsigned char* h = out.data();
+  unsigned char* body = h + FileHeaderSize;
+  for (size_t i = 0; i < tree.nodes.size(); ++i)
+    encodeNode(body + FileNodeSize * i, tree.nodes[i]);
+
+  const OctreeInfo& info = tree.info;
+  std::memcpy(h + OffMagic, FileMagic, 8);
+  put32(h + OffVersion, FileVersion);
+  put32(h + OffEndian, FileEndianTag);
+  put32(h + OffHeaderSize, FileHeaderSize);
+  put32(h + OffNodeSize, FileNodeSize);
+  put64(h + OffNodeCount, tree.nodes.size());
+  put32(h + OffLevelCount, static_cast<uint32_t>(perLevel.size()));
+  put32(h + OffLog2N, info.log2N);
+  for (int a = 0; a < 3; ++a)
+  {
+    put32(h + OffDims + 4 * a, static_cast<uint32_t>(info.dims[a]));
+    putF64(h + OffOrigin + 8 * a, info.origin[a]);
+    putF64(h + OffSpacing + 8 * a, info.spacing[a]);
+  }
+  putF64(h + OffValueMin, info.valueMin);
+  putF64(h + OffValueMax, info.valueMax);
+  putF64(h + OffBoundLo, info.boundLo);
+  putF64(h + OffBoundHi, info.boundHi);
+  put32(h + OffWidthMethod, static_cast<uint32_t>(info.fit.widthMethod));
+  put32(h + OffThresholdMode, static_cast<uint32_t>(info.fit.thresholdMode));
+  put32(h + OffConstantMode, static_cast<uint32_t>(info.fit.constantMode));
+  put32(h + OffBlend, info.fit.blend);
+  putF64(h + OffThreshold, info.fit.threshold);
+  put32(h + OffFitMaxLevels, info.fit.maxLevels);
+  putF64(h + OffRmsPercent, info.results.rmsPercent);
+  putF64(h + OffMaxPercent, info.results.maxPercent);
+  putF64(h + OffFitSeconds, info.results.seconds);
+  uint64_t begin = 0;
+  for (size_t d = 0; d < perLevel.size(); ++d)
+  {
+    put64(h + OffNodesPerLevel + 8 * d, perLevel[d]);
+    put32(h + OffLevelCrc + 4 * d, crc32(body + FileNodeSize * begin, FileNodeSize * perLevel[d]));
+    begin += perLevel[d];
+  }
+  put32(h + OffHeaderCrc, crc32(h, OffHeaderCrc));
+  return out;
+}
+
+//------------------------------------------------------------------------------
+bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* err)
+{
+  std::ostringstream m;
+  const unsigned char* h = static_cast<const unsigned char*>(data);
+  if (!h || size < FileHeaderSize)
+  {
+    m << "file is truncated: " << size << " bytes, the header alone is " << FileHeaderSize;
+    return fail(err, m.str());
+  }
+  if (std::memcmp(h + OffMagic, FileMagic, 8) != 0)
+    return fail(err, "not an .rbf octree file (bad magic number)");
+  const uint32_t tag = get32(h + OffEndian);
+  if (tag == 0x04030201u)
+    return fail(err, "big-endian .rbf file: this reader reads the little-endian format only");
+  if (tag != FileEndianTag)
+    return fail(err, "bad endianness tag");
+  s.version = get32(h + OffVersion);
+  if (s.version != FileVersion)
+  {
+    m << "unsupported .rbf version " << s.version << " (this reader reads version " << FileVersion
+      << ")";
+    return fail(err, m.str());
+  }
+  if (get32(h + OffHeaderSize) != FileHeaderSize)
+  {
+    m << "header size " << get32(h + OffHeaderSize) << " where version 1 has " << FileHeaderSize;
+    return fail(err, m.str());
+  }
+  if (get32(h + OffNodeSize) != FileNodeSize)
+  {
+    m << "node size " << get32(h + OffNodeSize) << " where version 1 has " << FileNodeSize;
+    return fail(err, m.str());
+  }
+  s.headerCrc = get32(h + OffHeaderCrc);
+  const uint32_t crc = crc32(h, OffHeaderCrc);
+  if (crc != s.headerCrc)
+  {
+    m << "header checksum mismatch (stored 0x" << std::hex << s.headerCrc << ", computed 0x" << crc
+      << "): the file is corrupt";
+    return fail(err, m.str());
+  }
+  if (!allZero(h + OffReserved0, 4) || !allZero(h + OffReserved1, 4) ||
+    !allZero(h + OffReserved2, OffHeaderCrc - OffReserved2))
+    return fail(err, "reserved header bytes are not zero");
+
+  // Counts: every check is on header values only, before anything is allocated.
+  s.nodeCount = get64(h + OffNodeCount);
+  const uint32_t levels = get32(h + OffLevelCount);
+  OctreeInfo& info = s.info;
+  info.log2N = get32(h + OffLog2N);
+  if (info.log2N < 1 || info.log2N > static_cast<uint32_t>(MaxLevels))
+  {
+    m << "log2N " << info.log2N << " outside [1, " << MaxLevels << "]";
+    return fail(err, m.str());
+  }
+  if (levels < 1 || levels > info.log2N)
+  {
+    m << "level count " << levels << " outside [1, log2N = " << info.log2N << "]";
+    return fail(err, m.str());
+  }
+  if (s.nodeCount < 1 || s.nodeCount >= 0xFFFFFFF0ull)
+  {
+    m << "node count " << s.nodeCount << " outside [1, 2^32 - 16)";
+    return fail(err, m.str());
+  }
+  s.nodesPerLevel.assign(levels, 0);
+  s.levelCrc.assign(levels, 0);
+  uint64_t sum = 0;
+  for (uint32_t d = 0; d < static_cast<uint32_t>(MaxLevels); ++d)
+  {
+    const uint64_t c = get64(h + OffNodesPerLevel + 8 * d);
+    const uint32_t lc = get32(h + OffLevelCrc + 4 * d);
+    if (d >= levels)
+    {
+      if (c != 0 || lc != 0)
+        return fail(err, "per-level entries beyond the level count are not zero");
+      continue;
+    }
+    if (c > s.nodeCount)
+    {
+      m << "level " << d << " claims " << c << " nodes, more than the node count " << s.nodeCount;
+      return fail(err, m.str());
+    }
+    if (d == 0 && c != 1)
+      return fail(err, "level 0 must hold exactly the root");
+    if (d > 0 && (c == 0 || c % 8 != 0 || c > 8 * s.nodesPerLevel[d - 1]))
+    {
+      m << "level " << d << " claims " << c << " nodes: not a positive multiple of 8 at most 8x "
+        << "the previous level's " << s.nodesPerLevel[d - 1];
+      return fail(err, m.str());
+    }
+    s.nodesPerLevel[d] = c;
+    s.levelCrc[d] = lc;
+    sum += c;
+  }
+  if (sum != s.nodeCount)
+  {
+    m << "per-level node counts sum to " << sum << ", the header's node count is " << s.nodeCount;
+    return fail(err, m.str());
+  }
+  s.fileBytes = FileHeaderSize + FileNodeSize * s.nodeCount;
+
+  for (int a = 0; a < 3; ++a)
+  {
+    info.dims[a] = static_cast<int32_t>(get32(h + OffDims + 4 * a));
+    info.origin[a] = getF64(h + OffOrigin + 8 * a);
+    info.spacing[a] = getF64(h + OffSpacing + 8 * a);
+  }
+  info.valueMin = getF64(h + OffValueMin);
+  info.valueMax = getF64(h + OffValueMax);
+  info.boundLo = getF64(h + OffBoundLo);
+  info.boundHi = getF64(h + OffBoundHi);
+  const uint32_t wm = get32(h + OffWidthMethod), tm = get32(h + OffThresholdMode),
+                 cm = get32(h + OffConstantMode);
+  if (wm > 2 || tm > 2 || cm > 2)
+    return fail(err, "unknown width method, threshold mode or constant mode");
+  info.fit.widthMethod = static_cast<WidthMethod>(wm);
+  info.fit.thresholdMode = static_cast<ThresholdMode>(tm);
+  info.fit.constantMode = static_cast<ConstantMode>(cm);
+  info.fit.blend = get32(h + OffBlend);
+  if (info.fit.blend != 1 && info.fit.blend != 4 && info.fit.blend != 8)
+  {
+    m << "fit blend " << info.fit.blend << " is not 1, 4 or 8";
+    return fail(err, m.str());
+  }
+  info.fit.threshold = getF64(h + OffThreshold);
+  info.fit.maxLevels = get32(h + OffFitMaxLevels);
+  if (info.fit.maxLevels > static_cast<uint32_t>(MaxLevels))
+    return fail(err, "fit maximum level count above 24");
+  info.results.rmsPercent = getF64(h + OffRmsPercent);
+  info.results.maxPercent = getF64(h + OffMaxPercent);
+  info.results.seconds = getF64(h + OffFitSeconds);
+  if (!std::isfinite(info.fit.threshold) || !std::isfinite(info.results.rmsPercent) ||
+    !std::isfinite(info.results.maxPercent) || !std::isfinite(info.results.seconds))
+    return fail(err, "fit threshold or results are not finite");
+  return true;
+}
+
+//------------------------------------------------------------------------------
+bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLevels, std::string* err)
+{
+  FileSummary s;
+  if (!readFileHeader(data, size, s, err))
+    return false;
+  std::ostringstream m;
+  const int levels = static_cast<int>(s.nodesPerLevel.size());
+  const int keep = maxLevels > 0 && maxLevels < levels ? maxLevels : levels;
+  uint64_t kept = 0;
+  for (int d = 0; d < keep; ++d)
+    kept += s.nodesPerLevel[d];
+  const uint64_t needed = FileHeaderSize + FileNodeSize * kept;
+  if (size < needed)
+  {
+    m << "file is truncated: " << size << " bytes, "
+      << (keep == levels ? std::string("the octree needs ")
+                         : "its first " + std::to_string(keep) + " levels need ")
+      << needed;
+    return fail(err, m.str());
+  }
+  if (size > s.fileBytes)
+  {
+    m << (size - s.fileBytes) << " unexpected bytes after the last node";
+    return fail(err, m.str());
+  }
+  if (keep == levels && size != s.fileBytes)
+  {
+    m << "file is truncated: " << size << " bytes, the octree needs " << s.fileBytes;
+    return fail(err, m.str());
+  }
+  const unsigned char* body = static_cast<const unsigned char*>(data) + FileHeaderSize;
+  uint64_t begin = 0;
+  for (int d = 0; d < keep; ++d)
+  {
+    const uint32_t crc = crc32(body + FileNodeSize * begin, FileNodeSize * s.nodesPerLevel[d]);
+    if (crc != s.levelCrc[d])
+    {
+      m << "level " << d << " checksum mismatch (stored 0x" << std::hex << s.levelCrc[d]
+        << ", computed 0x" << crc << "): the file is corrupt";
+      return fail(err, m.str());
+    }
+    begin += s.nodesPerLevel[d];
+  }
+
+  Octree out;
+  out.info = s.info;
+  out.nodes.resize(kept);
+  for (uint64_t i = 0; i < kept; ++i)
+  {
+    decodeNode(body + FileNodeSize * i, out.nodes[i]);
+    if (out.nodes[i].pad != 0)
+    {
+      m << "node " << i << ": padding byte is not zero";
+      return fail(err, m.str());
+    }
+  }
+  if (keep < levels)
+  {
+    // The last kept level's subdivided nodes must match the first dropped level's size
+    // before they become leaves; otherwise the prefix would hide a corrupt header.
+    uint64_t lastBegin = kept - s.nodesPerLevel[keep - 1], internal = 0;
+    for (uint64_t i = lastBegin; i < kept; ++i)
+      internal += out.nodes[i].firstChild != 0;
+    if (8 * internal != s.nodesPerLevel[keep])
+    {
+      m << "level " << keep - 1 << " has " << internal << " subdivided nodes but the header gives level "
+        << keep << " " << s.nodesPerLevel[keep] << " nodes";
+      return fail(err, m.str());
+    }
+    for (uint64_t i = lastBegin; i < kept; ++i)
+      out.nodes[i].firstChild = 0;
+  }
+  std::string problem = out.validate();
+  if (!problem.empty())
+    return fail(err, "invalid octree: " + problem);
+  std::vector<uint64_t> perLevel = out.nodesPerLevel();
+  if (perLevel.size() != static_cast<size_t>(keep) ||
+    !std::equal(perLevel.begin(), perLevel.end(), s.nodesPerLevel.begin()))
+    return fail(err, "the nodes' structure does not match the header's per-level counts");
+  tree = std::move(out);
+  return true;
+}
+
+//------------------------------------------------------------------------------
+bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::string* err)
+{
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0)
+    return fail(err, errnoText("cannot open", path));
+  struct Closer
+  {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{ fd };
+  struct stat st;
+  if (::fstat(fd, &st) != 0)
+    return fail(err, errnoText("cannot stat", path));
+  if (!S_ISREG(st.st_mode))
+    return fail(err, "'" + path + "' is not a regular file");
+  const uint64_t fileSize = static_cast<uint64_t>(st.st_size);
+  std::vector<unsigned char> buf(fileSize < FileHeaderSize ? fileSize : FileHeaderSize);
+  if (!readAll(fd, buf.data(), buf.size()))
+    return fail(err, errnoText("cannot read", path));
+  FileSummary s;
+  if (!readFileHeader(buf.data(), buf.size(), s, err))
+  {
+    if (err)
+      *err = path + ": " + *err;
+    return false;
+  }
+  if (fileSize > s.fileBytes)
+  {
+    std::ostringstream m;
+    m << path << ": " << (fileSize - s.fileBytes) << " unexpected bytes after the last node";
+    return fail(err, m.str());
+  }
+  // Read only what the requested levels need (the header bounds it by the file size).
+  const int levels = static_cast<int>(s.nodesPerLevel.size());
+  const int keep = maxLevels > 0 && maxLevels < levels ? maxLevels : levels;
+  uint64_t want = FileHeaderSize;
+  for (int d = 0; d < keep; ++d)
+    want += FileNodeSize * s.nodesPerLevel[d];
+  if (keep == levels || fileSize < want)
+    want = fileSize; // the in-memory check then reports truncation or trailing bytes
+  if (want > fileSize || want > static_cast<uint64_t>(SIZE_MAX))
+    return fail(err, path + ": file too large for this machine");
+  buf.resize(static_cast<size_t>(want));
+  if (!readAll(fd, buf.data() + FileHeaderSize, buf.size() - FileHeaderSize))
+    return fail(err, errnoText("cannot read", path));
+  if (!readOctreeFromMemory(buf.data(), buf.size(), tree, maxLevels, err))
+  {
+    if (err)
+      *err = path + ": " + *err;
+    return false;
+  }
+  return true;
+}
+
+//------------------------------------------------------------------------------
+bool writeOctree(const Octree& tree, const std::string& path, std::string* err)
+{
+  std::vector<unsigned char> bytes = serializeOctree(tree, err);
+  if (bytes.empty())
+    return false;
+  if (path.empty())
+    return fail(err, "no file name");
+  // The temporary file lives next to the target so rename() is atomic (same file system).
+  const size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash + 1);
+  const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  if (base.empty())
+    return fail(err, "'" + path + "' names a folder, not a file");
+  std::string tmpl = (slash == std::string::npos ? std::string() : dir) + "." + base + ".XXXXXX";
+  std::vector<char> name(tmpl.begin(), tmpl.end());
+  name.push_back('\0');
+  const int fd = ::mkstemp(name.data());
+  if (fd < 0)
+    return fail(err, errnoText("cannot create a temporary file in the folder of", path));
+  const std::string tmp(name.data());
+  bool ok = writeAll(fd, bytes.data(), bytes.size());
+  std::string why = ok ? std::string() : errnoText("cannot write", tmp);
+  if (ok && ::fchmod(fd, 0644) != 0)
+  {
+    ok = false;
+    why = errnoText("cannot set permissions of", tmp);
+  }
+  if (ok && ::fsync(fd) != 0)
+  {
+    ok = false;
+    why = errnoText("cannot flush", tmp);
+  }
+  if (::close(fd) != 0 && ok)
+  {
+    ok = false;
+    why = errnoText("cannot close", tmp);
+  }
+  if (ok && ::rename(tmp.c_str(), path.c_str()) != 0)
+  {
+    ok = false;
+    why = errnoText("cannot rename the temporary file onto", path);
+  }
+  if (!ok)
+  {
+    ::unlink(tmp.c_str());
+    return fail(err, why);
+  }
+  // Make the rename itself durable; failure here loses nothing already written.
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0)
+  {
+    (void)::fsync(dfd);
+    ::close(dfd);
+  }
+  return true;
+}
+
+} // namespace rbf
