@@ -107,18 +107,21 @@ RBF_HOSTDEV RBF_INLINE float nodeValue(const PackedNode& n, float ux, float uy, 
  * (octree units). u is clamped to the unit cube. maxLevel: deepest depth used (0 = root
  * only); values >= levels use the whole octree. minLevel > 0 gives one level's increment
  * (what the fitter adds level by level); the full F is minLevel = 0.
+ * `start` is the value the terms are added onto, in the same order and float arithmetic
+ * as the full evaluation: a fitter that keeps evaluateRange(0..d-1) per sample and passes
+ * it here gets exactly evaluate(0..d), bit for bit.
  */
 template <int Blend>
 RBF_HOSTDEV inline float evaluateBlendRange(
-  const OctreeView& tree, Vec3 u, int minLevel, int maxLevel, Vec3* grad)
+  const OctreeView& tree, Vec3 u, int minLevel, int maxLevel, Vec3* grad, float start = 0.0f)
 {
   float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
-  float value = 0.0f, gx = 0.0f, gy = 0.0f, gz = 0.0f;
+  float value = start, gx = 0.0f, gy = 0.0f, gz = 0.0f;
   if (tree.nodeCount == 0)
   {
     if (grad)
       *grad = make_vec3(0, 0, 0);
-    return 0.0f;
+    return start;
   }
   int depthLimit = tree.levels - 1;
   if (maxLevel < depthLimit)
@@ -249,14 +252,14 @@ RBF_HOSTDEV RBF_INLINE float evaluateBlend(const OctreeView& tree, Vec3 u, int m
 }
 
 /// Runtime blend dispatch: blend is 1, 4 or 8 (anything else is treated as 8).
-RBF_HOSTDEV inline float evaluateRange(
-  const OctreeView& tree, Vec3 u, int minLevel, int maxLevel, int blend, Vec3* grad)
+RBF_HOSTDEV inline float evaluateRange(const OctreeView& tree, Vec3 u, int minLevel, int maxLevel,
+  int blend, Vec3* grad, float start = 0.0f)
 {
   if (blend == 1)
-    return evaluateBlendRange<1>(tree, u, minLevel, maxLevel, grad);
+    return evaluateBlendRange<1>(tree, u, minLevel, maxLevel, grad, start);
   if (blend == 4)
-    return evaluateBlendRange<4>(tree, u, minLevel, maxLevel, grad);
-  return evaluateBlendRange<8>(tree, u, minLevel, maxLevel, grad);
+    return evaluateBlendRange<4>(tree, u, minLevel, maxLevel, grad, start);
+  return evaluateBlendRange<8>(tree, u, minLevel, maxLevel, grad, start);
 }
 
 RBF_HOSTDEV inline float evaluate(const OctreeView& tree, Vec3 u, int maxLevel, int blend, Vec3* grad)

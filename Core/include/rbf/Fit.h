@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The multiresolution RBF octree fitter (paper section 3): one anisotropic Gaussian per
+// octree node, fitted level by level to a box-downsampled pyramid, refined where the
+// full-resolution error of the reconstruction the renderer uses is above a threshold.
+#pragma once
+
+#include "rbf/Octree.h"
+
+#include <atomic>
+#include <cstddef>
+#include <functional>
+#include <string>
+
+namespace rbf
+{
+
+/// Sample types the fitter reads without converting the input to a float copy.
+enum class ScalarKind : uint32_t
+{
+  Int8,
+  UInt8,
+  Int16,
+  UInt16,
+  Int32,
+  UInt32,
+  Int64,
+  UInt64,
+  Float32,
+  Float64
+};
+
+/// Bytes of one value of the kind.
+size_t scalarKindSize(ScalarKind kind);
+
+/**
+ * The input volume: dims[0] * dims[1] * dims[2] tuples, x fastest, each of `components`
+ * values of `kind`; the fitter reads value number `component` of every tuple. The memory is
+ * only read, and only during the fit.
+ */
+struct FitInput
+{
+  const void* data = nullptr;
+  ScalarKind kind = ScalarKind::Float32;
+  int components = 1;
+  int component = 0;
+  int dims[3] = { 0, 0, 0 };
+  double origin[3] = { 0, 0, 0 };
+  double spacing[3] = { 1, 1, 1 };
+};
+
+/// Threads, progress and abort for a long fit.
+struct FitControl
+{
+  /// OpenMP threads; <= 0 uses the OpenMP default. The result does not depend on it.
+  int threads = 0;
+  /// Called from the calling thread with the fraction done in [0, 1] and a short phase name.
+  std::function<void(double fraction, const char* phase)> progress;
+  /// Polled during the fit; when it becomes true the fit stops and returns false.
+  const std::atomic<bool>* abort = nullptr;
+};
+
+/// Statistics of a finished fit (besides tree.info.results).
+struct FitReport
+{
+  uint64_t rbfs = 0;
+  int levels = 0;
+  double rmsAbsolute = 0.0; // in data units, over the input's samples
+  double maxAbsolute = 0.0;
+  double valueRange = 0.0;  // valueMax - valueMin
+  double seconds = 0.0;
+  int passes = 1;           // full fits run (GlobalRMS bisects, MaxAbsolute may tighten)
+  double nodeThreshold = 0; // the per-node threshold actually used, fraction of the range
+};
+
+/**
+ * Fit the octree. params.thresholdMode selects the refinement rule (all thresholds are
+ * fractions of the input's value range):
+ *   NodeRMS:     a node is subdivided while the RMS error over its cell's full-resolution
+ *                samples is above params.threshold (the paper).
+ *   GlobalRMS:   the RMS over the whole volume must come out at or under params.threshold;
+ *                nodes are subdivided when their squared-error contribution is above a
+ *                level-independent threshold, which is bisected over complete fits so that
+ *                the target is met with the fewest RBFs found.
+ *   MaxAbsolute: the reconstruction's max |error| over every input sample must come out at
+ *                or under params.threshold; the per-node max-error threshold is tightened
+ *                and the fit repeated when blending with finer neighbours breaks the bound.
+ * On success `out` holds the octree with conservative bounds and info.results filled;
+ * returns false with *err set on bad input, NaN/Inf samples, abort, or an unreachable
+ * max-error bound (then `out` is left empty).
+ */
+bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
+  std::string* err, const FitControl& control = FitControl(), FitReport* report = nullptr);
+
+} // namespace rbf

@@ -1,0 +1,1057 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The multiresolution fitter (paper 3.1-3.4). See Docs/Fitting.md for the design.
+//
+// Memory: the input is read in place through a typed reader (never copied to float); the
+// pyramid below full resolution (about 1/7 of the sample count, float), one residual
+// buffer of the largest such level, the running full-resolution reconstruction (float, one
+// value per input sample) and the octree.
+#include "rbf/Fit.h"
+
+#include "rbf/Bounds.h"
+#include "rbf/Evaluate.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace rbf
+{
+
+size_t scalarKindSize(ScalarKind kind)
+{
+  switch (kind)
+  {
+    case ScalarKind::Int8:
+    case ScalarKind::UInt8:
+      return 1;
+    case ScalarKind::Int16:
+    case ScalarKind::UInt16:
+      return 2;
+    case ScalarKind::Int32:
+    case ScalarKind::UInt32:
+    case ScalarKind::Float32:
+      return 4;
+    default:
+      return 8;
+  }
+}
+
+namespace
+{
+
+template <class T>
+struct Reader
+{
+  const T* p;
+  size_t stride;
+  double operator()(size_t i) const { return static_cast<double>(p[i * stride]); }
+};
+
+/// Call f(Reader<T>) for the input's sample type.
+template <class F>
+void withReader(const FitInput& in, F&& f)
+{
+  const size_t stride = static_cast<size_t>(in.components);
+  const char* base = static_cast<const char*>(in.data) + scalarKindSize(in.kind) * in.component;
+  switch (in.kind)
+  {
+    case ScalarKind::Int8:
+      f(Reader<int8_t>{ reinterpret_cast<const int8_t*>(base), stride });
+      break;
+    case ScalarKind::UInt8:
+      f(Reader<uint8_t>{ reinterpret_cast<const uint8_t*>(base), stride });
+      break;
+    case ScalarKind::Int16:
+      f(Reader<int16_t>{ reinterpret_cast<const int16_t*>(base), stride });
+      break;
+    case ScalarKind::UInt16:
+      f(Reader<uint16_t>{ reinterpret_cast<const uint16_t*>(base), stride });
+      break;
+    case ScalarKind::Int32:
+      f(Reader<int32_t>{ reinterpret_cast<const int32_t*>(base), stride });
+      break;
+    case ScalarKind::UInt32:
+      f(Reader<uint32_t>{ reinterpret_cast<const uint32_t*>(base), stride });
+      break;
+    case ScalarKind::Int64:
+      f(Reader<int64_t>{ reinterpret_cast<const int64_t*>(base), stride });
+      break;
+    case ScalarKind::UInt64:
+      f(Reader<uint64_t>{ reinterpret_cast<const uint64_t*>(base), stride });
+      break;
+    case ScalarKind::Float32:
+      f(Reader<float>{ reinterpret_cast<const float*>(base), stride });
+      break;
+    case ScalarKind::Float64:
+      f(Reader<double>{ reinterpret_cast<const double*>(base), stride });
+      break;
+  }
+}
+
+struct Cell
+{
+  uint32_t x, y, z;
+};
+
+/// Bit set over the cells of one depth that intersect the input.
+struct CellBits
+{
+  int ext[3] = { 0, 0, 0 };
+  std::vector<uint64_t> words;
+  void reset(const int e[3])
+  {
+    for (int a = 0; a < 3; ++a)
+      ext[a] = e[a];
+    size_t n = static_cast<size_t>(e[0]) * e[1] * e[2];
+    words.assign((n + 63) / 64, 0);
+  }
+  size_t index(int x, int y, int z) const
+  {
+    return static_cast<size_t>(x) + static_cast<size_t>(ext[0]) * (y + static_cast<size_t>(ext[1]) * z);
+  }
+  bool inside(int x, int y, int z) const
+  {
+    return x >= 0 && y >= 0 && z >= 0 && x < ext[0] && y < ext[1] && z < ext[2];
+  }
+  void set(size_t i) { words[i >> 6] |= 1ull << (i & 63); }
+  bool test(size_t i) const { return (words[i >> 6] >> (i & 63)) & 1; }
+};
+
+/// Everything one complete fit needs that does not change between passes.
+struct Setup
+{
+  FitInput in;
+  FitParameters params;
+  int threads = 1;
+  int L = 1;      // log2N: number of possible levels
+  int N = 2;      // cube side
+  int dims[3];
+  size_t count = 0; // input samples
+  double vmin = 0, vmax = 0, mean = 0;
+  // pyr[d] for d <= L-2: level d box-averaged over valid samples, extents pext[d].
+  std::vector<std::vector<float>> pyr;
+  std::vector<std::array<int, 3>> pext;
+  const FitControl* control = nullptr;
+};
+
+/// Full-resolution samples of a level-d sample j along an axis of n input samples.
+inline double axisCount(int j, int s, int n)
+{
+  long lo = static_cast<long>(j) * s, hi = std::min<long>(static_cast<long>(j + 1) * s, n);
+  return hi > lo ? static_cast<double>(hi - lo) : 0.0;
+}
+
+bool aborted(const Setup& S)
+{
+  return S.control && S.control->abort && S.control->abort->load(std::memory_order_relaxed);
+}
+
+bool scanInput(Setup& S, std::string* err)
+{
+  const int nz = S.dims[2];
+  std::vector<double> lo(nz), hi(nz), sum(nz);
+  std::vector<char> bad(nz, 0);
+  const size_t slice = static_cast<size_t>(S.dims[0]) * S.dims[1];
+  withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(static) num_threads(S.threads)
+    for (int z = 0; z < nz; ++z)
+    {
+      double l = std::numeric_limits<double>::infinity(), h = -l, s = 0;
+      const size_t b = slice * z;
+      for (size_t i = 0; i < slice; ++i)
+      {
+        double v = rd(b + i);
+        if (!std::isfinite(v))
+        {
+          bad[z] = 1;
+          break;
+        }
+        l = std::min(l, v);
+        h = std::max(h, v);
+        s += v;
+      }
+      lo[z] = l;
+      hi[z] = h;
+      sum[z] = s;
+    }
+  });
+  double l = std::numeric_limits<double>::infinity(), h = -l, s = 0;
+  for (int z = 0; z < nz; ++z)
+  {
+    if (bad[z])
+    {
+      if (err)
+        *err = "the input has NaN or infinite samples (slice " + std::to_string(z) + ")";
+      return false;
+    }
+    l = std::min(l, lo[z]);
+    h = std::max(h, hi[z]);
+    s += sum[z];
+  }
+  S.vmin = l;
+  S.vmax = h;
+  S.mean = s / static_cast<double>(S.count);
+  return true;
+}
+
+void buildPyramid(Setup& S)
+{
+  const int L = S.L;
+  S.pyr.assign(std::max(L - 1, 0), std::vector<float>());
+  S.pext.assign(L, std::array<int, 3>{ { 0, 0, 0 } });
+  for (int d = 0; d < L; ++d)
+  {
+    const int s = S.N >> (d + 1); // full-resolution samples per level sample
+    for (int a = 0; a < 3; ++a)
+      S.pext[d][a] = (S.dims[a] + s - 1) / s;
+  }
+  // Finest stored level from the input, then each level from the next finer one. Values are
+  // means over the valid input samples; the weight (count) is analytic (axisCount), so
+  // padding never biases a mean.
+  for (int d = L - 2; d >= 0; --d)
+  {
+    const std::array<int, 3> e = S.pext[d];
+    const std::array<int, 3> f = S.pext[d + 1];
+    S.pyr[d].assign(static_cast<size_t>(e[0]) * e[1] * e[2], 0.0f);
+    float* out = S.pyr[d].data();
+    const int sf = S.N >> (d + 2); // full-res samples per finer-level sample
+    auto reduce = [&](auto fine) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
+      for (int z = 0; z < e[2]; ++z)
+        for (int y = 0; y < e[1]; ++y)
+          for (int x = 0; x < e[0]; ++x)
+          {
+            double sw = 0, sv = 0;
+            for (int c = 0; c < 8; ++c)
+            {
+              int fx = 2 * x + (c & 1), fy = 2 * y + ((c >> 1) & 1), fz = 2 * z + (c >> 2);
+              if (fx >= f[0] || fy >= f[1] || fz >= f[2])
+                continue;
+              double w = axisCount(fx, sf, S.dims[0]) * axisCount(fy, sf, S.dims[1]) *
+                axisCount(fz, sf, S.dims[2]);
+              if (w <= 0)
+                continue;
+              sw += w;
+              sv += w * fine(fx, fy, fz);
+            }
+            out[x + static_cast<size_t>(e[0]) * (y + static_cast<size_t>(e[1]) * z)] =
+              sw > 0 ? static_cast<float>(sv / sw) : 0.0f;
+          }
+    };
+    if (d == L - 2)
+      withReader(S.in, [&](auto rd) {
+        reduce([&](int x, int y, int z) {
+          return rd(x + static_cast<size_t>(S.dims[0]) * (y + static_cast<size_t>(S.dims[1]) * z));
+        });
+      });
+    else
+    {
+      const float* fine = S.pyr[d + 1].data();
+      reduce([&](int x, int y, int z) {
+        return static_cast<double>(
+          fine[x + static_cast<size_t>(f[0]) * (y + static_cast<size_t>(f[1]) * z)]);
+      });
+    }
+  }
+}
+
+/// One node's 4^3 bordered block of residuals.
+struct Block
+{
+  int n = 0;
+  double r[64], w[64], x[3][64];
+  int core[64]; // 1 when the sample is inside the node's own 2^3 block
+};
+
+struct LsqResult
+{
+  double w0, w1, sse;
+};
+
+/// Weighted least squares for (w0, w1) given phi; robust when phi is (nearly) constant.
+LsqResult solveWeights(const Block& b, const double* phi, bool fixW0, double w0Fixed)
+{
+  double s0 = 0, s1 = 0, s11 = 0, sr = 0, s1r = 0, srr = 0;
+  for (int i = 0; i < b.n; ++i)
+  {
+    const double w = b.w[i], p = phi[i], r = b.r[i];
+    s0 += w;
+    s1 += w * p;
+    s11 += w * p * p;
+    sr += w * r;
+    s1r += w * p * r;
+    srr += w * r * r;
+  }
+  LsqResult res{ 0, 0, 0 };
+  if (s0 <= 0)
+    return res;
+  if (fixW0)
+  {
+    res.w0 = w0Fixed;
+    // minimise sum w (r - w0 - w1 p)^2 over w1
+    double t = s1r - w0Fixed * s1;
+    res.w1 = s11 > 1e-300 ? t / s11 : 0.0;
+  }
+  else
+  {
+    // Centred form: w1 = cov(p, r) / var(p); var(p) ~ 0 means phi cannot be told apart
+    // from the constant, so the block is fitted by its mean alone.
+    const double mp = s1 / s0, mr = sr / s0;
+    const double vp = s11 / s0 - mp * mp;
+    const double cpr = s1r / s0 - mp * mr;
+    if (vp > 1e-12 * std::max(1e-300, s11 / s0))
+    {
+      res.w1 = cpr / vp;
+      res.w0 = mr - res.w1 * mp;
+    }
+    else
+    {
+      res.w1 = 0;
+      res.w0 = mr;
+    }
+  }
+  // sse = sum w (r - w0 - w1 p)^2 expanded
+  double sse = srr + res.w0 * res.w0 * s0 + res.w1 * res.w1 * s11 - 2 * res.w0 * sr -
+    2 * res.w1 * s1r + 2 * res.w0 * res.w1 * s1;
+  res.sse = std::max(0.0, sse);
+  return res;
+}
+
+void gaussian(const Block& b, const double mu[3], const double sg[3], double* phi)
+{
+  const double i0 = 1.0 / sg[0], i1 = 1.0 / sg[1], i2 = 1.0 / sg[2];
+  for (int i = 0; i < b.n; ++i)
+  {
+    double dx = (b.x[0][i] - mu[0]) * i0, dy = (b.x[1][i] - mu[1]) * i1,
+           dz = (b.x[2][i] - mu[2]) * i2;
+    phi[i] = std::exp(-0.5 * (dx * dx + dy * dy + dz * dz));
+  }
+}
+
+/// Fit one node to its block; h is the level's sample spacing (octree units).
+void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters& P,
+  bool root, double rootConst, PackedNode& n)
+{
+  const double cell = 1.0 / static_cast<double>(1 << d);
+  const double smin = 0.25 * h, smax = 8.0 * h;
+  std::memset(&n, 0, sizeof(n));
+  // Centre: largest |residual| in the node's own 2^3 block (the first one on ties).
+  int best = -1;
+  double bestAbs = -1;
+  for (int i = 0; i < b.n; ++i)
+    if (b.core[i] && b.w[i] > 0 && std::fabs(b.r[i]) > bestAbs)
+    {
+      bestAbs = std::fabs(b.r[i]);
+      best = i;
+    }
+  double mu[3], sg[3] = { 2 * h, 2 * h, 2 * h };
+  if (best < 0)
+  {
+    // Only padding: a neutral node that contributes nothing.
+    for (int a = 0; a < 3; ++a)
+    {
+      n.mu[a] = 128;
+      n.sigma[a] = static_cast<float>(2 * h);
+    }
+    return;
+  }
+  const double lo[3] = { c.x * cell, c.y * cell, c.z * cell };
+  for (int a = 0; a < 3; ++a)
+  {
+    n.mu[a] = quantizeCentre(static_cast<float>((b.x[a][best] - lo[a]) / cell));
+    mu[a] = lo[a] + dequantizeCentre(n.mu[a]) * cell;
+  }
+  // For the root the residual is data - initial constant: shifts what the MLE histogram sees.
+  const double shift = root ? rootConst : 0.0;
+  const double sign = (b.r[best] - shift) >= 0 ? 1.0 : -1.0;
+  double phi[64];
+
+  if (P.widthMethod == WidthMethod::MLE)
+  {
+    // Maximum likelihood with the known mean: the histogram f (residual of the centre's
+    // sign, 3.3's rule, times the sample weight) is taken as draws from the Gaussian on the
+    // block's own sample positions. With the normaliser over those few positions, the
+    // likelihood equation per axis is "model second moment = observed second moment"
+    // (eq. 4's sum f (x - mu)^2 / sum f), solved for sigma by bisection; the plain moment
+    // would be biased low because the block truncates the Gaussian.
+    double u0 = 0, uxx[3] = { 0, 0, 0 };
+    double pos[3][4], pw[3][4];
+    int np[3] = { 0, 0, 0 };
+    for (int i = 0; i < b.n; ++i)
+    {
+      for (int a = 0; a < 3; ++a)
+      {
+        double dx = b.x[a][i] - mu[a];
+        int k = 0;
+        while (k < np[a] && pos[a][k] != dx)
+          ++k;
+        if (k == np[a] && np[a] < 4)
+        {
+          pos[a][k] = dx;
+          pw[a][k] = 0;
+          ++np[a];
+        }
+        if (k < 4)
+          pw[a][k] += b.w[i];
+      }
+      double f = sign * (b.r[i] - shift);
+      if (f <= 0)
+        continue;
+      f *= b.w[i];
+      u0 += f;
+      for (int a = 0; a < 3; ++a)
+      {
+        double dx = b.x[a][i] - mu[a];
+        uxx[a] += dx * dx * f;
+      }
+    }
+    for (int a = 0; a < 3; ++a)
+    {
+      if (!(u0 > 0) || np[a] < 2)
+      {
+        sg[a] = u0 > 0 ? smax : 2 * h; // one position: the width is not observable
+        continue;
+      }
+      const double m2 = uxx[a] / u0;
+      auto model = [&](double sigma) {
+        double num = 0, den = 0, k2 = 0.5 / (sigma * sigma);
+        for (int k = 0; k < np[a]; ++k)
+        {
+          double g = pw[a][k] * std::exp(-pos[a][k] * pos[a][k] * k2);
+          num += g * pos[a][k] * pos[a][k];
+          den += g;
+        }
+        return den > 0 ? num / den : 0.0;
+      };
+      if (m2 <= model(smin))
+        sg[a] = smin;
+      else if (m2 >= model(smax))
+        sg[a] = smax;
+      else
+      {
+        double l = std::log(smin), r = std::log(smax);
+        for (int it = 0; it < 40; ++it)
+        {
+          double m = 0.5 * (l + r);
+          if (model(std::exp(m)) < m2)
+            l = m;
+          else
+            r = m;
+        }
+        sg[a] = std::exp(0.5 * (l + r));
+      }
+    }
+    gaussian(b, mu, sg, phi);
+  }
+  else
+  {
+    // Greedy growth (3.2/3.3): from 0.3 sample spacings in steps of 0.1 while the block's
+    // squared error (after re-solving the weights) does not get worse.
+    const bool iso = P.widthMethod == WidthMethod::Isotropic;
+    for (int a = 0; a < 3; ++a)
+      sg[a] = 0.3 * h;
+    gaussian(b, mu, sg, phi);
+    double e = solveWeights(b, phi, false, 0).sse;
+    bool grow[3] = { true, !iso, !iso };
+    for (int it = 0; it < 400 && (grow[0] || grow[1] || grow[2]); ++it)
+      for (int a = 0; a < 3; ++a)
+      {
+        if (!grow[a])
+          continue;
+        double t[3] = { sg[0], sg[1], sg[2] };
+        if (iso)
+          t[0] = t[1] = t[2] = sg[0] + 0.1 * h;
+        else
+          t[a] += 0.1 * h;
+        if (t[a] > smax)
+        {
+          grow[a] = false;
+          continue;
+        }
+        double trial[64];
+        gaussian(b, mu, t, trial);
+        double e2 = solveWeights(b, trial, false, 0).sse;
+        if (e2 > e)
+          grow[a] = false;
+        else
+        {
+          e = e2;
+          std::memcpy(sg, t, sizeof(sg));
+          std::memcpy(phi, trial, sizeof(double) * b.n);
+        }
+      }
+  }
+  LsqResult w = solveWeights(b, phi, false, 0);
+  n.w0 = static_cast<float>(w.w0);
+  n.w1 = static_cast<float>(w.w1);
+  for (int a = 0; a < 3; ++a)
+    n.sigma[a] = static_cast<float>(sg[a]);
+}
+
+struct NodeError
+{
+  double sse = 0, maxAbs = 0, count = 0;
+};
+
+struct PassResult
+{
+  Octree tree;
+  double sse = 0, maxAbs = 0;
+  bool ok = false;
+};
+
+/**
+ * One complete fit with a fixed subdivision rule: subdivide when crit(error) is true.
+ * Builds the octree level by level in BFS order and keeps the full-resolution
+ * reconstruction in recon. maxNodes > 0 abandons the pass once it has more nodes (a
+ * bisection step that can no longer win).
+ */
+template <class Rule>
+bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& recon,
+  double progressLo, double progressHi, uint64_t maxNodes, std::string* err)
+{
+  const int L = S.L, N = S.N;
+  const int maxDepth = (S.params.maxLevels > 0 ? std::min<int>(S.params.maxLevels, L) : L) - 1;
+  const int blend = S.params.blend == 1 ? 1 : (S.params.blend == 4 ? 4 : 8);
+  const float invN = 1.0f / static_cast<float>(N);
+  const int nx = S.dims[0], ny = S.dims[1];
+  auto fidx = [&](int x, int y, int z) {
+    return static_cast<size_t>(x) + static_cast<size_t>(nx) * (y + static_cast<size_t>(ny) * z);
+  };
+  const double rootConst = S.params.constantMode == ConstantMode::Minimum
+    ? S.vmin
+    : (S.params.constantMode == ConstantMode::Mean ? S.mean : 0.0);
+
+  Octree& tree = out.tree;
+  tree.nodes.clear();
+  tree.nodes.push_back(PackedNode{});
+  std::fill(recon.begin(), recon.end(), 0.0f);
+  std::vector<Cell> cells(1, Cell{ 0, 0, 0 });
+  size_t levelBegin = 0;
+  std::vector<float> res;
+  if (L >= 2)
+    res.resize(S.pyr[L - 2].size());
+  CellBits active, needed;
+
+  for (int d = 0; d <= maxDepth && !cells.empty(); ++d)
+  {
+    if (aborted(S))
+      return false;
+    if (S.control && S.control->progress)
+      S.control->progress(progressLo + (progressHi - progressLo) * d / (maxDepth + 1.0), "fit");
+    const size_t count = cells.size();
+    const int cs = N >> d; // full-res samples per cell edge
+    int cext[3];
+    for (int a = 0; a < 3; ++a)
+      cext[a] = (S.dims[a] + cs - 1) / cs;
+    active.reset(cext);
+    needed.reset(cext);
+    for (size_t i = 0; i < count; ++i)
+    {
+      const Cell& c = cells[i];
+      if (!active.inside(c.x, c.y, c.z))
+        continue;
+      active.set(active.index(c.x, c.y, c.z));
+    }
+    // Cells whose samples a node of this depth reads (block border) or changes (blending).
+    for (size_t i = 0; i < count; ++i)
+    {
+      const Cell& c = cells[i];
+      if (!active.inside(c.x, c.y, c.z))
+        continue;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+          {
+            int x = c.x + dx, y = c.y + dy, z = c.z + dz;
+            if (needed.inside(x, y, z))
+              needed.set(needed.index(x, y, z));
+          }
+    }
+    std::vector<Cell> neededList, ringList;
+    for (size_t w = 0; w < needed.words.size(); ++w)
+    {
+      uint64_t bits = needed.words[w];
+      while (bits)
+      {
+        int b = __builtin_ctzll(bits);
+        bits &= bits - 1;
+        size_t i = w * 64 + b;
+        Cell c;
+        c.x = static_cast<uint32_t>(i % cext[0]);
+        c.y = static_cast<uint32_t>((i / cext[0]) % cext[1]);
+        c.z = static_cast<uint32_t>(i / (static_cast<size_t>(cext[0]) * cext[1]));
+        neededList.push_back(c);
+        if (!active.test(i))
+          ringList.push_back(c);
+      }
+    }
+
+    const OctreeView view = tree.view();
+    const bool fullRes = d == L - 1;
+    const int R = 2 << d; // level samples per axis
+    const double h = 1.0 / R;
+    const std::array<int, 3> pe = S.pext[d];
+    const int s = N >> (d + 1);
+    auto ridx = [&](int x, int y, int z) {
+      return static_cast<size_t>(x) + static_cast<size_t>(pe[0]) * (y + static_cast<size_t>(pe[1]) * z);
+    };
+
+    // 1. Residuals at this level's sample positions: pyramid - F_{<d} (the one evaluator).
+    if (!fullRes)
+    {
+      const float* pyr = S.pyr[d].data();
+      const long nn = static_cast<long>(neededList.size());
+#pragma omp parallel for schedule(dynamic, 64) num_threads(S.threads)
+      for (long i = 0; i < nn; ++i)
+      {
+        const Cell c = neededList[i];
+        for (int k = 0; k < 8; ++k)
+        {
+          int x = 2 * c.x + (k & 1), y = 2 * c.y + ((k >> 1) & 1), z = 2 * c.z + (k >> 2);
+          if (x >= pe[0] || y >= pe[1] || z >= pe[2])
+            continue;
+          size_t j = ridx(x, y, z);
+          float f = 0.0f;
+          if (d > 0)
+            f = evaluate(view,
+              make_vec3((x + 0.5f) / R, (y + 0.5f) / R, (z + 0.5f) / R), d - 1, blend, nullptr);
+          res[j] = pyr[j] - f;
+        }
+      }
+    }
+
+    // 2. Fit every node of this depth (independent: deterministic for any thread count).
+    {
+      std::vector<PackedNode> fitted(count);
+      const long nn = static_cast<long>(count);
+      withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(dynamic, 16) num_threads(S.threads)
+        for (long i = 0; i < nn; ++i)
+        {
+          if (aborted(S))
+            continue;
+          const Cell c = cells[i];
+          Block b;
+          b.n = 0;
+          if (active.inside(c.x, c.y, c.z))
+          {
+            int lo[3] = { 2 * static_cast<int>(c.x) - 1, 2 * static_cast<int>(c.y) - 1,
+              2 * static_cast<int>(c.z) - 1 };
+            for (int z = std::max(lo[2], 0); z <= std::min(lo[2] + 3, pe[2] - 1); ++z)
+              for (int y = std::max(lo[1], 0); y <= std::min(lo[1] + 3, pe[1] - 1); ++y)
+                for (int x = std::max(lo[0], 0); x <= std::min(lo[0] + 3, pe[0] - 1); ++x)
+                {
+                  double w = axisCount(x, s, S.dims[0]) * axisCount(y, s, S.dims[1]) *
+                    axisCount(z, s, S.dims[2]);
+                  if (w <= 0)
+                    continue;
+                  double r;
+                  if (fullRes)
+                  {
+                    size_t j = fidx(x, y, z);
+                    r = rd(j) - static_cast<double>(recon[j]);
+                  }
+                  else
+                    r = res[ridx(x, y, z)];
+                  const int k = b.n++;
+                  b.r[k] = r;
+                  b.w[k] = w;
+                  b.x[0][k] = (x + 0.5) * h;
+                  b.x[1][k] = (y + 0.5) * h;
+                  b.x[2][k] = (z + 0.5) * h;
+                  b.core[k] = (x >> 1) == static_cast<int>(c.x) &&
+                    (y >> 1) == static_cast<int>(c.y) && (z >> 1) == static_cast<int>(c.z);
+                }
+          }
+          fitNode(b, c, d, h, S.params, d == 0, rootConst, fitted[i]);
+        }
+      });
+      if (aborted(S))
+        return false;
+      for (size_t i = 0; i < count; ++i)
+        tree.nodes[levelBegin + i] = fitted[i];
+    }
+
+    // 3. Error pass on the full-resolution samples: add this depth's increment to the
+    //    running reconstruction (the renderer's evaluator, depths d..d) and measure each
+    //    node's error on its cell. Big cells are split into row ranges for the threads; the
+    //    partial sums are combined in a fixed order.
+    std::vector<NodeError> nodeErr(count);
+    {
+      const OctreeView v2 = tree.view();
+      struct Piece
+      {
+        uint32_t item; // index into cells (active) or ringList (+count)
+        uint32_t row0, row1;
+      };
+      std::vector<Piece> pieces;
+      const uint32_t rowLen = static_cast<uint32_t>(std::min(cs, S.dims[0]));
+      const uint64_t target = 16384;
+      auto addPieces = [&](uint32_t item, const Cell& c) {
+        int ry = std::min(cs, S.dims[1] - static_cast<int>(c.y) * cs);
+        int rz = std::min(cs, S.dims[2] - static_cast<int>(c.z) * cs);
+        uint32_t rows = static_cast<uint32_t>(ry * rz);
+        uint32_t per = static_cast<uint32_t>(std::max<uint64_t>(1, target / std::max<uint32_t>(rowLen, 1)));
+        for (uint32_t r0 = 0; r0 < rows; r0 += per)
+          pieces.push_back(Piece{ item, r0, std::min(rows, r0 + per) });
+      };
+      for (size_t i = 0; i < count; ++i)
+        if (active.inside(cells[i].x, cells[i].y, cells[i].z))
+          addPieces(static_cast<uint32_t>(i), cells[i]);
+      const size_t activePieces = pieces.size();
+      if (blend != 1)
+        for (size_t i = 0; i < ringList.size(); ++i)
+          addPieces(static_cast<uint32_t>(count + i), ringList[i]);
+      std::vector<NodeError> pieceErr(activePieces);
+      const long np = static_cast<long>(pieces.size());
+      withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
+        for (long p = 0; p < np; ++p)
+        {
+          if (aborted(S))
+            continue;
+          const Piece pc = pieces[p];
+          const bool isActive = pc.item < count;
+          const Cell c = isActive ? cells[pc.item] : ringList[pc.item - count];
+          const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
+          const int x1 = std::min(x0 + cs, S.dims[0]);
+          const int ry = std::min(cs, S.dims[1] - y0);
+          NodeError e;
+          for (uint32_t row = pc.row0; row < pc.row1; ++row)
+          {
+            const int y = y0 + static_cast<int>(row % ry), z = z0 + static_cast<int>(row / ry);
+            const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+            size_t j = fidx(x0, y, z);
+            for (int x = x0; x < x1; ++x, ++j)
+            {
+              // Onto the running value: bit-identical to evaluate(0..d), what the sampler gets.
+              float r = evaluateRange(
+                v2, make_vec3((x + 0.5f) * invN, uy, uz), d, d, blend, nullptr, recon[j]);
+              recon[j] = r;
+              if (isActive)
+              {
+                double ev = static_cast<double>(r) - rd(j);
+                e.sse += ev * ev;
+                e.maxAbs = std::max(e.maxAbs, std::fabs(ev));
+              }
+            }
+          }
+          if (isActive)
+          {
+            e.count = static_cast<double>(pc.row1 - pc.row0) * (x1 - x0);
+            pieceErr[p] = e;
+          }
+        }
+      });
+      if (aborted(S))
+        return false;
+      for (size_t p = 0; p < activePieces; ++p)
+      {
+        NodeError& ne = nodeErr[pieces[p].item];
+        ne.sse += pieceErr[p].sse;
+        ne.maxAbs = std::max(ne.maxAbs, pieceErr[p].maxAbs);
+        ne.count += pieceErr[p].count;
+      }
+    }
+
+    // 4. Subdivide (BFS: the children of this depth's nodes are the next depth, in order).
+    std::vector<Cell> next;
+    if (d < maxDepth)
+      for (size_t i = 0; i < count; ++i)
+      {
+        if (nodeErr[i].count <= 0 || !rule(nodeErr[i], d))
+          continue;
+        tree.nodes[levelBegin + i].firstChild =
+          static_cast<uint32_t>(tree.nodes.size() + next.size());
+        for (int k = 0; k < 8; ++k)
+          next.push_back(Cell{ 2 * cells[i].x + (k & 1), 2 * cells[i].y + ((k >> 1) & 1),
+            2 * cells[i].z + (k >> 2) });
+      }
+    levelBegin = tree.nodes.size();
+    tree.nodes.resize(tree.nodes.size() + next.size(), PackedNode{});
+    cells.swap(next);
+    if (maxNodes > 0 && tree.nodes.size() > maxNodes)
+    {
+      out.ok = false;
+      return true; // abandoned, not an error
+    }
+    if (tree.nodes.size() >= 0xFFFFFFF0ull)
+    {
+      if (err)
+        *err = "the octree would exceed 2^32 nodes";
+      return false;
+    }
+  }
+
+  // Whole-volume error (deterministic: per-slice partials summed in order).
+  {
+    const int nz = S.dims[2];
+    std::vector<double> sse(nz), mx(nz);
+    const size_t slice = static_cast<size_t>(S.dims[0]) * S.dims[1];
+    withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(static) num_threads(S.threads)
+      for (int z = 0; z < nz; ++z)
+      {
+        double a = 0, m = 0;
+        for (size_t i = slice * z, e = slice * (z + 1); i < e; ++i)
+        {
+          double ev = static_cast<double>(recon[i]) - rd(i);
+          a += ev * ev;
+          m = std::max(m, std::fabs(ev));
+        }
+        sse[z] = a;
+        mx[z] = m;
+      }
+    });
+    out.sse = 0;
+    out.maxAbs = 0;
+    for (int z = 0; z < nz; ++z)
+    {
+      out.sse += sse[z];
+      out.maxAbs = std::max(out.maxAbs, mx[z]);
+    }
+  }
+  out.ok = true;
+  return true;
+}
+
+} // namespace
+
+bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
+  std::string* err, const FitControl& control, FitReport* report)
+{
+  auto t0 = std::chrono::steady_clock::now();
+  out = Octree();
+  auto fail = [&](const std::string& m) {
+    if (err)
+      *err = m;
+    out = Octree();
+    return false;
+  };
+  if (!input.data)
+    return fail("no input samples");
+  for (int a = 0; a < 3; ++a)
+    if (input.dims[a] < 1)
+      return fail("the input is empty (a dimension is < 1)");
+  if (input.components < 1 || input.component < 0 || input.component >= input.components)
+    return fail("component index outside the tuple");
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(input.origin[a]) || !std::isfinite(input.spacing[a]) || input.spacing[a] == 0)
+      return fail("origin and spacing must be finite and spacing non-zero");
+  if (!(params.threshold >= 0) || !std::isfinite(params.threshold))
+    return fail("the threshold must be a finite number >= 0");
+  if (params.blend != 1 && params.blend != 4 && params.blend != 8)
+    return fail("blend must be 1, 4 or 8");
+
+  Setup S;
+  S.in = input;
+  S.params = params;
+  S.control = &control;
+#ifdef _OPENMP
+  S.threads = control.threads > 0 ? control.threads : omp_get_max_threads();
+#else
+  S.threads = 1;
+#endif
+  for (int a = 0; a < 3; ++a)
+    S.dims[a] = input.dims[a];
+  S.L = static_cast<int>(cubeLog2ForDims(S.dims));
+  if (S.L > MaxLevels)
+    return fail("the input is too large for the octree's depth limit");
+  S.N = 1 << S.L;
+  S.count = static_cast<size_t>(S.dims[0]) * S.dims[1] * S.dims[2];
+  if (control.progress)
+    control.progress(0.0, "scan");
+  if (!scanInput(S, err))
+  {
+    out = Octree();
+    return false;
+  }
+  if (aborted(S))
+    return fail("aborted");
+  const double range = S.vmax - S.vmin;
+
+  OctreeInfo info;
+  for (int a = 0; a < 3; ++a)
+  {
+    info.dims[a] = input.dims[a];
+    info.origin[a] = input.origin[a];
+    info.spacing[a] = input.spacing[a];
+  }
+  info.log2N = static_cast<uint32_t>(S.L);
+  info.valueMin = S.vmin;
+  info.valueMax = S.vmax;
+  info.fit = params;
+
+  FitReport rep;
+  rep.valueRange = range;
+  PassResult best;
+  if (range == 0)
+  {
+    // A constant volume: one node reproduces it exactly; no fitting can improve on it.
+    PackedNode n{};
+    n.w0 = static_cast<float>(S.vmin);
+    for (int a = 0; a < 3; ++a)
+    {
+      n.mu[a] = 128;
+      n.sigma[a] = 0.5f;
+    }
+    best.tree.nodes.push_back(n);
+    best.sse = 0;
+    best.maxAbs = std::fabs(static_cast<double>(n.w0) - S.vmin);
+    best.ok = true;
+    rep.nodeThreshold = params.threshold;
+  }
+  else
+  {
+    if (control.progress)
+      control.progress(0.02, "pyramid");
+    buildPyramid(S);
+    if (aborted(S))
+      return fail("aborted");
+    std::vector<float> recon(S.count);
+    const double tau = params.threshold * range;
+    std::string perr;
+    if (params.thresholdMode == ThresholdMode::NodeRMS)
+    {
+      auto rule = [tau](const NodeError& e, int) { return std::sqrt(e.sse / e.count) > tau; };
+      if (!fitPass(S, rule, best, recon, 0.05, 1.0, 0, &perr))
+        return fail(perr.empty() ? "aborted" : perr);
+      rep.nodeThreshold = params.threshold;
+    }
+    else if (params.thresholdMode == ThresholdMode::MaxAbsolute)
+    {
+      // Blending with finer neighbours can push a finished cell's samples over the bound,
+      // and full-resolution nodes cannot be refined: tighten the per-node bound and refit.
+      double t = tau;
+      bool met = false;
+      for (int pass = 0; pass < 8 && !met; ++pass)
+      {
+        auto rule = [t](const NodeError& e, int) { return e.maxAbs > t; };
+        PassResult pr;
+        double lo = 0.05 + 0.95 * pass / 8.0, hi = 0.05 + 0.95 * (pass + 1) / 8.0;
+        if (!fitPass(S, rule, pr, recon, lo, hi, 0, &perr))
+          return fail(perr.empty() ? "aborted" : perr);
+        rep.passes = pass + 1;
+        rep.nodeThreshold = t / range;
+        best = std::move(pr);
+        met = best.maxAbs <= tau;
+        if (!met)
+          t *= std::max(0.3, std::min(0.8, 0.9 * tau / best.maxAbs));
+      }
+      if (!met)
+      {
+        std::ostringstream m;
+        m << "the max-error bound " << 100.0 * params.threshold
+          << "% of the range is not reachable: best max error " << 100.0 * best.maxAbs / range
+          << "% after " << rep.passes << " fits (even full-resolution nodes miss it)";
+        return fail(m.str());
+      }
+    }
+    else
+    {
+      // Global RMS: subdivide when a node's squared-error sum exceeds lambda, bisecting
+      // lambda (log scale) over complete fits; keep the feasible fit with the fewest nodes.
+      const double target = tau * tau * static_cast<double>(S.count);
+      // Leaves end with squared errors below lambda, on average a fraction of it; guess
+      // about one leaf per 32 samples, then step by 4 until bracketed and bisect.
+      double lam = std::max(target * 100.0 / static_cast<double>(S.count), 1e-300);
+      double lo = std::numeric_limits<double>::quiet_NaN(); // feasible (or no better) side
+      double hi = std::numeric_limits<double>::quiet_NaN(); // infeasible side
+      uint64_t bestNodes = 0;
+      PassResult fallback; // the most refined infeasible fit, if nothing meets the target
+      double fallbackLam = std::numeric_limits<double>::infinity();
+      const int maxPasses = 14;
+      int pass = 0;
+      for (; pass < maxPasses; ++pass)
+      {
+        auto rule = [lam](const NodeError& e, int) { return e.sse > lam; };
+        PassResult pr;
+        double plo = 0.05 + 0.95 * pass / maxPasses, phi = 0.05 + 0.95 * (pass + 1) / maxPasses;
+        if (!fitPass(S, rule, pr, recon, plo, phi, bestNodes, &perr))
+          return fail(perr.empty() ? "aborted" : perr);
+        if (!pr.ok)
+          lo = std::isnan(lo) ? lam : std::max(lo, lam); // more nodes than a feasible fit
+        else if (pr.sse <= target)
+        {
+          if (!bestNodes || pr.tree.nodes.size() <= bestNodes)
+          {
+            best = std::move(pr);
+            bestNodes = best.tree.nodes.size();
+            rep.nodeThreshold = lam / (range * range);
+          }
+          lo = std::isnan(lo) ? lam : std::max(lo, lam);
+        }
+        else
+        {
+          hi = std::isnan(hi) ? lam : std::min(hi, lam);
+          if (lam < fallbackLam)
+          {
+            fallback = std::move(pr);
+            fallbackLam = lam;
+          }
+        }
+        if (std::isnan(lo))
+        {
+          if (lam < 1e-30 * target)
+            break; // even full refinement misses the target
+          lam /= 4.0;
+        }
+        else if (std::isnan(hi))
+        {
+          if (bestNodes <= 1)
+            break; // the root alone meets the target
+          lam *= 4.0;
+        }
+        else
+        {
+          if (hi / lo < 1.12)
+            break;
+          lam = std::sqrt(hi * lo);
+        }
+      }
+      rep.passes = std::min(pass + 1, maxPasses);
+      if (!bestNodes)
+      {
+        // Unreachable target: return the most refined fit; its RMS says by how much.
+        best = std::move(fallback);
+        rep.nodeThreshold = fallbackLam / (range * range);
+        if (best.tree.nodes.empty())
+          return fail("global RMS fit produced no tree");
+      }
+    }
+  }
+
+  out.nodes = std::move(best.tree.nodes);
+  out.info = info;
+  const double rms = std::sqrt(best.sse / static_cast<double>(S.count));
+  out.info.results.rmsPercent = range > 0 ? 100.0 * rms / range : 0.0;
+  out.info.results.maxPercent = range > 0 ? 100.0 * best.maxAbs / range : 0.0;
+  computeConservativeBounds(out);
+  const std::string v = out.validate();
+  if (!v.empty())
+    return fail("internal error, the fitted octree is invalid: " + v);
+  auto t1 = std::chrono::steady_clock::now();
+  rep.seconds = std::chrono::duration<double>(t1 - t0).count();
+  out.info.results.seconds = rep.seconds;
+  rep.rbfs = out.nodes.size();
+  rep.levels = out.levels();
+  rep.rmsAbsolute = rms;
+  rep.maxAbsolute = best.maxAbs;
+  if (control.progress)
+    control.progress(1.0, "done");
+  if (report)
+    *report = rep;
+  return true;
+}
+
+} // namespace rbf
