@@ -11,7 +11,9 @@ set(RBF_PLUGIN_HAS_REPRESENTATION OFF)
 set(_rbf_plugin_extra_modules)
 # The representation is compiled against vtkRBFVolumeMapper's API; it is switched on here once
 # that API has landed (RBF_PLUGIN_REPRESENTATION_READY), so the plugin never breaks the build.
-set(RBF_PLUGIN_REPRESENTATION_READY OFF)
+if(NOT DEFINED RBF_PLUGIN_REPRESENTATION_READY)
+  set(RBF_PLUGIN_REPRESENTATION_READY OFF)
+endif()
 if(TARGET RBFVolume::Rendering AND RBF_PLUGIN_REPRESENTATION_READY)
   vtk_module_scan(
     MODULE_FILES "${CMAKE_CURRENT_SOURCE_DIR}/Representation/vtk.module"
@@ -20,11 +22,11 @@ if(TARGET RBFVolume::Rendering AND RBF_PLUGIN_REPRESENTATION_READY)
     ENABLE_TESTS OFF)
   vtk_module_build(
     MODULES ${_rbf_pv_modules}
+    PACKAGE RBFVolumeParaView
     INSTALL_EXPORT RBFVolumeParaView
     ARCHIVE_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
     HEADERS_DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/rbfvolume"
     CMAKE_DESTINATION "${RBF_INSTALL_CMAKE_DIR}"
-    INSTALL_HEADERS OFF
     VERSION "${PROJECT_VERSION}"
     SOVERSION "1")
   set(RBF_PLUGIN_HAS_REPRESENTATION ON)

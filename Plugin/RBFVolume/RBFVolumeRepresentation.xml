@@ -157,12 +157,22 @@
                             name="RBFLODDistance" label="LOD Distance" number_of_elements="1"
                             panel_visibility="advanced">
         <DoubleRangeDomain name="range" min="0" />
-        <Documentation>World distance along the ray per level dropped (0: the mapper's automatic choice).</Documentation>
+        <Documentation>World distance along the ray after which one level is dropped and the step doubles (0: a quarter of the volume's diagonal).</Documentation>
         <Hints>
           <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
                                    property="RBFLevelOfDetail" value="1" />
         </Hints>
       </DoubleVectorProperty>
+      <IntVectorProperty command="SetLODMaximumReduction" default_values="3"
+                         name="RBFLODMaximumReduction" label="LOD Maximum Reduction"
+                         number_of_elements="1" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="20" />
+        <Documentation>At most this many levels are dropped along a ray.</Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                                   property="RBFLevelOfDetail" value="1" />
+        </Hints>
+      </IntVectorProperty>
       <DoubleVectorProperty command="SetSampleDistance" default_values="-1"
                             name="RBFSampleDistance" label="Sample Distance"
                             number_of_elements="1" panel_visibility="advanced">
@@ -232,6 +242,7 @@
             <Property name="RBFMaximumLevel" />
             <Property name="RBFLevelOfDetail" />
             <Property name="RBFLODDistance" />
+            <Property name="RBFLODMaximumReduction" />
             <Property name="RBFSampleDistance" />
             <Property name="RBFAutoAdjustSampleDistances" />
             <Property name="RBFJittering" />

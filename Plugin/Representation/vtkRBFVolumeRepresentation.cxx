@@ -199,7 +199,7 @@ void vtkRBFVolumeRepresentation::SetMaximumLevel(int level)
 }
 void vtkRBFVolumeRepresentation::SetLevelOfDetail(bool on)
 {
-  this->VolumeMapper->SetLevelOfDetail(on);
+  this->VolumeMapper->SetLOD(on);
 }
 void vtkRBFVolumeRepresentation::SetLODDistance(double distance)
 {
@@ -209,13 +209,17 @@ void vtkRBFVolumeRepresentation::SetSampleDistance(double distance)
 {
   this->VolumeMapper->SetSampleDistance(distance);
 }
+void vtkRBFVolumeRepresentation::SetLODMaximumReduction(int levels)
+{
+  this->VolumeMapper->SetLODMaximumReduction(levels);
+}
 void vtkRBFVolumeRepresentation::SetAutoAdjustSampleDistances(bool on)
 {
   this->VolumeMapper->SetAutoAdjustSampleDistances(on);
 }
 void vtkRBFVolumeRepresentation::SetJittering(bool on)
 {
-  this->VolumeMapper->SetJittering(on);
+  this->VolumeMapper->SetUseJittering(on);
 }
 vtkRBFVolumeMapper* vtkRBFVolumeRepresentation::GetVolumeMapper()
 {
@@ -223,7 +227,15 @@ vtkRBFVolumeMapper* vtkRBFVolumeRepresentation::GetVolumeMapper()
 }
 const char* vtkRBFVolumeRepresentation::GetLastBackendUsed()
 {
-  return this->VolumeMapper->GetLastBackendUsed();
+  switch (this->VolumeMapper->GetLastUsedBackend())
+  {
+    case vtkRBFVolumeMapper::BACKEND_CPU:
+      return "CPU";
+    case vtkRBFVolumeMapper::BACKEND_CUDA:
+      return "CUDA";
+    default:
+      return "";
+  }
 }
 
 //------------------------------------------------------------------------------

@@ -74,6 +74,7 @@ public:
   void SetMaximumLevel(int level);
   void SetLevelOfDetail(bool on);
   void SetLODDistance(double distance);
+  void SetLODMaximumReduction(int levels);
   void SetSampleDistance(double distance);
   void SetAutoAdjustSampleDistances(bool on);
   void SetJittering(bool on);
@@ -85,7 +86,8 @@ public:
   vtkRBFVolumeMapper* GetVolumeMapper();
 
   /**
-   * Name of the backend that drew the last frame ("" before the first).
+   * Name of the backend that drew the last frame: "CPU", "CUDA", or "" before the first
+   * frame or after a failed one.
    */
   const char* GetLastBackendUsed();
 
