@@ -1,0 +1,242 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @class   vtkRBFVolumeMapper
+ * @brief   ray casts an RBF octree (Juba & Varshney 2007, section 4) on the CPU or the GPU
+ *
+ * vtkRBFVolumeMapper renders the reconstructed function of an RBF octree: a vtkHyperTreeGrid
+ * produced by vtkRBFOctreeFitter / vtkRBFOctreeReader (converted with
+ * vtkRBFOctreeConverter::FromHyperTreeGrid), or a vtkImageData, which it fits with the
+ * fitter's default parameters and caches until the input changes, so it is a drop-in for
+ * vtkSmartVolumeMapper. Use it with vtkVolume and vtkVolumeProperty as any volume mapper:
+ *
+ * - colour (RGB or gray) and scalar opacity transfer functions, scalar opacity unit distance;
+ * - shading from the analytic gradient of the RBF sum with the property's ambient, diffuse,
+ *   specular and specular power (two-sided lighting, the renderer's first light);
+ * - blend modes composite, maximum/minimum intensity and isosurface (the property's
+ *   iso-surface values);
+ * - cropping regions and clipping planes (vtkVolumeMapper API), opaque geometry in the
+ *   renderer (rays stop at the z-buffer), perspective and parallel projection,
+ *   ImageSampleDistance.
+ *
+ * Both backends run the same kernel (rbf::castRay, Core/include/rbf/RayCast.h); CPU is
+ * OpenMP over image tiles, CUDA needs a build with RBF_ENABLE_CUDA and a usable device.
+ *
+ * The image reaches the render window through vtkRayCastImageDisplayHelper (like
+ * vtkFixedPointVolumeRayCastMapper). RenderToImage() produces the same image without
+ * OpenGL, for batch use and tests.
+ *
+ * @sa vtkGPUVolumeRayCastMapper vtkFixedPointVolumeRayCastMapper
+ */
+#ifndef vtkRBFVolumeMapper_h
+#define vtkRBFVolumeMapper_h
+
+#include "RBFVolumeRenderingModule.h" // for export macro
+#include "vtkVolumeMapper.h"
+
+#include <memory> // for std::unique_ptr
+#include <string> // for std::string
+
+class vtkImageData;
+class vtkRenderer;
+class vtkVolume;
+class vtkCamera;
+class vtkRayCastImageDisplayHelper;
+
+class RBFVOLUMERENDERING_EXPORT vtkRBFVolumeMapper : public vtkVolumeMapper
+{
+public:
+  static vtkRBFVolumeMapper* New();
+  vtkTypeMacro(vtkRBFVolumeMapper, vtkVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum BackendType
+  {
+    BACKEND_AUTO = 0,
+    BACKEND_CPU = 1,
+    BACKEND_CUDA = 2
+  };
+
+  ///@{
+  /**
+   * Where the rays are cast. AUTO picks CUDA when the build has it and a device is usable,
+   * else CPU. Initial value is BACKEND_AUTO.
+   */
+  vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
+  vtkGetMacro(Backend, int);
+  void SetBackendToAuto() { this->SetBackend(BACKEND_AUTO); }
+  void SetBackendToCPU() { this->SetBackend(BACKEND_CPU); }
+  void SetBackendToCUDA() { this->SetBackend(BACKEND_CUDA); }
+  ///@}
+
+  /**
+   * The backend that rendered the last frame (BACKEND_CPU or BACKEND_CUDA), or -1 before
+   * the first frame or after a failed one.
+   */
+  vtkGetMacro(LastUsedBackend, int);
+
+  ///@{
+  /**
+   * Number of samples blended per depth of the octree (paper section 4.3): 1 (fastest,
+   * seams at cell faces), 4 or 8 (C1-continuous). Initial value is 4.
+   */
+  virtual void SetBlend(int);
+  vtkGetMacro(Blend, int);
+  ///@}
+
+  ///@{
+  /**
+   * Deepest octree depth evaluated (0 = root only). Negative means all levels.
+   * Initial value is -1.
+   */
+  vtkSetMacro(MaximumLevel, int);
+  vtkGetMacro(MaximumLevel, int);
+  ///@}
+
+  ///@{
+  /**
+   * View-dependent level of detail (paper section 4.2): every LODDistance world units
+   * travelled inside the volume, the maximum depth drops by one level and the step doubles
+   * (at most LODMaximumReduction times). Initial values: off, distance 0 (one quarter of
+   * the volume diagonal when 0), reduction 3.
+   */
+  vtkSetMacro(LOD, vtkTypeBool);
+  vtkGetMacro(LOD, vtkTypeBool);
+  vtkBooleanMacro(LOD, vtkTypeBool);
+  vtkSetClampMacro(LODDistance, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(LODDistance, double);
+  vtkSetClampMacro(LODMaximumReduction, int, 0, 20);
+  vtkGetMacro(LODMaximumReduction, int);
+  ///@}
+
+  ///@{
+  /**
+   * Interactive level of detail: when the render window asks for at least
+   * InteractiveUpdateRate frames per second (VTK's interactive renders), the mapper scales
+   * sample distance and image sample distance and drops octree levels so the frame fits the
+   * volume's allocated render time, and renders at full quality when interaction stops.
+   * Needs AutoAdjustSampleDistances. Initial values: rate 1.0, maximum scale 4.
+   */
+  vtkSetClampMacro(InteractiveUpdateRate, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(InteractiveUpdateRate, double);
+  vtkSetClampMacro(MaximumInteractiveScale, double, 1.0, 64.0);
+  vtkGetMacro(MaximumInteractiveScale, double);
+  ///@}
+
+  ///@{
+  /**
+   * Distance between samples along a ray in world units. A value <= 0 uses half the
+   * smallest input spacing. Initial value is -1.
+   */
+  vtkSetMacro(SampleDistance, double);
+  vtkGetMacro(SampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Allow the mapper to coarsen the sampling during interaction (see InteractiveUpdateRate).
+   * Initial value is 1 (on).
+   */
+  vtkSetClampMacro(AutoAdjustSampleDistances, vtkTypeBool, 0, 1);
+  vtkGetMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * Screen pixels per ray along each axis (1 = one ray per pixel; 2 = a quarter of the rays,
+   * the image is magnified). Initial value is 1.0.
+   */
+  vtkSetClampMacro(ImageSampleDistance, double, 0.1, 100.0);
+  vtkGetMacro(ImageSampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Offset every ray's samples by a per-pixel pseudo-random fraction of a step (against
+   * wood-grain artefacts). Initial value is 0 (off).
+   */
+  vtkSetClampMacro(UseJittering, vtkTypeBool, 0, 1);
+  vtkGetMacro(UseJittering, vtkTypeBool);
+  vtkBooleanMacro(UseJittering, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * Composite rays stop when their opacity reaches this. With 0.998 the rest of the ray
+   * changes a channel by less than 1/255. Values > 1 disable early termination.
+   * Initial value is 0.998.
+   */
+  vtkSetClampMacro(EarlyTerminationThreshold, double, 0.0, 2.0);
+  vtkGetMacro(EarlyTerminationThreshold, double);
+  ///@}
+
+  ///@{
+  /**
+   * Skip octree cells whose conservative value range the transfer function maps to zero
+   * opacity (never changes the image; off only for testing). Initial value is 1 (on).
+   */
+  vtkSetClampMacro(EmptySpaceSkipping, vtkTypeBool, 0, 1);
+  vtkGetMacro(EmptySpaceSkipping, vtkTypeBool);
+  vtkBooleanMacro(EmptySpaceSkipping, vtkTypeBool);
+  ///@}
+
+  /**
+   * Render the volume as seen from ren's active camera (and lit by its first light, or a
+   * headlight) into image, width x height pixels, without OpenGL and without a render
+   * window. image gets 4 unsigned-char components (RGBA, colour premultiplied by alpha, i.e.
+   * composited over black) in point data "RGBA" and a float "Depth" array (world distance
+   * from the near plane of the first contributing sample, -1 where none). Ignores
+   * ImageSampleDistance, the z-buffer and interactive LOD. Returns false (with an error)
+   * when it cannot render.
+   */
+  bool RenderToImage(vtkRenderer* ren, vtkVolume* vol, int width, int height, vtkImageData* image);
+
+  /// Seconds of the last frame's ray casting (without display).
+  vtkGetMacro(LastRenderTime, double);
+
+  /// Bytes of the octree node buffer (the memory the volume takes while rendering).
+  vtkIdType GetVolumeMemorySize();
+
+  ///@{
+  /// vtkAbstractVolumeMapper API.
+  void Render(vtkRenderer* ren, vtkVolume* vol) override;
+  void ReleaseGraphicsResources(vtkWindow*) override;
+  double* GetBounds() override;
+  void GetBounds(double bounds[6]) override { this->vtkVolumeMapper::GetBounds(bounds); }
+  ///@}
+
+protected:
+  vtkRBFVolumeMapper();
+  ~vtkRBFVolumeMapper() override;
+
+  int FillInputPortInformation(int port, vtkInformation* info) override;
+
+  int Backend;
+  int LastUsedBackend;
+  int Blend;
+  int MaximumLevel;
+  vtkTypeBool LOD;
+  double LODDistance;
+  int LODMaximumReduction;
+  double InteractiveUpdateRate;
+  double MaximumInteractiveScale;
+  double SampleDistance;
+  vtkTypeBool AutoAdjustSampleDistances;
+  double ImageSampleDistance;
+  vtkTypeBool UseJittering;
+  double EarlyTerminationThreshold;
+  vtkTypeBool EmptySpaceSkipping;
+  double LastRenderTime;
+
+  vtkRayCastImageDisplayHelper* ImageDisplayHelper;
+
+private:
+  vtkRBFVolumeMapper(const vtkRBFVolumeMapper&) = delete;
+  void operator=(const vtkRBFVolumeMapper&) = delete;
+
+  struct Internals;
+  std::unique_ptr<Internals> Internal;
+  bool UpdateOctree(std::string* err);
+};
+
+#endif
