@@ -1,0 +1,96 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkRBFOctreeReader.h"
+
+#include "vtkDataObject.h"
+#include "vtkHyperTreeGrid.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkObjectFactory.h"
+#include "vtkRBFOctreeConverter.h"
+
+#include "rbf/FileFormat.h"
+#include "rbf/Octree.h"
+
+#include <fstream>
+#include <string>
+
+vtkStandardNewMacro(vtkRBFOctreeReader);
+
+//------------------------------------------------------------------------------
+vtkRBFOctreeReader::vtkRBFOctreeReader()
+{
+  this->SetNumberOfInputPorts(0);
+  this->SetNumberOfOutputPorts(1);
+}
+
+//------------------------------------------------------------------------------
+vtkRBFOctreeReader::~vtkRBFOctreeReader()
+{
+  this->SetFileName(nullptr);
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFOctreeReader::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "FileName: " << (this->FileName ? this->FileName : "(none)") << "\n";
+  os << indent << "MaximumLevel: " << this->MaximumLevel << "\n";
+}
+
+//------------------------------------------------------------------------------
+int vtkRBFOctreeReader::FillOutputPortInformation(int, vtkInformation* info)
+{
+  info->Set(vtkDataObject::DATA_TYPE_NAME(), "vtkHyperTreeGrid");
+  return 1;
+}
+
+//------------------------------------------------------------------------------
+int vtkRBFOctreeReader::CanReadFile(const char* fileName)
+{
+  if (!fileName)
+    return 0;
+  std::ifstream f(fileName, std::ios::binary);
+  if (!f)
+    return 0;
+  unsigned char header[rbf::FileHeaderSize];
+  f.read(reinterpret_cast<char*>(header), sizeof(header));
+  if (f.gcount() != static_cast<std::streamsize>(sizeof(header)))
+    return 0;
+  rbf::FileSummary summary;
+  return rbf::readFileHeader(header, sizeof(header), summary, nullptr) ? 1 : 0;
+}
+
+//------------------------------------------------------------------------------
+int vtkRBFOctreeReader::RequestData(
+  vtkInformation*, vtkInformationVector**, vtkInformationVector* outputVector)
+{
+  vtkHyperTreeGrid* output = vtkHyperTreeGrid::GetData(outputVector, 0);
+  if (!output)
+  {
+    vtkErrorMacro("No vtkHyperTreeGrid output.");
+    return 0;
+  }
+  output->Initialize();
+  if (!this->FileName || !*this->FileName)
+  {
+    vtkErrorMacro("No FileName given.");
+    return 0;
+  }
+  this->UpdateProgress(0.0);
+  rbf::Octree tree;
+  std::string err;
+  if (!rbf::readOctree(this->FileName, tree, this->MaximumLevel, &err))
+  {
+    vtkErrorMacro("Cannot read an RBF octree: " << err);
+    return 0;
+  }
+  this->UpdateProgress(0.5);
+  if (!vtkRBFOctreeConverter::ToHyperTreeGrid(tree, output, &err))
+  {
+    vtkErrorMacro("Cannot convert the octree of " << this->FileName << ": " << err);
+    output->Initialize();
+    return 0;
+  }
+  this->UpdateProgress(1.0);
+  return 1;
+}
