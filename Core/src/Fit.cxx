@@ -14,6 +14,8 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -328,12 +330,29 @@ LsqResult solveWeights(const Block& b, const double* phi, bool fixW0, double w0F
 
 void gaussian(const Block& b, const double mu[3], const double sg[3], double* phi)
 {
-  const double i0 = 1.0 / sg[0], i1 = 1.0 / sg[1], i2 = 1.0 / sg[2];
+  // Separable: one exp per distinct coordinate and axis (the block is a box of <= 4^3).
+  double key[3][4], val[3][4];
+  int nk[3] = { 0, 0, 0 };
   for (int i = 0; i < b.n; ++i)
   {
-    double dx = (b.x[0][i] - mu[0]) * i0, dy = (b.x[1][i] - mu[1]) * i1,
-           dz = (b.x[2][i] - mu[2]) * i2;
-    phi[i] = std::exp(-0.5 * (dx * dx + dy * dy + dz * dz));
+    double p = 1.0;
+    for (int a = 0; a < 3; ++a)
+    {
+      const double x = b.x[a][i];
+      int k = 0;
+      while (k < nk[a] && key[a][k] != x)
+        ++k;
+      if (k == nk[a])
+      {
+        const double dx = (x - mu[a]) / sg[a];
+        key[a][k] = x;
+        val[a][k] = std::exp(-0.5 * dx * dx);
+        if (nk[a] < 4)
+          ++nk[a];
+      }
+      p *= val[a][k];
+    }
+    phi[i] = p;
   }
 }
 
@@ -421,33 +440,45 @@ void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters
         sg[a] = u0 > 0 ? smax : 2 * h; // one position: the width is not observable
         continue;
       }
-      const double m2 = uxx[a] / u0;
-      auto model = [&](double sigma) {
-        double num = 0, den = 0, k2 = 0.5 / (sigma * sigma);
+      // Offsets are whole sample spacings, so with t = exp(-h^2 / (2 sigma^2)) the model
+      // moment is a ratio of polynomials in t: bisect on t, no exp in the loop.
+      const double m2 = uxx[a] / (u0 * h * h);
+      int k2[4];
+      for (int k = 0; k < np[a]; ++k)
+      {
+        const double o = pos[a][k] / h;
+        k2[k] = static_cast<int>(std::lround(o * o));
+      }
+      auto model = [&](double t) {
+        double num = 0, den = 0;
         for (int k = 0; k < np[a]; ++k)
         {
-          double g = pw[a][k] * std::exp(-pos[a][k] * pos[a][k] * k2);
-          num += g * pos[a][k] * pos[a][k];
+          double g = pw[a][k];
+          for (int e = 0; e < k2[k]; ++e)
+            g *= t;
+          num += g * k2[k];
           den += g;
         }
         return den > 0 ? num / den : 0.0;
       };
-      if (m2 <= model(smin))
+      auto tOf = [&](double sigma) { return std::exp(-0.5 * h * h / (sigma * sigma)); };
+      double tl = tOf(smin), tr = tOf(smax);
+      if (m2 <= model(tl))
         sg[a] = smin;
-      else if (m2 >= model(smax))
+      else if (m2 >= model(tr))
         sg[a] = smax;
       else
       {
-        double l = std::log(smin), r = std::log(smax);
-        for (int it = 0; it < 40; ++it)
+        for (int it = 0; it < 34; ++it)
         {
-          double m = 0.5 * (l + r);
-          if (model(std::exp(m)) < m2)
-            l = m;
+          double tm = 0.5 * (tl + tr);
+          if (model(tm) < m2)
+            tl = tm;
           else
-            r = m;
+            tr = tm;
         }
-        sg[a] = std::exp(0.5 * (l + r));
+        const double t = 0.5 * (tl + tr);
+        sg[a] = std::min(smax, std::max(smin, h / std::sqrt(-2.0 * std::log(t))));
       }
     }
     gaussian(b, mu, sg, phi);
@@ -542,8 +573,14 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     res.resize(S.pyr[L - 2].size());
   CellBits active, needed;
 
+  static const bool timing = std::getenv("RBF_FIT_TIMING") != nullptr;
+  auto now = [] { return std::chrono::steady_clock::now(); };
+  auto secs = [](std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
   for (int d = 0; d <= maxDepth && !cells.empty(); ++d)
   {
+    auto tA = now();
     if (aborted(S))
       return false;
     if (S.control && S.control->progress)
@@ -630,6 +667,7 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       }
     }
 
+    auto tB = now();
     // 2. Fit every node of this depth (independent: deterministic for any thread count).
     {
       std::vector<PackedNode> fitted(count);
@@ -682,6 +720,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         tree.nodes[levelBegin + i] = fitted[i];
     }
 
+    auto tC = now();
+    size_t evals = 0;
     // 3. Error pass on the full-resolution samples: add this depth's increment to the
     //    running reconstruction (the renderer's evaluator, depths d..d) and measure each
     //    node's error on its cell. Big cells are split into row ranges for the threads; the
@@ -713,6 +753,9 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         for (size_t i = 0; i < ringList.size(); ++i)
           addPieces(static_cast<uint32_t>(count + i), ringList[i]);
       std::vector<NodeError> pieceErr(activePieces);
+      if (timing)
+        for (const Piece& pc : pieces)
+          evals += static_cast<size_t>(pc.row1 - pc.row0) * rowLen;
       const long np = static_cast<long>(pieces.size());
       withReader(S.in, [&](auto rd) {
 #pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
@@ -727,13 +770,35 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
           const int x1 = std::min(x0 + cs, S.dims[0]);
           const int ry = std::min(cs, S.dims[1] - y0);
           NodeError e;
+          // A ring cell's sample gets this depth's terms only from the neighbours on the
+          // side of its own half-cell: skip octants with no active neighbour there.
+          bool octant[8] = { true, true, true, true, true, true, true, true };
+          if (!isActive)
+            for (int o = 0; o < 8; ++o)
+            {
+              const int hx = (o & 1) ? 1 : -1, hy = (o & 2) ? 1 : -1, hz = (o & 4) ? 1 : -1;
+              bool any = false;
+              for (int m = 1; m < 8 && !any; ++m)
+              {
+                int qx = c.x + ((m & 1) ? hx : 0), qy = c.y + ((m & 2) ? hy : 0),
+                    qz = c.z + ((m & 4) ? hz : 0);
+                any = active.inside(qx, qy, qz) && active.test(active.index(qx, qy, qz));
+              }
+              octant[o] = any;
+            }
+          const int half = cs / 2;
           for (uint32_t row = pc.row0; row < pc.row1; ++row)
           {
             const int y = y0 + static_cast<int>(row % ry), z = z0 + static_cast<int>(row / ry);
             const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+            const int oyz = (y - y0 >= half ? 2 : 0) | (z - z0 >= half ? 4 : 0);
+            if (!isActive && !octant[oyz] && !octant[oyz | 1])
+              continue;
             size_t j = fidx(x0, y, z);
             for (int x = x0; x < x1; ++x, ++j)
             {
+              if (!isActive && !octant[oyz | (x - x0 >= half ? 1 : 0)])
+                continue;
               // Onto the running value: bit-identical to evaluate(0..d), what the sampler gets.
               float r = evaluateRange(
                 v2, make_vec3((x + 0.5f) * invN, uy, uz), d, d, blend, nullptr, recon[j]);
@@ -764,6 +829,10 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       }
     }
 
+    auto tD = now();
+    if (timing)
+      std::fprintf(stderr, "level %d: %zu nodes, %zu needed cells (%zu ring), residual %.3fs fit %.3fs error %.3fs (~%zu evaluations)\n",
+        d, count, neededList.size(), ringList.size(), secs(tA, tB), secs(tB, tC), secs(tC, tD), evals);
     // 4. Subdivide (BFS: the children of this depth's nodes are the next depth, in order).
     std::vector<Cell> next;
     if (d < maxDepth)

@@ -1,0 +1,21 @@
+# Benchmark programs printing tables (never timed tests). One executable per entry; add
+# yours to the list. RBF_BENCH_DATA_DIR is the default folder of the large volumes.
+set(_rbf_benchmarks
+  FitBenchmark
+)
+foreach(_b IN LISTS _rbf_benchmarks)
+  add_executable(${_b} ${_b}.cxx)
+  target_link_libraries(${_b} PRIVATE rbfcore VTK::CommonCore VTK::CommonDataModel VTK::IOXML
+    VTK::IOImage VTK::ImagingCore)
+  target_compile_definitions(${_b} PRIVATE RBF_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+endforeach()
+
+# CUDA ray caster (VTK-free: links only rbfcore, so the GPU pack needs no VTK libraries);
+# Docs/CUDA.md has the command lines and the table.
+if(RBF_ENABLE_CUDA)
+  add_executable(CudaBenchmark CudaBenchmark.cxx)
+  target_link_libraries(CudaBenchmark PRIVATE rbfcore)
+endif()
+# FitBenchmark reads .vti with VTK 9.1/9.2 on Debian 12: see Testing/Fitter/ExpatWorkaround.h.
+set_target_properties(FitBenchmark PROPERTIES ENABLE_EXPORTS ON)
+target_link_libraries(FitBenchmark PRIVATE ${CMAKE_DL_LIBS})
