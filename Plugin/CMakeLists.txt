@@ -9,10 +9,10 @@
 
 set(RBF_PLUGIN_HAS_REPRESENTATION OFF)
 set(_rbf_plugin_extra_modules)
-# The representation is compiled against vtkRBFVolumeMapper's API; it is switched on here once
-# that API has landed (RBF_PLUGIN_REPRESENTATION_READY), so the plugin never breaks the build.
+# The representation needs the mapper (RBFVolume::Rendering); -DRBF_PLUGIN_REPRESENTATION_READY=OFF
+# builds the plugin with the filters only.
 if(NOT DEFINED RBF_PLUGIN_REPRESENTATION_READY)
-  set(RBF_PLUGIN_REPRESENTATION_READY OFF)
+  set(RBF_PLUGIN_REPRESENTATION_READY ON)
 endif()
 if(TARGET RBFVolume::Rendering AND RBF_PLUGIN_REPRESENTATION_READY)
   vtk_module_scan(

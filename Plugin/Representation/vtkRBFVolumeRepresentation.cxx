@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkRBFVolumeRepresentation.h"
 
+#include "vtkActor.h"
 #include "vtkAlgorithmOutput.h"
 #include "vtkContourValues.h"
 #include "vtkHyperTreeGrid.h"
@@ -14,7 +15,9 @@
 #include "vtkPolyDataMapper.h"
 #include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
+#include "vtkProperty.h"
 #include "vtkRenderer.h"
+#include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
 vtkStandardNewMacro(vtkRBFVolumeRepresentation);
@@ -22,10 +25,56 @@ vtkStandardNewMacro(vtkRBFVolumeRepresentation);
 //------------------------------------------------------------------------------
 vtkRBFVolumeRepresentation::vtkRBFVolumeRepresentation()
 {
-  this->Actor->SetMapper(this->VolumeMapper);
-  // The outline stands in for the volume where the octree is not delivered (the client of a
-  // remote-rendering session) and during LOD interaction when ParaView asks for it.
-  this->Actor->SetLODMapper(this->OutlineMapper);
+  this->Volume->SetMapper(this->VolumeMapper);
+  this->Volume->SetProperty(this->Property);
+  this->OutlineActor->SetMapper(this->OutlineMapper);
+  this->OutlineActor->GetProperty()->SetRepresentationToWireframe();
+  this->OutlineActor->GetProperty()->SetAmbient(1.0);
+  this->OutlineActor->GetProperty()->SetDiffuse(0.0);
+  this->UpdatePropVisibility();
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::UpdatePropVisibility()
+{
+  const bool visible = this->GetVisibility();
+  this->Volume->SetVisibility(visible && this->HaveOctree);
+  // The outline stands in for the volume where the octree is not delivered.
+  this->OutlineActor->SetVisibility(visible && !this->HaveOctree);
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::SetVisibility(bool visible)
+{
+  this->Superclass::SetVisibility(visible);
+  this->UpdatePropVisibility();
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::SetOrientation(double x, double y, double z)
+{
+  this->Volume->SetOrientation(x, y, z);
+  this->OutlineActor->SetOrientation(x, y, z);
+}
+void vtkRBFVolumeRepresentation::SetOrigin(double x, double y, double z)
+{
+  this->Volume->SetOrigin(x, y, z);
+  this->OutlineActor->SetOrigin(x, y, z);
+}
+void vtkRBFVolumeRepresentation::SetPickable(int pickable)
+{
+  this->Volume->SetPickable(pickable);
+  this->OutlineActor->SetPickable(pickable);
+}
+void vtkRBFVolumeRepresentation::SetPosition(double x, double y, double z)
+{
+  this->Volume->SetPosition(x, y, z);
+  this->OutlineActor->SetPosition(x, y, z);
+}
+void vtkRBFVolumeRepresentation::SetScale(double x, double y, double z)
+{
+  this->Volume->SetScale(x, y, z);
+  this->OutlineActor->SetScale(x, y, z);
 }
 
 //------------------------------------------------------------------------------
@@ -65,14 +114,12 @@ int vtkRBFVolumeRepresentation::RequestData(
       this->DataSize = this->Cache->GetActualMemorySize();
       this->OutlineSource->SetBounds(this->DataBounds);
       this->OutlineSource->Update();
-      this->Actor->SetEnableLOD(0);
     }
   }
   if (!this->Cache)
   {
     // No octree on this process (client or render server): draw the delivered outline only.
     this->VolumeMapper->RemoveAllInputConnections(0);
-    this->Actor->SetEnableLOD(1);
   }
   return this->Superclass::RequestData(request, inputVector, outputVector);
 }
@@ -111,8 +158,8 @@ int vtkRBFVolumeRepresentation::ProcessViewRequest(
       delivered = vtkHyperTreeGrid::SafeDownCast(
         volume->GetProducer()->GetOutputDataObject(volume->GetIndex()));
     }
-    const bool haveOctree = delivered && delivered->GetNumberOfCells() > 0;
-    if (haveOctree)
+    this->HaveOctree = delivered && delivered->GetNumberOfCells() > 0;
+    if (this->HaveOctree)
     {
       this->VolumeMapper->SetInputConnection(volume);
     }
@@ -120,7 +167,7 @@ int vtkRBFVolumeRepresentation::ProcessViewRequest(
     {
       this->VolumeMapper->RemoveAllInputConnections(0);
     }
-    this->Actor->SetEnableLOD(haveOctree ? 0 : 1);
+    this->UpdatePropVisibility();
     this->OutlineMapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 1));
   }
   return 1;
@@ -134,7 +181,8 @@ bool vtkRBFVolumeRepresentation::AddToView(vtkView* view)
   {
     return false;
   }
-  rview->GetRenderer()->AddActor(this->Actor);
+  rview->GetRenderer()->AddVolume(this->Volume);
+  rview->GetRenderer()->AddActor(this->OutlineActor);
   return this->Superclass::AddToView(view);
 }
 
@@ -146,7 +194,8 @@ bool vtkRBFVolumeRepresentation::RemoveFromView(vtkView* view)
   {
     return false;
   }
-  rview->GetRenderer()->RemoveActor(this->Actor);
+  rview->GetRenderer()->RemoveVolume(this->Volume);
+  rview->GetRenderer()->RemoveActor(this->OutlineActor);
   return this->Superclass::RemoveFromView(view);
 }
 
@@ -243,6 +292,7 @@ void vtkRBFVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "Cache: " << this->Cache.GetPointer() << "\n";
+  os << indent << "HaveOctree: " << this->HaveOctree << "\n";
   os << indent << "VolumeMapper:\n";
   this->VolumeMapper->PrintSelf(os, indent.GetNextIndent());
 }

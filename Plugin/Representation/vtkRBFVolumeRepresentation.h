@@ -6,7 +6,10 @@
  * Input: the vtkHyperTreeGrid that vtkRBFOctreeFitter / vtkRBFOctreeReader produce (see
  * vtkRBFOctreeConverter). The grid is delivered to the rendering processes as-is (builtin:
  * the same process; client-server: the server renders, the client gets the outline), and
- * drawn by a vtkRBFVolumeMapper inside ParaView's vtkPVLODVolume actor.
+ * drawn by a vtkRBFVolumeMapper in a vtkVolume of its own: ParaView's vtkPVLODVolume only
+ * renders volume mappers whose input is a vtkDataSet with scalars, which the octree is not.
+ * Where no octree is delivered (the client of a remote-rendering session) an outline of the
+ * bounds is drawn instead.
  *
  * The colour and opacity come from the vtkVolumeProperty that vtkVolumeRepresentation
  * owns, i.e. from ParaView's colour-map and opacity editors (LookupTable and
@@ -26,7 +29,9 @@
 #include "vtkSmartPointer.h"                       // For vtkSmartPointer
 #include "vtkVolumeRepresentation.h"
 
+class vtkActor;
 class vtkHyperTreeGrid;
+class vtkVolume;
 class vtkPolyDataMapper;
 class vtkRBFVolumeMapper;
 
@@ -40,6 +45,19 @@ public:
 
   int ProcessViewRequest(vtkInformationRequestKey* requestType, vtkInformation* inInfo,
     vtkInformation* outInfo) override;
+
+  void SetVisibility(bool visible) override;
+
+  ///@{
+  /**
+   * Forwarded to the volume and outline props (the superclass's go to its unused actor).
+   */
+  void SetOrientation(double, double, double);
+  void SetOrigin(double, double, double);
+  void SetPickable(int);
+  void SetPosition(double, double, double);
+  void SetScale(double, double, double);
+  ///@}
 
   ///@{
   /**
@@ -103,6 +121,11 @@ protected:
   vtkSmartPointer<vtkHyperTreeGrid> Cache;
   vtkNew<vtkRBFVolumeMapper> VolumeMapper;
   vtkNew<vtkPolyDataMapper> OutlineMapper;
+  vtkNew<vtkVolume> Volume;
+  vtkNew<vtkActor> OutlineActor;
+  bool HaveOctree = false;
+
+  void UpdatePropVisibility();
 
 private:
   vtkRBFVolumeRepresentation(const vtkRBFVolumeRepresentation&) = delete;
