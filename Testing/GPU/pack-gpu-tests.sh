@@ -4,7 +4,10 @@
 # (e.g. Ubuntu 24.04 with CUDA 13: binaries built on Debian 12 run there with their libraries
 # beside them; see Docs/CUDA.md).
 #
-#   Testing/GPU/pack-gpu-tests.sh BUILD_DIR OUT.tar.xz
+#   Testing/GPU/pack-gpu-tests.sh BUILD_DIR OUT.tar.xz [ALT_BUILD_DIR]
+#
+# ALT_BUILD_DIR (optional): a second build of rbfcore (e.g. with a changed header) whose
+# library goes to lib-alt/, so device-check.sh can time both in one call.
 #
 # On the GPU machine:
 #   tar xf OUT.tar.xz && rbf-gpu/run-gpu-tests.sh            # the tests
@@ -15,8 +18,8 @@
 # (it belongs to the target's driver), libstdc++/libgcc_s (the target's are newer and
 # backward compatible; shipping ours would shadow them for tools such as compute-sanitizer).
 set -euo pipefail
-if [ $# -ne 2 ]; then
-  echo "usage: $0 BUILD_DIR OUT.tar.xz" >&2
+if [ $# -lt 2 ] || [ $# -gt 3 ]; then
+  echo "usage: $0 BUILD_DIR OUT.tar.xz [ALT_BUILD_DIR]" >&2
   exit 2
 fi
 BUILD=$(cd "$1" && pwd)
@@ -57,6 +60,11 @@ for p in "${progs[@]}"; do
 done
 [ $missing -eq 0 ] || exit 1
 
+if [ $# -eq 3 ]; then
+  mkdir -p "$PKG/lib-alt"
+  cp -pL "$3/lib/libRBFVolumeCore.so.1" "$PKG/lib-alt/"
+fi
+
 cat > "$PKG/run.sh" <<'RUN'
 #!/usr/bin/env bash
 # Run one packed program with the packed libraries: run.sh PROGRAM [args...]
@@ -66,8 +74,8 @@ shift
 export LD_LIBRARY_PATH="$HERE/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 exec "$HERE/bin/$prog" "$@"
 RUN
-cp "$HERE/run-gpu-tests.sh" "$PKG/run-gpu-tests.sh"
-chmod +x "$PKG/run.sh" "$PKG/run-gpu-tests.sh"
+cp "$HERE/run-gpu-tests.sh" "$HERE/device-check.sh" "$PKG/"
+chmod +x "$PKG/run.sh" "$PKG/run-gpu-tests.sh" "$PKG/device-check.sh"
 ( cd "$BUILD" && git -C "$HERE" rev-parse --short HEAD 2>/dev/null || echo unknown ) > "$PKG/VERSION"
 
 tar -C "$STAGE" -cJf "$OUT.tmp" rbf-gpu

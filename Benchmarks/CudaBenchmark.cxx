@@ -1,0 +1,619 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// CUDA ray caster benchmark (paper Tables 3/4 scenes): the UNC head 256^3 (a fitted .rbf, or
+// fitted here from a raw volume) and a synthesised ~16M-RBF 1024^3-class octree, at 512^2 and
+// 1024^2, 1/4/8-sample blending, LOD off/on; the CPU backend (OpenMP, all cores) on the same
+// frames for the CUDA/CPU ratio; lattice samples per second; kernel registers/occupancy.
+//
+//   CudaBenchmark [--head FILE.rbf | --fit-raw FILE nx ny nz uint16|uint8|float32 sx sy sz
+//                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
+//                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|none]
+//                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
+//
+// The synthesised octree is NOT a fit: it is a full tree to depth 7 refined twice more in a
+// band around a wrinkled interface (a Richtmyer-Meshkov-like mixing layer), each node's
+// Gaussian set to the residual of the coarser levels at its cell centre. Its node count,
+// depth profile, value bounds and empty space are what matter for the timing.
+#include "rbf/Bounds.h"
+#include "rbf/CudaRender.h"
+#include "rbf/Render.h"
+
+#if __has_include("rbf/FileFormat.h")
+#include "rbf/FileFormat.h"
+#define RBF_BENCH_HAVE_FILEFORMAT 1
+#endif
+#if __has_include("rbf/Fit.h")
+#include "rbf/Fit.h"
+#define RBF_BENCH_HAVE_FIT 1
+#endif
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace
+{
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::vector<int> parseList(const char* s)
+{
+  std::vector<int> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    v.push_back(std::atoi(item.c_str()));
+  return v;
+}
+
+double median(std::vector<double> v)
+{
+  if (v.empty())
+    return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// ---- the synthesised 1024^3-class octree ----
+
+double interfaceZ(double x, double y)
+{
+  const double tau = 6.283185307179586;
+  return 0.5 + 0.06 * std::sin(tau * 3 * x) * std::sin(tau * 2 * y) +
+    0.03 * std::sin(tau * 7 * x + 1.0) * std::sin(tau * 5 * y + 2.0) +
+    0.015 * std::sin(tau * 13 * x + 0.3) * std::sin(tau * 11 * y + 1.7);
+}
+
+double field(double x, double y, double z)
+{
+  return 0.5 + 0.5 * std::tanh((z - interfaceZ(x, y)) / 0.03);
+}
+
+/// Children of node (depth d, cell c) are made when the interface passes within band(d)
+/// of the cell (plus its half diagonal).
+bool refine(int d, const int c[3], double band7, double band8)
+{
+  if (d < 7)
+    return true;
+  if (d > 8)
+    return false;
+  const double h = 1.0 / (1 << d);
+  double cx = (c[0] + 0.5) * h, cy = (c[1] + 0.5) * h, cz = (c[2] + 0.5) * h;
+  double dist = std::fabs(cz - interfaceZ(cx, cy));
+  return dist < (d == 7 ? band7 : band8) + 0.87 * h;
+}
+
+rbf::Octree synthesise(uint64_t targetNodes)
+{
+  // Band widths scaled to reach the target node count (counted before building).
+  auto count = [](double s) {
+    uint64_t total = 0;
+    const int res7 = 128;
+    std::vector<uint64_t> perRow(res7 * res7, 0);
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int r = 0; r < res7 * res7; ++r)
+    {
+      uint64_t n = 0;
+      for (int k = 0; k < res7; ++k)
+      {
+        int c[3] = { r % res7, r / res7, k };
+        if (!refine(7, c, 0.12 * s, 0.02 * s))
+          continue;
+        n += 8;
+        for (int o = 0; o < 8; ++o)
+        {
+          int cc[3] = { 2 * c[0] + (o & 1), 2 * c[1] + ((o >> 1) & 1), 2 * c[2] + ((o >> 2) & 1) };
+          if (refine(8, cc, 0.12 * s, 0.02 * s))
+            n += 8;
+        }
+      }
+      perRow[r] = n;
+    }
+    for (uint64_t n : perRow)
+      total += n;
+    uint64_t full = 0;
+    for (int d = 0; d <= 7; ++d)
+      full += uint64_t(1) << (3 * d);
+    return total + full;
+  };
+  double lo = 0.0, hi = 4.0;
+  for (int it = 0; it < 20; ++it)
+  {
+    double mid = 0.5 * (lo + hi);
+    if (count(mid) < targetNodes)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  const double s = 0.5 * (lo + hi);
+  const double band7 = 0.12 * s, band8 = 0.02 * s;
+
+  rbf::Octree t;
+  t.info.log2N = 10;
+  for (int a = 0; a < 3; ++a)
+  {
+    t.info.dims[a] = 1024;
+    t.info.origin[a] = 0;
+    t.info.spacing[a] = 1;
+  }
+  t.info.valueMin = 0;
+  t.info.valueMax = 1;
+  t.nodes.reserve(count(s));
+  std::vector<int32_t> cells; // 3 per node, this level
+  t.nodes.push_back(rbf::PackedNode{});
+  cells = { 0, 0, 0 };
+  size_t levelBegin = 0;
+  for (int d = 0; d < 10; ++d)
+  {
+    const size_t levelEnd = t.nodes.size();
+    // Gaussians of this level: the residual of the coarser levels at the cell centre.
+    rbf::OctreeView coarse;
+    coarse.nodes = t.nodes.data();
+    coarse.nodeCount = static_cast<uint32_t>(t.nodes.size());
+    coarse.levels = d;
+    coarse.boundLo = 0;
+    coarse.boundScale = 1;
+    const double h = 1.0 / (1 << d);
+#pragma omp parallel for schedule(static)
+    for (long long i = static_cast<long long>(levelBegin); i < static_cast<long long>(levelEnd); ++i)
+    {
+      const int32_t* c = &cells[3 * (i - levelBegin)];
+      float ux = float((c[0] + 0.5) * h), uy = float((c[1] + 0.5) * h), uz = float((c[2] + 0.5) * h);
+      double f = field(ux, uy, uz);
+      double prev = d == 0 ? 0.0 : rbf::evaluate(coarse, rbf::make_vec3(ux, uy, uz), d - 1, 1, nullptr);
+      rbf::PackedNode& n = t.nodes[i];
+      n.firstChild = 0;
+      n.w0 = d == 0 ? float(f) : 0.0f;
+      n.w1 = d == 0 ? 0.0f : float(f - prev);
+      n.mu[0] = n.mu[1] = n.mu[2] = 128;
+      n.pad = 0;
+      for (int a = 0; a < 3; ++a)
+        n.sigma[a] = float(0.6 * h);
+      n.vmin = 0;
+      n.vmax = 65535;
+    }
+    if (d == 9)
+      break;
+    std::vector<int32_t> next;
+    for (size_t i = levelBegin; i < levelEnd; ++i)
+    {
+      const int32_t* c = &cells[3 * (i - levelBegin)];
+      int ci[3] = { c[0], c[1], c[2] };
+      if (!refine(d, ci, band7, band8))
+        continue;
+      t.nodes[i].firstChild = static_cast<uint32_t>(t.nodes.size());
+      for (int o = 0; o < 8; ++o)
+      {
+        t.nodes.push_back(rbf::PackedNode{});
+        next.push_back(2 * c[0] + (o & 1));
+        next.push_back(2 * c[1] + ((o >> 1) & 1));
+        next.push_back(2 * c[2] + ((o >> 2) & 1));
+      }
+    }
+    if (next.empty())
+      break;
+    levelBegin = levelEnd;
+    cells.swap(next);
+  }
+  t.info.boundLo = -0.5;
+  t.info.boundHi = 1.5;
+  rbf::computeConservativeBounds(t);
+  return t;
+}
+
+// ---- scenes ----
+
+struct Scene
+{
+  std::string name;
+  rbf::Octree tree;
+  bool head = false;
+};
+
+void setupFrame(rbf::RenderParams& p, const Scene& s, int size, int blend, int lod)
+{
+  rbf::setDefaultParams(p);
+  rbf::setOctree(p, s.tree);
+  const rbf::OctreeInfo& in = s.tree.info;
+  double lo[3], hi[3], c[3], ext = 0;
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = in.origin[a];
+    hi[a] = in.origin[a] + (in.dims[a] - 1) * in.spacing[a];
+    c[a] = 0.5 * (lo[a] + hi[a]);
+    ext = std::max(ext, hi[a] - lo[a]);
+  }
+  const double minSpacing = std::min({ in.spacing[0], in.spacing[1], in.spacing[2] });
+  // The paper's step: 1.5 samples per voxel (1/384 of the unit cube at 256^3, 1/1536 at 1024^3).
+  const double step = minSpacing / 1.5;
+  p.sampleDistance = float(step);
+  p.blend = blend;
+  p.shade = 1;
+  p.ambient = 0.25f;
+  p.diffuse = 0.7f;
+  p.specular = 0.2f;
+  p.specularPower = 20;
+  p.lod = lod;
+  p.lodDistance = float(ext / 4);
+  p.lodMaxReduction = 3;
+  p.lodMinLevel = 2;
+  double dir[3];
+  double up[3];
+  if (s.head)
+  {
+    // "Skin/Bones": faint skin, opaque bone (values 0..3272, 12 bits).
+    rbf::fillTransferTable(p.tf, 0, 3272,
+      { { 0, 0, 0, 0 }, { 600, 0.9, 0.6, 0.45 }, { 1100, 0.9, 0.65, 0.5 }, { 1500, 1, 1, 0.95 }, { 3272, 1, 1, 1 } },
+      { { 0, 0 }, { 550, 0 }, { 700, 0.04 }, { 1050, 0.04 }, { 1200, 0 }, { 1300, 0 }, { 1500, 0.5 }, { 3272, 0.8 } });
+    dir[0] = 0.3;
+    dir[1] = -1.0;
+    dir[2] = 0.25;
+    up[0] = 0;
+    up[1] = 0;
+    up[2] = 1;
+  }
+  else
+  {
+    // An iso-like shell of the mixing layer (the paper's R-M "Isosurface" transfer function).
+    rbf::fillTransferTable(p.tf, 0, 1,
+      { { 0, 0.2, 0.4, 1.0 }, { 0.5, 1.0, 0.85, 0.6 }, { 1, 1.0, 0.3, 0.1 } },
+      { { 0, 0 }, { 0.4, 0 }, { 0.5, 0.9 }, { 0.6, 0 }, { 1, 0 } });
+    dir[0] = 0.7;
+    dir[1] = -0.9;
+    dir[2] = 0.8;
+    up[0] = 0;
+    up[1] = 0;
+    up[2] = 1;
+  }
+  rbf::correctOpacity(p.tf, step, minSpacing);
+  rbf::updateVisibleInterval(p);
+  double dl = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+  // Far enough that the bounding sphere fills about 80% of the 30 degree view.
+  double radius = 0.5 * std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+    (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  double dist = radius / std::sin(0.8 * 15.0 * M_PI / 180.0) * 0.6;
+  double eye[3] = { c[0] + dir[0] / dl * dist, c[1] + dir[1] / dl * dist, c[2] + dir[2] / dl * dist };
+  if (!rbf::setLookAtCamera(p, s.tree, eye, c, up, 30, false, 1, 1, dist + 2 * radius, size, size))
+    std::fprintf(stderr, "camera setup failed\n");
+}
+
+/// Lattice samples of all rays inside [t0, t1] (what a caster without empty-space skipping
+/// and early termination would evaluate), counted with the kernel's own lattice rule.
+uint64_t latticeSamples(const rbf::RenderParams& p)
+{
+  uint64_t total = 0;
+#pragma omp parallel for schedule(dynamic, 4) reduction(+ : total)
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x)
+    {
+      rbf::detail::RaySetup s;
+      if (!rbf::detail::setupRay(p, x, y, &s))
+        continue;
+      int k = static_cast<int>(std::ceil(s.t0 / p.sampleDistance - s.jit));
+      k = rbf::detail::nextMember(p, k, s.jit, s.t0);
+      while ((static_cast<float>(k) + s.jit) * p.sampleDistance <= s.t1)
+      {
+        ++total;
+        k = rbf::detail::nextMember(p, k + 1, s.jit, s.t0);
+      }
+    }
+  return total;
+}
+
+bool writePPM(const std::string& path, const std::vector<uint8_t>& rgba, int w, int h)
+{
+  std::ofstream f(path, std::ios::binary);
+  if (!f)
+    return false;
+  f << "P6\n" << w << " " << h << "\n255\n";
+  for (int y = h - 1; y >= 0; --y)
+    for (int x = 0; x < w; ++x)
+    {
+      const uint8_t* px = &rgba[4 * (size_t(y) * w + x)];
+      // Over black: the image is premultiplied.
+      f.put(char(px[0])).put(char(px[1])).put(char(px[2]));
+    }
+  return bool(f);
+}
+
+struct Row
+{
+  std::string scene;
+  int size, blend, lod;
+  double cudaKernel, cudaFrame, cpu;
+  uint64_t samples;
+  rbf::CudaKernelStats ks;
+  double maxDiff;
+};
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  std::string headPath, savePath, imageDir, csvPath, cpuMode = "all";
+  std::string rawPath, rawKind, synthCache;
+  int rawDims[3] = { 0, 0, 0 };
+  double rawSpacing[3] = { 1, 1, 1 };
+  uint64_t synthNodes = 16000000;
+  bool synth = true;
+  std::vector<int> sizes = { 512, 1024 }, blends = { 1, 4, 8 }, lods = { 0, 1 };
+  int reps = 10;
+  bool useCuda = true;
+  for (int i = 1; i < argc; ++i)
+  {
+    std::string a = argv[i];
+    auto need = [&](int n) {
+      if (i + n >= argc)
+      {
+        std::fprintf(stderr, "%s needs %d argument(s)\n", a.c_str(), n);
+        std::exit(2);
+      }
+    };
+    if (a == "--head")
+      need(1), headPath = argv[++i];
+    else if (a == "--fit-raw")
+    {
+      need(8);
+      rawPath = argv[++i];
+      for (int k = 0; k < 3; ++k)
+        rawDims[k] = std::atoi(argv[++i]);
+      rawKind = argv[++i];
+      for (int k = 0; k < 3; ++k)
+        rawSpacing[k] = std::atof(argv[++i]);
+    }
+    else if (a == "--save")
+      need(1), savePath = argv[++i];
+    else if (a == "--synth-nodes")
+      need(1), synthNodes = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--no-cuda")
+      useCuda = false; // a dry run of the scenes and the CPU backend (machines without a GPU)
+    else if (a == "--synth-cache")
+      need(1), synthCache = argv[++i]; // read the synthetic octree from here, or write it
+    else if (a == "--no-synth")
+      synth = false;
+    else if (a == "--sizes")
+      need(1), sizes = parseList(argv[++i]);
+    else if (a == "--blends")
+      need(1), blends = parseList(argv[++i]);
+    else if (a == "--lods")
+      need(1), lods = parseList(argv[++i]);
+    else if (a == "--reps")
+      need(1), reps = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--cpu")
+      need(1), cpuMode = argv[++i];
+    else if (a == "--images")
+      need(1), imageDir = argv[++i];
+    else if (a == "--csv")
+      need(1), csvPath = argv[++i];
+    else
+    {
+      std::fprintf(stderr, "unknown argument %s (see the comment at the top of CudaBenchmark.cxx)\n", a.c_str());
+      return 2;
+    }
+  }
+
+  rbf::CudaDeviceInfo dev;
+  std::string why;
+  if (useCuda && !rbf::cudaProbe(0, &dev, &why))
+  {
+    std::printf("SKIP: no usable CUDA device: %s\n", why.c_str());
+    return 77;
+  }
+  std::printf("device: %s\nCPU backend: %d OpenMP threads\n", useCuda ? rbf::cudaDescribe(dev).c_str() : "none (--no-cuda)",
+    omp_get_max_threads());
+
+  std::vector<std::unique_ptr<Scene>> scenes;
+  if (!headPath.empty())
+  {
+#ifdef RBF_BENCH_HAVE_FILEFORMAT
+    std::unique_ptr<Scene> s(new Scene);
+    s->name = "UNC head 256^3";
+    s->head = true;
+    std::string err;
+    if (!rbf::readOctree(headPath, s->tree, 0, &err))
+    {
+      std::fprintf(stderr, "%s: %s\n", headPath.c_str(), err.c_str());
+      return 1;
+    }
+    scenes.push_back(std::move(s));
+#else
+    std::fprintf(stderr, "--head needs rbf/FileFormat.h, not in this build\n");
+    return 1;
+#endif
+  }
+  else if (!rawPath.empty())
+  {
+#ifdef RBF_BENCH_HAVE_FIT
+    std::ifstream f(rawPath, std::ios::binary);
+    size_t n = size_t(rawDims[0]) * rawDims[1] * rawDims[2];
+    rbf::FitInput in;
+    size_t bytes = rawKind == "uint16" ? 2 : (rawKind == "uint8" ? 1 : 4);
+    in.kind = rawKind == "uint16" ? rbf::ScalarKind::UInt16
+                                  : (rawKind == "uint8" ? rbf::ScalarKind::UInt8 : rbf::ScalarKind::Float32);
+    std::vector<char> data(n * bytes);
+    if (!f || !f.read(data.data(), data.size()))
+    {
+      std::fprintf(stderr, "%s: cannot read %zu bytes\n", rawPath.c_str(), data.size());
+      return 1;
+    }
+    in.data = data.data();
+    for (int a = 0; a < 3; ++a)
+    {
+      in.dims[a] = rawDims[a];
+      in.spacing[a] = rawSpacing[a];
+    }
+    rbf::FitParameters fp;
+    fp.blend = 4;
+    std::unique_ptr<Scene> s(new Scene);
+    s->name = "UNC head 256^3";
+    s->head = true;
+    std::string err;
+    rbf::FitReport rep;
+    Clock::time_point t0 = Clock::now();
+    if (!rbf::fitOctree(in, fp, s->tree, &err, rbf::FitControl(), &rep))
+    {
+      std::fprintf(stderr, "fit: %s\n", err.c_str());
+      return 1;
+    }
+    std::printf("fitted %s: %llu RBFs, %d levels, RMS %.2f%%, max %.2f%% in %.1f s\n", rawPath.c_str(),
+      (unsigned long long)rep.rbfs, rep.levels, s->tree.info.results.rmsPercent,
+      s->tree.info.results.maxPercent, msSince(t0) / 1000);
+#ifdef RBF_BENCH_HAVE_FILEFORMAT
+    if (!savePath.empty() && !rbf::writeOctree(s->tree, savePath, &err))
+      std::fprintf(stderr, "%s: %s\n", savePath.c_str(), err.c_str());
+#endif
+    scenes.push_back(std::move(s));
+#else
+    std::fprintf(stderr, "--fit-raw needs rbf/Fit.h, not in this build\n");
+    return 1;
+#endif
+  }
+  if (synth)
+  {
+    Clock::time_point t0 = Clock::now();
+    std::unique_ptr<Scene> s(new Scene);
+    bool loaded = false;
+#ifdef RBF_BENCH_HAVE_FILEFORMAT
+    std::string err;
+    if (!synthCache.empty())
+    {
+      std::ifstream probe(synthCache, std::ios::binary);
+      loaded = probe && rbf::readOctree(synthCache, s->tree, 0, &err);
+    }
+#endif
+    if (!loaded)
+    {
+      s->tree = synthesise(synthNodes);
+#ifdef RBF_BENCH_HAVE_FILEFORMAT
+      if (!synthCache.empty() && !rbf::writeOctree(s->tree, synthCache, &err))
+        std::fprintf(stderr, "%s: %s\n", synthCache.c_str(), err.c_str());
+#endif
+    }
+    char name[64];
+    std::snprintf(name, sizeof name, "synthetic %.1fM 1024^3", s->tree.nodes.size() / 1e6);
+    s->name = name;
+    std::printf("synthesised %zu nodes, %d levels in %.1f s\n", s->tree.nodes.size(), s->tree.levels(),
+      msSince(t0) / 1000);
+    scenes.push_back(std::move(s));
+  }
+  for (auto& s : scenes)
+  {
+    std::vector<uint64_t> per = s->tree.nodesPerLevel();
+    std::printf("%s: %zu nodes (%.0f MiB), per level:", s->name.c_str(), s->tree.nodes.size(),
+      s->tree.nodes.size() * 32.0 / 1048576);
+    for (uint64_t n : per)
+      std::printf(" %llu", (unsigned long long)n);
+    std::printf("\n");
+  }
+
+  std::vector<Row> rows;
+  for (size_t si = 0; si < scenes.size(); ++si)
+  {
+    const Scene& s = *scenes[si];
+    rbf::CudaOctreeBuffer nodes;
+    const uint64_t version = si + 1;
+    for (int size : sizes)
+      for (int lod : lods)
+      {
+        uint64_t samples = 0;
+        for (int blend : blends)
+        {
+          std::unique_ptr<rbf::RenderParams> p(new rbf::RenderParams);
+          setupFrame(*p, s, size, blend, lod);
+          if (!samples)
+            samples = latticeSamples(*p);
+          std::vector<uint8_t> img(4 * size_t(size) * size), cpuImg(img.size());
+          std::vector<float> depth(size_t(size) * size);
+          p->rgba8Out = img.data();
+          p->depthOut = depth.data();
+          std::string err;
+          rbf::CudaRenderStats st;
+          std::vector<double> kernel, frame;
+          bool ok = true;
+          for (int r = 0; r < reps + 2 && ok && useCuda; ++r)
+          {
+            ok = rbf::cudaRender(*p, nodes, version, &err, &st);
+            if (r >= 2)
+            {
+              kernel.push_back(st.kernelMs);
+              frame.push_back(st.totalMs);
+            }
+          }
+          if (!ok)
+          {
+            std::fprintf(stderr, "CUDA render failed: %s\n", err.c_str());
+            return 1;
+          }
+          Row row{ s.name, size, blend, lod, median(kernel), median(frame), -1, samples, st.kernel, -1 };
+          bool cpu = cpuMode == "all" || (cpuMode == "512" && size <= 512);
+          if (cpu)
+          {
+            p->rgba8Out = cpuImg.data();
+            Clock::time_point t0 = Clock::now();
+            if (!rbf::render(*p, rbf::Backend::CPU, nullptr, &err))
+            {
+              std::fprintf(stderr, "CPU render failed: %s\n", err.c_str());
+              return 1;
+            }
+            row.cpu = msSince(t0);
+            double m = 0;
+            for (size_t i = 0; i < img.size(); ++i)
+              m = std::max(m, std::fabs(double(img[i]) - cpuImg[i]));
+            row.maxDiff = m;
+          }
+          if (!imageDir.empty() && blend == 4 && lod == 0 && size == sizes.front())
+          {
+            std::string path = imageDir + "/" + (s.head ? "head" : "synth") + "-" + std::to_string(size) + ".ppm";
+            writePPM(path, useCuda ? img : cpuImg, size, size);
+          }
+          std::printf("  %s %d^2 blend %d LOD %d: CUDA %.3f ms (frame %.3f ms)%s\n", s.name.c_str(), size,
+            blend, lod, row.cudaKernel, row.cudaFrame,
+            row.cpu >= 0 ? (", CPU " + std::to_string(row.cpu) + " ms").c_str() : "");
+          std::fflush(stdout);
+          rows.push_back(row);
+        }
+      }
+  }
+
+  std::printf("\n| scene | image | blend | LOD | CUDA kernel ms | CUDA frame ms | CPU ms (%d thr) | CPU/CUDA | "
+              "lattice Msamples | Gsamples/s (kernel) | regs | block | occupancy | 8-bit max diff |\n",
+    omp_get_max_threads());
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
+  if (csv)
+    std::fprintf(csv, "scene,image,blend,lod,cuda_kernel_ms,cuda_frame_ms,cpu_ms,lattice_samples,regs,block,blocks_per_sm\n");
+  for (const Row& r : rows)
+  {
+    double occ = r.ks.blockSize > 0 ? 100.0 * r.ks.activeBlocksPerSM * r.ks.blockSize / 2048.0 : 0;
+    char cpu[32] = "-", ratio[32] = "-", diff[16] = "-";
+    if (r.cpu >= 0)
+    {
+      std::snprintf(cpu, sizeof cpu, "%.1f", r.cpu);
+      std::snprintf(ratio, sizeof ratio, "%.0fx", r.cpu / r.cudaKernel);
+      std::snprintf(diff, sizeof diff, "%.0f", r.maxDiff);
+    }
+    std::printf("| %s | %d^2 | %d | %s | %.3f | %.3f | %s | %s | %.1f | %.1f | %d | %d | %.0f%% | %s |\n",
+      r.scene.c_str(), r.size, r.blend, r.lod ? "on" : "off", r.cudaKernel, r.cudaFrame, cpu, ratio,
+      r.samples / 1e6, r.samples / (r.cudaKernel * 1e-3) / 1e9, r.ks.registers, r.ks.blockSize, occ, diff);
+    if (csv)
+      std::fprintf(csv, "%s,%d,%d,%d,%.4f,%.4f,%.2f,%llu,%d,%d,%d\n", r.scene.c_str(), r.size, r.blend, r.lod,
+        r.cudaKernel, r.cudaFrame, r.cpu, (unsigned long long)r.samples, r.ks.registers, r.ks.blockSize,
+        r.ks.activeBlocksPerSM);
+  }
+  if (csv)
+    std::fclose(csv);
+  return 0;
+}
