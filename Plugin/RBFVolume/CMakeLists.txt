@@ -13,6 +13,8 @@ foreach(_pair
     list(APPEND _rbf_xml "${_file}")
   endif()
 endforeach()
+# Re-run CMake when a class file appears or goes.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/Filters")
 set(_rbf_modules RBFVolume::Filters)
 if(RBF_PLUGIN_HAS_REPRESENTATION)
   list(APPEND _rbf_xml RBFVolumeRepresentation.xml)

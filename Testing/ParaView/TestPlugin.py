@@ -134,8 +134,11 @@ def scene(name, image_source, array, fit_properties):
     SaveScreenshot(png, view, ImageResolution=[W, H])
     rep.UpdatePropertyInformation()
     used = rep.GetProperty("RBFBackendUsed").GetData()
-    print("%s: drawn by the %s backend" % (name, used))
-    t.check(used in ("CPU", "CUDA"), "%s: the RBF mapper drew the frame" % name)
+    print("%s: drawn by the %s backend" % (name, used or "server's"))
+    if mode != "client":
+        # (In client-server mode the client's copy of the representation never renders:
+        # the server does, and the picture checks below are what show it.)
+        t.check(used in ("CPU", "CUDA"), "%s: the RBF mapper drew the frame" % name)
 
     img = t.read_png(png)
     truth = t.read_png(truth_png)

@@ -1,0 +1,104 @@
+<ServerManagerConfiguration>
+  <ProxyGroup name="filters">
+    <SourceProxy name="RBFOctreeFit" class="vtkRBFOctreeFitter" label="RBF Octree Fit">
+      <Documentation short_help="Fit a volume with an octree of Gaussian RBFs."
+                     long_help="Fits a scalar volume with a multiresolution octree of anisotropic Gaussian RBFs (Juba and Varshney 2007).">
+        Fits the chosen point array of an image (vtkImageData) with one axis-aligned
+        anisotropic Gaussian per octree node, level by level on a box-downsampled pyramid,
+        subdividing the nodes whose error is above the threshold down to the full
+        resolution. The output is the octree as a vtkHyperTreeGrid (one cell per RBF, cell
+        arrays w0, w1, Centre, Sigma, Minimum, Maximum, Depth); its field data (Information
+        panel) holds the RBF count, levels, RMS and maximum error (% of the value range) and
+        bytes. Show it with the "RBF Volume" representation, save it with File > Save Data
+        (.rbf). Progress is shown in the progress bar; Abort stops the fit (no output).
+      </Documentation>
+      <InputProperty name="Input" command="SetInputConnection">
+        <ProxyGroupDomain name="groups">
+          <Group name="sources" />
+          <Group name="filters" />
+        </ProxyGroupDomain>
+        <DataTypeDomain name="input_type">
+          <DataType value="vtkImageData" />
+        </DataTypeDomain>
+        <InputArrayDomain name="input_array" attribute_type="point" number_of_components="1" />
+        <Documentation>The volume to fit.</Documentation>
+      </InputProperty>
+      <StringVectorProperty name="SelectInputScalars" label="Scalars"
+                            command="SetInputArrayToProcess" number_of_elements="5"
+                            element_types="0 0 0 0 2" animateable="0">
+        <ArrayListDomain name="array_list" attribute_type="Scalars" input_domain_name="input_array">
+          <RequiredProperties>
+            <Property name="Input" function="Input" />
+          </RequiredProperties>
+        </ArrayListDomain>
+        <Documentation>The point array to fit (one component).</Documentation>
+      </StringVectorProperty>
+      <IntVectorProperty name="ThresholdMode" command="SetThresholdMode" default_values="0"
+                         number_of_elements="1">
+        <EnumerationDomain name="enum">
+          <Entry text="Node RMS" value="0" />
+          <Entry text="Global RMS" value="1" />
+          <Entry text="Max Error" value="2" />
+        </EnumerationDomain>
+        <Documentation>
+          What the threshold bounds. Node RMS (the paper): a node is subdivided while the RMS
+          error over its cell is above the threshold. Global RMS: the RMS over the whole
+          volume comes out at or under the threshold, with as few RBFs as found. Max Error:
+          the largest error anywhere comes out at or under the threshold.
+        </Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="Threshold" command="SetThreshold" default_values="0.02"
+                            number_of_elements="1">
+        <DoubleRangeDomain name="range" min="0.0001" max="1" />
+        <Documentation>Error threshold as a fraction of the input's value range (0.02 = 2 %).</Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="MaximumLevels" command="SetMaximumLevels" default_values="0"
+                         number_of_elements="1">
+        <IntRangeDomain name="range" min="0" max="24" />
+        <Documentation>Levels of the octree at most (1 = the root only); 0 refines down to the full resolution.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="WidthMethod" command="SetWidthMethod" default_values="0"
+                         number_of_elements="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry text="MLE" value="0" />
+          <Entry text="Iterative (anisotropic)" value="1" />
+          <Entry text="Iterative (isotropic)" value="2" />
+        </EnumerationDomain>
+        <Documentation>
+          How each Gaussian's widths are chosen: maximum-likelihood estimate from the
+          residual (paper eq. 4, fast), or the paper's greedy iterative growth, anisotropic
+          ('balloon') or isotropic (section 3.2-3.3, slower; for comparison, Table 1).
+        </Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="Blend" command="SetBlend" default_values="8"
+                         number_of_elements="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry text="1 sample" value="1" />
+          <Entry text="4 samples" value="4" />
+          <Entry text="8 samples" value="8" />
+        </EnumerationDomain>
+        <Documentation>
+          The reconstruction the error is measured with (the renderer's blending, paper
+          section 4.3); render with the same for the stated error.
+        </Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="ConstantMode" command="SetConstantMode" default_values="0"
+                         number_of_elements="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry text="Zero" value="0" />
+          <Entry text="Minimum" value="1" />
+          <Entry text="Mean" value="2" />
+        </EnumerationDomain>
+        <Documentation>Initial constant term of the root (zero as in the paper, or the input's minimum or mean).</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="NumberOfThreads" command="SetNumberOfThreads" default_values="0"
+                         number_of_elements="1" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="256" />
+        <Documentation>OpenMP threads (0: all cores). The result does not depend on it.</Documentation>
+      </IntVectorProperty>
+      <Hints>
+        <ShowInMenu category="RBF Volume" />
+      </Hints>
+    </SourceProxy>
+  </ProxyGroup>
+</ServerManagerConfiguration>
