@@ -1,0 +1,121 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// rbf info FILE.rbf: what a .rbf file holds, after verifying all of it (header, every
+// level's checksum, the tree structure).
+#include "Command.h"
+
+#include "rbf/FileFormat.h"
+#include "rbf/Octree.h"
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <string>
+
+namespace
+{
+
+const char* widthName(rbf::WidthMethod m)
+{
+  return m == rbf::WidthMethod::MLE ? "MLE" : m == rbf::WidthMethod::Iterative ? "iterative" : "isotropic";
+}
+const char* thresholdName(rbf::ThresholdMode m)
+{
+  return m == rbf::ThresholdMode::NodeRMS ? "node RMS"
+    : m == rbf::ThresholdMode::GlobalRMS  ? "global RMS"
+                                          : "max absolute";
+}
+const char* constantName(rbf::ConstantMode m)
+{
+  return m == rbf::ConstantMode::Zero ? "zero" : m == rbf::ConstantMode::Minimum ? "minimum" : "mean";
+}
+
+void usage()
+{
+  std::fprintf(stderr, "usage: rbf info FILE.rbf\n"
+                       "  Verify a .rbf octree file and print its levels, nodes per level, sizes,\n"
+                       "  source geometry, value range and fit parameters/results.\n");
+}
+
+int infoMain(int argc, char** argv)
+{
+  const char* path = nullptr;
+  for (int i = 1; i < argc; ++i)
+  {
+    if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help"))
+    {
+      usage();
+      return 0;
+    }
+    if (argv[i][0] == '-' || path)
+    {
+      std::fprintf(stderr, "rbf info: unexpected argument '%s'\n", argv[i]);
+      usage();
+      return 2;
+    }
+    path = argv[i];
+  }
+  if (!path)
+  {
+    usage();
+    return 2;
+  }
+  rbf::Octree tree;
+  std::string err;
+  if (!rbf::readOctree(path, tree, 0, &err))
+  {
+    std::fprintf(stderr, "rbf info: %s\n", err.c_str());
+    return 1;
+  }
+  // The header's own fields (version, checksums) for display; readOctree verified them.
+  unsigned char header[rbf::FileHeaderSize];
+  rbf::FileSummary s;
+  {
+    std::ifstream f(path, std::ios::binary);
+    f.read(reinterpret_cast<char*>(header), sizeof(header));
+    if (!f || !rbf::readFileHeader(header, sizeof(header), s, &err))
+    {
+      std::fprintf(stderr, "rbf info: %s: %s\n", path, err.c_str());
+      return 1;
+    }
+  }
+  const rbf::OctreeInfo& in = tree.info;
+  const std::vector<uint64_t> perLevel = tree.nodesPerLevel();
+  std::printf("file: %s\n", path);
+  std::printf("format: version %u, %llu bytes (header %u + %llu nodes x %u)\n", s.version,
+    static_cast<unsigned long long>(rbf::fileSizeFor(tree)), rbf::FileHeaderSize,
+    static_cast<unsigned long long>(tree.nodes.size()), rbf::FileNodeSize);
+  std::printf("checksums: header 0x%08x, %zu levels verified\n", s.headerCrc, perLevel.size());
+  std::printf("volume: %d x %d x %d samples, origin %g %g %g, spacing %g %g %g\n", in.dims[0],
+    in.dims[1], in.dims[2], in.origin[0], in.origin[1], in.origin[2], in.spacing[0], in.spacing[1],
+    in.spacing[2]);
+  std::printf("octree cube: %u^3 (log2N %u)\n", tree.cubeSide(), in.log2N);
+  std::printf("value range: %.9g %.9g\n", in.valueMin, in.valueMax);
+  std::printf("bound range: %.9g %.9g\n", in.boundLo, in.boundHi);
+  std::printf("levels: %zu\n", perLevel.size());
+  uint64_t leaves = 0;
+  for (const rbf::PackedNode& n : tree.nodes)
+    leaves += n.firstChild == 0;
+  for (size_t d = 0; d < perLevel.size(); ++d)
+    std::printf("  level %zu: %llu nodes, %llu bytes\n", d,
+      static_cast<unsigned long long>(perLevel[d]),
+      static_cast<unsigned long long>(perLevel[d] * rbf::FileNodeSize));
+  std::printf("nodes: %llu (%llu leaves), %llu bytes of nodes\n",
+    static_cast<unsigned long long>(tree.nodes.size()), static_cast<unsigned long long>(leaves),
+    static_cast<unsigned long long>(tree.nodes.size() * rbf::FileNodeSize));
+  const uint64_t samples = uint64_t(in.dims[0]) * uint64_t(in.dims[1]) * uint64_t(in.dims[2]);
+  std::printf("RBFs per input sample: %.4g\n", samples ? double(tree.nodes.size()) / samples : 0.0);
+  std::printf("fit: widths %s, threshold %g %% (%s), constant %s, blend %u, max levels %s\n",
+    widthName(in.fit.widthMethod), 100.0 * in.fit.threshold, thresholdName(in.fit.thresholdMode),
+    constantName(in.fit.constantMode), in.fit.blend,
+    in.fit.maxLevels ? std::to_string(in.fit.maxLevels).c_str() : "all");
+  if (in.results.rmsPercent >= 0)
+    std::printf("results: RMS error %.4g %%, max error %.4g %% of the value range, %.3g s\n",
+      in.results.rmsPercent, in.results.maxPercent, in.results.seconds);
+  else
+    std::printf("results: unknown (not fitted by rbf fit)\n");
+  return 0;
+}
+
+rbf::tool::Registration reg("info", "verify a .rbf file and print its levels, sizes and fit", &infoMain);
+
+} // namespace
