@@ -1,0 +1,173 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @class   vtkRBFOctreeFitter
+ * @brief   fits a volume (vtkImageData) with an octree of anisotropic Gaussian RBFs
+ *
+ * The multiresolution fit of Juba & Varshney (2007), section 3: one RBF per octree node,
+ * fitted level by level to a box-downsampled pyramid, nodes refined where the error of the
+ * reconstruction the renderer uses (Blend) is above the threshold. The output is a
+ * vtkHyperTreeGrid in the layout of vtkRBFOctreeConverter, in world space (the input's
+ * origin and spacing). The algorithm is rbf::fitOctree (Core/include/rbf/Fit.h); see
+ * Docs/Fitting.md.
+ *
+ * Input: point data of a vtkImageData, any VTK scalar type, the array chosen with
+ * SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, name) (default:
+ * the active scalars) and the tuple Component. NaN/Inf samples, an empty image, cell data
+ * or an unreachable max-error bound are errors (no output). UpdateProgress is called per
+ * level; SetAbortExecute(1) from a progress observer stops the fit with an empty output.
+ *
+ * The results of the last fit are readable on the filter (GetNumberOfRBFs, ...) and are
+ * also in the output's field data.
+ */
+
+#ifndef vtkRBFOctreeFitter_h
+#define vtkRBFOctreeFitter_h
+
+#include "RBFVolumeFiltersModule.h" // For export macro
+#include "vtkDataObjectAlgorithm.h"
+
+class RBFVOLUMEFILTERS_EXPORT vtkRBFOctreeFitter : public vtkDataObjectAlgorithm
+{
+public:
+  static vtkRBFOctreeFitter* New();
+  vtkTypeMacro(vtkRBFOctreeFitter, vtkDataObjectAlgorithm);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum ThresholdModes
+  {
+    NODE_RMS = 0,  ///< paper: per-node RMS over the node's cell
+    GLOBAL_RMS = 1, ///< RMS of the whole volume, with as few RBFs as the search finds
+    MAX_ERROR = 2   ///< max |error| over every input sample
+  };
+  enum WidthMethods
+  {
+    MLE = 0,
+    ITERATIVE = 1, ///< anisotropic 'balloon' growth (paper 3.3)
+    ISOTROPIC = 2  ///< iterative, one width for all axes (paper 3.2)
+  };
+  enum ConstantModes
+  {
+    CONSTANT_ZERO = 0,
+    CONSTANT_MINIMUM = 1,
+    CONSTANT_MEAN = 2
+  };
+
+  ///@{
+  /**
+   * What Threshold bounds. Initial value is NODE_RMS (the paper; one pass). GLOBAL_RMS
+   * bisects a per-node threshold over several complete fits (a few times slower).
+   */
+  vtkSetClampMacro(ThresholdMode, int, NODE_RMS, MAX_ERROR);
+  vtkGetMacro(ThresholdMode, int);
+  void SetThresholdModeToNodeRMS() { this->SetThresholdMode(NODE_RMS); }
+  void SetThresholdModeToGlobalRMS() { this->SetThresholdMode(GLOBAL_RMS); }
+  void SetThresholdModeToMaxError() { this->SetThresholdMode(MAX_ERROR); }
+  ///@}
+
+  ///@{
+  /**
+   * The error threshold as a fraction of the input array's value range (max - min):
+   * 0.02 = 2 %. Initial value is 0.02.
+   */
+  vtkSetClampMacro(Threshold, double, 0.0, 1.0);
+  vtkGetMacro(Threshold, double);
+  ///@}
+
+  ///@{
+  /**
+   * How RBF widths are chosen. Initial value is MLE (fast; the iterative methods fit a
+   * little better at 3-5 times the cost, as in the paper's Table 1).
+   */
+  vtkSetClampMacro(WidthMethod, int, MLE, ISOTROPIC);
+  vtkGetMacro(WidthMethod, int);
+  ///@}
+
+  ///@{
+  /**
+   * Initial constant term before the root is fitted (zero, data minimum or mean).
+   * Initial value is CONSTANT_ZERO, as in the paper.
+   */
+  vtkSetClampMacro(ConstantMode, int, CONSTANT_ZERO, CONSTANT_MEAN);
+  vtkGetMacro(ConstantMode, int);
+  ///@}
+
+  ///@{
+  /**
+   * Reconstruction the error is measured with, and that the renderer should use: 1, 4 or
+   * 8 blended samples (paper 4.3). Other values are clamped to 8. Initial value is 8.
+   */
+  void SetBlend(int n);
+  vtkGetMacro(Blend, int);
+  ///@}
+
+  ///@{
+  /**
+   * Deepest level fitted (1 = root only); 0 fits down to the full resolution.
+   * Initial value is 0.
+   */
+  vtkSetClampMacro(MaximumLevels, int, 0, 24);
+  vtkGetMacro(MaximumLevels, int);
+  ///@}
+
+  ///@{
+  /**
+   * Component of the input array to fit. Initial value is 0.
+   */
+  vtkSetClampMacro(Component, int, 0, VTK_INT_MAX);
+  vtkGetMacro(Component, int);
+  ///@}
+
+  ///@{
+  /**
+   * OpenMP threads; 0 uses the OpenMP default (all cores). The result is the same for any
+   * value. Initial value is 0.
+   */
+  vtkSetClampMacro(NumberOfThreads, int, 0, 4096);
+  vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  ///@{
+  /**
+   * Results of the last successful fit (0 / -1 before one).
+   */
+  vtkGetMacro(NumberOfRBFs, vtkIdType);
+  vtkGetMacro(NumberOfLevels, int);
+  vtkGetMacro(RMSErrorPercent, double);
+  vtkGetMacro(MaxErrorPercent, double);
+  /// Size of the octree as a .rbf file (header + 32 bytes per node).
+  vtkGetMacro(Bytes, vtkTypeInt64);
+  vtkGetMacro(FitSeconds, double);
+  ///@}
+
+protected:
+  vtkRBFOctreeFitter();
+  ~vtkRBFOctreeFitter() override = default;
+
+  int FillInputPortInformation(int port, vtkInformation* info) override;
+  int FillOutputPortInformation(int port, vtkInformation* info) override;
+  int RequestDataObject(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  int RequestUpdateExtent(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+
+  int ThresholdMode = NODE_RMS;
+  double Threshold = 0.02;
+  int WidthMethod = MLE;
+  int ConstantMode = CONSTANT_ZERO;
+  int Blend = 8;
+  int MaximumLevels = 0;
+  int Component = 0;
+  int NumberOfThreads = 0;
+
+  vtkIdType NumberOfRBFs = 0;
+  int NumberOfLevels = 0;
+  double RMSErrorPercent = -1.0;
+  double MaxErrorPercent = -1.0;
+  vtkTypeInt64 Bytes = 0;
+  double FitSeconds = 0.0;
+
+private:
+  vtkRBFOctreeFitter(const vtkRBFOctreeFitter&) = delete;
+  void operator=(const vtkRBFOctreeFitter&) = delete;
+};
+
+#endif

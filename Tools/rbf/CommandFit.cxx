@@ -1,0 +1,518 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// rbf fit INPUT -o OUT.rbf: fit a volume read with VTK's readers and write the octree.
+#include "Command.h"
+
+#include "rbf/FileFormat.h"
+#include "rbf/Fit.h"
+
+#include <vtkAlgorithm.h>
+#include <vtkDICOMImageReader.h>
+#include <vtkDataArray.h>
+#include <vtkDoubleArray.h>
+#include <vtkImageData.h>
+#include <vtkImageReader2.h>
+#include <vtkMetaImageReader.h>
+#include <vtkNew.h>
+#include <vtkNrrdReader.h>
+#include <vtkPointData.h>
+#include <vtkSmartPointer.h>
+#include <vtkStructuredPointsReader.h>
+#include <vtkXMLImageDataReader.h>
+
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <dirent.h>
+#include <string>
+#include <sys/stat.h>
+
+#include "../../Testing/Fitter/ExpatWorkaround.h"
+
+namespace
+{
+
+std::atomic<bool> interrupted(false);
+void onSigint(int) { interrupted = true; }
+
+void usage()
+{
+  std::fprintf(stderr,
+    "usage: rbf fit INPUT -o OUT.rbf [options]\n"
+    "  Fit a volume with an octree of anisotropic Gaussian RBFs (Juba & Varshney 2007).\n"
+    "  INPUT: .vti, .mha/.mhd, .nrrd/.nhdr, .vtk (structured points), a DICOM directory,\n"
+    "         or raw samples with --dims and --type.\n"
+    "  Error thresholds are percentages of the input's value range ('2' or '2%%'):\n"
+    "  --rms X          RMS of the whole volume at most X (default 2%%): bisects a per-node\n"
+    "                   squared-error threshold over complete fits, keeping the fit with the\n"
+    "                   fewest RBFs that meets X\n"
+    "  --node-rms X     the paper's rule: subdivide nodes whose own RMS is above X\n"
+    "  --max-error X    max |error| at every input sample at most X (refits tighter if\n"
+    "                   blending breaks it; an error if even full resolution cannot)\n"
+    "  --max-levels N   at most N octree levels (default: down to the full resolution)\n"
+    "  --width mle|iterative|isotropic   width selection (default mle)\n"
+    "  --constant zero|min|mean          initial constant term (default zero)\n"
+    "  --blend 1|4|8    reconstruction the error is measured with (default 8)\n"
+    "  --threads N      OpenMP threads (default all; the output is the same for any N)\n"
+    "  --array NAME     point array to fit (default: the active scalars, else the first)\n"
+    "  --component K    component of the array (default 0)\n"
+    "  raw input: --dims X Y Z --type int8|uint8|int16|uint16|int32|uint32|float32|float64\n"
+    "             [--spacing X Y Z] [--origin X Y Z] [--header BYTES] [--big-endian]\n");
+}
+
+bool parsePercent(const char* s, double& fraction)
+{
+  char* end = nullptr;
+  double v = std::strtod(s, &end);
+  if (end == s || !(v >= 0) || !std::isfinite(v))
+    return false;
+  if (*end == '%')
+    ++end;
+  if (*end)
+    return false;
+  fraction = v / 100.0;
+  return true;
+}
+
+bool endsWith(const std::string& s, const char* suffix)
+{
+  size_t n = std::strlen(suffix);
+  if (s.size() < n)
+    return false;
+  for (size_t i = 0; i < n; ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - n + i])) != suffix[i])
+      return false;
+  return true;
+}
+
+uint64_t pathBytes(const std::string& path)
+{
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0)
+    return 0;
+  if (!S_ISDIR(st.st_mode))
+    return static_cast<uint64_t>(st.st_size);
+  uint64_t total = 0;
+  if (DIR* d = opendir(path.c_str()))
+  {
+    while (dirent* e = readdir(d))
+    {
+      std::string p = path + "/" + e->d_name;
+      struct stat s2;
+      if (e->d_name[0] != '.' && stat(p.c_str(), &s2) == 0 && S_ISREG(s2.st_mode))
+        total += static_cast<uint64_t>(s2.st_size);
+    }
+    closedir(d);
+  }
+  return total;
+}
+
+std::string human(double bytes)
+{
+  char b[32];
+  if (bytes >= 1024.0 * 1024 * 1024)
+    std::snprintf(b, sizeof(b), "%.2f GB", bytes / (1024.0 * 1024 * 1024));
+  else if (bytes >= 1024.0 * 1024)
+    std::snprintf(b, sizeof(b), "%.1f MB", bytes / (1024.0 * 1024));
+  else
+    std::snprintf(b, sizeof(b), "%.1f KB", bytes / 1024.0);
+  return b;
+}
+
+bool kindOf(int vtkType, rbf::ScalarKind& kind)
+{
+  switch (vtkType)
+  {
+    case VTK_CHAR:
+    case VTK_SIGNED_CHAR: kind = rbf::ScalarKind::Int8; return true;
+    case VTK_UNSIGNED_CHAR: kind = rbf::ScalarKind::UInt8; return true;
+    case VTK_SHORT: kind = rbf::ScalarKind::Int16; return true;
+    case VTK_UNSIGNED_SHORT: kind = rbf::ScalarKind::UInt16; return true;
+    case VTK_INT: kind = rbf::ScalarKind::Int32; return true;
+    case VTK_UNSIGNED_INT: kind = rbf::ScalarKind::UInt32; return true;
+    case VTK_LONG:
+    case VTK_LONG_LONG:
+    case VTK_ID_TYPE: kind = rbf::ScalarKind::Int64; return true;
+    case VTK_UNSIGNED_LONG:
+    case VTK_UNSIGNED_LONG_LONG: kind = rbf::ScalarKind::UInt64; return true;
+    case VTK_FLOAT: kind = rbf::ScalarKind::Float32; return true;
+    case VTK_DOUBLE: kind = rbf::ScalarKind::Float64; return true;
+    default: return false;
+  }
+}
+
+int fitMain(int argc, char** argv)
+{
+  std::string input, output, arrayName, rawType;
+  rbf::FitParameters p;
+  p.thresholdMode = rbf::ThresholdMode::GlobalRMS;
+  p.threshold = 0.02;
+  int threads = 0, component = 0, header = 0;
+  int rawDims[3] = { 0, 0, 0 };
+  double rawSpacing[3] = { 1, 1, 1 }, rawOrigin[3] = { 0, 0, 0 };
+  bool bigEndian = false;
+  int modes = 0;
+  for (int i = 1; i < argc; ++i)
+  {
+    std::string a = argv[i];
+    auto need = [&](int n) {
+      if (i + n >= argc)
+      {
+        std::fprintf(stderr, "rbf fit: %s needs %d value(s)\n", a.c_str(), n);
+        return false;
+      }
+      return true;
+    };
+    auto bad = [&](const char* what) {
+      std::fprintf(stderr, "rbf fit: bad value '%s' for %s\n", what, a.c_str());
+      return 2;
+    };
+    if (a == "-h" || a == "--help")
+    {
+      usage();
+      return 0;
+    }
+    else if (a == "-o" || a == "--output")
+    {
+      if (!need(1))
+        return 2;
+      output = argv[++i];
+    }
+    else if (a == "--rms" || a == "--node-rms" || a == "--max-error")
+    {
+      if (!need(1))
+        return 2;
+      if (!parsePercent(argv[++i], p.threshold) || p.threshold > 1.0)
+        return bad(argv[i]);
+      p.thresholdMode = a == "--rms" ? rbf::ThresholdMode::GlobalRMS
+        : a == "--node-rms"          ? rbf::ThresholdMode::NodeRMS
+                                     : rbf::ThresholdMode::MaxAbsolute;
+      ++modes;
+    }
+    else if (a == "--max-levels")
+    {
+      if (!need(1))
+        return 2;
+      int n = std::atoi(argv[++i]);
+      if (n < 1 || n > rbf::MaxLevels)
+        return bad(argv[i]);
+      p.maxLevels = static_cast<uint32_t>(n);
+    }
+    else if (a == "--width")
+    {
+      if (!need(1))
+        return 2;
+      std::string w = argv[++i];
+      if (w == "mle")
+        p.widthMethod = rbf::WidthMethod::MLE;
+      else if (w == "iterative")
+        p.widthMethod = rbf::WidthMethod::Iterative;
+      else if (w == "isotropic")
+        p.widthMethod = rbf::WidthMethod::Isotropic;
+      else
+        return bad(argv[i]);
+    }
+    else if (a == "--constant")
+    {
+      if (!need(1))
+        return 2;
+      std::string w = argv[++i];
+      if (w == "zero")
+        p.constantMode = rbf::ConstantMode::Zero;
+      else if (w == "min")
+        p.constantMode = rbf::ConstantMode::Minimum;
+      else if (w == "mean")
+        p.constantMode = rbf::ConstantMode::Mean;
+      else
+        return bad(argv[i]);
+    }
+    else if (a == "--blend")
+    {
+      if (!need(1))
+        return 2;
+      int b = std::atoi(argv[++i]);
+      if (b != 1 && b != 4 && b != 8)
+        return bad(argv[i]);
+      p.blend = static_cast<uint32_t>(b);
+    }
+    else if (a == "--threads")
+    {
+      if (!need(1))
+        return 2;
+      threads = std::atoi(argv[++i]);
+      if (threads < 1)
+        return bad(argv[i]);
+    }
+    else if (a == "--array")
+    {
+      if (!need(1))
+        return 2;
+      arrayName = argv[++i];
+    }
+    else if (a == "--component")
+    {
+      if (!need(1))
+        return 2;
+      component = std::atoi(argv[++i]);
+      if (component < 0)
+        return bad(argv[i]);
+    }
+    else if (a == "--dims" || a == "--spacing" || a == "--origin")
+    {
+      if (!need(3))
+        return 2;
+      for (int k = 0; k < 3; ++k)
+      {
+        const char* s = argv[++i];
+        char* end = nullptr;
+        double v = std::strtod(s, &end);
+        if (end == s || *end || !std::isfinite(v))
+          return bad(s);
+        if (a == "--dims")
+        {
+          if (v < 1 || v > (1 << 24) || v != std::floor(v))
+            return bad(s);
+          rawDims[k] = static_cast<int>(v);
+        }
+        else if (a == "--spacing")
+        {
+          if (v == 0)
+            return bad(s);
+          rawSpacing[k] = v;
+        }
+        else
+          rawOrigin[k] = v;
+      }
+    }
+    else if (a == "--type")
+    {
+      if (!need(1))
+        return 2;
+      rawType = argv[++i];
+    }
+    else if (a == "--header")
+    {
+      if (!need(1))
+        return 2;
+      header = std::atoi(argv[++i]);
+      if (header < 0)
+        return bad(argv[i]);
+    }
+    else if (a == "--big-endian")
+      bigEndian = true;
+    else if (!a.empty() && a[0] == '-')
+    {
+      std::fprintf(stderr, "rbf fit: unknown option '%s'\n", a.c_str());
+      usage();
+      return 2;
+    }
+    else if (input.empty())
+      input = a;
+    else
+    {
+      std::fprintf(stderr, "rbf fit: unexpected argument '%s'\n", a.c_str());
+      return 2;
+    }
+  }
+  if (input.empty() || output.empty())
+  {
+    usage();
+    return 2;
+  }
+  if (modes > 1)
+  {
+    std::fprintf(stderr, "rbf fit: give one of --rms, --node-rms, --max-error\n");
+    return 2;
+  }
+  struct stat st;
+  if (stat(input.c_str(), &st) != 0)
+  {
+    std::fprintf(stderr, "rbf fit: cannot read '%s'\n", input.c_str());
+    return 1;
+  }
+
+  // Read with VTK's readers.
+  vtkSmartPointer<vtkAlgorithm> reader;
+  const bool raw = rawDims[0] > 0 || !rawType.empty();
+  if (raw)
+  {
+    if (rawDims[0] < 1 || rawType.empty())
+    {
+      std::fprintf(stderr, "rbf fit: raw input needs --dims X Y Z and --type\n");
+      return 2;
+    }
+    vtkNew<vtkImageReader2> r;
+    int t = rawType == "int8" ? VTK_SIGNED_CHAR : rawType == "uint8" ? VTK_UNSIGNED_CHAR
+      : rawType == "int16" ? VTK_SHORT : rawType == "uint16" ? VTK_UNSIGNED_SHORT
+      : rawType == "int32" ? VTK_INT : rawType == "uint32" ? VTK_UNSIGNED_INT
+      : rawType == "float32" ? VTK_FLOAT : rawType == "float64" ? VTK_DOUBLE : -1;
+    if (t < 0)
+    {
+      std::fprintf(stderr, "rbf fit: unknown --type '%s'\n", rawType.c_str());
+      return 2;
+    }
+    const uint64_t expect = static_cast<uint64_t>(rawDims[0]) * rawDims[1] * rawDims[2] *
+        static_cast<uint64_t>(t == VTK_DOUBLE ? 8 : (t == VTK_FLOAT || t == VTK_INT || t == VTK_UNSIGNED_INT) ? 4
+          : (t == VTK_SHORT || t == VTK_UNSIGNED_SHORT) ? 2 : 1) + static_cast<uint64_t>(header);
+    if (static_cast<uint64_t>(st.st_size) < expect)
+    {
+      std::fprintf(stderr, "rbf fit: '%s' has %llu bytes, the raw dims/type need %llu\n",
+        input.c_str(), static_cast<unsigned long long>(st.st_size), static_cast<unsigned long long>(expect));
+      return 1;
+    }
+    r->SetFileName(input.c_str());
+    r->SetFileDimensionality(3);
+    r->SetDataScalarType(t);
+    r->SetDataExtent(0, rawDims[0] - 1, 0, rawDims[1] - 1, 0, rawDims[2] - 1);
+    r->SetDataSpacing(rawSpacing);
+    r->SetDataOrigin(rawOrigin);
+    r->SetHeaderSize(static_cast<unsigned long>(header));
+    if (bigEndian)
+      r->SetDataByteOrderToBigEndian();
+    else
+      r->SetDataByteOrderToLittleEndian();
+    reader = r;
+  }
+  else if (S_ISDIR(st.st_mode))
+  {
+    vtkNew<vtkDICOMImageReader> r;
+    r->SetDirectoryName(input.c_str());
+    reader = r;
+  }
+  else if (endsWith(input, ".vti"))
+  {
+    vtkNew<vtkXMLImageDataReader> r;
+    r->SetFileName(input.c_str());
+    reader = r;
+  }
+  else if (endsWith(input, ".mha") || endsWith(input, ".mhd"))
+  {
+    vtkNew<vtkMetaImageReader> r;
+    r->SetFileName(input.c_str());
+    reader = r;
+  }
+  else if (endsWith(input, ".nrrd") || endsWith(input, ".nhdr"))
+  {
+    vtkNew<vtkNrrdReader> r;
+    r->SetFileName(input.c_str());
+    reader = r;
+  }
+  else if (endsWith(input, ".vtk"))
+  {
+    vtkNew<vtkStructuredPointsReader> r;
+    r->SetFileName(input.c_str());
+    reader = r;
+  }
+  else
+  {
+    std::fprintf(stderr,
+      "rbf fit: unknown input type '%s' (use .vti, .mha, .mhd, .nrrd, .nhdr, .vtk, a DICOM directory, or --dims/--type for raw)\n",
+      input.c_str());
+    return 2;
+  }
+  reader->Update();
+  vtkImageData* img = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
+  if (reader->GetErrorCode() != 0 || !img || img->GetNumberOfPoints() < 1)
+  {
+    std::fprintf(stderr, "rbf fit: could not read a volume from '%s'\n", input.c_str());
+    return 1;
+  }
+  vtkDataArray* array = nullptr;
+  if (!arrayName.empty())
+  {
+    array = img->GetPointData()->GetArray(arrayName.c_str());
+    if (!array)
+    {
+      std::fprintf(stderr, "rbf fit: '%s' has no point array '%s'\n", input.c_str(), arrayName.c_str());
+      return 1;
+    }
+  }
+  else
+  {
+    array = img->GetPointData()->GetScalars();
+    if (!array && img->GetPointData()->GetNumberOfArrays() > 0)
+      array = img->GetPointData()->GetArray(0);
+    if (!array)
+    {
+      std::fprintf(stderr, "rbf fit: '%s' has no point data\n", input.c_str());
+      return 1;
+    }
+  }
+  if (component >= array->GetNumberOfComponents())
+  {
+    std::fprintf(stderr, "rbf fit: component %d requested, the array has %d\n", component,
+      array->GetNumberOfComponents());
+    return 1;
+  }
+
+  rbf::FitInput in;
+  int dims[3], ext[6];
+  double origin[3], spacing[3];
+  img->GetDimensions(dims);
+  img->GetExtent(ext);
+  img->GetOrigin(origin);
+  img->GetSpacing(spacing);
+  for (int a = 0; a < 3; ++a)
+  {
+    in.dims[a] = dims[a];
+    in.origin[a] = origin[a] + spacing[a] * ext[2 * a];
+    in.spacing[a] = spacing[a];
+  }
+  vtkNew<vtkDoubleArray> copy;
+  rbf::ScalarKind kind;
+  if (kindOf(array->GetDataType(), kind) && array->HasStandardMemoryLayout())
+  {
+    in.data = array->GetVoidPointer(0);
+    in.kind = kind;
+    in.components = array->GetNumberOfComponents();
+    in.component = component;
+  }
+  else
+  {
+    copy->SetNumberOfTuples(array->GetNumberOfTuples());
+    for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i)
+      copy->SetValue(i, array->GetComponent(i, component));
+    in.data = copy->GetPointer(0);
+    in.kind = rbf::ScalarKind::Float64;
+  }
+  const double dataBytes = static_cast<double>(dims[0]) * dims[1] * dims[2] * array->GetDataTypeSize();
+
+  std::signal(SIGINT, onSigint);
+  rbf::FitControl control;
+  control.threads = threads;
+  control.abort = &interrupted;
+  control.progress = [](double f, const char* phase) { rbf::tool::progressLine(phase, f); };
+  rbf::Octree tree;
+  rbf::FitReport rep;
+  std::string err;
+  const bool ok = rbf::fitOctree(in, p, tree, &err, control, &rep);
+  rbf::tool::progressDone();
+  std::signal(SIGINT, SIG_DFL);
+  if (!ok)
+  {
+    std::fprintf(stderr, "rbf fit: %s\n", interrupted ? "interrupted, nothing written" : err.c_str());
+    return interrupted ? 130 : 1;
+  }
+  if (!rbf::writeOctree(tree, output, &err))
+  {
+    std::fprintf(stderr, "rbf fit: cannot write '%s': %s\n", output.c_str(), err.c_str());
+    return 1;
+  }
+  const char* widths[] = { "MLE", "iterative", "isotropic" };
+  std::printf("%s | %dx%dx%d | data %s | file %s | %s widths, blend %u | fit %.2f s (%d fit%s) | "
+              "%llu RBFs, %d levels | .rbf %s | RMS %.3f%% | max %.3f%%\n",
+    input.c_str(), dims[0], dims[1], dims[2], human(dataBytes).c_str(),
+    human(static_cast<double>(pathBytes(input))).c_str(), widths[static_cast<int>(p.widthMethod)], p.blend,
+    rep.seconds, rep.passes, rep.passes == 1 ? "" : "s", static_cast<unsigned long long>(rep.rbfs),
+    rep.levels, human(static_cast<double>(rbf::fileSizeFor(tree))).c_str(),
+    tree.info.results.rmsPercent, tree.info.results.maxPercent);
+  return 0;
+}
+
+rbf::tool::Registration reg("fit", "fit a volume with an RBF octree and write .rbf", &fitMain);
+
+} // namespace
