@@ -7,7 +7,7 @@ import os
 
 import rbftesting as t
 
-from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray, vtkStringArray
+from vtkmodules.vtkCommonCore import VTK_STRING, vtkCommand, vtkFloatArray, vtkStringArray
 from vtkmodules.vtkCommonDataModel import vtkDataObject, vtkImageData
 
 import rbfvolume
@@ -18,15 +18,16 @@ out = t.output_dir()
 class Errors:
     """Collects the messages of ErrorEvent (vtkErrorMacro) raised by an algorithm."""
 
+    CallDataType = VTK_STRING  # the message arrives as calldata
+
     def __init__(self, alg):
         self.messages = []
         alg.AddObserver(vtkCommand.ErrorEvent, self)
-        alg.GetExecutive().AddObserver(vtkCommand.ErrorEvent, self)
 
     def __call__(self, caller, event, calldata=None):
-        self.messages.append(str(calldata) if calldata is not None else event)
-
-    __call__.CallDataType = 8  # VTK_STRING: the message arrives as calldata
+        # "ERROR: In file, line N\nvtkClass (0x...): message": keep the message line.
+        text = str(calldata) if calldata is not None else event
+        self.messages.append(text.strip().splitlines()[-1] if text.strip() else text)
 
     def text(self):
         return " | ".join(self.messages)

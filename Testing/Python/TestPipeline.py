@@ -78,7 +78,7 @@ def render(mapper, image_range, size=(256, 256), name="x"):
     colour.AddRGBPoint(hi, 0.95, 0.2, 0.1)
     opacity = vtkPiecewiseFunction()
     opacity.AddPoint(lo, 0.0)
-    opacity.AddPoint(lo + 0.15 * (hi - lo), 0.0)
+    opacity.AddPoint(lo + 0.4 * (hi - lo), 0.0)
     opacity.AddPoint(hi, 0.8)
     prop = vtkVolumeProperty()
     prop.SetColor(colour)
@@ -192,6 +192,9 @@ def case(name, image, truth=None, rms_target=1.0):
     p = t.psnr(img, ref_img)
     print("%s: PSNR vs vtkFixedPointVolumeRayCastMapper on the input: %.2f dB" % (name, p))
     t.check(p >= 25.0, "%s: PSNR %.1f dB >= 25" % (name, p))
+    pf, n = t.psnr_foreground(img, ref_img, (0, 0, 0))
+    print("%s: PSNR over the %d pixels showing the volume: %.2f dB" % (name, n, pf))
+    t.check(pf >= 28.0, "%s: foreground PSNR %.1f dB >= 28" % (name, pf))
     t.compare_baseline(png, "Pipeline-%s.png" % name, 0.03)
 
 

@@ -116,3 +116,18 @@ def compare_baseline(image_path, baseline_name, max_rmse):
     check(e <= max_rmse, "%s: RMSE %.4f against baseline %s (limit %.4f)"
           % (os.path.basename(image_path), e, baseline_name, max_rmse))
     return e
+
+
+def psnr_foreground(a, b, background, tol=4.0 / 255.0):
+    """PSNR over the pixels where either image differs from the background (an image that is
+    mostly background otherwise scores high whatever the volume looks like)."""
+    import math
+    import numpy as np
+    bg = np.asarray(background, dtype=np.float64)[None, None, :]
+    fa = np.abs(rgb(a) - bg).max(axis=2) > tol
+    fb = np.abs(rgb(b) - bg).max(axis=2) > tol
+    m = fa | fb
+    if not m.any():
+        return float("inf"), 0
+    e = float(np.sqrt(np.mean((rgb(a)[m] - rgb(b)[m]) ** 2)))
+    return (float("inf") if e == 0 else 20.0 * math.log10(1.0 / e)), int(m.sum())
