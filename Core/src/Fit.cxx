@@ -1111,7 +1111,9 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     return fail("internal error, the fitted octree is invalid: " + v);
   auto t1 = std::chrono::steady_clock::now();
   rep.seconds = std::chrono::duration<double>(t1 - t0).count();
-  out.info.results.seconds = rep.seconds;
+  // results.seconds stays 0: the octree (and its file) must be identical for any thread
+  // count and run; the time is in the report.
+  out.info.results.seconds = 0.0;
   rep.rbfs = out.nodes.size();
   rep.levels = out.levels();
   rep.rmsAbsolute = rms;

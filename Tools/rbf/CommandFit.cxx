@@ -371,6 +371,7 @@ int fitMain(int argc, char** argv)
     r->SetDataSpacing(rawSpacing);
     r->SetDataOrigin(rawOrigin);
     r->SetHeaderSize(static_cast<unsigned long>(header));
+    r->FileLowerLeftOn(); // x fastest, then y, then z, no row flip
     if (bigEndian)
       r->SetDataByteOrderToBigEndian();
     else
