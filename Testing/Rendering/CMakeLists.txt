@@ -1,0 +1,41 @@
+# Rendering tests (labels vtk;render: they open a window, run them under xvfb-run).
+# Image regression uses vtkTesting with an explicit -V baseline from Data/Baseline (no
+# ExternalData needed); every scene also has a numeric check against VTK's own ray caster.
+if(NOT TARGET RBFVolume::Rendering)
+  return()
+endif()
+set(_rbf_render_libs RBFVolume::Rendering RBFVolume::Filters rbfcore VTK::CommonCore
+  VTK::CommonDataModel VTK::FiltersCore VTK::FiltersSources VTK::IOXML VTK::IOImage VTK::RenderingCore
+  VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::TestingRendering
+  VTK::InteractionStyle)
+set(_rbf_baselines "${CMAKE_CURRENT_SOURCE_DIR}/Data/Baseline")
+set(_rbf_render_tmp "${CMAKE_CURRENT_BINARY_DIR}/tmp")
+file(MAKE_DIRECTORY "${_rbf_render_tmp}")
+
+file(GLOB _rbf_render_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/Test*.cxx")
+foreach(_src IN LISTS _rbf_render_tests)
+  get_filename_component(_name "${_src}" NAME_WE)
+  add_executable(render${_name} "${_src}")
+  target_link_libraries(render${_name} PRIVATE ${_rbf_render_libs})
+  target_include_directories(render${_name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}"
+    "${CMAKE_CURRENT_SOURCE_DIR}/../Core")
+  vtk_module_autoinit(TARGETS render${_name} MODULES VTK::RenderingOpenGL2
+    VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle VTK::IOXML)
+endforeach()
+
+# One ctest per scene of TestRBFVolumeMapper.
+foreach(_scene Composite CompositeShade MIP MinIP Isosurface Blend1 Blend4 Blend8 LODOn LODOff
+    Cropping Clipping Geometry Perspective Parallel)
+  add_test(NAME render.Mapper${_scene}
+    COMMAND renderTestRBFVolumeMapper ${_scene} -V "${_rbf_baselines}/Mapper${_scene}.png"
+      -T "${_rbf_render_tmp}")
+  set_tests_properties(render.Mapper${_scene} PROPERTIES LABELS "vtk;render" TIMEOUT 300)
+endforeach()
+
+foreach(_t Oracle Invariance Seams RenderToImage)
+  if(TARGET renderTestRBF${_t})
+    add_test(NAME render.${_t} COMMAND renderTestRBF${_t} "${RBF_TEST_DATA_DIR}" -T "${_rbf_render_tmp}")
+    set_tests_properties(render.${_t} PROPERTIES LABELS "vtk;render" TIMEOUT 600
+      SKIP_RETURN_CODE 125)
+  endif()
+endforeach()
