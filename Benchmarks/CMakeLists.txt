@@ -2,6 +2,7 @@
 # yours to the list. RBF_BENCH_DATA_DIR is the default folder of the large volumes.
 set(_rbf_benchmarks
   FitBenchmark
+  FormatBenchmark
 )
 foreach(_b IN LISTS _rbf_benchmarks)
   add_executable(${_b} ${_b}.cxx)
@@ -19,3 +20,5 @@ endif()
 # FitBenchmark reads .vti with VTK 9.1/9.2 on Debian 12: see Testing/Fitter/ExpatWorkaround.h.
 set_target_properties(FitBenchmark PROPERTIES ENABLE_EXPORTS ON)
 target_link_libraries(FitBenchmark PRIVATE ${CMAKE_DL_LIBS})
+# FormatBenchmark: .rbf reader/writer, HTG conversion and vtkRBFOctreeSampler throughput.
+target_link_libraries(FormatBenchmark PRIVATE RBFVolume::Filters)

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstddef>
 #include <cstdint>
 #include <cmath>
 #include <cstdio>
@@ -149,6 +150,40 @@ void decodeNode(const unsigned char* p, PackedNode& n)
   n.sigma[2] = getF32(p + 28);
 }
 
+#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+// PackedNode's in-memory layout is the file layout on little-endian hosts (static_asserts
+// below), so nodes move with one memcpy; other hosts use the per-field coders.
+constexpr bool BulkNodes = true;
+#else
+constexpr bool BulkNodes = false;
+#endif
+static_assert(offsetof(PackedNode, firstChild) == 0 && offsetof(PackedNode, vmax) == 4 &&
+    offsetof(PackedNode, vmin) == 6 && offsetof(PackedNode, w0) == 8 && offsetof(PackedNode, w1) == 12 &&
+    offsetof(PackedNode, mu) == 16 && offsetof(PackedNode, pad) == 19 && offsetof(PackedNode, sigma) == 20,
+  "PackedNode layout must match the file's node layout");
+
+void encodeNodes(unsigned char* body, const std::vector<PackedNode>& nodes)
+{
+  if (BulkNodes)
+  {
+    std::memcpy(body, nodes.data(), FileNodeSize * nodes.size());
+    for (size_t i = 0; i < nodes.size(); ++i)
+      body[FileNodeSize * i + 19] = 0; // the format's padding is zero whatever memory holds
+  }
+  else
+    for (size_t i = 0; i < nodes.size(); ++i)
+      encodeNode(body + FileNodeSize * i, nodes[i]);
+}
+
+void decodeNodes(const unsigned char* body, std::vector<PackedNode>& nodes)
+{
+  if (BulkNodes)
+    std::memcpy(nodes.data(), body, FileNodeSize * nodes.size());
+  else
+    for (size_t i = 0; i < nodes.size(); ++i)
+      decodeNode(body + FileNodeSize * i, nodes[i]);
+}
+
 bool fail(std::string* err, const std::string& msg)
 {
   if (err)
@@ -234,8 +269,7 @@ std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err)
   out.assign(fileSizeFor(tree), 0);
   unsigned char* h = out.data();
   unsigned char* body = h + FileHeaderSize;
-  for (size_t i = 0; i < tree.nodes.size(); ++i)
-    encodeNode(body + FileNodeSize * i, tree.nodes[i]);
+  encodeNodes(body, tree.nodes);
 
   const OctreeInfo& info = tree.info;
   std::memcpy(h + OffMagic, FileMagic, 8);
@@ -463,9 +497,9 @@ bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLe
   Octree out;
   out.info = s.info;
   out.nodes.resize(kept);
+  decodeNodes(body, out.nodes);
   for (uint64_t i = 0; i < kept; ++i)
   {
-    decodeNode(body + FileNodeSize * i, out.nodes[i]);
     if (out.nodes[i].pad != 0)
     {
       m << "node " << i << ": padding byte is not zero";
