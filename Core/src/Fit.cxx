@@ -271,6 +271,7 @@ struct Block
 {
   int n = 0;
   double r[64], w[64], x[3][64];
+  double lw[64]; // least-squares weight: w times the node's blend weight at the sample
   int core[64]; // 1 when the sample is inside the node's own 2^3 block
 };
 
@@ -285,7 +286,7 @@ LsqResult solveWeights(const Block& b, const double* phi, bool fixW0, double w0F
   double s0 = 0, s1 = 0, s11 = 0, sr = 0, s1r = 0, srr = 0;
   for (int i = 0; i < b.n; ++i)
   {
-    const double w = b.w[i], p = phi[i], r = b.r[i];
+    const double w = b.lw[i], p = phi[i], r = b.r[i];
     s0 += w;
     s1 += w * p;
     s11 += w * p * p;
@@ -420,12 +421,12 @@ void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters
           ++np[a];
         }
         if (k < 4)
-          pw[a][k] += b.w[i];
+          pw[a][k] += b.lw[i];
       }
       double f = sign * (b.r[i] - shift);
       if (f <= 0)
         continue;
-      f *= b.w[i];
+      f *= b.lw[i];
       u0 += f;
       for (int a = 0; a < 3; ++a)
       {
@@ -572,6 +573,7 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
   if (L >= 2)
     res.resize(S.pyr[L - 2].size());
   CellBits active, needed;
+  const bool blendWeighted = blend != 1 && std::getenv("RBF_FIT_PLAIN_LSQ") == nullptr;
 
   static const bool timing = std::getenv("RBF_FIT_TIMING") != nullptr;
   auto now = [] { return std::chrono::steady_clock::now(); };
@@ -707,8 +709,16 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
                   b.x[0][k] = (x + 0.5) * h;
                   b.x[1][k] = (y + 0.5) * h;
                   b.x[2][k] = (z + 0.5) * h;
-                  b.core[k] = (x >> 1) == static_cast<int>(c.x) &&
-                    (y >> 1) == static_cast<int>(c.y) && (z >> 1) == static_cast<int>(c.z);
+                  const bool cx = (x >> 1) == static_cast<int>(c.x),
+                             cy = (y >> 1) == static_cast<int>(c.y),
+                             cz = (z >> 1) == static_cast<int>(c.z);
+                  b.core[k] = cx && cy && cz;
+                  // With blending the node's own weight at its block samples is 7/8 per
+                  // axis inside the cell and 1/8 at the border (s(1/4) = 1/8): weigh the
+                  // least squares by it, so the fit is best where the node's value is used.
+                  b.lw[k] = w;
+                  if (blendWeighted)
+                    b.lw[k] *= (cx ? 0.875 : 0.125) * (cy ? 0.875 : 0.125) * (cz ? 0.875 : 0.125);
                 }
           }
           fitNode(b, c, d, h, S.params, d == 0, rootConst, fitted[i]);
