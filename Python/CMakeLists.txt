@@ -53,3 +53,6 @@ install(FILES "${_rbf_py_build_dir}/__init__.py"
 # Where tests and examples find the package in the build tree.
 set(RBF_PYTHON_BUILD_SITE "${CMAKE_BINARY_DIR}/${RBF_PYTHON_SITE}" CACHE INTERNAL "")
 set(RBF_PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" CACHE INTERNAL "")
+
+# Preload shim so VTK < 9.3's XML readers work with Debian 12's expat (see ExpatFix/).
+add_subdirectory(ExpatFix)

@@ -18,6 +18,10 @@ set(RBF_PV_TEST_ENV
   "RBF_TEST_DATA_DIR=${RBF_TEST_DATA_DIR}"
   "RBF_TEST_OUTPUT_DIR=${RBF_PV_TEST_OUT}"
   "RBF_BASELINE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/Baseline")
+if(RBF_EXPAT_FIX)
+  # .vti files in Data/ cannot be read by VTK < 9.3 with Debian 12's expat without it.
+  list(APPEND RBF_PV_TEST_ENV "LD_PRELOAD=${RBF_EXPAT_FIX}")
+endif()
 
 # The rendering tests need the representation, hence the mapper.
 if(RBF_PLUGIN_HAS_REPRESENTATION AND "RBFOctreeFitter.xml" IN_LIST RBF_PLUGIN_XMLS

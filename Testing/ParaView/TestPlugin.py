@@ -14,6 +14,7 @@ back with its reader (File > Open path: OpenDataFile) and check the count and Ma
 """
 import os
 import sys
+import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Python"))
 import rbftesting as t  # noqa: E402
@@ -83,7 +84,9 @@ def scene(name, image_source, array, fit_properties):
     fit.Scalars = ["POINTS", array]
     for k, v in fit_properties.items():
         setattr(fit, k, v)
+    t0 = time.time()
     fit.UpdatePipeline()
+    print("%s: fit in %.1f s" % (name, time.time() - t0))
 
     # Information panel: the octree's field data.
     info = fit.GetDataInformation()
@@ -129,7 +132,11 @@ def scene(name, image_source, array, fit_properties):
     rep.LookupTable = GetColorTransferFunction(array)
     rep.ScalarOpacityFunction = GetOpacityTransferFunction(array)
     rep.RBFReconstructionBlend = 8
+    # Same opacity per unit length as ParaView's Volume representation chose for the image.
+    rep.ScalarOpacityUnitDistance = raw.ScalarOpacityUnitDistance
+    t0 = time.time()
     Render(view)
+    print("%s: first RBF Volume render in %.1f s" % (name, time.time() - t0))
     png = os.path.join(out, "%s-%s.png" % (name, tag))
     SaveScreenshot(png, view, ImageResolution=[W, H])
     rep.UpdatePropertyInformation()
@@ -152,6 +159,9 @@ def scene(name, image_source, array, fit_properties):
     print("%s: PSNR of RBF Volume vs ParaView Volume of the input: %.2f dB" % (name, p))
     t.check(p >= 22.0, "%s: RBF Volume matches ParaView's Volume of the input (PSNR %.1f dB >= 22)"
             % (name, p))
+    pf, n = t.psnr_foreground(img, truth, BACKGROUND)
+    print("%s: PSNR over the %d pixels showing the volume: %.2f dB" % (name, n, pf))
+    t.check(pf >= 18.0, "%s: foreground PSNR %.1f dB >= 18" % (name, pf))
     t.compare_baseline(png, "ParaView-%s.png" % name, 0.03)
 
     # Shading and MIP change the picture (the properties reach the mapper).

@@ -27,6 +27,10 @@ set(RBF_PY_TEST_ENV
   "RBF_TEST_OUTPUT_DIR=${RBF_PY_TEST_OUT}"
   "RBF_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
   "RBF_BINARY_DIR=${CMAKE_BINARY_DIR}")
+if(RBF_EXPAT_FIX)
+  # .vti files in Data/ cannot be read by VTK < 9.3 with Debian 12's expat without it.
+  list(APPEND RBF_PY_TEST_ENV "LD_PRELOAD=${RBF_EXPAT_FIX}")
+endif()
 
 # rbf_python_test(<name> <script> [REQUIRES class...] [ARGS ...] [LABELS ...])
 # A test whose classes have not landed in the modules yet is not added.
