@@ -105,4 +105,44 @@ bool visibleInterval(const TransferTable& t, float* lo, float* hi)
   return true;
 }
 
+const char* transferPresetNames() { return "ct-skin, ct-bone, mri, iso"; }
+
+bool transferPreset(const std::string& name, double lo, double hi, TransferPreset* out)
+{
+  const double w = hi - lo;
+  auto at = [&](double f) { return lo + f * w; };
+  TransferPreset p;
+  if (name == "ct-skin")
+  {
+    p.color = { { at(0.0), 0.35, 0.1, 0.05 }, { at(0.15), 0.75, 0.45, 0.3 }, { at(0.3), 0.95, 0.75, 0.6 },
+      { at(1.0), 1.0, 1.0, 0.95 } };
+    p.opacity = { { at(0.0), 0.0 }, { at(0.12), 0.0 }, { at(0.22), 0.6 }, { at(1.0), 0.9 } };
+    p.shade = true;
+  }
+  else if (name == "ct-bone")
+  {
+    p.color = { { at(0.0), 0.5, 0.3, 0.2 }, { at(0.45), 0.85, 0.75, 0.6 }, { at(1.0), 1.0, 1.0, 0.95 } };
+    p.opacity = { { at(0.0), 0.0 }, { at(0.45), 0.0 }, { at(0.6), 0.8 }, { at(1.0), 0.95 } };
+    p.shade = true;
+  }
+  else if (name == "mri")
+  {
+    p.color = { { at(0.0), 0.0, 0.0, 0.0 }, { at(1.0), 1.0, 1.0, 1.0 } };
+    p.opacity = { { at(0.0), 0.0 }, { at(0.1), 0.0 }, { at(1.0), 0.15 } };
+    p.shade = false;
+  }
+  else if (name == "iso")
+  {
+    p.color = { { at(0.0), 0.7, 0.8, 1.0 }, { at(1.0), 0.7, 0.8, 1.0 } };
+    p.opacity = { { at(0.0), 1.0 }, { at(1.0), 1.0 } };
+    p.shade = true;
+    p.isosurface = true;
+    p.isoValue = at(0.5);
+  }
+  else
+    return false;
+  *out = p;
+  return true;
+}
+
 } // namespace rbf

@@ -4,7 +4,8 @@ file(GLOB _rbf_tool_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cxx
 add_executable(rbf ${_rbf_tool_sources})
 target_link_libraries(rbf PRIVATE RBFVolume::Filters rbfcore)
 if(TARGET RBFVolume::Rendering)
-  target_link_libraries(rbf PRIVATE RBFVolume::Rendering)
+  target_link_libraries(rbf PRIVATE RBFVolume::Rendering VTK::RenderingCore VTK::RenderingVolume
+    VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
   target_compile_definitions(rbf PRIVATE RBF_TOOL_HAVE_RENDERING=1)
 endif()
 target_link_libraries(rbf PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOImage

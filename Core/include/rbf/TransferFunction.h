@@ -7,6 +7,7 @@
 
 #include "rbf/HostDevice.h"
 
+#include <string>
 #include <vector>
 
 namespace rbf
@@ -95,5 +96,30 @@ void correctOpacity(TransferTable& t, double sampleDistance, double unitDistance
  * (then nothing is visible and lo > hi).
  */
 bool visibleInterval(const TransferTable& t, float* lo, float* hi);
+
+/**
+ * Named transfer-function styles of the tool and the benchmark, in fractions of the data
+ * range [lo, hi] (so they fit any CT scaling). See Docs/Rendering.md.
+ *   ct-skin  opacity ramps in over 12..22 % (air to soft tissue), skin tones, shaded
+ *   ct-bone  opacity ramps in over 45..60 %, ivory, shaded
+ *   mri      gray ramp, low linear opacity, unshaded
+ *   iso      isosurface at 50 % (isoFraction), pale blue, shaded
+ * opacity is per unitDistance of world length; the caller picks unitDistance (the tool and
+ * the benchmark use the smallest spacing).
+ */
+struct TransferPreset
+{
+  std::vector<ColorPoint> color;
+  std::vector<OpacityPoint> opacity;
+  bool shade = false;
+  bool isosurface = false;
+  double isoValue = 0.0;
+};
+
+/// Fill out for a preset name over [lo, hi]; false for an unknown name.
+bool transferPreset(const std::string& name, double lo, double hi, TransferPreset* out);
+
+/// "ct-skin, ct-bone, mri, iso"
+const char* transferPresetNames();
 
 } // namespace rbf

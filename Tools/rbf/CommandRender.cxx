@@ -1,0 +1,476 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// `rbf render file.rbf -o out.png`: ray cast an octree file to a PNG with vtkRBFVolumeMapper's
+// render-to-image path (no OpenGL, no display needed).
+#include "Command.h"
+
+#ifdef RBF_TOOL_HAVE_RENDERING
+
+#include "vtkRBFOctreeConverter.h"
+#include "vtkRBFVolumeMapper.h"
+
+#include "rbf/FileFormat.h"
+#include "rbf/Render.h"
+#include "rbf/TransferFunction.h"
+
+#include <vtkCallbackCommand.h>
+#include <vtkCamera.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkContourValues.h>
+#include <vtkHyperTreeGrid.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPNGWriter.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkRenderer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+namespace
+{
+
+void usage()
+{
+  std::fprintf(stderr,
+    "usage: rbf render FILE.rbf -o OUT.png [options]\n"
+    "  --size W H            image size (default 512 512)\n"
+    "  --azimuth A           camera azimuth in degrees about the view-up (default 0)\n"
+    "  --elevation E         camera elevation in degrees (default 0); the start view\n"
+    "                        looks down -z at the volume centre with +y up\n"
+    "  --zoom Z              camera zoom factor (default 1)\n"
+    "  --preset NAME         transfer function: %s (default ct-skin)\n"
+    "  --colormap FILE.json  ParaView colour map (File > Export of the colour map editor):\n"
+    "                        RGBPoints and, if present, Points (opacity), rescaled to the data range\n"
+    "  --iso VALUE           iso value for --preset iso (default: middle of the range)\n"
+    "  --blend 1|4|8         samples blended per level (default 4)\n"
+    "  --sample-distance S   world units between samples (default: half the smallest spacing)\n"
+    "  --lod                 view-dependent level of detail\n"
+    "  --parallel            parallel projection\n"
+    "  --backend auto|cpu|cuda (default auto)\n",
+    rbf::transferPresetNames());
+}
+
+bool parseNumber(const char* s, double* v)
+{
+  char* end = nullptr;
+  errno = 0;
+  double d = std::strtod(s, &end);
+  if (!s[0] || *end || errno || !std::isfinite(d))
+    return false;
+  *v = d;
+  return true;
+}
+
+/// Numbers of the JSON array following "key": in text, or false when the key is absent or
+/// the array is malformed. Only what ParaView's colour-map export needs (flat arrays).
+bool jsonNumberArray(const std::string& text, const char* key, std::vector<double>* out, std::string* err)
+{
+  std::string quoted = std::string("\"") + key + "\"";
+  size_t k = text.find(quoted);
+  if (k == std::string::npos)
+    return false;
+  size_t i = k + quoted.size();
+  while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i])))
+    ++i;
+  if (i >= text.size() || text[i] != ':')
+  {
+    *err = std::string("expected ':' after ") + quoted;
+    return false;
+  }
+  ++i;
+  while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i])))
+    ++i;
+  if (i >= text.size() || text[i] != '[')
+  {
+    *err = std::string("expected an array after ") + quoted;
+    return false;
+  }
+  ++i;
+  out->clear();
+  while (true)
+  {
+    while (i < text.size() && (std::isspace(static_cast<unsigned char>(text[i])) || text[i] == ','))
+      ++i;
+    if (i >= text.size())
+    {
+      *err = std::string("unterminated array ") + quoted;
+      return false;
+    }
+    if (text[i] == ']')
+      break;
+    const char* start = text.c_str() + i;
+    char* end = nullptr;
+    double v = std::strtod(start, &end);
+    if (end == start || !std::isfinite(v))
+    {
+      *err = std::string("non-numeric value in ") + quoted;
+      return false;
+    }
+    if (out->size() > 4000000)
+    {
+      *err = std::string("array too long: ") + quoted;
+      return false;
+    }
+    out->push_back(v);
+    i += static_cast<size_t>(end - start);
+  }
+  return true;
+}
+
+bool readColormap(const std::string& path, double lo, double hi, vtkColorTransferFunction* ctf,
+  vtkPiecewiseFunction* otf, bool* haveOpacity, std::string* err)
+{
+  std::ifstream f(path, std::ios::binary);
+  if (!f)
+  {
+    *err = "cannot open " + path;
+    return false;
+  }
+  f.seekg(0, std::ios::end);
+  std::streamoff size = f.tellg();
+  if (size <= 0 || size > (64 << 20))
+  {
+    *err = path + ": empty or larger than 64 MB";
+    return false;
+  }
+  f.seekg(0);
+  std::string text(static_cast<size_t>(size), '\0');
+  f.read(&text[0], size);
+  std::vector<double> rgb, op;
+  std::string e;
+  if (!jsonNumberArray(text, "RGBPoints", &rgb, &e))
+  {
+    *err = path + ": " + (e.empty() ? std::string("no \"RGBPoints\" array") : e);
+    return false;
+  }
+  if (rgb.size() < 8 || rgb.size() % 4)
+  {
+    *err = path + ": RGBPoints needs at least 2 points of (x, r, g, b)";
+    return false;
+  }
+  e.clear();
+  *haveOpacity = jsonNumberArray(text, "Points", &op, &e);
+  if (!e.empty())
+  {
+    *err = path + ": " + e;
+    return false;
+  }
+  if (*haveOpacity && (op.size() < 8 || op.size() % 4))
+  {
+    *err = path + ": Points needs at least 2 points of (x, opacity, midpoint, sharpness)";
+    return false;
+  }
+  // ParaView applies a preset by rescaling it to the data range; do the same.
+  double x0 = rgb[0], x1 = rgb[0];
+  for (size_t i = 0; i < rgb.size(); i += 4)
+  {
+    x0 = std::min(x0, rgb[i]);
+    x1 = std::max(x1, rgb[i]);
+  }
+  auto map = [&](double x) { return x1 > x0 ? lo + (x - x0) / (x1 - x0) * (hi - lo) : lo; };
+  ctf->RemoveAllPoints();
+  for (size_t i = 0; i < rgb.size(); i += 4)
+    ctf->AddRGBPoint(map(rgb[i]), std::min(1.0, std::max(0.0, rgb[i + 1])),
+      std::min(1.0, std::max(0.0, rgb[i + 2])), std::min(1.0, std::max(0.0, rgb[i + 3])));
+  if (*haveOpacity)
+  {
+    otf->RemoveAllPoints();
+    for (size_t i = 0; i < op.size(); i += 4)
+      otf->AddPoint(map(op[i]), std::min(1.0, std::max(0.0, op[i + 1])),
+        std::min(1.0, std::max(0.0, op[i + 2])), std::min(1.0, std::max(0.0, op[i + 3])));
+  }
+  return true;
+}
+
+void onProgress(vtkObject* caller, unsigned long, void*, void*)
+{
+  auto* m = static_cast<vtkRBFVolumeMapper*>(caller);
+  rbf::tool::progressLine("render", m->GetProgress());
+}
+
+int renderMain(int argc, char** argv)
+{
+  std::string in, out, preset = "ct-skin", colormap, backend = "auto";
+  int width = 512, height = 512, blend = 4;
+  double azimuth = 0, elevation = 0, zoom = 1, sampleDistance = -1, iso = NAN;
+  bool lod = false, parallel = false;
+  for (int i = 1; i < argc; ++i)
+  {
+    std::string a = argv[i];
+    auto need = [&](int n) {
+      if (i + n >= argc)
+      {
+        std::fprintf(stderr, "rbf render: %s needs %d value(s)\n", a.c_str(), n);
+        return false;
+      }
+      return true;
+    };
+    auto num = [&](const char* s, double* v) {
+      if (!parseNumber(s, v))
+      {
+        std::fprintf(stderr, "rbf render: %s: '%s' is not a number\n", a.c_str(), s);
+        return false;
+      }
+      return true;
+    };
+    double v, v2;
+    if (a == "-h" || a == "--help")
+    {
+      usage();
+      return 0;
+    }
+    else if (a == "-o" || a == "--output")
+    {
+      if (!need(1))
+        return 2;
+      out = argv[++i];
+    }
+    else if (a == "--size")
+    {
+      if (!need(2) || !num(argv[i + 1], &v) || !num(argv[i + 2], &v2))
+        return 2;
+      i += 2;
+      if (v < 1 || v2 < 1 || v > 16384 || v2 > 16384 || v != std::floor(v) || v2 != std::floor(v2))
+      {
+        std::fprintf(stderr, "rbf render: --size needs two integers in 1..16384\n");
+        return 2;
+      }
+      width = static_cast<int>(v);
+      height = static_cast<int>(v2);
+    }
+    else if (a == "--azimuth" || a == "--elevation" || a == "--zoom" || a == "--iso" ||
+      a == "--sample-distance" || a == "--blend")
+    {
+      if (!need(1) || !num(argv[++i], &v))
+        return 2;
+      if (a == "--azimuth")
+        azimuth = v;
+      else if (a == "--elevation")
+        elevation = v;
+      else if (a == "--zoom")
+      {
+        if (!(v > 0))
+        {
+          std::fprintf(stderr, "rbf render: --zoom must be positive\n");
+          return 2;
+        }
+        zoom = v;
+      }
+      else if (a == "--iso")
+        iso = v;
+      else if (a == "--sample-distance")
+      {
+        if (!(v > 0))
+        {
+          std::fprintf(stderr, "rbf render: --sample-distance must be positive\n");
+          return 2;
+        }
+        sampleDistance = v;
+      }
+      else
+      {
+        if (v != 1 && v != 4 && v != 8)
+        {
+          std::fprintf(stderr, "rbf render: --blend must be 1, 4 or 8\n");
+          return 2;
+        }
+        blend = static_cast<int>(v);
+      }
+    }
+    else if (a == "--preset")
+    {
+      if (!need(1))
+        return 2;
+      preset = argv[++i];
+    }
+    else if (a == "--colormap")
+    {
+      if (!need(1))
+        return 2;
+      colormap = argv[++i];
+    }
+    else if (a == "--backend")
+    {
+      if (!need(1))
+        return 2;
+      backend = argv[++i];
+      if (backend != "auto" && backend != "cpu" && backend != "cuda")
+      {
+        std::fprintf(stderr, "rbf render: --backend must be auto, cpu or cuda\n");
+        return 2;
+      }
+    }
+    else if (a == "--lod")
+      lod = true;
+    else if (a == "--parallel")
+      parallel = true;
+    else if (!a.empty() && a[0] == '-')
+    {
+      std::fprintf(stderr, "rbf render: unknown option %s\n", a.c_str());
+      usage();
+      return 2;
+    }
+    else if (in.empty())
+      in = a;
+    else
+    {
+      std::fprintf(stderr, "rbf render: more than one input file\n");
+      return 2;
+    }
+  }
+  if (in.empty() || out.empty())
+  {
+    usage();
+    return 2;
+  }
+
+  rbf::Octree tree;
+  std::string err;
+  if (!rbf::readOctree(in, tree, 0, &err))
+  {
+    std::fprintf(stderr, "rbf render: %s: %s\n", in.c_str(), err.c_str());
+    return 1;
+  }
+  const double lo = tree.info.valueMin, hi = tree.info.valueMax;
+  rbf::TransferPreset tp;
+  if (!rbf::transferPreset(preset, lo, hi, &tp))
+  {
+    std::fprintf(stderr, "rbf render: unknown preset '%s' (known: %s)\n", preset.c_str(),
+      rbf::transferPresetNames());
+    return 2;
+  }
+  vtkNew<vtkColorTransferFunction> ctf;
+  vtkNew<vtkPiecewiseFunction> otf;
+  for (const auto& c : tp.color)
+    ctf->AddRGBPoint(c.x, c.r, c.g, c.b);
+  for (const auto& o : tp.opacity)
+    otf->AddPoint(o.x, o.a);
+  if (!colormap.empty())
+  {
+    bool haveOpacity = false;
+    if (!readColormap(colormap, lo, hi, ctf, otf, &haveOpacity, &err))
+    {
+      std::fprintf(stderr, "rbf render: %s\n", err.c_str());
+      return 1;
+    }
+  }
+
+  vtkNew<vtkHyperTreeGrid> htg;
+  if (!vtkRBFOctreeConverter::ToHyperTreeGrid(tree, htg, &err))
+  {
+    std::fprintf(stderr, "rbf render: %s\n", err.c_str());
+    return 1;
+  }
+  vtkNew<vtkVolumeProperty> prop;
+  prop->SetColor(ctf);
+  prop->SetScalarOpacity(otf);
+  prop->SetShade(tp.shade ? 1 : 0);
+  prop->SetAmbient(0.2);
+  prop->SetDiffuse(0.7);
+  prop->SetSpecular(0.3);
+  prop->SetSpecularPower(20);
+  double minSpacing = std::min(std::fabs(tree.info.spacing[0]),
+    std::min(std::fabs(tree.info.spacing[1]), std::fabs(tree.info.spacing[2])));
+  prop->SetScalarOpacityUnitDistance(minSpacing > 0 ? minSpacing : 1.0);
+
+  vtkNew<vtkRBFVolumeMapper> mapper;
+  mapper->SetInputDataObject(htg);
+  mapper->SetBlend(blend);
+  mapper->SetSampleDistance(sampleDistance);
+  mapper->SetLOD(lod ? 1 : 0);
+  mapper->SetBackend(backend == "cpu"
+      ? vtkRBFVolumeMapper::BACKEND_CPU
+      : (backend == "cuda" ? vtkRBFVolumeMapper::BACKEND_CUDA : vtkRBFVolumeMapper::BACKEND_AUTO));
+  if (tp.isosurface)
+  {
+    mapper->SetBlendModeToIsoSurface();
+    prop->GetIsoSurfaceValues()->SetValue(0, std::isfinite(iso) ? iso : tp.isoValue);
+  }
+  vtkNew<vtkCallbackCommand> progress;
+  progress->SetCallback(onProgress);
+  mapper->AddObserver(vtkCommand::ProgressEvent, progress);
+
+  vtkNew<vtkVolume> vol;
+  vol->SetMapper(mapper);
+  vol->SetProperty(prop);
+
+  // Camera: the whole volume in view, looking down -z, then the user's orbit.
+  double b[6];
+  tree.worldBounds(b);
+  double c[3] = { 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5]) };
+  double r = 0.5 * std::sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) +
+    (b[5] - b[4]) * (b[5] - b[4]));
+  if (!(r > 0))
+    r = 1;
+  vtkNew<vtkRenderer> ren;
+  vtkCamera* cam = ren->GetActiveCamera();
+  const double angle = 30.0;
+  double dist = r / std::sin(0.5 * angle * M_PI / 180.0);
+  cam->SetFocalPoint(c);
+  cam->SetPosition(c[0], c[1], c[2] + dist);
+  cam->SetViewUp(0, 1, 0);
+  cam->SetViewAngle(angle);
+  cam->SetParallelProjection(parallel ? 1 : 0);
+  cam->SetParallelScale(r);
+  cam->Azimuth(azimuth);
+  cam->Elevation(elevation);
+  cam->OrthogonalizeViewUp();
+  cam->Zoom(zoom);
+  cam->SetClippingRange(std::max(1e-3 * dist, dist - 1.01 * r), dist + 1.01 * r);
+
+  vtkNew<vtkImageData> img;
+  bool ok = mapper->RenderToImage(ren, vol, width, height, img);
+  rbf::tool::progressDone();
+  if (!ok)
+  {
+    std::fprintf(stderr, "rbf render: rendering failed\n");
+    return 1;
+  }
+  // Premultiplied colour is the image over black: write RGB.
+  vtkNew<vtkImageData> rgb;
+  rgb->SetDimensions(width, height, 1);
+  vtkNew<vtkUnsignedCharArray> px;
+  px->SetNumberOfComponents(3);
+  px->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+  auto* src = vtkUnsignedCharArray::SafeDownCast(img->GetPointData()->GetScalars());
+  for (vtkIdType i = 0; i < px->GetNumberOfTuples(); ++i)
+    for (int k = 0; k < 3; ++k)
+      px->SetValue(3 * i + k, src->GetValue(4 * i + k));
+  rgb->GetPointData()->SetScalars(px);
+
+  // Atomic: write next to the target, then rename over it.
+  std::string tmp = out + ".tmp" + std::to_string(static_cast<long>(getpid()));
+  vtkNew<vtkPNGWriter> w;
+  w->SetFileName(tmp.c_str());
+  w->SetInputData(rgb);
+  w->Write();
+  if (w->GetErrorCode() != 0 || std::rename(tmp.c_str(), out.c_str()) != 0)
+  {
+    std::remove(tmp.c_str());
+    std::fprintf(stderr, "rbf render: cannot write %s\n", out.c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "rbf render: %s, %dx%d, blend %d, %s backend, %.1f ms\n", out.c_str(),
+    width, height, blend, mapper->GetLastUsedBackend() == vtkRBFVolumeMapper::BACKEND_CUDA ? "CUDA" : "CPU",
+    1000.0 * mapper->GetLastRenderTime());
+  return 0;
+}
+
+rbf::tool::Registration reg("render", "ray cast an .rbf octree to a PNG image", &renderMain);
+
+} // namespace
+
+#endif // RBF_TOOL_HAVE_RENDERING
