@@ -9,6 +9,8 @@
 #include "vtkFloatArray.h"
 #include "vtkHyperTree.h"
 #include "vtkHyperTreeGrid.h"
+#include "vtkInformation.h"
+#include "vtkInformationDoubleVectorKey.h"
 #include "vtkIntArray.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
@@ -26,6 +28,7 @@
 #include <vector>
 
 vtkStandardNewMacro(vtkRBFOctreeConverter);
+vtkInformationKeyRestrictedMacro(vtkRBFOctreeConverter, SOURCE_GEOMETRY, DoubleVector, 9);
 
 namespace
 {
@@ -245,6 +248,42 @@ bool vtkRBFOctreeConverter::InfoFromFieldData(vtkFieldData* fd, rbf::OctreeInfo&
     res.seconds = v[0];
   info.fit = fit;
   info.results = res;
+  return true;
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFOctreeConverter::SetSourceGeometry(vtkInformation* outInfo, const rbf::OctreeInfo& info)
+{
+  if (!outInfo)
+    return;
+  double g[9];
+  for (int a = 0; a < 3; ++a)
+  {
+    g[a] = info.dims[a];
+    g[3 + a] = info.origin[a];
+    g[6 + a] = info.spacing[a];
+  }
+  outInfo->Set(SOURCE_GEOMETRY(), g, 9);
+}
+
+//------------------------------------------------------------------------------
+bool vtkRBFOctreeConverter::GetSourceGeometry(vtkInformation* inInfo, rbf::OctreeInfo& info)
+{
+  if (!inInfo || !inInfo->Has(SOURCE_GEOMETRY()) || inInfo->Length(SOURCE_GEOMETRY()) != 9)
+    return false;
+  const double* g = inInfo->Get(SOURCE_GEOMETRY());
+  for (int a = 0; a < 3; ++a)
+  {
+    if (!(g[a] >= 1 && g[a] <= (1 << 24)) || !std::isfinite(g[3 + a]) || !std::isfinite(g[6 + a]) ||
+      g[6 + a] == 0)
+      return false;
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    info.dims[a] = static_cast<int>(g[a]);
+    info.origin[a] = g[3 + a];
+    info.spacing[a] = g[6 + a];
+  }
   return true;
 }
 

@@ -50,6 +50,8 @@ struct OctreeInfo;
 
 class vtkFieldData;
 class vtkHyperTreeGrid;
+class vtkInformation;
+class vtkInformationDoubleVectorKey;
 
 class RBFVOLUMEFILTERS_EXPORT vtkRBFOctreeConverter : public vtkObject
 {
@@ -63,6 +65,14 @@ public:
    * arrays this class writes). Cheap: does not validate every node.
    */
   static bool IsRBFOctree(vtkHyperTreeGrid* htg);
+
+  /**
+   * Pipeline information key (9 doubles: dims, origin, spacing of the source volume) that a
+   * producer of RBF octree grids sets on its output in RequestInformation, so consumers that
+   * make image data (vtkRBFOctreeSampler) can announce their extent before the data exists.
+   * vtkRBFOctreeReader sets it from the file header.
+   */
+  static vtkInformationDoubleVectorKey* SOURCE_GEOMETRY();
 
 #ifndef __VTK_WRAP__
   /**
@@ -80,6 +90,10 @@ public:
   /// Write / read only the OctreeInfo as field data arrays.
   static void InfoToFieldData(const rbf::OctreeInfo& info, vtkFieldData* fd);
   static bool InfoFromFieldData(vtkFieldData* fd, rbf::OctreeInfo& info, std::string* err = nullptr);
+
+  /// Set / read SOURCE_GEOMETRY (only dims, origin and spacing of info are used / filled).
+  static void SetSourceGeometry(vtkInformation* outInfo, const rbf::OctreeInfo& info);
+  static bool GetSourceGeometry(vtkInformation* inInfo, rbf::OctreeInfo& info);
 #endif
 
 protected:

@@ -61,6 +61,27 @@ int vtkRBFOctreeReader::CanReadFile(const char* fileName)
 }
 
 //------------------------------------------------------------------------------
+int vtkRBFOctreeReader::RequestInformation(
+  vtkInformation*, vtkInformationVector**, vtkInformationVector* outputVector)
+{
+  // Announce the source geometry from the header alone, so image consumers downstream
+  // (vtkRBFOctreeSampler) know their extent before the octree is read. A bad header is
+  // reported by RequestData; nothing is announced then.
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  outInfo->Remove(vtkRBFOctreeConverter::SOURCE_GEOMETRY());
+  if (!this->FileName || !*this->FileName)
+    return 1;
+  std::ifstream f(this->FileName, std::ios::binary);
+  unsigned char header[rbf::FileHeaderSize];
+  f.read(reinterpret_cast<char*>(header), sizeof(header));
+  rbf::FileSummary summary;
+  if (f.gcount() == static_cast<std::streamsize>(sizeof(header)) &&
+    rbf::readFileHeader(header, sizeof(header), summary, nullptr))
+    vtkRBFOctreeConverter::SetSourceGeometry(outInfo, summary.info);
+  return 1;
+}
+
+//------------------------------------------------------------------------------
 int vtkRBFOctreeReader::RequestData(
   vtkInformation*, vtkInformationVector**, vtkInformationVector* outputVector)
 {

@@ -50,6 +50,7 @@ protected:
   ~vtkRBFOctreeReader() override;
 
   int FillOutputPortInformation(int port, vtkInformation* info) override;
+  int RequestInformation(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
   int ProcessTrees(vtkHyperTreeGrid*, vtkDataObject*) override { return 1; }
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkRBFOctreeSampler.h"
 
+#include "vtkAlgorithmOutput.h"
 #include "vtkFieldData.h"
 #include "vtkFloatArray.h"
 #include "vtkHyperTreeGrid.h"
@@ -109,13 +110,34 @@ int vtkRBFOctreeSampler::FillInputPortInformation(int, vtkInformation* info)
 int vtkRBFOctreeSampler::RequestInformation(
   vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
-  // The geometry lives in the input's field data, known here only when the input data is
-  // already present (SetInputData, or a producer that ran before); RequestData always sets
-  // the output's extent, origin and spacing from the data itself.
-  vtkHyperTreeGrid* in = vtkHyperTreeGrid::GetData(inputVector[0], 0);
+  // The output's extent depends on the source geometry. Found, in order: the pipeline key
+  // a producer sets (vtkRBFOctreeReader does), the input data when already present
+  // (SetInputData, or a producer that ran before), else by updating the producer now, so
+  // image consumers downstream (writers, filters) always see the right whole extent.
+  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
   rbf::OctreeInfo info;
-  if (in && vtkRBFOctreeConverter::InfoFromFieldData(in->GetFieldData(), info, nullptr))
-    setInformation(outputVector->GetInformationObject(0), outputGeometry(info, this->Dimensions));
+  bool have = vtkRBFOctreeConverter::GetSourceGeometry(inInfo, info);
+  if (!have)
+  {
+    vtkHyperTreeGrid* in = vtkHyperTreeGrid::GetData(inputVector[0], 0);
+    have = in && vtkRBFOctreeConverter::InfoFromFieldData(in->GetFieldData(), info, nullptr);
+  }
+  if (!have && this->GetNumberOfInputConnections(0) > 0)
+  {
+    vtkAlgorithmOutput* conn = this->GetInputConnection(0, 0);
+    vtkAlgorithm* producer = conn ? conn->GetProducer() : nullptr;
+    if (producer)
+    {
+      producer->Update(conn->GetIndex());
+      vtkHyperTreeGrid* in = vtkHyperTreeGrid::SafeDownCast(producer->GetOutputDataObject(conn->GetIndex()));
+      have = in && vtkRBFOctreeConverter::InfoFromFieldData(in->GetFieldData(), info, nullptr);
+    }
+  }
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  if (have)
+    setInformation(outInfo, outputGeometry(info, this->Dimensions));
+  else
+    outInfo->Remove(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT());
   return 1;
 }
 

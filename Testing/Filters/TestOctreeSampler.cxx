@@ -9,19 +9,47 @@
 #include "HandBuilt.h"
 
 #include "vtkRBFOctreeConverter.h"
+#include "vtkRBFOctreeReader.h"
 #include "vtkRBFOctreeSampler.h"
+#include "vtkRBFOctreeWriter.h"
 
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
 #include "vtkFloatArray.h"
 #include "vtkHyperTreeGrid.h"
+#include "vtkHyperTreeGridAlgorithm.h"
 #include "vtkImageData.h"
+#include "vtkImageShiftScale.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
 #include "vtkNew.h"
+#include "vtkObjectFactory.h"
 #include "vtkPointData.h"
+#include "vtkStreamingDemandDrivenPipeline.h"
 
 #include "rbf/Bounds.h"
 
+#include <cstdio>
 #include <cstring>
+#include <string>
+
+// An HTG pass-through that, like most HTG filters, does not forward the SOURCE_GEOMETRY key:
+// the sampler must then find the geometry by itself.
+class PassHTG : public vtkHyperTreeGridAlgorithm
+{
+public:
+  static PassHTG* New();
+  vtkTypeMacro(PassHTG, vtkHyperTreeGridAlgorithm);
+
+protected:
+  PassHTG() { this->AppropriateOutput = true; }
+  int ProcessTrees(vtkHyperTreeGrid* in, vtkDataObject* out) override
+  {
+    out->ShallowCopy(in);
+    return 1;
+  }
+};
+vtkStandardNewMacro(PassHTG);
 
 namespace
 {
@@ -78,8 +106,9 @@ double compare(vtkImageData* img, const rbf::Octree& t, int maxLevel, int blend,
 
 } // namespace
 
-int main()
+int main(int argc, char* argv[])
 {
+  const std::string tmp = argc > 1 ? argv[1] : ".";
   rbf::Octree t = rbftest::randomTree(/*levels*/ 5, /*seed*/ 9, /*p*/ 0.5);
   t.info.dims[0] = 27;
   t.info.dims[1] = 32;
@@ -157,7 +186,52 @@ int main()
       RBF_CHECK_NEAR(b[i], src[i], 1e-9);
   }
 
-  // 4. Abort half way: an empty output, no crash; progress was reported.
+  // 4. In a pipeline (reader -> sampler -> image filter), the whole extent is known before
+  //    the data exists: from the reader's SOURCE_GEOMETRY key, and, behind an HTG filter that
+  //    drops the key, by the sampler updating its producer. Values equal the direct result.
+  {
+    sampler->SetDimensions(0, 0, 0);
+    sampler->SetBlend(8);
+    sampler->SetMaximumLevel(-1);
+    sampler->Update();
+    vtkNew<vtkImageData> direct;
+    direct->DeepCopy(sampler->GetOutput());
+    const std::string file = tmp + "/sampler-pipeline.rbf";
+    vtkNew<vtkRBFOctreeWriter> w;
+    w->SetInputData(htg);
+    w->SetFileName(file.c_str());
+    RBF_CHECK(w->Write() == 1);
+    for (int behindFilter = 0; behindFilter < 2; ++behindFilter)
+    {
+      vtkNew<vtkRBFOctreeReader> r;
+      r->SetFileName(file.c_str());
+      vtkNew<PassHTG> pass;
+      pass->SetInputConnection(r->GetOutputPort());
+      vtkNew<vtkRBFOctreeSampler> s;
+      s->SetInputConnection(behindFilter ? pass->GetOutputPort() : r->GetOutputPort());
+      vtkNew<vtkImageShiftScale> scale;
+      scale->SetInputConnection(s->GetOutputPort());
+      scale->SetScale(2.0);
+      scale->SetOutputScalarTypeToFloat();
+      scale->UpdateInformation();
+      int* we = scale->GetOutputInformation(0)->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT());
+      RBF_CHECK(we && we[1] == 26 && we[3] == 31 && we[5] == 13);
+      // The reader announces the geometry; the pass-through filter does not forward it.
+      RBF_CHECK(s->GetInputInformation(0, 0)->Has(vtkRBFOctreeConverter::SOURCE_GEOMETRY()) == !behindFilter);
+      scale->Update();
+      vtkDataArray* a = scale->GetOutput()->GetPointData()->GetScalars();
+      vtkDataArray* b = direct->GetPointData()->GetScalars();
+      bool same = a && b && a->GetNumberOfTuples() == b->GetNumberOfTuples();
+      for (vtkIdType i = 0; same && i < a->GetNumberOfTuples(); ++i)
+        same = a->GetTuple1(i) == 2.0 * b->GetTuple1(i);
+      std::printf("pipeline%s: whole extent %d %d %d, values %s\n", behindFilter ? " behind an HTG filter" : "",
+        we ? we[1] + 1 : -1, we ? we[3] + 1 : -1, we ? we[5] + 1 : -1, same ? "equal" : "DIFFER");
+      RBF_CHECK(same);
+    }
+    std::remove(file.c_str());
+  }
+
+  // 5. Abort half way: an empty output, no crash; progress was reported.
   {
     vtkNew<vtkRBFOctreeSampler> s;
     vtkNew<AbortAtHalf> abortCb;
@@ -172,7 +246,7 @@ int main()
     RBF_CHECK(o->GetPointData()->GetScalars() == nullptr);
   }
 
-  // 5. Bad parameters and bad input: an error, an empty output.
+  // 6. Bad parameters and bad input: an error, an empty output.
   {
     vtkNew<ErrorObserver> errors;
     vtkNew<vtkRBFOctreeSampler> s;
