@@ -321,10 +321,12 @@ bool vtkRBFOctreeConverter::ToHyperTreeGrid(const rbf::Octree& tree, vtkHyperTre
     tree.octreeToWorld(hi, whi);
     for (int a = 0; a < 3; ++a)
     {
-      // A negative spacing flips the axis; HTG coordinates must increase.
+      // Coordinates follow u, so child bit 0 is always the octree's lower half. A negative
+      // spacing gives decreasing coordinates (VTK's cursors then carry a negative size and
+      // GetBounds still reports min/max), which keeps every cell on its node's region.
       coords[a]->SetNumberOfTuples(2);
-      coords[a]->SetValue(0, std::min(wlo[a], whi[a]));
-      coords[a]->SetValue(1, std::max(wlo[a], whi[a]));
+      coords[a]->SetValue(0, wlo[a]);
+      coords[a]->SetValue(1, whi[a]);
     }
   }
   htg->SetXCoordinates(coords[0]);

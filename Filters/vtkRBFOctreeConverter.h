@@ -6,7 +6,7 @@
  * The RBF octree travels through VTK and ParaView pipelines as a vtkHyperTreeGrid with one
  * root cell (dimensions 2,2,2), branch factor 2, 3D, whose coordinates are the octree's unit
  * cube in world space (Octree::octreeToWorld of u = 0 and 1, i.e. half a voxel outside the
- * first and last input sample). The global cell index of every HTG cell equals its node's
+ * first and last input sample; decreasing along an axis of negative spacing). The global cell index of every HTG cell equals its node's
  * breadth-first index in the packed buffer, and VTK's child numbering (x fastest) equals the
  * octant order x + 2y + 4z of rbf::PackedNode.
  *

@@ -41,7 +41,7 @@ rbf::Octree makeTree()
   t.info.origin[2] = 10.0;
   t.info.spacing[0] = 0.5;
   t.info.spacing[1] = 2.0;
-  t.info.spacing[2] = 1.25;
+  t.info.spacing[2] = -1.25; // a flipped axis: decreasing HTG coordinates
   t.info.fit.widthMethod = rbf::WidthMethod::Iterative;
   t.info.fit.thresholdMode = rbf::ThresholdMode::GlobalRMS;
   t.info.fit.constantMode = rbf::ConstantMode::Mean;
@@ -161,8 +161,10 @@ int main(int argc, char* argv[])
     for (int a = 0; a < 3; ++a)
     {
       double n = tree.cubeSide();
-      RBF_CHECK_NEAR(b[2 * a], tree.info.origin[a] - 0.5 * tree.info.spacing[a], 1e-12);
-      RBF_CHECK_NEAR(b[2 * a + 1], tree.info.origin[a] + (n - 0.5) * tree.info.spacing[a], 1e-9);
+      double e0 = tree.info.origin[a] - 0.5 * tree.info.spacing[a];
+      double e1 = tree.info.origin[a] + (n - 0.5) * tree.info.spacing[a];
+      RBF_CHECK_NEAR(b[2 * a], std::min(e0, e1), 1e-9);
+      RBF_CHECK_NEAR(b[2 * a + 1], std::max(e0, e1), 1e-9);
     }
   }
 
@@ -197,7 +199,7 @@ int main(int argc, char* argv[])
           double muU = (cell[3 * i + a] + n.mu[a] / 256.0) / (1 << dep[i]);
           double muW = tree.info.origin[a] + tree.info.spacing[a] * (muU * tree.cubeSide() - 0.5);
           worstCentre = std::max(worstCentre, std::fabs(centre->GetComponent(i, a) - muW));
-          double sW = n.sigma[a] * tree.cubeSide() * tree.info.spacing[a];
+          double sW = n.sigma[a] * tree.cubeSide() * std::fabs(tree.info.spacing[a]);
           worstSigma = std::max(worstSigma, std::fabs(sigma->GetComponent(i, a) - sW) / sW);
         }
       }
