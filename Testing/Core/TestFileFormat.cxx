@@ -242,6 +242,18 @@ int main()
       rbf::Octree c;
       RBF_CHECK(!rbf::readOctreeFromMemory(file.data(), static_cast<size_t>(prefix - 1), c, k, &e));
       RBF_CHECK(e.find("truncated") != std::string::npos);
+      // A file on disk holding only the first k levels (a partial download) reads as well.
+      if (k < levels)
+      {
+        const std::string part = dir + "/partial.rbf";
+        std::ofstream(part, std::ios::binary)
+          .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(prefix));
+        rbf::Octree d;
+        RBF_CHECK(rbf::readOctree(part, d, k, &e) && sameOctree(expect, d));
+        RBF_CHECK(!rbf::readOctree(part, d, k + 1, &e) && e.find("truncated") != std::string::npos);
+        RBF_CHECK(!rbf::readOctree(part, d, 0, &e) && e.find("truncated") != std::string::npos);
+        unlink(part.c_str());
+      }
     }
   }
 
