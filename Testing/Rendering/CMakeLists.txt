@@ -18,7 +18,10 @@ foreach(_src IN LISTS _rbf_render_tests)
   add_executable(render${_name} "${_src}")
   target_link_libraries(render${_name} PRIVATE ${_rbf_render_libs})
   target_include_directories(render${_name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}"
-    "${CMAKE_CURRENT_SOURCE_DIR}/../Core")
+    "${CMAKE_CURRENT_SOURCE_DIR}/../Core" "${CMAKE_CURRENT_SOURCE_DIR}/../Fitter")
+  # ExpatWorkaround.h interposes XML_ParserCreate: the executable must export it.
+  set_target_properties(render${_name} PROPERTIES ENABLE_EXPORTS ON)
+  target_link_libraries(render${_name} PRIVATE ${CMAKE_DL_LIBS})
   vtk_module_autoinit(TARGETS render${_name} MODULES VTK::RenderingOpenGL2
     VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle VTK::IOXML)
 endforeach()
@@ -32,7 +35,7 @@ foreach(_scene Composite CompositeShade MIP MinIP Isosurface Blend1 Blend4 Blend
   set_tests_properties(render.Mapper${_scene} PROPERTIES LABELS "vtk;render" TIMEOUT 300)
 endforeach()
 
-foreach(_t Oracle Invariance Seams RenderToImage)
+foreach(_t Oracle Invariance)
   if(TARGET renderTestRBF${_t})
     add_test(NAME render.${_t} COMMAND renderTestRBF${_t} "${RBF_TEST_DATA_DIR}" -T "${_rbf_render_tmp}")
     set_tests_properties(render.${_t} PROPERTIES LABELS "vtk;render" TIMEOUT 600

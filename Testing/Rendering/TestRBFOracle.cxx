@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The independent oracle: the bundled CT (Data/headsq.vti) rendered by VTK's own
+// vtkFixedPointVolumeRayCastMapper from the raw samples, and by vtkRBFVolumeMapper from its
+// fit with 8-sample blending; same window, camera, transfer function and sample distance.
+// The PSNR of ours against VTK's must be at least 30 dB (printed).
+#include "ExpatWorkaround.h"
+#include "RenderTestUtil.h"
+
+#include "vtkRBFVolumeMapper.h"
+
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkFixedPointVolumeRayCastMapper.h"
+#include "vtkPNGWriter.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkRenderer.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+#include "vtkXMLImageDataReader.h"
+
+#include <cstring>
+#include <unistd.h>
+
+int main(int argc, char* argv[])
+{
+  std::string dir = argc > 1 ? argv[1] : ".";
+  std::string tmp = ".";
+  for (int i = 1; i + 1 < argc; ++i)
+    if (!std::strcmp(argv[i], "-T"))
+      tmp = argv[i + 1];
+  std::string path = dir + "/headsq.vti";
+  if (access(path.c_str(), R_OK) != 0)
+  {
+    std::printf("skipped: %s not found\n", path.c_str());
+    return 125;
+  }
+  vtkNew<vtkXMLImageDataReader> reader;
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  vtkImageData* raw = reader->GetOutput();
+  if (!raw->GetPointData()->GetScalars())
+  {
+    std::fprintf(stderr, "cannot read %s\n", path.c_str());
+    return 1;
+  }
+  auto htg = rbfrender::fitToHTG(raw, 8);
+  if (!htg)
+    return 1;
+
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(0, 0, 0, 0);
+  color->AddRGBPoint(600, 0.8, 0.45, 0.3);
+  color->AddRGBPoint(1200, 1.0, 0.9, 0.8);
+  color->AddRGBPoint(3926, 1, 1, 1);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(0, 0);
+  opacity->AddPoint(500, 0);
+  opacity->AddPoint(900, 0.1);
+  opacity->AddPoint(1300, 0.5);
+  opacity->AddPoint(3926, 0.8);
+  vtkNew<vtkVolumeProperty> prop;
+  prop->SetColor(color);
+  prop->SetScalarOpacity(opacity);
+  prop->SetScalarOpacityUnitDistance(3.0);
+  prop->SetInterpolationTypeToLinear();
+  const double sd = 0.75; // half the smallest spacing (1.5)
+
+  vtkNew<vtkRenderWindow> win;
+  win->SetSize(300, 300);
+  win->SetMultiSamples(0);
+  vtkNew<vtkRenderer> ren;
+  ren->SetBackground(0, 0, 0);
+  win->AddRenderer(ren);
+
+  vtkNew<vtkFixedPointVolumeRayCastMapper> fp;
+  fp->SetInputData(raw);
+  fp->SetAutoAdjustSampleDistances(0);
+  fp->SetSampleDistance(sd);
+  fp->SetFinalColorWindow(1.0);
+  vtkNew<vtkVolume> ovol;
+  ovol->SetMapper(fp);
+  ovol->SetProperty(prop);
+
+  vtkNew<vtkRBFVolumeMapper> mapper;
+  mapper->SetInputDataObject(htg);
+  mapper->SetBlend(8);
+  mapper->SetAutoAdjustSampleDistances(0);
+  mapper->SetSampleDistance(sd);
+  vtkNew<vtkVolume> vol;
+  vol->SetMapper(mapper);
+  vol->SetProperty(prop);
+
+  ren->AddVolume(ovol);
+  ren->ResetCamera();
+  ren->GetActiveCamera()->Elevation(-70);
+  ren->GetActiveCamera()->Azimuth(25);
+  ren->GetActiveCamera()->OrthogonalizeViewUp();
+  ren->GetActiveCamera()->Zoom(1.4);
+  ren->ResetCameraClippingRange();
+  win->Render();
+  auto ref = rbfrender::capture(win);
+  ren->RemoveVolume(ovol);
+  ren->AddVolume(vol);
+  win->Render();
+  auto img = rbfrender::capture(win);
+  for (int w = 0; w < 2; ++w)
+  {
+    vtkNew<vtkPNGWriter> png;
+    png->SetInputData(w == 0 ? img : ref);
+    png->SetFileName((tmp + (w == 0 ? "/Oracle-rbf.png" : "/Oracle-vtk.png")).c_str());
+    png->Write();
+  }
+  rbfrender::ImageDiff d = rbfrender::compare(img, ref);
+  std::printf("headsq, 8-sample blending: PSNR %.2f dB against vtkFixedPointVolumeRayCastMapper "
+              "(RMSE %.4f, max %.3f), %.1f ms\n",
+    d.psnr(), d.rmse, d.maxDiff, 1000 * mapper->GetLastRenderTime());
+  return d.psnr() >= 30.0 ? 0 : 1;
+}
