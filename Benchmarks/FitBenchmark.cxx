@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Reproduces the paper's Tables 1 and 2 (fitting) on this machine. Each case runs in a
-// child process so its peak memory (ru_maxrss: input + fit + octree) is its own.
+// child process. Peak memory: the process's RSS high-water mark during the fit (reset when
+// the input is ready; includes the process's libraries), and in brackets
+// (input + everything the fit allocates) / input = 1 + (peak - RSS before the fit) / input.
 //
 //   FitBenchmark [--data DIR] [--threads N] [--cases unc128,unc256,rm,syn512,syn1024,table1]
 //                [--node-rms X] [--rms X]
@@ -206,11 +208,25 @@ struct Row
   char name[40];
   char dims[24];
   char method[24];
-  double dataMB, seconds, rbfs, fileMB, rms, maxe, peakMB;
+  double dataMB, seconds, rbfs, fileMB, rms, maxe, peakMB, beforeMB, fitPeakMB;
   int threads, levels, passes;
   bool ok;
   char err[160];
 };
+
+double statusMB(const char* key)
+{
+  FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f)
+    return -1;
+  char line[256];
+  double kb = -1;
+  while (std::fgets(line, sizeof(line), f))
+    if (std::strncmp(line, key, std::strlen(key)) == 0)
+      kb = std::atof(line + std::strlen(key));
+  std::fclose(f);
+  return kb / 1024.0;
+}
 
 std::string dataDir = RBF_BENCH_DATA_DIR;
 int threads = 0;
@@ -263,12 +279,24 @@ Row runCase(const std::string& which, rbf::WidthMethod wm)
   }
   else
     p.threshold = nodeRms > 0 ? nodeRms : 0.02;
+  // Peak memory of the fit itself: the kernel's high-water mark is reset once the input is
+  // ready (its preparation buffers freed), then read after the fit.
+  {
+    FILE* f = std::fopen("/proc/self/clear_refs", "w");
+    if (f)
+    {
+      std::fputs("5", f);
+      std::fclose(f);
+    }
+    row.beforeMB = statusMB("VmRSS:");
+  }
   rbf::FitControl c;
   c.threads = threads;
   rbf::Octree t;
   rbf::FitReport rep;
   std::string err;
   row.ok = rbf::fitOctree(in, p, t, &err, c, &rep);
+  row.fitPeakMB = statusMB("VmHWM:");
   if (!row.ok)
   {
     std::snprintf(row.err, sizeof(row.err), "%s", err.c_str());
@@ -327,9 +355,9 @@ void printRow(const Row& r)
     std::printf("| %-8s | %-11s | %-9s | %s |\n", r.name, r.dims, r.method, r.err);
     return;
   }
-  std::printf("| %-8s | %-11s | %-9s | %8.1f MB | %7.2f s | %8.1fK | %7.2f MB | %6.3f%% | %6.2f%% | %7.0f MB (%.2fx) | %d | %d | %d |\n",
+  std::printf("| %-8s | %-11s | %-9s | %8.1f MB | %7.2f s | %8.1fK | %7.2f MB | %6.3f%% | %6.2f%% | %7.0f MB (%.2fx; fit +%.0f MB) | %d | %d | %d |\n",
     r.name, r.dims, r.method, r.dataMB, r.seconds, r.rbfs / 1000.0, r.fileMB, r.rms, r.maxe,
-    r.peakMB, r.peakMB / std::max(r.dataMB, 1e-9), r.threads, r.levels, r.passes);
+    r.fitPeakMB, 1.0 + (r.fitPeakMB - r.beforeMB) / std::max(r.dataMB, 1e-9), r.fitPeakMB - r.beforeMB, r.threads, r.levels, r.passes);
   std::fflush(stdout);
 }
 
@@ -363,7 +391,7 @@ int main(int argc, char** argv)
   std::printf("Fit threshold: %s %.3g%%; blend 8; RMS and max as %% of each input's value range\n",
     globalRms > 0 ? "global RMS target" : "per-node RMS", 100 * (globalRms > 0 ? globalRms : (nodeRms > 0 ? nodeRms : 0.02)));
   std::printf("\nTable 2 (anisotropic MLE widths)\n");
-  std::printf("| data     | dims        | widths    | data size   | fit time  | RBFs      | .rbf size  | RMS     | max     | peak memory        | threads | levels | fits |\n");
+  std::printf("| data     | dims        | widths    | data size   | fit time  | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::stringstream ss(cases);
   std::string c;
@@ -380,7 +408,7 @@ int main(int argc, char** argv)
   if (table1)
   {
     std::printf("\nTable 1 (UNC head 256^3: width selection)\n");
-    std::printf("| data     | dims        | widths    | data size   | fit time  | RBFs      | .rbf size  | RMS     | max     | peak memory        | threads | levels | fits |\n");
+    std::printf("| data     | dims        | widths    | data size   | fit time  | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (rbf::WidthMethod wm : { rbf::WidthMethod::Isotropic, rbf::WidthMethod::Iterative, rbf::WidthMethod::MLE })
       printRow(runIsolated("unc256", wm));

@@ -1042,14 +1042,18 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
       // lambda (log scale) over complete fits; keep the feasible fit with the fewest nodes.
       const double target = tau * tau * static_cast<double>(S.count);
       // Leaves end with squared errors below lambda, on average a fraction of it; guess
-      // about one leaf per 32 samples, then step by 4 until bracketed and bisect.
+      // about one leaf per 32 samples. The total SSE is close to a power of lambda, so the
+      // next lambda comes from a secant in log-log space through the last fits (clamped to
+      // the bracket), bisection where that is not available.
       double lam = std::max(target * 100.0 / static_cast<double>(S.count), 1e-300);
       double lo = std::numeric_limits<double>::quiet_NaN(); // feasible (or no better) side
       double hi = std::numeric_limits<double>::quiet_NaN(); // infeasible side
+      double sseLo = -1, sseHi = -1;
+      double prevLam = -1, prevSse = -1;
       uint64_t bestNodes = 0;
       PassResult fallback; // the most refined infeasible fit, if nothing meets the target
       double fallbackLam = std::numeric_limits<double>::infinity();
-      const int maxPasses = 14;
+      const int maxPasses = 12;
       int pass = 0;
       for (; pass < maxPasses; ++pass)
       {
@@ -1058,8 +1062,13 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
         double plo = 0.05 + 0.95 * pass / maxPasses, phi = 0.05 + 0.95 * (pass + 1) / maxPasses;
         if (!fitPass(S, rule, pr, recon, plo, phi, bestNodes, &perr))
           return fail(perr.empty() ? "aborted" : perr);
+        double sse = pr.ok ? pr.sse : -1;
+        bool closeEnough = false;
         if (!pr.ok)
+        {
           lo = std::isnan(lo) ? lam : std::max(lo, lam); // more nodes than a feasible fit
+          sseLo = -1;
+        }
         else if (pr.sse <= target)
         {
           if (!bestNodes || pr.tree.nodes.size() <= bestNodes)
@@ -1068,34 +1077,63 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
             bestNodes = best.tree.nodes.size();
             rep.nodeThreshold = lam / (range * range);
           }
-          lo = std::isnan(lo) ? lam : std::max(lo, lam);
+          if (std::isnan(lo) || lam >= lo)
+          {
+            lo = lam;
+            sseLo = sse;
+          }
+          closeEnough = sse >= 0.97 * target;
         }
         else
         {
-          hi = std::isnan(hi) ? lam : std::min(hi, lam);
+          if (std::isnan(hi) || lam <= hi)
+          {
+            hi = lam;
+            sseHi = sse;
+          }
           if (lam < fallbackLam)
           {
             fallback = std::move(pr);
             fallbackLam = lam;
           }
         }
+        if (closeEnough)
+          break;
+        // log-log slope of SSE against lambda from the last two fits (0.5 if unknown)
+        double slope = 0.5;
+        if (sse > 0 && prevSse > 0 && prevLam > 0 && prevLam != lam && prevSse != sse)
+          slope = std::min(2.0, std::max(0.1, std::log(sse / prevSse) / std::log(lam / prevLam)));
+        if (sse > 0)
+        {
+          prevLam = lam;
+          prevSse = sse;
+        }
         if (std::isnan(lo))
         {
           if (lam < 1e-30 * target)
             break; // even full refinement misses the target
-          lam /= 4.0;
+          double f = sse > 0 ? std::pow(0.97 * target / sse, 1.0 / slope) : 0.25;
+          lam *= std::min(0.5, std::max(1.0 / 64, f));
         }
         else if (std::isnan(hi))
         {
           if (bestNodes <= 1)
             break; // the root alone meets the target
-          lam *= 4.0;
+          double f = sse > 0 ? std::pow(0.97 * target / sse, 1.0 / slope) : 4.0;
+          lam *= std::max(2.0, std::min(64.0, f));
         }
         else
         {
-          if (hi / lo < 1.12)
+          if (hi / lo < 1.08)
             break;
-          lam = std::sqrt(hi * lo);
+          double l = std::log(lo), h = std::log(hi), m = 0.5 * (l + h);
+          if (sseLo > 0 && sseHi > 0 && sseHi > sseLo)
+          {
+            double t = std::log(0.985 * target);
+            m = l + (t - std::log(sseLo)) * (h - l) / (std::log(sseHi) - std::log(sseLo));
+            m = std::min(h - 0.1 * (h - l), std::max(l + 0.1 * (h - l), m));
+          }
+          lam = std::exp(m);
         }
       }
       rep.passes = std::min(pass + 1, maxPasses);
