@@ -37,7 +37,7 @@ LoadPlugin(plugin, remote=False, ns=globals())
 t.check("RBFOctreeFit" in globals(), "the plugin adds the RBF Octree Fit filter")
 
 out = t.output_dir()
-W, H = 320, 320
+W, H = 256, 256
 BACKGROUND = [0.32, 0.34, 0.43]
 
 
