@@ -449,55 +449,67 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
   return true;
 }
 
-//------------------------------------------------------------------------------
-bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLevels, std::string* err)
+namespace
 {
-  FileSummary s;
-  if (!readFileHeader(data, size, s, err))
-    return false;
+
+// How many levels / nodes a read keeps, and whether `available` bytes (header included) are
+// enough for them: exactly the whole file for a full read, at least the kept prefix for a
+// partial one, never more than the file the header describes.
+bool planRead(const FileSummary& s, uint64_t available, int maxLevels, int& keep, uint64_t& kept,
+  std::string* err)
+{
   std::ostringstream m;
   const int levels = static_cast<int>(s.nodesPerLevel.size());
-  const int keep = maxLevels > 0 && maxLevels < levels ? maxLevels : levels;
-  uint64_t kept = 0;
+  keep = maxLevels > 0 && maxLevels < levels ? maxLevels : levels;
+  kept = 0;
   for (int d = 0; d < keep; ++d)
     kept += s.nodesPerLevel[d];
   const uint64_t needed = FileHeaderSize + FileNodeSize * kept;
-  if (size < needed)
+  if (available < needed)
   {
-    m << "file is truncated: " << size << " bytes, "
+    m << "file is truncated: " << available << " bytes, "
       << (keep == levels ? std::string("the octree needs ")
                          : "its first " + std::to_string(keep) + " levels need ")
       << needed;
     return fail(err, m.str());
   }
-  if (size > s.fileBytes)
+  if (available > s.fileBytes)
   {
-    m << (size - s.fileBytes) << " unexpected bytes after the last node";
+    m << (available - s.fileBytes) << " unexpected bytes after the last node";
     return fail(err, m.str());
   }
-  if (keep == levels && size != s.fileBytes)
+  if (keep == levels && available != s.fileBytes)
   {
-    m << "file is truncated: " << size << " bytes, the octree needs " << s.fileBytes;
+    m << "file is truncated: " << available << " bytes, the octree needs " << s.fileBytes;
     return fail(err, m.str());
   }
-  const unsigned char* body = static_cast<const unsigned char*>(data) + FileHeaderSize;
+  return true;
+}
+
+bool checkLevelCrcs(const FileSummary& s, const unsigned char* body, int keep, std::string* err)
+{
   uint64_t begin = 0;
   for (int d = 0; d < keep; ++d)
   {
     const uint32_t crc = crc32(body + FileNodeSize * begin, FileNodeSize * s.nodesPerLevel[d]);
     if (crc != s.levelCrc[d])
     {
+      std::ostringstream m;
       m << "level " << d << " checksum mismatch (stored 0x" << std::hex << s.levelCrc[d]
         << ", computed 0x" << crc << "): the file is corrupt";
       return fail(err, m.str());
     }
     begin += s.nodesPerLevel[d];
   }
+  return true;
+}
 
-  Octree out;
-  out.info = s.info;
-  out.nodes.resize(kept);
-  decodeNodes(body, out.nodes);
+// Checks on the decoded nodes of the first `keep` levels, then the prefix becomes a tree.
+bool finishRead(const FileSummary& s, int keep, Octree& out, Octree& tree, std::string* err)
+{
+  std::ostringstream m;
+  const int levels = static_cast<int>(s.nodesPerLevel.size());
+  const uint64_t kept = out.nodes.size();
   for (uint64_t i = 0; i < kept; ++i)
   {
     if (out.nodes[i].pad != 0)
@@ -533,6 +545,28 @@ bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLe
   return true;
 }
 
+} // namespace
+
+//------------------------------------------------------------------------------
+bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLevels, std::string* err)
+{
+  FileSummary s;
+  if (!readFileHeader(data, size, s, err))
+    return false;
+  int keep;
+  uint64_t kept;
+  if (!planRead(s, size, maxLevels, keep, kept, err))
+    return false;
+  const unsigned char* body = static_cast<const unsigned char*>(data) + FileHeaderSize;
+  if (!checkLevelCrcs(s, body, keep, err))
+    return false;
+  Octree out;
+  out.info = s.info;
+  out.nodes.resize(kept);
+  decodeNodes(body, out.nodes);
+  return finishRead(s, keep, out, tree, err);
+}
+
 //------------------------------------------------------------------------------
 bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::string* err)
 {
@@ -550,36 +584,42 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
   if (!S_ISREG(st.st_mode))
     return fail(err, "'" + path + "' is not a regular file");
   const uint64_t fileSize = static_cast<uint64_t>(st.st_size);
-  std::vector<unsigned char> buf(fileSize < FileHeaderSize ? fileSize : FileHeaderSize);
-  if (!readAll(fd, buf.data(), buf.size()))
+  unsigned char header[FileHeaderSize];
+  const size_t headerBytes = fileSize < FileHeaderSize ? static_cast<size_t>(fileSize) : FileHeaderSize;
+  if (!readAll(fd, header, headerBytes))
     return fail(err, errnoText("cannot read", path));
   FileSummary s;
-  if (!readFileHeader(buf.data(), buf.size(), s, err))
+  int keep;
+  uint64_t kept;
+  // Every size check happens on the header and the file size, before allocating.
+  if (!readFileHeader(header, headerBytes, s, err) || !planRead(s, fileSize, maxLevels, keep, kept, err))
   {
     if (err)
       *err = path + ": " + *err;
     return false;
   }
-  if (fileSize > s.fileBytes)
-  {
-    std::ostringstream m;
-    m << path << ": " << (fileSize - s.fileBytes) << " unexpected bytes after the last node";
-    return fail(err, m.str());
-  }
-  // Read only what the requested levels need (the header bounds it by the file size).
-  const int levels = static_cast<int>(s.nodesPerLevel.size());
-  const int keep = maxLevels > 0 && maxLevels < levels ? maxLevels : levels;
-  uint64_t want = FileHeaderSize;
-  for (int d = 0; d < keep; ++d)
-    want += FileNodeSize * s.nodesPerLevel[d];
-  if (keep == levels || fileSize < want)
-    want = fileSize; // the in-memory check then reports truncation or trailing bytes
-  if (want > fileSize || want > static_cast<uint64_t>(SIZE_MAX))
+  if (FileNodeSize * kept > static_cast<uint64_t>(SIZE_MAX))
     return fail(err, path + ": file too large for this machine");
-  buf.resize(static_cast<size_t>(want));
-  if (!readAll(fd, buf.data() + FileHeaderSize, buf.size() - FileHeaderSize))
-    return fail(err, errnoText("cannot read", path));
-  if (!readOctreeFromMemory(buf.data(), buf.size(), tree, maxLevels, err))
+  Octree out;
+  out.info = s.info;
+  out.nodes.resize(static_cast<size_t>(kept));
+  const size_t bytes = static_cast<size_t>(FileNodeSize * kept);
+  // Straight into the node buffer where the file layout is the memory layout: no copy.
+  std::vector<unsigned char> staging(BulkNodes ? 0 : bytes);
+  unsigned char* raw = BulkNodes ? reinterpret_cast<unsigned char*>(out.nodes.data()) : staging.data();
+  errno = 0;
+  if (!readAll(fd, raw, bytes))
+    return fail(err, errno ? errnoText("cannot read", path)
+                           : "cannot read '" + path + "': it ended early (changed while reading?)");
+  if (!checkLevelCrcs(s, raw, keep, err))
+  {
+    if (err)
+      *err = path + ": " + *err;
+    return false;
+  }
+  if (!BulkNodes)
+    decodeNodes(staging.data(), out.nodes);
+  if (!finishRead(s, keep, out, tree, err))
   {
     if (err)
       *err = path + ": " + *err;

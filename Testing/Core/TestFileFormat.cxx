@@ -288,6 +288,19 @@ int main()
       std::fprintf(stderr, "    message lacks '%s'\n", keyword);
       RBF_CHECK(false);
     }
+    // The file reader (which reads nodes straight into the tree) must say the same.
+    const std::string badPath = dir + "/malformed.rbf";
+    std::ofstream(badPath, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+    std::string fe;
+    bool fok = rbf::readOctree(badPath, o, maxLevels, &fe);
+    RBF_CHECK(!fok);
+    if (!fok && fe != badPath + ": " + e)
+    {
+      std::fprintf(stderr, "    file reader says '%s'\n", fe.c_str());
+      RBF_CHECK(false);
+    }
+    unlink(badPath.c_str());
   };
   const size_t node5 = 512 + 32 * 5;
   {
