@@ -250,27 +250,41 @@ uint64_t fileSizeFor(const Octree& tree)
   return FileHeaderSize + static_cast<uint64_t>(FileNodeSize) * tree.nodes.size();
 }
 
-//------------------------------------------------------------------------------
-std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err)
+namespace
 {
-  std::vector<unsigned char> out;
+
+// Everything the reader will check, checked before writing: a file this writer produces is
+// always one the reader accepts.
+bool checkWritable(const Octree& tree, std::vector<uint64_t>& perLevel, std::string* err)
+{
   std::string problem = tree.validate();
   if (!problem.empty())
-  {
-    fail(err, "cannot write an invalid octree: " + problem);
-    return out;
-  }
-  const std::vector<uint64_t> perLevel = tree.nodesPerLevel();
+    return fail(err, "cannot write an invalid octree: " + problem);
+  perLevel = tree.nodesPerLevel();
   if (perLevel.empty() || perLevel.size() > static_cast<size_t>(MaxLevels))
+    return fail(err, "cannot write an octree of more than 24 levels");
+  const OctreeInfo& info = tree.info;
+  std::ostringstream m;
+  if (static_cast<uint32_t>(info.fit.widthMethod) > 2 || static_cast<uint32_t>(info.fit.thresholdMode) > 2 ||
+    static_cast<uint32_t>(info.fit.constantMode) > 2)
+    return fail(err, "cannot write: unknown width method, threshold mode or constant mode");
+  if (info.fit.blend != 1 && info.fit.blend != 4 && info.fit.blend != 8)
   {
-    fail(err, "cannot write an octree of more than 24 levels");
-    return out;
+    m << "cannot write: fit blend " << info.fit.blend << " is not 1, 4 or 8";
+    return fail(err, m.str());
   }
-  out.assign(fileSizeFor(tree), 0);
-  unsigned char* h = out.data();
-  unsigned char* body = h + FileHeaderSize;
-  encodeNodes(body, tree.nodes);
+  if (info.fit.maxLevels > static_cast<uint32_t>(MaxLevels))
+    return fail(err, "cannot write: fit maximum level count above 24");
+  if (!std::isfinite(info.fit.threshold) || !std::isfinite(info.results.rmsPercent) ||
+    !std::isfinite(info.results.maxPercent) || !std::isfinite(info.results.seconds))
+    return fail(err, "cannot write: fit threshold or results are not finite");
+  return true;
+}
 
+void fillHeader(unsigned char* h, const Octree& tree, const std::vector<uint64_t>& perLevel,
+  const std::vector<uint32_t>& levelCrc)
+{
+  std::memset(h, 0, FileHeaderSize);
   const OctreeInfo& info = tree.info;
   std::memcpy(h + OffMagic, FileMagic, 8);
   put32(h + OffVersion, FileVersion);
@@ -299,14 +313,39 @@ std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err)
   putF64(h + OffRmsPercent, info.results.rmsPercent);
   putF64(h + OffMaxPercent, info.results.maxPercent);
   putF64(h + OffFitSeconds, info.results.seconds);
-  uint64_t begin = 0;
   for (size_t d = 0; d < perLevel.size(); ++d)
   {
     put64(h + OffNodesPerLevel + 8 * d, perLevel[d]);
-    put32(h + OffLevelCrc + 4 * d, crc32(body + FileNodeSize * begin, FileNodeSize * perLevel[d]));
-    begin += perLevel[d];
+    put32(h + OffLevelCrc + 4 * d, levelCrc[d]);
   }
   put32(h + OffHeaderCrc, crc32(h, OffHeaderCrc));
+}
+
+std::vector<uint32_t> levelCrcs(const unsigned char* body, const std::vector<uint64_t>& perLevel)
+{
+  std::vector<uint32_t> crc(perLevel.size());
+  uint64_t begin = 0;
+  for (size_t d = 0; d < perLevel.size(); ++d)
+  {
+    crc[d] = crc32(body + FileNodeSize * begin, FileNodeSize * perLevel[d]);
+    begin += perLevel[d];
+  }
+  return crc;
+}
+
+} // namespace
+
+//------------------------------------------------------------------------------
+std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err)
+{
+  std::vector<unsigned char> out;
+  std::vector<uint64_t> perLevel;
+  if (!checkWritable(tree, perLevel, err))
+    return out;
+  out.assign(fileSizeFor(tree), 0);
+  unsigned char* body = out.data() + FileHeaderSize;
+  encodeNodes(body, tree.nodes);
+  fillHeader(out.data(), tree, perLevel, levelCrcs(body, perLevel));
   return out;
 }
 
@@ -631,9 +670,31 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
 //------------------------------------------------------------------------------
 bool writeOctree(const Octree& tree, const std::string& path, std::string* err)
 {
-  std::vector<unsigned char> bytes = serializeOctree(tree, err);
-  if (bytes.empty())
+  std::vector<uint64_t> perLevel;
+  if (!checkWritable(tree, perLevel, err))
     return false;
+  // Where the node memory already is the file's node bytes (little endian, zero padding),
+  // write it as it is; otherwise serialise a copy.
+  bool direct = BulkNodes;
+  for (size_t i = 0; direct && i < tree.nodes.size(); ++i)
+    direct = tree.nodes[i].pad == 0;
+  std::vector<unsigned char> bytes;
+  unsigned char header[FileHeaderSize];
+  const unsigned char* body = nullptr;
+  if (direct)
+  {
+    body = reinterpret_cast<const unsigned char*>(tree.nodes.data());
+    fillHeader(header, tree, perLevel, levelCrcs(body, perLevel));
+  }
+  else
+  {
+    bytes = serializeOctree(tree, err);
+    if (bytes.empty())
+      return false;
+    std::memcpy(header, bytes.data(), FileHeaderSize);
+    body = bytes.data() + FileHeaderSize;
+  }
+  const size_t bodyBytes = FileNodeSize * tree.nodes.size();
   if (path.empty())
     return fail(err, "no file name");
   // The temporary file lives next to the target so rename() is atomic (same file system).
@@ -649,7 +710,7 @@ bool writeOctree(const Octree& tree, const std::string& path, std::string* err)
   if (fd < 0)
     return fail(err, errnoText("cannot create a temporary file in the folder of", path));
   const std::string tmp(name.data());
-  bool ok = writeAll(fd, bytes.data(), bytes.size());
+  bool ok = writeAll(fd, header, FileHeaderSize) && writeAll(fd, body, bodyBytes);
   std::string why = ok ? std::string() : errnoText("cannot write", tmp);
   if (ok && ::fchmod(fd, 0644) != 0)
   {

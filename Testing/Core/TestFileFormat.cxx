@@ -520,6 +520,23 @@ int main()
     std::printf("write onto a folder -> %s\n", e.c_str());
     RBF_CHECK(countTempFiles(dir, "sub") == 0);
     rmdir(sub.c_str());
+    // Fit fields the reader would refuse are refused by the writer too.
+    rbf::Octree badFit = tree;
+    badFit.info.fit.blend = 0;
+    RBF_CHECK(!rbf::writeOctree(badFit, path, &e) && e.find("blend") != std::string::npos);
+    badFit = tree;
+    badFit.info.results.rmsPercent = std::nan("");
+    RBF_CHECK(!rbf::writeOctree(badFit, path, &e) && e.find("finite") != std::string::npos);
+    RBF_CHECK(rbf::serializeOctree(badFit, &e).empty());
+    RBF_CHECK(readBytes(path, again) && again == file);
+    // Non-zero padding in memory is written as zero (the canonical file), and reads back.
+    rbf::Octree padded = tree;
+    for (size_t i = 0; i < padded.nodes.size(); i += 3)
+      padded.nodes[i].pad = 0xAB;
+    const std::string pp = dir + "/padded.rbf";
+    RBF_CHECK(rbf::writeOctree(padded, pp, &e));
+    RBF_CHECK(readBytes(pp, again) && again == file);
+    unlink(pp.c_str());
     // Overwrite with a smaller octree: the file is replaced as a whole.
     rbf::Octree small = tree;
     small.truncateLevels(2);
