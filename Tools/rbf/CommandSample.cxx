@@ -193,8 +193,9 @@ int sampleMain(int argc, char** argv)
   writer->AddObserver(vtkCommand::ErrorEvent, errors);
   writer->SetInputData(img);
   writer->SetFileName(tmp.c_str());
-  // Inline binary, not appended: VTK 9.2's reader failed to parse back some appended files
-  // of this tool (header of ~4.4 kB of field data), inline ones always read.
+  // Inline binary, not appended: Debian 12's expat (2.5.0+deb12u*, with the backported
+  // reparse deferral) breaks VTK < 9.3's XML readers on appended data, so appended files
+  // do not read back on this platform (in ParaView 5.11 either); inline ones do.
   writer->SetDataModeToBinary();
   writer->SetCompressorTypeToZLib();
   if (writer->Write() != 1 || !errors->Text.empty())
