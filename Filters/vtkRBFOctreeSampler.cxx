@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -188,10 +190,16 @@ int vtkRBFOctreeSampler::RequestData(
   }
   const Geometry g = outputGeometry(tree.info, this->Dimensions);
   const uint64_t total = uint64_t(g.dims[0]) * uint64_t(g.dims[1]) * uint64_t(g.dims[2]);
-  if (total == 0 || total > (uint64_t(1) << 40))
+  // VTK aborts the process when an array allocation fails, so refuse sizes this machine
+  // cannot hold before asking for them.
+  const double bytes = 4.0 * static_cast<double>(total);
+  const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
+  const double physical = pages > 0 && pageSize > 0 ? double(pages) * double(pageSize) : 0.0;
+  if (total == 0 || total > (uint64_t(1) << 40) || (physical > 0 && bytes > 0.75 * physical))
   {
     vtkErrorMacro("Refusing an output of " << g.dims[0] << "x" << g.dims[1] << "x" << g.dims[2]
-                                           << " samples.");
+                                           << " samples (" << bytes / 1e9 << " GB; this machine has "
+                                           << physical / 1e9 << " GB of memory).");
     return 0;
   }
   setInformation(outInfo, g);
@@ -200,7 +208,13 @@ int vtkRBFOctreeSampler::RequestData(
   output->SetSpacing(g.spacing);
   vtkNew<vtkFloatArray> scalars;
   scalars->SetName("scalars");
-  scalars->SetNumberOfTuples(static_cast<vtkIdType>(total));
+  // An impossible allocation must be an error, not a null pointer written to.
+  if (!scalars->SetNumberOfValues(static_cast<vtkIdType>(total)) || !scalars->GetPointer(0))
+  {
+    vtkErrorMacro("Cannot allocate " << total << " output samples.");
+    output->Initialize();
+    return 0;
+  }
   float* out = scalars->GetPointer(0);
 
   // worldToOctree is separable: map each axis once.

@@ -167,6 +167,7 @@ int main(int argc, char* argv[])
     { "sample '" + file + "' -o '" + tmp + "/out.png'", 2, ".vti" },
     { "sample '" + file + "' -o '" + tmp + "/no/such/dir/x.vti'", 1, "cannot" },
     { "sample '" + file + "' -o '" + none + "' --frobnicate", 2, "unknown option" },
+    { "sample '" + file + "' -o '" + none + "' --dims 60000 60000 60000", 1, "Refusing an output" },
     { "frobnicate", 2, "unknown command" },
   };
   for (const Case& c : cases)
