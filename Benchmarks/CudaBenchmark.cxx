@@ -6,7 +6,7 @@
 //
 //   CudaBenchmark [--head FILE.rbf | --fit-raw FILE nx ny nz uint16|uint8|float32 sx sy sz
 //                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
-//                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|none]
+//                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
 //
 // The synthesised octree is NOT a fit: it is a full tree to depth 7 refined twice more in a
@@ -336,7 +336,7 @@ struct Row
   double cudaKernel, cudaFrame, cpu;
   uint64_t samples;
   rbf::CudaKernelStats ks;
-  double maxDiff;
+  double maxDiff, rmse8, over2; // CUDA vs CPU 8-bit image: max, RMSE, % of values off by > 2
 };
 
 } // namespace
@@ -557,8 +557,10 @@ int main(int argc, char** argv)
             std::fprintf(stderr, "CUDA render failed: %s\n", err.c_str());
             return 1;
           }
-          Row row{ s.name, size, blend, lod, median(kernel), median(frame), -1, samples, st.kernel, -1 };
-          bool cpu = cpuMode == "all" || (cpuMode == "512" && size <= 512);
+          Row row{ s.name, size, blend, lod, median(kernel), median(frame), -1, samples, st.kernel, -1, -1, -1 };
+          // "targets": every 512^2 frame and the two 1024^2 target frames (4-sample, no LOD).
+          bool cpu = cpuMode == "all" || (cpuMode == "512" && size <= 512) ||
+            (cpuMode == "targets" && (size <= 512 || (blend == 4 && lod == 0)));
           if (cpu)
           {
             p->rgba8Out = cpuImg.data();
@@ -569,10 +571,17 @@ int main(int argc, char** argv)
               return 1;
             }
             row.cpu = msSince(t0);
-            double m = 0;
+            double m = 0, s2 = 0, over = 0;
             for (size_t i = 0; i < img.size(); ++i)
-              m = std::max(m, std::fabs(double(img[i]) - cpuImg[i]));
+            {
+              double d = std::fabs(double(img[i]) - cpuImg[i]);
+              m = std::max(m, d);
+              s2 += d * d;
+              over += d > 2;
+            }
             row.maxDiff = m;
+            row.rmse8 = std::sqrt(s2 / img.size());
+            row.over2 = 100.0 * over / img.size();
           }
           if (!imageDir.empty() && blend == 4 && lod == 0 && size == sizes.front())
           {
@@ -589,7 +598,7 @@ int main(int argc, char** argv)
   }
 
   std::printf("\n| scene | image | blend | LOD | CUDA kernel ms | CUDA frame ms | CPU ms (%d thr) | CPU/CUDA | "
-              "lattice Msamples | Gsamples/s (kernel) | regs | block | occupancy | 8-bit max diff |\n",
+              "lattice Msamples | Gsamples/s (kernel) | regs | block | occupancy | vs CPU: 8-bit max / RMSE / %% > 2 |\n",
     omp_get_max_threads());
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
@@ -598,12 +607,12 @@ int main(int argc, char** argv)
   for (const Row& r : rows)
   {
     double occ = r.ks.blockSize > 0 ? 100.0 * r.ks.activeBlocksPerSM * r.ks.blockSize / 2048.0 : 0;
-    char cpu[32] = "-", ratio[32] = "-", diff[16] = "-";
+    char cpu[32] = "-", ratio[32] = "-", diff[64] = "-";
     if (r.cpu >= 0)
     {
       std::snprintf(cpu, sizeof cpu, "%.1f", r.cpu);
       std::snprintf(ratio, sizeof ratio, "%.0fx", r.cpu / r.cudaKernel);
-      std::snprintf(diff, sizeof diff, "%.0f", r.maxDiff);
+      std::snprintf(diff, sizeof diff, "%.0f / %.3f / %.3f%%", r.maxDiff, r.rmse8, r.over2);
     }
     std::printf("| %s | %d^2 | %d | %s | %.3f | %.3f | %s | %s | %.1f | %.1f | %d | %d | %.0f%% | %s |\n",
       r.scene.c_str(), r.size, r.blend, r.lod ? "on" : "off", r.cudaKernel, r.cudaFrame, cpu, ratio,

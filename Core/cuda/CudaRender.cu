@@ -22,40 +22,48 @@ using cudadetail::ok;
 namespace
 {
 
-// castRay reads the parameters through a pointer into device global memory rather than
-// from the kernel's parameter bank: the transfer-function lookups index the 16 KB table with
-// a different entry per thread, which the constant cache would serialise across a warp.
-struct RayFunctor
-{
-  const RenderParams* __restrict__ p;
-  __device__ void operator()(int x, int y) const { castRay(*p, x, y); }
-};
+// Where castRay reads the frame's parameters from, and the register budget of the kernel.
+// Global: a copy in device global memory, read through a pointer (uniform loads hit L1).
+// Constant: a __constant__ copy (the constant cache broadcasts uniform reads; reads that
+// differ across a warp, the transfer-function lookups, are serialised). Passing the struct
+// as a kernel argument was ruled out at compile time: castRay takes it by reference, so nvcc
+// copied the 16 KB struct into each thread's stack frame (16880 bytes of local memory).
+// MinBlocks > 0 caps registers at 65536 / (256 * MinBlocks) with 256-thread blocks; the
+// occupancy it buys outweighs the extra instructions (see Docs/CUDA.md). RBF_CUDA_KERNEL
+// (g0, g4, g5, g6, c0, c4, c5) picks another variant for measurement.
+__constant__ RenderParams constParams;
 
-// Register-budgeted variants for measurement (RBF_CUDA_KERNEL=b2|b3|b4: 128, 85 or 64
-// registers a thread at 256 threads a block). Passing RenderParams by value instead was
-// ruled out at compile time: castRay takes it by reference, so nvcc copied the 16 KB struct
-// into each thread's stack frame (16880 bytes of local memory).
-template <int MinBlocks>
-struct RayFunctorBounded
+template <int MinBlocks, bool Constant>
+struct RayFunctor
 {
   static constexpr int MinBlocksPerSM = MinBlocks;
   const RenderParams* __restrict__ p;
-  __device__ void operator()(int x, int y) const { castRay(*p, x, y); }
+  __device__ void operator()(int x, int y) const
+  {
+    if (Constant)
+      castRay(constParams, x, y);
+    else
+      castRay(*p, x, y);
+  }
 };
 
-int kernelVariant()
+struct Variant
 {
-  static const int v = [] {
+  int minBlocks;
+  bool constant;
+};
+
+Variant kernelVariant()
+{
+  static const Variant v = [] {
+    Variant r{ 4, false }; // the measured best on an H100 (Docs/CUDA.md)
     const char* e = std::getenv("RBF_CUDA_KERNEL");
-    if (!e)
-      return 0;
-    if (std::strcmp(e, "b2") == 0)
-      return 2;
-    if (std::strcmp(e, "b3") == 0)
-      return 3;
-    if (std::strcmp(e, "b4") == 0)
-      return 4;
-    return 0;
+    if (e && (e[0] == 'g' || e[0] == 'c') && e[1] >= '0' && e[1] <= '9' && !e[2])
+    {
+      r.constant = e[0] == 'c';
+      r.minBlocks = e[1] - '0';
+    }
+    return r;
   }();
   return v;
 }
@@ -220,7 +228,15 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   if (!fb.events(err))
     return false;
 
-  if (!fb.params.reserve(sizeof(RenderParams), "cudaMalloc(parameters)", err) ||
+  const Variant variant = kernelVariant();
+  if (variant.constant)
+  {
+    if (!ok(cudaMemcpyToSymbolAsync(constParams, &d, sizeof(RenderParams), 0,
+              cudaMemcpyHostToDevice, 0),
+          "cudaMemcpyToSymbol(parameters)", err))
+      return false;
+  }
+  else if (!fb.params.reserve(sizeof(RenderParams), "cudaMalloc(parameters)", err) ||
     !ok(cudaMemcpyAsync(fb.params.ptr, &d, sizeof(RenderParams), cudaMemcpyHostToDevice, 0),
       "cudaMemcpy(parameters)", err))
     return false;
@@ -230,20 +246,27 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
     return false;
   const RenderParams* dp = static_cast<const RenderParams*>(fb.params.ptr);
   bool launched;
-  switch (kernelVariant())
+  const int w = p.width, h = p.height;
+  CudaKernelStats* ks = &st.kernel;
+  if (variant.constant)
   {
-    case 2:
-      launched = launchRays<RayFunctorBounded<2>>(dp, p.width, p.height, &st.kernel, err);
-      break;
-    case 3:
-      launched = launchRays<RayFunctorBounded<3>>(dp, p.width, p.height, &st.kernel, err);
-      break;
-    case 4:
-      launched = launchRays<RayFunctorBounded<4>>(dp, p.width, p.height, &st.kernel, err);
-      break;
-    default:
-      launched = launchRays<RayFunctor>(dp, p.width, p.height, &st.kernel, err);
-      break;
+    if (variant.minBlocks == 5)
+      launched = launchRays<RayFunctor<5, true>>(dp, w, h, ks, err);
+    else if (variant.minBlocks == 4)
+      launched = launchRays<RayFunctor<4, true>>(dp, w, h, ks, err);
+    else
+      launched = launchRays<RayFunctor<0, true>>(dp, w, h, ks, err);
+  }
+  else
+  {
+    if (variant.minBlocks == 6)
+      launched = launchRays<RayFunctor<6, false>>(dp, w, h, ks, err);
+    else if (variant.minBlocks == 5)
+      launched = launchRays<RayFunctor<5, false>>(dp, w, h, ks, err);
+    else if (variant.minBlocks == 0)
+      launched = launchRays<RayFunctor<0, false>>(dp, w, h, ks, err);
+    else
+      launched = launchRays<RayFunctor<4, false>>(dp, w, h, ks, err);
   }
   if (!launched)
     return false;

@@ -117,14 +117,19 @@ int main()
   RBF_CHECK(worstGrad < 1e-5);
   RBF_CHECK(worstRef < 1e-5);
 
-  // Values only (no gradient buffer) give the same values.
+  // Values only (no gradient buffer) give the same values up to rounding (the compiler
+  // contracts the two code paths into different multiply-adds, so not bit for bit).
   {
     g.blend = 8;
     g.maxLevel = 99;
-    std::vector<float> a(n), b(n);
+    std::vector<float> a(n, std::nanf("")), b(n, std::nanf(""));
     RBF_CHECK(rbf::cudaSampleGrid(buf, g, a.data(), nullptr, &err));
     RBF_CHECK(rbf::cudaSampleGrid(buf, g, b.data(), grads.data(), &err));
-    RBF_CHECK(a == b);
+    double worst = 0;
+    for (size_t i = 0; i < n; ++i)
+      worst = std::max(worst, std::fabs(double(a[i]) - b[i]) / std::max(1.0, double(std::fabs(b[i]))));
+    std::printf("values without vs with gradients: max relative difference %.3g\n", worst);
+    RBF_CHECK(worst < 1e-6);
   }
 
   // An empty octree is F = 0; errors are reported, not crashed on.

@@ -4,10 +4,11 @@
 # (e.g. Ubuntu 24.04 with CUDA 13: binaries built on Debian 12 run there with their libraries
 # beside them; see Docs/CUDA.md).
 #
-#   Testing/GPU/pack-gpu-tests.sh BUILD_DIR OUT.tar.xz [ALT_BUILD_DIR]
+#   Testing/GPU/pack-gpu-tests.sh BUILD_DIR OUT.tar.xz [ALT_BUILD_DIR...]
 #
-# ALT_BUILD_DIR (optional): a second build of rbfcore (e.g. with a changed header) whose
-# library goes to lib-alt/, so device-check.sh can time both in one call.
+# ALT_BUILD_DIR (optional, any number): other builds of rbfcore (e.g. with a changed header
+# or compiler flags) whose libraries go to lib-alt1/, lib-alt2/, ..., so device-check.sh can
+# test and time them against the main one in the same call.
 #
 # On the GPU machine:
 #   tar xf OUT.tar.xz && rbf-gpu/run-gpu-tests.sh            # the tests
@@ -18,8 +19,8 @@
 # (it belongs to the target's driver), libstdc++/libgcc_s (the target's are newer and
 # backward compatible; shipping ours would shadow them for tools such as compute-sanitizer).
 set -euo pipefail
-if [ $# -lt 2 ] || [ $# -gt 3 ]; then
-  echo "usage: $0 BUILD_DIR OUT.tar.xz [ALT_BUILD_DIR]" >&2
+if [ $# -lt 2 ]; then
+  echo "usage: $0 BUILD_DIR OUT.tar.xz [ALT_BUILD_DIR...]" >&2
   exit 2
 fi
 BUILD=$(cd "$1" && pwd)
@@ -60,10 +61,13 @@ for p in "${progs[@]}"; do
 done
 [ $missing -eq 0 ] || exit 1
 
-if [ $# -eq 3 ]; then
-  mkdir -p "$PKG/lib-alt"
-  cp -pL "$3/lib/libRBFVolumeCore.so.1" "$PKG/lib-alt/"
-fi
+n=0
+for alt in "${@:3}"; do
+  n=$((n + 1))
+  mkdir -p "$PKG/lib-alt$n"
+  cp -pL "$alt/lib/libRBFVolumeCore.so.1" "$PKG/lib-alt$n/"
+  echo "lib-alt$n: $alt" >> "$PKG/ALTERNATIVES"
+done
 
 cat > "$PKG/run.sh" <<'RUN'
 #!/usr/bin/env bash
