@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <new>
 #include <sstream>
 
 #include <fcntl.h>
@@ -342,7 +343,15 @@ std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err)
   std::vector<uint64_t> perLevel;
   if (!checkWritable(tree, perLevel, err))
     return out;
-  out.assign(fileSizeFor(tree), 0);
+  try
+  {
+    out.assign(fileSizeFor(tree), 0);
+  }
+  catch (const std::bad_alloc&)
+  {
+    fail(err, "not enough memory to serialise the octree");
+    return out;
+  }
   unsigned char* body = out.data() + FileHeaderSize;
   encodeNodes(body, tree.nodes);
   fillHeader(out.data(), tree, perLevel, levelCrcs(body, perLevel));
@@ -543,6 +552,22 @@ bool checkLevelCrcs(const FileSummary& s, const unsigned char* body, int keep, s
   return true;
 }
 
+// The counts are already bounded by the bytes present; the machine may still lack memory.
+bool allocateNodes(Octree& out, uint64_t count, std::string* err)
+{
+  try
+  {
+    out.nodes.resize(static_cast<size_t>(count));
+  }
+  catch (const std::bad_alloc&)
+  {
+    std::ostringstream m;
+    m << "not enough memory for " << count << " nodes";
+    return fail(err, m.str());
+  }
+  return true;
+}
+
 // Checks on the decoded nodes of the first `keep` levels, then the prefix becomes a tree.
 bool finishRead(const FileSummary& s, int keep, Octree& out, Octree& tree, std::string* err)
 {
@@ -601,7 +626,8 @@ bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLe
     return false;
   Octree out;
   out.info = s.info;
-  out.nodes.resize(kept);
+  if (!allocateNodes(out, kept, err))
+    return false;
   decodeNodes(body, out.nodes);
   return finishRead(s, keep, out, tree, err);
 }
@@ -641,7 +667,8 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
     return fail(err, path + ": file too large for this machine");
   Octree out;
   out.info = s.info;
-  out.nodes.resize(static_cast<size_t>(kept));
+  if (!allocateNodes(out, kept, err))
+    return false;
   const size_t bytes = static_cast<size_t>(FileNodeSize * kept);
   // Straight into the node buffer where the file layout is the memory layout: no copy.
   std::vector<unsigned char> staging(BulkNodes ? 0 : bytes);
