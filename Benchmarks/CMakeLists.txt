@@ -22,3 +22,16 @@ set_target_properties(FitBenchmark PROPERTIES ENABLE_EXPORTS ON)
 target_link_libraries(FitBenchmark PRIVATE ${CMAKE_DL_LIBS})
 # FormatBenchmark: .rbf reader/writer, HTG conversion and vtkRBFOctreeSampler throughput.
 target_link_libraries(FormatBenchmark PRIVATE RBFVolume::Filters)
+# RenderBenchmark: vtkRBFVolumeMapper (CPU) vs vtkFixedPointVolumeRayCastMapper, paper Tables
+# 3/4 (needs a display: xvfb-run). Docs/Rendering.md has the command line and the table.
+if(TARGET RBFVolume::Rendering)
+  add_executable(RenderBenchmark RenderBenchmark.cxx)
+  target_link_libraries(RenderBenchmark PRIVATE RBFVolume::Rendering RBFVolume::Filters rbfcore
+    VTK::CommonCore VTK::CommonDataModel VTK::CommonSystem VTK::IOXML VTK::RenderingCore
+    VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle
+    ${CMAKE_DL_LIBS})
+  target_compile_definitions(RenderBenchmark PRIVATE RBF_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+  set_target_properties(RenderBenchmark PROPERTIES ENABLE_EXPORTS ON)
+  vtk_module_autoinit(TARGETS RenderBenchmark MODULES VTK::RenderingOpenGL2
+    VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
+endif()

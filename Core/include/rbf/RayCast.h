@@ -259,7 +259,8 @@ RBF_HOSTDEV RBF_INLINE void shadeColor(const RenderParams& p, Vec3 gradOct, Vec3
 /// Shallowest node on the path to u whose bounds make it skippable by pred; returns its
 /// depth (and cell) or -1. Descends by location code like rbf::locate.
 template <typename Pred>
-RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cell[3], Pred pred)
+RBF_HOSTDEV RBF_INLINE int skippableCell(
+  const OctreeView& tree, Vec3 u, int cell[3], Pred pred, int* deepest = nullptr)
 {
   float px = clamp01(u.x), py = clamp01(u.y), pz = clamp01(u.z);
   uint32_t node = 0;
@@ -279,15 +280,15 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
         return -1;
       node = first + static_cast<uint32_t>((c[0] & 1) | ((c[1] & 1) << 1) | ((c[2] & 1) << 2));
     }
+    cell[0] = c[0];
+    cell[1] = c[1];
+    cell[2] = c[2];
+    if (deepest)
+      *deepest = d;
     float lo, hi;
     nodeBounds(tree, node, &lo, &hi);
     if (pred(lo, hi))
-    {
-      cell[0] = c[0];
-      cell[1] = c[1];
-      cell[2] = c[2];
       return d;
-    }
   }
   return -1;
 }
@@ -411,17 +412,22 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
   skip.hi = p.visibleHi;
   int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
   k = nextMember(p, k, s.jit, s.t0);
+  // The skip test depends only on the cells on the sample's path: after a failed test it
+  // cannot succeed before the deepest of those cells is left.
+  float noSkipUntil = -1.0f;
   while (true)
   {
     float t = (static_cast<float>(k) + s.jit) * step;
     if (t > s.t1)
       break;
     Vec3 u = s.start + t * s.dir;
-    if (p.skipEmpty)
+    if (p.skipEmpty && t >= noSkipUntil)
     {
-      int cell[3];
-      int d = skippableCell(p.tree, u, cell, skip);
-      if (d >= 0)
+      int cell[3], deepest = 0;
+      int d = skippableCell(p.tree, u, cell, skip, &deepest);
+      if (d < 0)
+        noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
+      else
       {
         float te = t + cellExit(u, s.dir, cell, d);
         // A hair before the exit: a sample that rounds onto the face is still evaluated.
@@ -544,7 +550,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
   skip.iso = p.isoValues;
   skip.n = nIso;
   bool havePrev = false;
-  float vPrev = 0.0f, tPrev = 0.0f;
+  float vPrev = 0.0f, tPrev = 0.0f, noSkipUntil = -1.0f;
   int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
   k = nextMember(p, k, s.jit, s.t0);
   while (nIso > 0)
@@ -621,8 +627,10 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
     tPrev = t;
     if (p.skipEmpty)
     {
-      int cell[3];
-      int d = skippableCell(p.tree, u, cell, skip);
+      int cell[3], deepest = 0;
+      int d = t >= noSkipUntil ? skippableCell(p.tree, u, cell, skip, &deepest) : -1;
+      if (d < 0 && t >= noSkipUntil)
+        noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
       if (d >= 0)
       {
         // No crossing inside the cell: resume at the last lattice sample inside it, so the

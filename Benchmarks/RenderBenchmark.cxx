@@ -1,0 +1,340 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Paper Tables 3 and 4 on the CPU: vtkRBFVolumeMapper (CPU backend, OpenMP) on the fitted
+// octree against vtkFixedPointVolumeRayCastMapper on the raw volume, in the same run, same
+// window, camera, transfer function and sample distance. Prints ms per frame (median of
+// --frames renders after one warm-up), the ratio, and the memory each holds for the volume.
+//
+//   RenderBenchmark [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]
+//                   [--quick]
+//
+// unc: the UNC CT head (ct_head_unc.vti, 256x256x113 uint16) with its slices linearly
+//      interpolated to 256^3 as in the paper; rm: the Richtmyer-Meshkov field
+//      (richtmyer_meshkov_256x256x240.vti, uint8). Each is fitted once with the fitter's
+//      defaults and cached as DIR/<name>.rbf. Needs a display: run under xvfb-run.
+//
+// Caveat (see Docs/Rendering.md): ParaView 5.11's VTK on Debian has vtkSMPTools' Sequential
+// backend, so vtkFixedPointVolumeRayCastMapper runs on ONE thread here while this mapper
+// uses all OpenMP threads.
+#include "../Testing/Fitter/ExpatWorkaround.h"
+
+#include "vtkRBFOctreeConverter.h"
+#include "vtkRBFVolumeMapper.h"
+
+#include "rbf/FileFormat.h"
+#include "rbf/Fit.h"
+#include "rbf/TransferFunction.h"
+
+#include <vtkCamera.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkContourValues.h>
+#include <vtkDataArray.h>
+#include <vtkFixedPointVolumeRayCastMapper.h>
+#include <vtkHyperTreeGrid.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkTimerLog.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkUnsignedShortArray.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+#include <vtkXMLImageDataReader.h>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+namespace
+{
+
+struct Dataset
+{
+  std::string name, file, label;
+  vtkSmartPointer<vtkImageData> raw;
+  rbf::Octree tree;
+  vtkSmartPointer<vtkHyperTreeGrid> htg;
+};
+
+vtkSmartPointer<vtkImageData> loadVti(const std::string& path)
+{
+  if (access(path.c_str(), R_OK) != 0)
+    return nullptr;
+  vtkNew<vtkXMLImageDataReader> r;
+  r->SetFileName(path.c_str());
+  r->Update();
+  if (!r->GetOutput()->GetPointData()->GetScalars())
+    return nullptr;
+  auto img = vtkSmartPointer<vtkImageData>::New();
+  img->ShallowCopy(r->GetOutput());
+  return img;
+}
+
+/// The paper's preparation of the UNC head: slices linearly interpolated to nz, spacing kept
+/// consistent with the original extent.
+vtkSmartPointer<vtkImageData> resampleZ(vtkImageData* in, int nz)
+{
+  int d[3];
+  in->GetDimensions(d);
+  double sp[3];
+  in->GetSpacing(sp);
+  vtkDataArray* a = in->GetPointData()->GetScalars();
+  auto out = vtkSmartPointer<vtkImageData>::New();
+  out->SetDimensions(d[0], d[1], nz);
+  out->SetOrigin(in->GetOrigin());
+  out->SetSpacing(sp[0], sp[1], sp[2] * (d[2] - 1) / double(nz - 1));
+  vtkNew<vtkUnsignedShortArray> o;
+  o->SetName("scalars");
+  const size_t slice = size_t(d[0]) * d[1];
+  o->SetNumberOfTuples(vtkIdType(slice * nz));
+  for (int z = 0; z < nz; ++z)
+  {
+    double t = z * (d[2] - 1.0) / (nz - 1.0);
+    int z0 = std::min(int(t), d[2] - 2);
+    double f = t - z0;
+    for (size_t i = 0; i < slice; ++i)
+      o->SetValue(vtkIdType(slice * z + i),
+        static_cast<unsigned short>(std::lround((1 - f) * a->GetComponent(vtkIdType(slice * z0 + i), 0) +
+          f * a->GetComponent(vtkIdType(slice * (z0 + 1) + i), 0))));
+  }
+  out->GetPointData()->SetScalars(o);
+  return out;
+}
+
+bool fitOrLoad(Dataset& ds, const std::string& cache)
+{
+  std::string rbfPath = cache + "/" + ds.name + ".rbf";
+  std::string err;
+  if (access(rbfPath.c_str(), R_OK) == 0 && rbf::readOctree(rbfPath, ds.tree, 0, &err))
+  {
+    std::printf("# %s: cached fit %s (%zu RBFs)\n", ds.name.c_str(), rbfPath.c_str(), ds.tree.nodes.size());
+  }
+  else
+  {
+    vtkDataArray* s = ds.raw->GetPointData()->GetScalars();
+    rbf::FitInput in;
+    in.data = s->GetVoidPointer(0);
+    in.kind = s->GetDataType() == VTK_UNSIGNED_CHAR ? rbf::ScalarKind::UInt8 : rbf::ScalarKind::UInt16;
+    ds.raw->GetDimensions(in.dims);
+    ds.raw->GetOrigin(in.origin);
+    ds.raw->GetSpacing(in.spacing);
+    double t0 = vtkTimerLog::GetUniversalTime();
+    std::printf("# %s: fitting (default parameters)...\n", ds.name.c_str());
+    std::fflush(stdout);
+    if (!rbf::fitOctree(in, rbf::FitParameters(), ds.tree, &err))
+    {
+      std::fprintf(stderr, "%s: fit failed: %s\n", ds.name.c_str(), err.c_str());
+      return false;
+    }
+    std::printf("# %s: fitted %zu RBFs in %.1f s, RMS %.2f%%\n", ds.name.c_str(), ds.tree.nodes.size(),
+      vtkTimerLog::GetUniversalTime() - t0, ds.tree.info.results.rmsPercent);
+    if (!rbf::writeOctree(ds.tree, rbfPath, &err))
+      std::fprintf(stderr, "# warning: cannot cache %s: %s\n", rbfPath.c_str(), err.c_str());
+  }
+  ds.htg = vtkSmartPointer<vtkHyperTreeGrid>::New();
+  if (!vtkRBFOctreeConverter::ToHyperTreeGrid(ds.tree, ds.htg, &err))
+  {
+    std::fprintf(stderr, "%s: %s\n", ds.name.c_str(), err.c_str());
+    return false;
+  }
+  return true;
+}
+
+void setupProperty(vtkVolumeProperty* prop, const rbf::TransferPreset& tp, double unit)
+{
+  vtkNew<vtkColorTransferFunction> ctf;
+  vtkNew<vtkPiecewiseFunction> otf;
+  for (const auto& c : tp.color)
+    ctf->AddRGBPoint(c.x, c.r, c.g, c.b);
+  for (const auto& o : tp.opacity)
+    otf->AddPoint(o.x, o.a);
+  prop->SetColor(ctf);
+  prop->SetScalarOpacity(otf);
+  prop->SetScalarOpacityUnitDistance(unit);
+  prop->SetInterpolationTypeToLinear();
+  prop->SetShade(tp.shade ? 1 : 0);
+  prop->SetAmbient(0.2);
+  prop->SetDiffuse(0.7);
+  prop->SetSpecular(0.3);
+  prop->SetSpecularPower(20);
+  prop->GetIsoSurfaceValues()->SetNumberOfContours(0);
+  if (tp.isosurface)
+    prop->GetIsoSurfaceValues()->SetValue(0, tp.isoValue);
+}
+
+double medianFrameMs(vtkRenderWindow* win, int frames)
+{
+  win->Render(); // warm-up: builds tables, uploads, caches
+  std::vector<double> t;
+  for (int i = 0; i < frames; ++i)
+  {
+    double t0 = vtkTimerLog::GetUniversalTime();
+    win->Render();
+    t.push_back(1000.0 * (vtkTimerLog::GetUniversalTime() - t0));
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+} // namespace
+
+int main(int argc, char* argv[])
+{
+  std::string data = RBF_BENCH_DATA_DIR, cache = "/tmp", which = "unc,rm";
+  int size = 512, frames = 3;
+  bool quick = false;
+  for (int i = 1; i < argc; ++i)
+  {
+    std::string a = argv[i];
+    if (a == "--data" && i + 1 < argc)
+      data = argv[++i];
+    else if (a == "--cache" && i + 1 < argc)
+      cache = argv[++i];
+    else if (a == "--size" && i + 1 < argc)
+      size = std::max(16, std::min(4096, std::atoi(argv[++i])));
+    else if (a == "--frames" && i + 1 < argc)
+      frames = std::max(1, std::min(100, std::atoi(argv[++i])));
+    else if (a == "--datasets" && i + 1 < argc)
+      which = argv[++i];
+    else if (a == "--quick")
+      quick = true;
+    else
+    {
+      std::fprintf(stderr,
+        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick]\n",
+        argv[0]);
+      return 2;
+    }
+  }
+
+  std::vector<Dataset> sets;
+  if (which.find("unc") != std::string::npos)
+    sets.push_back({ "unc256", "ct_head_unc.vti", "UNC Head 256^3", nullptr, {}, nullptr });
+  if (which.find("rm") != std::string::npos)
+    sets.push_back({ "rm256", "richtmyer_meshkov_256x256x240.vti", "LLNL R-M 256^2x240", nullptr, {}, nullptr });
+
+  std::printf("# RenderBenchmark: %dx%d image, median of %d frames, %d OpenMP threads for the RBF mapper;\n"
+              "# vtkFixedPointVolumeRayCastMapper threads: ParaView 5.11's VTK uses the Sequential SMP "
+              "backend (1 thread).\n",
+    size, size, frames, omp_get_max_threads());
+  std::printf("| data | style | blend | LOD | sample dist | RBF ms | VTK fixed-point ms | ratio | RBF volume MB | raw volume MB |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  int ran = 0;
+  for (auto& ds : sets)
+  {
+    ds.raw = loadVti(data + "/" + ds.file);
+    if (!ds.raw)
+    {
+      std::printf("| %s | skipped: %s/%s not found or unreadable | | | | | | | | |\n", ds.label.c_str(),
+        data.c_str(), ds.file.c_str());
+      continue;
+    }
+    if (ds.name == "unc256")
+      ds.raw = resampleZ(ds.raw, 256);
+    if (!fitOrLoad(ds, cache))
+      continue;
+    double* sp = ds.raw->GetSpacing();
+    const double minSp = std::min(sp[0], std::min(sp[1], sp[2]));
+    const double sd = 0.5 * minSp;
+    const double lo = ds.tree.info.valueMin, hi = ds.tree.info.valueMax;
+    const double rawMB = ds.raw->GetPointData()->GetScalars()->GetActualMemorySize() / 1024.0; // KiB -> MiB
+
+    struct Config
+    {
+      const char* style;
+      int blend;
+      bool lod;
+    };
+    std::vector<Config> configs;
+    // Table 3: 1/4/8-sample blending (skin); LOD on at 4; Table 4: each style at 4-sample.
+    const char* first = ds.name == "rm256" ? "iso" : "ct-skin";
+    for (int b : { 1, 4, 8 })
+      configs.push_back({ first, b, false });
+    if (!quick)
+    {
+      configs.push_back({ first, 4, true });
+      for (const char* st : { "ct-skin", "ct-bone", "iso" })
+        if (std::strcmp(st, first))
+          configs.push_back({ st, 4, false });
+    }
+
+    vtkNew<vtkRenderWindow> win;
+    win->SetSize(size, size);
+    win->SetMultiSamples(0);
+    vtkNew<vtkRenderer> ren;
+    ren->SetBackground(0, 0, 0);
+    win->AddRenderer(ren);
+    std::string lastStyle;
+    double vtkMs = 0;
+    for (const Config& c : configs)
+    {
+      rbf::TransferPreset tp;
+      rbf::transferPreset(c.style, lo, hi, &tp);
+      vtkNew<vtkVolumeProperty> prop;
+      setupProperty(prop, tp, minSp);
+
+      vtkNew<vtkVolume> vol;
+      vol->SetProperty(prop);
+      if (lastStyle != c.style)
+      {
+        // VTK's fixed-point mapper has no isosurface blend: it gets the same threshold as a
+        // sharp composite ramp (opacity 0 -> 1 over 1 % of the range around the iso value).
+        vtkNew<vtkVolumeProperty> fprop;
+        setupProperty(fprop, tp, minSp);
+        if (tp.isosurface)
+        {
+          vtkNew<vtkPiecewiseFunction> step;
+          step->AddPoint(tp.isoValue - 0.005 * (hi - lo), 0.0);
+          step->AddPoint(tp.isoValue + 0.005 * (hi - lo), 1.0);
+          fprop->SetScalarOpacity(step);
+        }
+        vtkNew<vtkFixedPointVolumeRayCastMapper> fp;
+        fp->SetInputData(ds.raw);
+        fp->SetAutoAdjustSampleDistances(0);
+        fp->SetSampleDistance(sd);
+        fp->SetImageSampleDistance(1.0);
+        vtkNew<vtkVolume> fvol;
+        fvol->SetMapper(fp);
+        fvol->SetProperty(fprop);
+        ren->RemoveAllViewProps();
+        ren->AddVolume(fvol);
+        ren->ResetCamera();
+        ren->GetActiveCamera()->Elevation(-90);
+        ren->GetActiveCamera()->OrthogonalizeViewUp();
+        ren->GetActiveCamera()->Azimuth(20);
+        ren->ResetCameraClippingRange();
+        vtkMs = medianFrameMs(win, frames);
+        ren->RemoveAllViewProps();
+        lastStyle = c.style;
+      }
+      vtkNew<vtkRBFVolumeMapper> m;
+      m->SetInputDataObject(ds.htg);
+      m->SetBackendToCPU();
+      m->SetBlend(c.blend);
+      m->SetLOD(c.lod ? 1 : 0);
+      m->SetAutoAdjustSampleDistances(0);
+      m->SetSampleDistance(sd);
+      if (tp.isosurface)
+        m->SetBlendModeToIsoSurface();
+      vol->SetMapper(m);
+      ren->AddVolume(vol);
+      double ms = medianFrameMs(win, frames);
+      ren->RemoveAllViewProps();
+      std::printf("| %s | %s | %d | %s | %.2f | %.0f | %.0f | %.2f | %.1f | %.1f |\n", ds.label.c_str(),
+        c.style, c.blend, c.lod ? "on" : "off", sd, ms, vtkMs, ms / vtkMs,
+        m->GetVolumeMemorySize() / (1024.0 * 1024.0), rawMB);
+      std::fflush(stdout);
+      ++ran;
+    }
+  }
+  return ran > 0 ? 0 : 1;
+}
