@@ -31,6 +31,14 @@
  * Set[XYZ]Coordinates, GetTree(0, true), vtkHyperTree::SetGlobalIndexStart,
  * SubdivideLeaf, IsLeaf, GetElderChildIndex, GetGlobalIndexFromLocal, GetNumberOfVertices,
  * vtkHyperTreeGrid::GetCellData, GetMaxNumberOfTrees, GetCellDims, HasMask/GetMask.
+ * Differences between 9.1 and 9.2 found in VTK's history and avoided: the grid's
+ * GetNumberOfVertices() is deprecated in 9.2 for GetNumberOfCells() (9.2 only), so the
+ * tree's GetNumberOfVertices() is used; 9.1's CopyStructure() also copies the cell-data
+ * structure (9.2's does not), which nothing here relies on. Checked on 9.2 (ParaView 5.11)
+ * by vtk.TestOctreeConverter through VTK's own geometric cursor; child numbering (x
+ * fastest) and SubdivideLeaf's append-at-the-end numbering are the same code in 9.1.
+ * VTK's XML .htg reader (9.1 and 9.2) drops field data and truncates multi-component cell
+ * arrays, so .htg files cannot carry an RBF octree: use .rbf (vtkRBFOctreeWriter).
  */
 
 #ifndef vtkRBFOctreeConverter_h
