@@ -208,7 +208,7 @@ struct Row
   char name[40];
   char dims[24];
   char method[24];
-  double dataMB, seconds, rbfs, fileMB, rms, maxe, peakMB, beforeMB, fitPeakMB;
+  double dataMB, seconds, cpuSeconds, rbfs, fileMB, rms, maxe, peakMB, beforeMB, fitPeakMB;
   int threads, levels, passes;
   bool ok;
   char err[160];
@@ -295,7 +295,14 @@ Row runCase(const std::string& which, rbf::WidthMethod wm)
   rbf::Octree t;
   rbf::FitReport rep;
   std::string err;
+  auto cpu = [] {
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  };
+  const double cpu0 = cpu();
   row.ok = rbf::fitOctree(in, p, t, &err, c, &rep);
+  row.cpuSeconds = cpu() - cpu0;
   row.fitPeakMB = statusMB("VmHWM:");
   if (!row.ok)
   {
@@ -355,8 +362,8 @@ void printRow(const Row& r)
     std::printf("| %-8s | %-11s | %-9s | %s |\n", r.name, r.dims, r.method, r.err);
     return;
   }
-  std::printf("| %-8s | %-11s | %-9s | %8.1f MB | %7.2f s | %8.1fK | %7.2f MB | %6.3f%% | %6.2f%% | %7.0f MB (%.2fx; fit +%.0f MB) | %d | %d | %d |\n",
-    r.name, r.dims, r.method, r.dataMB, r.seconds, r.rbfs / 1000.0, r.fileMB, r.rms, r.maxe,
+  std::printf("| %-8s | %-11s | %-9s | %8.1f MB | %7.2f s (CPU %.1f s) | %8.1fK | %7.2f MB | %6.3f%% | %6.2f%% | %7.0f MB (%.2fx; fit +%.0f MB) | %d | %d | %d |\n",
+    r.name, r.dims, r.method, r.dataMB, r.seconds, r.cpuSeconds, r.rbfs / 1000.0, r.fileMB, r.rms, r.maxe,
     r.fitPeakMB, 1.0 + (r.fitPeakMB - r.beforeMB) / std::max(r.dataMB, 1e-9), r.fitPeakMB - r.beforeMB, r.threads, r.levels, r.passes);
   std::fflush(stdout);
 }
@@ -391,7 +398,7 @@ int main(int argc, char** argv)
   std::printf("Fit threshold: %s %.3g%%; blend 8; RMS and max as %% of each input's value range\n",
     globalRms > 0 ? "global RMS target" : "per-node RMS", 100 * (globalRms > 0 ? globalRms : (nodeRms > 0 ? nodeRms : 0.02)));
   std::printf("\nTable 2 (anisotropic MLE widths)\n");
-  std::printf("| data     | dims        | widths    | data size   | fit time  | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
+  std::printf("| data     | dims        | widths    | data size   | fit time (CPU time, all threads) | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::stringstream ss(cases);
   std::string c;
@@ -408,7 +415,7 @@ int main(int argc, char** argv)
   if (table1)
   {
     std::printf("\nTable 1 (UNC head 256^3: width selection)\n");
-    std::printf("| data     | dims        | widths    | data size   | fit time  | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
+    std::printf("| data     | dims        | widths    | data size   | fit time (CPU time, all threads) | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (rbf::WidthMethod wm : { rbf::WidthMethod::Isotropic, rbf::WidthMethod::Iterative, rbf::WidthMethod::MLE })
       printRow(runIsolated("unc256", wm));

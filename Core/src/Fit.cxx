@@ -547,9 +547,25 @@ struct PassResult
  * reconstruction in recon. maxNodes > 0 abandons the pass once it has more nodes (a
  * bisection step that can no longer win).
  */
-template <class Rule>
+/// State of a pass after one level's error pass, before its subdivision: a later pass
+/// whose decisions on all shallower levels are the same can resume from it.
+struct Snapshot
+{
+  bool valid = false;
+  int depth = 0;
+  std::vector<PackedNode> nodes;
+  std::vector<Cell> cells;
+  size_t levelBegin = 0;
+  std::vector<float> recon;
+  std::vector<NodeError> nodeErr;
+};
+
+/// unstable(e): whether the node's decision could differ for another pass that may resume
+/// from `save`; snapshots are saved at the deepest level above which no decision was.
+template <class Rule, class Unstable>
 bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& recon,
-  double progressLo, double progressHi, uint64_t maxNodes, std::string* err)
+  double progressLo, double progressHi, uint64_t maxNodes, std::string* err,
+  const Snapshot* resume, Snapshot* save, Unstable unstable)
 {
   const int L = S.L, N = S.N;
   const int maxDepth = (S.params.maxLevels > 0 ? std::min<int>(S.params.maxLevels, L) : L) - 1;
@@ -565,10 +581,23 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
 
   Octree& tree = out.tree;
   tree.nodes.clear();
-  tree.nodes.push_back(PackedNode{});
-  std::fill(recon.begin(), recon.end(), 0.0f);
   std::vector<Cell> cells(1, Cell{ 0, 0, 0 });
   size_t levelBegin = 0;
+  int firstDepth = 0;
+  if (resume && resume->valid)
+  {
+    tree.nodes = resume->nodes;
+    cells = resume->cells;
+    levelBegin = resume->levelBegin;
+    recon = resume->recon;
+    firstDepth = resume->depth;
+  }
+  else
+  {
+    tree.nodes.push_back(PackedNode{});
+    std::fill(recon.begin(), recon.end(), 0.0f);
+  }
+  bool stable = true; // no decision so far depends on where in the bracket lambda is
   std::vector<float> res;
   if (L >= 2)
     res.resize(S.pyr[L - 2].size());
@@ -580,7 +609,7 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
   auto secs = [](std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();
   };
-  for (int d = 0; d <= maxDepth && !cells.empty(); ++d)
+  for (int d = firstDepth; d <= maxDepth && !cells.empty(); ++d)
   {
     auto tA = now();
     if (aborted(S))
@@ -588,6 +617,14 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     if (S.control && S.control->progress)
       S.control->progress(progressLo + (progressHi - progressLo) * d / (maxDepth + 1.0), "fit");
     const size_t count = cells.size();
+    std::vector<NodeError> nodeErr;
+    auto tB = tA, tC = tA;
+    size_t evals = 0;
+    size_t neededCount = 0, ringCount = 0;
+    if (resume && resume->valid && d == firstDepth)
+      nodeErr = resume->nodeErr;
+    else
+    {
     const int cs = N >> d; // full-res samples per cell edge
     int cext[3];
     for (int a = 0; a < 3; ++a)
@@ -669,7 +706,7 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       }
     }
 
-    auto tB = now();
+    tB = now();
     // 2. Fit every node of this depth (independent: deterministic for any thread count).
     {
       std::vector<PackedNode> fitted(count);
@@ -730,13 +767,14 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         tree.nodes[levelBegin + i] = fitted[i];
     }
 
-    auto tC = now();
-    size_t evals = 0;
+    tC = now();
     // 3. Error pass on the full-resolution samples: add this depth's increment to the
     //    running reconstruction (the renderer's evaluator, depths d..d) and measure each
     //    node's error on its cell. Big cells are split into row ranges for the threads; the
     //    partial sums are combined in a fixed order.
-    std::vector<NodeError> nodeErr(count);
+    nodeErr.assign(count, NodeError());
+    neededCount = neededList.size();
+    ringCount = ringList.size();
     {
       const OctreeView v2 = tree.view();
       struct Piece
@@ -839,10 +877,24 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       }
     }
 
+    } // computed (not resumed)
     auto tD = now();
     if (timing)
       std::fprintf(stderr, "level %d: %zu nodes, %zu needed cells (%zu ring), residual %.3fs fit %.3fs error %.3fs (~%zu evaluations)\n",
-        d, count, neededList.size(), ringList.size(), secs(tA, tB), secs(tB, tC), secs(tC, tD), evals);
+        d, count, neededCount, ringCount, secs(tA, tB), secs(tB, tC), secs(tC, tD), evals);
+    if (save && stable)
+    {
+      save->valid = true;
+      save->depth = d;
+      save->nodes = tree.nodes;
+      save->cells = cells;
+      save->levelBegin = levelBegin;
+      save->recon = recon;
+      save->nodeErr = nodeErr;
+    }
+    for (size_t i = 0; i < count && stable; ++i)
+      if (nodeErr[i].count > 0 && unstable(nodeErr[i]))
+        stable = false;
     // 4. Subdivide (BFS: the children of this depth's nodes are the next depth, in order).
     std::vector<Cell> next;
     if (d < maxDepth)
@@ -1003,7 +1055,8 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     if (params.thresholdMode == ThresholdMode::NodeRMS)
     {
       auto rule = [tau](const NodeError& e, int) { return std::sqrt(e.sse / e.count) > tau; };
-      if (!fitPass(S, rule, best, recon, 0.05, 1.0, 0, &perr))
+      auto never = [](const NodeError&) { return false; };
+      if (!fitPass(S, rule, best, recon, 0.05, 1.0, 0, &perr, nullptr, nullptr, never))
         return fail(perr.empty() ? "aborted" : perr);
       rep.nodeThreshold = params.threshold;
     }
@@ -1018,7 +1071,8 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
         auto rule = [t](const NodeError& e, int) { return e.maxAbs > t; };
         PassResult pr;
         double lo = 0.05 + 0.95 * pass / 8.0, hi = 0.05 + 0.95 * (pass + 1) / 8.0;
-        if (!fitPass(S, rule, pr, recon, lo, hi, 0, &perr))
+        auto never = [](const NodeError&) { return false; };
+        if (!fitPass(S, rule, pr, recon, lo, hi, 0, &perr, nullptr, nullptr, never))
           return fail(perr.empty() ? "aborted" : perr);
         rep.passes = pass + 1;
         rep.nodeThreshold = t / range;
@@ -1052,6 +1106,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
       double prevLam = -1, prevSse = -1;
       uint64_t bestNodes = 0;
       PassResult fallback; // the most refined infeasible fit, if nothing meets the target
+      Snapshot snap;
       double fallbackLam = std::numeric_limits<double>::infinity();
       const int maxPasses = 12;
       int pass = 0;
@@ -1060,7 +1115,15 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
         auto rule = [lam](const NodeError& e, int) { return e.sse > lam; };
         PassResult pr;
         double plo = 0.05 + 0.95 * pass / maxPasses, phi = 0.05 + 0.95 * (pass + 1) / maxPasses;
-        if (!fitPass(S, rule, pr, recon, plo, phi, bestNodes, &perr))
+        // Once lambda is bracketed, every later lambda lies inside the bracket: decisions
+        // of nodes whose SSE is outside it are the same in all later fits, so a fit can
+        // resume from the deepest level above which no decision depended on lambda.
+        const bool noResume = std::getenv("RBF_FIT_NO_RESUME") != nullptr; // for tests
+        const bool bracketed = !noResume && !std::isnan(lo) && !std::isnan(hi);
+        const double bl = bracketed ? lo : 0, bh = bracketed ? hi : 0;
+        auto unstable = [bl, bh](const NodeError& e) { return e.sse > bl && e.sse <= bh; };
+        if (!fitPass(S, rule, pr, recon, plo, phi, bestNodes, &perr,
+              bracketed && snap.valid ? &snap : nullptr, bracketed ? &snap : nullptr, unstable))
           return fail(perr.empty() ? "aborted" : perr);
         double sse = pr.ok ? pr.sse : -1;
         bool closeEnough = false;

@@ -13,6 +13,7 @@
 #include <array>
 #include <atomic>
 #include <limits>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -155,6 +156,13 @@ int main()
     RBF_CHECK(rbf::fitOctree(inputOf(v64, d64), p, t2, nullptr, c2));
     RBF_CHECK(sameTree(t1, t2));
     RBF_CHECK(sameTree(t, t1));
+    // Later fits of the global-RMS search resume from a shared prefix: the same tree as
+    // fitting every pass from the root.
+    setenv("RBF_FIT_NO_RESUME", "1", 1);
+    rbf::Octree t3;
+    RBF_CHECK(rbf::fitOctree(inputOf(v64, d64), p, t3, nullptr));
+    unsetenv("RBF_FIT_NO_RESUME");
+    RBF_CHECK(sameTree(t, t3));
   }
 
   // 4. Every blend mode and width method, on non-cubic dims with padding on every axis: the
