@@ -20,7 +20,7 @@
         <DataTypeDomain name="input_type">
           <DataType value="vtkImageData" />
         </DataTypeDomain>
-        <InputArrayDomain name="input_array" attribute_type="point" number_of_components="1" />
+        <InputArrayDomain name="input_array" attribute_type="point" />
         <Documentation>The volume to fit.</Documentation>
       </InputProperty>
       <StringVectorProperty name="SelectInputScalars" label="Scalars"
@@ -31,8 +31,13 @@
             <Property name="Input" function="Input" />
           </RequiredProperties>
         </ArrayListDomain>
-        <Documentation>The point array to fit (one component).</Documentation>
+        <Documentation>The point array to fit.</Documentation>
       </StringVectorProperty>
+      <IntVectorProperty name="Component" command="SetComponent" default_values="0"
+                         number_of_elements="1" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" />
+        <Documentation>Component of the array to fit (for arrays of several components).</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="ThresholdMode" command="SetThresholdMode" default_values="0"
                          number_of_elements="1">
         <EnumerationDomain name="enum">

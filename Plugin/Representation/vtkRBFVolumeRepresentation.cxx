@@ -4,6 +4,8 @@
 #include "vtkActor.h"
 #include "vtkAlgorithmOutput.h"
 #include "vtkContourValues.h"
+#include "vtkDataArray.h"
+#include "vtkFieldData.h"
 #include "vtkHyperTreeGrid.h"
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
@@ -20,7 +22,45 @@
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
+#include <algorithm>
+#include <cmath>
+
 vtkStandardNewMacro(vtkRBFVolumeRepresentation);
+
+namespace
+{
+// World bounds of the source volume's samples from the octree's field data. The grid itself
+// spans the whole power-of-two cube the octree lives in, padding included, which would make
+// ParaView's camera reset and the outline far larger than the data.
+bool sourceBounds(vtkHyperTreeGrid* htg, double bounds[6])
+{
+  vtkFieldData* fd = htg->GetFieldData();
+  vtkDataArray* dims = fd ? fd->GetArray("RBFDimensions") : nullptr;
+  vtkDataArray* origin = fd ? fd->GetArray("RBFOrigin") : nullptr;
+  vtkDataArray* spacing = fd ? fd->GetArray("RBFSpacing") : nullptr;
+  // One tuple of three components each (vtkRBFOctreeConverter::InfoToFieldData).
+  if (!dims || !origin || !spacing || dims->GetNumberOfComponents() < 3 ||
+    origin->GetNumberOfComponents() < 3 || spacing->GetNumberOfComponents() < 3 ||
+    dims->GetNumberOfTuples() < 1 || origin->GetNumberOfTuples() < 1 ||
+    spacing->GetNumberOfTuples() < 1)
+  {
+    return false;
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    const double n = dims->GetComponent(0, a);
+    const double o = origin->GetComponent(0, a);
+    const double e = o + spacing->GetComponent(0, a) * (n - 1.0);
+    if (!(n >= 1.0) || !std::isfinite(o) || !std::isfinite(e))
+    {
+      return false;
+    }
+    bounds[2 * a] = std::min(o, e);
+    bounds[2 * a + 1] = std::max(o, e);
+  }
+  return true;
+}
+}
 
 //------------------------------------------------------------------------------
 vtkRBFVolumeRepresentation::vtkRBFVolumeRepresentation()
@@ -110,7 +150,10 @@ int vtkRBFVolumeRepresentation::RequestData(
     {
       this->Cache = vtkSmartPointer<vtkHyperTreeGrid>::New();
       this->Cache->ShallowCopy(input);
-      this->Cache->GetBounds(this->DataBounds);
+      if (!sourceBounds(this->Cache, this->DataBounds))
+      {
+        this->Cache->GetBounds(this->DataBounds);
+      }
       this->DataSize = this->Cache->GetActualMemorySize();
       this->OutlineSource->SetBounds(this->DataBounds);
       this->OutlineSource->Update();

@@ -52,11 +52,21 @@ rbf_python_test(Pipeline TestPipeline.py LABELS render
   REQUIRES vtkRBFOctreeFitter vtkRBFOctreeWriter vtkRBFOctreeReader vtkRBFOctreeSampler vtkRBFVolumeMapper)
 rbf_python_test(BadInput TestBadInput.py
   REQUIRES vtkRBFOctreeFitter vtkRBFOctreeReader)
-rbf_python_test(Example TestExample.py LABELS render
-  REQUIRES vtkRBFOctreeFitter vtkRBFOctreeWriter vtkRBFVolumeMapper)
+rbf_python_test(Example TestExample.py LABELS render ARGS python
+  REQUIRES vtkRBFOctreeFitter vtkRBFOctreeWriter vtkRBFOctreeReader vtkRBFVolumeMapper)
 
-# The same package from ParaView's interpreter.
+# The same package from ParaView's interpreter, and the paraview.simple example.
 find_program(RBF_PVPYTHON pvpython)
+find_program(RBF_PVBATCH pvbatch)
+if(ParaView_FOUND AND RBF_PVBATCH AND RBF_PARAVIEW_PLUGIN_FILE AND RBF_PLUGIN_HAS_REPRESENTATION
+    AND "vtkRBFOctreeFitter" IN_LIST RBF_WRAPPED_CLASSES)
+  add_test(NAME paraview.Example
+    COMMAND "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/TestExample.py" paraview
+      "${RBF_PVBATCH}")
+  set_tests_properties(paraview.Example PROPERTIES LABELS "paraview;render" TIMEOUT 600
+    SKIP_RETURN_CODE 125 RUN_SERIAL ON
+    ENVIRONMENT "${RBF_PY_TEST_ENV};RBF_PARAVIEW_PLUGIN=${RBF_PARAVIEW_PLUGIN_FILE}")
+endif()
 if(ParaView_FOUND AND RBF_PVPYTHON)
   add_test(NAME python.ImportPvpython
     COMMAND "${RBF_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestImport.py" ${RBF_WRAPPED_CLASSES})
