@@ -177,6 +177,20 @@ def scene(name, image_source, array, fit_properties):
     SaveScreenshot(mip_png, view, ImageResolution=[W, H])
     t.check(t.rmse(t.read_png(mip_png), img) > 0.01, "%s: the MIP blend mode changes the image" % name)
     rep.BlendMode = "Composite"
+    # The mapper's own properties reach it: the root level alone is a blob, not the volume.
+    rep.RBFMaximumLevel = 0
+    Render(view)
+    coarse_png = os.path.join(out, "%s-%s-level0.png" % (name, tag))
+    SaveScreenshot(coarse_png, view, ImageResolution=[W, H])
+    t.check(t.rmse(t.read_png(coarse_png), img) > 0.01, "%s: RBFMaximumLevel 0 changes the image" % name)
+    rep.RBFMaximumLevel = -1
+    rep.RBFReconstructionBlend = 1
+    Render(view)
+    b1_png = os.path.join(out, "%s-%s-blend1.png" % (name, tag))
+    SaveScreenshot(b1_png, view, ImageResolution=[W, H])
+    e1 = t.rmse(t.read_png(b1_png), img)
+    t.check(0.0 < e1 < 0.1, "%s: 1-sample blending differs, not much, from 8 (RMSE %.4f)" % (name, e1))
+    rep.RBFReconstructionBlend = 8
 
     # Writer (File > Save Data) and reader (File > Open) through the plugin.
     rbf_file = os.path.join(out, "%s-%s.rbf" % (name, tag))

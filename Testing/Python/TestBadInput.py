@@ -121,6 +121,28 @@ ok.Update()
 t.check(not errs.messages and ok.GetOutput().GetNumberOfCells() >= 1,
         "a valid fit still works after the failures (%d RBFs)" % ok.GetOutput().GetNumberOfCells())
 
+# ---- abort from a progress observer: no partial output, and the next run works ------------
+big = fitter_for(image((40, 40, 40), values=lambda i: float((i * 7919) % 101)))
+state = {"calls": 0}
+
+
+def abort_soon(caller, _event):
+    state["calls"] += 1
+    if caller.GetProgress() > 0.0:
+        caller.SetAbortExecute(1)
+
+
+tag = big.AddObserver(vtkCommand.ProgressEvent, abort_soon)
+big.Update()
+t.check(state["calls"] >= 1, "the fit reports progress (%d events)" % state["calls"])
+t.check(big.GetOutput().GetNumberOfCells() == 0, "an aborted fit leaves an empty output")
+big.RemoveObserver(tag)
+big.SetAbortExecute(0)
+big.Modified()
+big.Update()
+t.check(big.GetOutput().GetNumberOfCells() >= 1, "the same filter fits after the abort (%d RBFs)"
+        % big.GetOutput().GetNumberOfCells())
+
 # ---- a truncated copy of a valid file -----------------------------------------------------
 good = os.path.join(out, "good.rbf")
 w = rbfvolume.vtkRBFOctreeWriter()
