@@ -36,7 +36,8 @@ endif()
 # Installed as <prefix>/lib/paraview-X.Y/plugins/RBFVolume/RBFVolume.so, the layout ParaView
 # itself uses, so PV_PLUGIN_PATH=<prefix>/lib/paraview-X.Y/plugins/RBFVolume (or Tools > Manage
 # Plugins > Load New) finds it; ADD_INSTALL_RPATHS lets it find libRBFVolume*.so in <prefix>/lib.
-set(RBF_PARAVIEW_PLUGIN_SUBDIR "paraview-${ParaView_VERSION_MAJOR}.${ParaView_VERSION_MINOR}/plugins")
+set(RBF_PARAVIEW_PLUGIN_SUBDIR "paraview-${ParaView_VERSION_MAJOR}.${ParaView_VERSION_MINOR}/plugins"
+  CACHE INTERNAL "")
 paraview_plugin_scan(
   PLUGIN_FILES "${CMAKE_CURRENT_SOURCE_DIR}/RBFVolume/paraview.plugin"
   PROVIDES_PLUGINS _rbf_plugins

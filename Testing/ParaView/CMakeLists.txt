@@ -53,3 +53,12 @@ if("RBFOctreeFitter.xml" IN_LIST RBF_PLUGIN_XMLS AND "RBFOctreeReader.xml" IN_LI
   set_tests_properties(paraview.BadInput PROPERTIES LABELS "paraview" TIMEOUT 300
     ENVIRONMENT "${RBF_PV_TEST_ENV}")
 endif()
+
+# The install tree works on its own (PV_PLUGIN_PATH, PYTHONPATH); needs a complete build.
+if(RBF_PLUGIN_HAS_REPRESENTATION AND RBF_PYTHON_SITE)
+  add_test(NAME paraview.Installed
+    COMMAND "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/TestInstalled.py"
+      "${CMAKE_COMMAND}" "${CMAKE_BINARY_DIR}" "${RBF_PVPYTHON}"
+      "${CMAKE_INSTALL_LIBDIR}/${RBF_PARAVIEW_PLUGIN_SUBDIR}" "${RBF_PYTHON_SITE}")
+  set_tests_properties(paraview.Installed PROPERTIES LABELS "paraview;python" TIMEOUT 600)
+endif()
