@@ -139,6 +139,19 @@ CudaRenderStats& hookStats()
   static CudaRenderStats s;
   return s;
 }
+std::string& hookError()
+{
+  static std::string e;
+  return e;
+}
+const std::string& probeReason()
+{
+  static const std::string r = [] {
+    std::string why;
+    return cudaProbe(0, nullptr, &why) ? std::string() : why;
+  }();
+  return r;
+}
 
 /// A stand-in for a data version when the caller has none: FNV-1a over the pointer, the
 /// sizes and up to 4096 nodes spread over the buffer (including first and last).
@@ -308,28 +321,33 @@ bool cudaRender(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
 
 bool cudaRender(const RenderParams& p, std::string* err)
 {
-  if (!cudaDeviceUsable())
+  std::lock_guard<std::mutex> lock(cacheMutex());
+  if (!probeReason().empty())
   {
+    hookError() = probeReason();
     if (err)
-    {
-      std::string why;
-      cudaProbe(0, nullptr, &why);
-      *err = why;
-    }
+      *err = probeReason();
     return false;
   }
-  std::lock_guard<std::mutex> lock(cacheMutex());
   CudaRenderStats st;
-  bool r = renderImpl(p, hookNodes(), nodeFingerprint(p.tree), frameBuffers(), err, &st);
+  std::string e;
+  bool r = renderImpl(p, hookNodes(), nodeFingerprint(p.tree), frameBuffers(), &e, &st);
   hookStats() = st;
+  hookError() = r ? std::string() : e;
+  if (err && !r)
+    *err = e;
   return r;
 }
 
-bool cudaDeviceUsable()
+// A device does not appear or vanish while a process runs; probe once.
+bool cudaDeviceUsable() { return probeReason().empty(); }
+
+std::string cudaUnavailableReason() { return probeReason(); }
+
+std::string cudaLastRenderError()
 {
-  // A device does not appear or vanish while a process runs; probe once.
-  static const bool usable = cudaProbe(0, nullptr, nullptr);
-  return usable;
+  std::lock_guard<std::mutex> lock(cacheMutex());
+  return hookError();
 }
 
 void cudaReleaseRenderCache()

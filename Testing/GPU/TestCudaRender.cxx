@@ -292,6 +292,7 @@ void cachingAndErrors()
   renderFrame(f, rbf::Backend::CUDA);
   renderFrame(f, rbf::Backend::CUDA);
   RBF_CHECK(!rbf::cudaLastRenderStats().nodesUploaded); // same buffer: no second copy
+  RBF_CHECK(rbf::cudaLastRenderError().empty());
   // Changed nodes (same pointer and count): the fingerprint notices the first node.
   t.nodes[0].w0 += 0.25f;
   renderFrame(f, rbf::Backend::CUDA);
@@ -353,9 +354,11 @@ int main()
     bool cudaRefused = !rbf::render(*f.p, rbf::Backend::CUDA, nullptr, &err) && !err.empty();
     std::printf("without a device: Auto fell back to the CPU: %s; CUDA refused with \"%s\"\n",
       autoOk ? "yes" : "NO", err.c_str());
-    return autoOk && cudaRefused && !rbf::cudaAvailable() ? rbftest::SkipCode : 1;
+    bool reasons = !rbf::cudaUnavailableReason().empty() && !rbf::cudaLastRenderError().empty();
+    return autoOk && cudaRefused && reasons && !rbf::cudaAvailable() ? rbftest::SkipCode : 1;
   }
   RBF_CHECK(rbf::cudaAvailable());
+  RBF_CHECK(rbf::cudaUnavailableReason().empty());
   sceneMIPGaussian();
   sceneCompositeConstant();
   sceneIsoBall();

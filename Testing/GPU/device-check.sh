@@ -34,8 +34,10 @@ while [ $# -gt 0 ]; do
     sass)
       echo "=== SASS: global loads per kernel ==="
       cuobjdump -sass "$P/lib/libRBFVolumeCore.so.1" > "$W/sass.txt" 2>&1
-      awk '/Function :/ { f = $3 } /LDG/ { match($0, /LDG[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
-           END { for (k in n) print n[k], k }' "$W/sass.txt" | sort -k2 | c++filt | sed 's/(anonymous namespace):://g' | cut -c1-200
+      # LD.E = generic loads (the compiler could not prove the address global), LDG = global,
+      # LDL/STL = local memory (stack), .128 = 16-byte accesses.
+      awk '/Function :/ { f = $3 } /(LDG|LD\.E|LDL|STL)/ { match($0, /(LDG|LD|LDL|STL)[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
+           END { for (k in n) print n[k], k }' "$W/sass.txt" | sort -k2 | grep -E "RayFunctorILi(0|4)ELb0|SampleFunctor" | sed -E 's/ _Z.*(RayFunctorILi[0-9]ELb[01]|SampleFunctor).*EvT_ii/ \1/'
       xz -c "$W/sass.txt" > "$OUT/sass.txt.xz"
       for alt in "$P"/lib-alt*; do
         [ -d "$alt" ] || continue
@@ -44,7 +46,6 @@ while [ $# -gt 0 ]; do
         echo "--- $a: loads of the default ray kernel (RayFunctor<4, false>) ---"
         awk '/Function :/ { f = $3 } /(LDG|LD\.E|LDL)/ { match($0, /(LDG|LD|LDL)[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
              END { for (k in n) print n[k], k }' "$W/sass-$a.txt" | grep "RayFunctorILi4ELb0" | sed 's/ _Z.*EvT_ii//' 
-        xz -c "$W/sass-$a.txt" > "$OUT/sass-$a.txt.xz"
       done
       ;;
     alttests)

@@ -43,6 +43,16 @@ void cudaReleaseRenderCache();
 /// Timings of the last rbf::cudaRender(p, err) call (hook variant).
 CudaRenderStats cudaLastRenderStats();
 
+/**
+ * Why the last rbf::cudaRender(p, err) call failed ("" when it succeeded or none ran yet).
+ * rbf::render(Backend::Auto) falls back to the CPU without passing the reason on; a caller
+ * that warns once on the fallback (the mapper) reads it here, or cudaUnavailableReason().
+ */
+std::string cudaLastRenderError();
+
+/// "" when a CUDA device is usable, else why not (no driver, no device, ...). Probed once.
+std::string cudaUnavailableReason();
+
 } // namespace rbf
 
 #endif // RBF_HAVE_CUDA
