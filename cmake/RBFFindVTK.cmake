@@ -7,6 +7,14 @@ set(_rbf_vtk_components
   RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2 InteractionStyle
   TestingRendering IOImage)
 set(ParaView_FOUND FALSE)
+# VTK::Python's link interface names Python3::Module: that imported target must exist in this
+# (top-level) scope before VTK's targets are imported, or generation fails on plain VTK 9.1.
+if(RBF_WRAP_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS "/usr/bin/python3")
+    set(Python3_EXECUTABLE "/usr/bin/python3" CACHE FILEPATH "Python that sees vtkmodules")
+  endif()
+  find_package(Python3 QUIET COMPONENTS Interpreter Development.Module)
+endif()
 if(NOT RBF_FORCE_PLAIN_VTK)
   find_package(X11 QUIET)
   find_package(GLEW QUIET)
