@@ -6,14 +6,21 @@
 
 # The Python wrapping needs VTK's Python support and an interpreter whose minor version matches
 # the one VTK was wrapped for; the Debian interpreter is the one that sees `vtkmodules`.
-find_package(VTK REQUIRED COMPONENTS Python WrappingPythonCore)
+find_package(VTK QUIET COMPONENTS Python WrappingPythonCore)
+if(NOT TARGET VTK::WrappingPythonCore OR NOT TARGET VTK::Python)
+  message(WARNING "RBFVolume: this VTK has no Python wrapping support; the rbfvolume package "
+    "is not built (install python3-paraview or python3-vtk9, or set RBF_WRAP_PYTHON=OFF)")
+  return()
+endif()
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS "/usr/bin/python3")
   set(Python3_EXECUTABLE "/usr/bin/python3" CACHE FILEPATH
     "Python interpreter the wrapped modules are built for (must see vtkmodules)")
 endif()
-find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
-if(DEFINED VTK_PYTHON_VERSION AND NOT VTK_PYTHON_VERSION STREQUAL "3")
-  message(STATUS "RBFVolume: VTK wrapped for Python ${VTK_PYTHON_VERSION}")
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+if(NOT Python3_FOUND)
+  message(WARNING "RBFVolume: no Python 3 interpreter with development headers; the rbfvolume "
+    "package is not built")
+  return()
 endif()
 
 set(RBF_PYTHON_SITE "${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages"
