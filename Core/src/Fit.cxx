@@ -539,6 +539,7 @@ struct PassResult
   Octree tree;
   double sse = 0, maxAbs = 0;
   bool ok = false;
+  bool saturated = true; // every node that could be subdivided was: more refinement is impossible
 };
 
 /**
@@ -900,8 +901,13 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     if (d < maxDepth)
       for (size_t i = 0; i < count; ++i)
       {
-        if (nodeErr[i].count <= 0 || !rule(nodeErr[i], d))
+        if (nodeErr[i].count <= 0)
           continue;
+        if (!rule(nodeErr[i], d))
+        {
+          out.saturated = false;
+          continue;
+        }
         tree.nodes[levelBegin + i].firstChild =
           static_cast<uint32_t>(tree.nodes.size() + next.size());
         for (int k = 0; k < 8; ++k)
@@ -1107,6 +1113,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
       uint64_t bestNodes = 0;
       PassResult fallback; // the most refined infeasible fit, if nothing meets the target
       Snapshot snap;
+      bool fallbackSaturated = false;
       double fallbackLam = std::numeric_limits<double>::infinity();
       const int maxPasses = 12;
       int pass = 0;
@@ -1156,6 +1163,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
           }
           if (lam < fallbackLam)
           {
+            fallbackSaturated = pr.saturated;
             fallback = std::move(pr);
             fallbackLam = lam;
           }
@@ -1173,7 +1181,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
         }
         if (std::isnan(lo))
         {
-          if (lam < 1e-30 * target)
+          if (lam < 1e-30 * target || fallbackSaturated)
             break; // even full refinement misses the target
           double f = sse > 0 ? std::pow(0.97 * target / sse, 1.0 / slope) : 0.25;
           lam *= std::min(0.5, std::max(1.0 / 64, f));

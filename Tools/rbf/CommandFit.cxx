@@ -498,6 +498,10 @@ int fitMain(int argc, char** argv)
     std::fprintf(stderr, "rbf fit: %s\n", interrupted ? "interrupted, nothing written" : err.c_str());
     return interrupted ? 130 : 1;
   }
+  if (p.thresholdMode == rbf::ThresholdMode::GlobalRMS &&
+    tree.info.results.rmsPercent > 100.0 * p.threshold)
+    std::fprintf(stderr, "rbf fit: note: the RMS target %.3g%% is not reachable; wrote the most refined fit\n",
+      100.0 * p.threshold);
   if (!rbf::writeOctree(tree, output, &err))
   {
     std::fprintf(stderr, "rbf fit: cannot write '%s': %s\n", output.c_str(), err.c_str());
