@@ -636,10 +636,8 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // Filled with "far" first: what the window leaves unread limits nothing.
   in.ZBuffer.assign(static_cast<size_t>(vpW) * vpH, 1.0f);
   win->GetZbufferData(vpX, vpY, vpX + vpW - 1, vpY + vpH - 1, in.ZBuffer.data());
-  const bool haveZ = true;
   in.DepthLimit.assign(pixels, 3.0e38f);
   bool anyLimit = false;
-  if (haveZ)
   {
     for (int y = 0; y < f.Height; ++y)
     {

@@ -444,15 +444,20 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
       int level = depthMax - red;
       if (level < p.lodMinLevel && red > 0)
         level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
-      Vec3 g;
-      float v = evaluateBlend<Blend>(p.tree, u, level, p.shade ? &g : nullptr);
+      // Value first: most samples the bounds cannot skip are still transparent, and the
+      // gradient is needed only where the sample contributes.
+      float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
       float a = lookupOpacity(p.tf, v);
       if (a > 0.0f)
       {
         float r, gg, b;
         lookupColor(p.tf, v, &r, &gg, &b);
         if (p.shade)
+        {
+          Vec3 g;
+          evaluateBlend<Blend>(p.tree, u, level, &g);
           shadeColor(p, g, s.viewWorld, &r, &gg, &b);
+        }
         if (depth < 0.0f)
           depth = t;
         // The integer step ratio: one sample composited once per base step it stands for.
