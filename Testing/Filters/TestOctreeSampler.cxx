@@ -244,6 +244,12 @@ int main(int argc, char* argv[])
       static_cast<long long>(o->GetNumberOfPoints()));
     RBF_CHECK(abortCb->Calls >= 2);
     RBF_CHECK(o->GetPointData()->GetScalars() == nullptr);
+    // The filter is reusable: the next run (no observer) is complete.
+    s->RemoveAllObservers();
+    s->Modified();
+    s->Update();
+    RBF_CHECK(s->GetOutput()->GetNumberOfPoints() == 64 * 64 * 64);
+    RBF_CHECK(s->GetOutput()->GetPointData()->GetScalars() != nullptr);
   }
 
   // 6. Bad parameters and bad input: an error, an empty output.
