@@ -17,6 +17,8 @@
 #include "rbf/Octree.h"
 
 #include <atomic>
+#include <type_traits>
+#include <utility>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -72,6 +74,26 @@ Geometry outputGeometry(const rbf::OctreeInfo& info, const int requested[3])
     }
   }
   return g;
+}
+
+// VTK 9.3's abort protocol (also in ParaView 5.11's 9.2 snapshot): CheckAbort() marks the
+// output ABORTED so the executive re-runs the filter next time. Plain 9.1/9.2 have only the
+// flag (which their executive clears before each run).
+template <class A, class = void>
+struct HasCheckAbort : std::false_type
+{
+};
+template <class A>
+struct HasCheckAbort<A, std::void_t<decltype(std::declval<A&>().CheckAbort())>> : std::true_type
+{
+};
+template <class A>
+bool abortRequested(A* algorithm)
+{
+  if constexpr (HasCheckAbort<A>::value)
+    return algorithm->CheckAbort();
+  else
+    return algorithm->GetAbortExecute() != 0;
 }
 
 void setInformation(vtkInformation* outInfo, const Geometry& g)
@@ -258,11 +280,11 @@ int vtkRBFOctreeSampler::RequestData(
     if (master)
     {
       this->UpdateProgress(static_cast<double>(n) / nz);
-      if (this->GetAbortExecute())
+      if (abortRequested(this))
         aborted = true;
     }
   }
-  if (aborted || this->GetAbortExecute())
+  if (aborted || abortRequested(this))
   {
     output->Initialize();
     return 1;

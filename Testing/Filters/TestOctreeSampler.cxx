@@ -244,8 +244,10 @@ int main(int argc, char* argv[])
       static_cast<long long>(o->GetNumberOfPoints()));
     RBF_CHECK(abortCb->Calls >= 2);
     RBF_CHECK(o->GetPointData()->GetScalars() == nullptr);
-    // The filter is reusable: the next run (no observer) is complete.
+    // The filter is reusable once the application clears the flag (VTK 9.1's executive
+    // clears it itself; 9.3's abort protocol, in ParaView 5.11's VTK, leaves it to the caller).
     s->RemoveAllObservers();
+    s->SetAbortExecute(0);
     s->Modified();
     s->Update();
     RBF_CHECK(s->GetOutput()->GetNumberOfPoints() == 64 * 64 * 64);
