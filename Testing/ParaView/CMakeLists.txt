@@ -26,13 +26,15 @@ endif()
 # The rendering tests need the representation, hence the mapper.
 if(RBF_PLUGIN_HAS_REPRESENTATION AND "RBFOctreeFitter.xml" IN_LIST RBF_PLUGIN_XMLS
     AND "RBFOctreeReader.xml" IN_LIST RBF_PLUGIN_XMLS AND "RBFOctreeWriter.xml" IN_LIST RBF_PLUGIN_XMLS)
+  # xretry.py: one rerun if the X server refused the connection.
+  set(_retry "${RBF_PYTHON_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Testing/Python/xretry.py")
   add_test(NAME paraview.pvpython
-    COMMAND "${RBF_PVPYTHON}" --force-offscreen-rendering
+    COMMAND ${_retry} "${RBF_PVPYTHON}" --force-offscreen-rendering
       "${CMAKE_CURRENT_SOURCE_DIR}/TestPlugin.py" builtin pvpython)
   set(_rbf_pv_tests paraview.pvpython)
   if(RBF_PVBATCH)
     add_test(NAME paraview.pvbatch
-      COMMAND "${RBF_PVBATCH}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPlugin.py" builtin pvbatch)
+      COMMAND ${_retry} "${RBF_PVBATCH}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPlugin.py" builtin pvbatch)
     list(APPEND _rbf_pv_tests paraview.pvbatch)
   endif()
   if(RBF_PVSERVER)

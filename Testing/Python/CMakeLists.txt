@@ -41,8 +41,13 @@ function(rbf_python_test name script)
       return()
     endif()
   endforeach()
+  set(_prefix)
+  if("render" IN_LIST _t_LABELS)
+    # Rendering tests: one rerun if the X server refused the connection (xretry.py).
+    set(_prefix "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/xretry.py")
+  endif()
   add_test(NAME python.${name}
-    COMMAND "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/${script}" ${_t_ARGS})
+    COMMAND ${_prefix} "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/${script}" ${_t_ARGS})
   set_tests_properties(python.${name} PROPERTIES LABELS "python;${_t_LABELS}" TIMEOUT 300
     SKIP_RETURN_CODE 125 ENVIRONMENT "${RBF_PY_TEST_ENV}")
 endfunction()
@@ -61,7 +66,8 @@ find_program(RBF_PVBATCH pvbatch)
 if(ParaView_FOUND AND RBF_PVBATCH AND RBF_PARAVIEW_PLUGIN_FILE AND RBF_PLUGIN_HAS_REPRESENTATION
     AND "vtkRBFOctreeFitter" IN_LIST RBF_WRAPPED_CLASSES)
   add_test(NAME paraview.Example
-    COMMAND "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/TestExample.py" paraview
+    COMMAND "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/xretry.py"
+      "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/TestExample.py" paraview
       "${RBF_PVBATCH}")
   set_tests_properties(paraview.Example PROPERTIES LABELS "paraview;render" TIMEOUT 600
     SKIP_RETURN_CODE 125 RUN_SERIAL ON

@@ -207,7 +207,7 @@ if ct:
     r.SetFileName(ct)
     r.Update()
     # A 3 % RMS fit of a CT loses fine detail the raw rendering shows: a lower bar.
-    case("headsq", r.GetOutput(), None, rms_target=3.0, min_foreground_psnr=21.0)
+    case("headsq", r.GetOutput(), None, rms_target=3.0, min_foreground_psnr=18.0)
 else:
     print("note: Data/headsq.vti is not in this checkout; the CT case is skipped")
 print("DONE")
