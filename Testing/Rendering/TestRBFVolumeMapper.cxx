@@ -69,7 +69,7 @@ std::map<std::string, Scene> scenes()
   {
     Scene x = c;
     x.blend = b;
-    x.rmseMax = b == 1 ? 0.065 : 0.03; // 1-sample: seams at cell faces
+    x.rmseMax = b == 1 ? 0.04 : 0.03; // 1-sample: seams at cell faces
     s["Blend" + std::to_string(b)] = x;
   }
   Scene lodOn = c;
@@ -195,7 +195,8 @@ int main(int argc, char* argv[])
   }
   const Scene& s = it->second;
   auto raw = rbfrender::syntheticVolume();
-  auto htg = rbfrender::fitToHTG(raw, 8);
+  // Fitted for the reconstruction it is rendered with (as the paper fits and renders).
+  auto htg = rbfrender::fitToHTG(raw, s.blend);
   if (!htg)
     return 1;
 
