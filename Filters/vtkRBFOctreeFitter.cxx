@@ -13,6 +13,7 @@
 #include "vtkImageData.h"
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
+#include "vtkMatrix3x3.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
@@ -188,6 +189,17 @@ int vtkRBFOctreeFitter::RequestData(
     vtkErrorMacro("component " << this->Component << " requested, the array has "
                                << array->GetNumberOfComponents());
     return 0;
+  }
+
+  if (vtkMatrix3x3* dir = input->GetDirectionMatrix())
+  {
+    bool identity = true;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        identity = identity && dir->GetElement(r, c) == (r == c ? 1.0 : 0.0);
+    if (!identity)
+      vtkWarningMacro("the image's direction matrix is not the identity: the octree is fitted in "
+                      "index-aligned world space (origin and spacing only)");
   }
 
   rbf::FitInput in;
