@@ -42,3 +42,11 @@ foreach(_t Oracle Invariance)
       SKIP_RETURN_CODE 125)
   endif()
 endforeach()
+
+# The rbf render command end to end (no display needed: it uses RenderToImage).
+if(TARGET renderTestRBFRenderCommand AND TARGET rbf)
+  file(MAKE_DIRECTORY "${_rbf_render_tmp}/command")
+  add_test(NAME render.Command COMMAND renderTestRBFRenderCommand $<TARGET_FILE:rbf>
+    "${_rbf_render_tmp}/command")
+  set_tests_properties(render.Command PROPERTIES LABELS "vtk;render" TIMEOUT 600)
+endif()
