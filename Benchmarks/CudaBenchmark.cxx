@@ -505,8 +505,8 @@ int main(int argc, char** argv)
     char name[64];
     std::snprintf(name, sizeof name, "synthetic %.1fM 1024^3", s->tree.nodes.size() / 1e6);
     s->name = name;
-    std::printf("synthesised %zu nodes, %d levels in %.1f s\n", s->tree.nodes.size(), s->tree.levels(),
-      msSince(t0) / 1000);
+    std::printf("%s %zu nodes, %d levels in %.1f s\n", loaded ? "read" : "synthesised",
+      s->tree.nodes.size(), s->tree.levels(), msSince(t0) / 1000);
     scenes.push_back(std::move(s));
   }
   for (auto& s : scenes)
