@@ -572,6 +572,8 @@ int main(int argc, char** argv)
             }
             row.cpu = msSince(t0);
             double m = 0, s2 = 0, over = 0;
+            if (!useCuda)
+              img = cpuImg; // --no-cuda: nothing to compare
             for (size_t i = 0; i < img.size(); ++i)
             {
               double d = std::fabs(double(img[i]) - cpuImg[i]);
@@ -611,8 +613,11 @@ int main(int argc, char** argv)
     if (r.cpu >= 0)
     {
       std::snprintf(cpu, sizeof cpu, "%.1f", r.cpu);
-      std::snprintf(ratio, sizeof ratio, "%.0fx", r.cpu / r.cudaKernel);
-      std::snprintf(diff, sizeof diff, "%.0f / %.3f / %.3f%%", r.maxDiff, r.rmse8, r.over2);
+      if (useCuda)
+      {
+        std::snprintf(ratio, sizeof ratio, "%.0fx", r.cpu / r.cudaKernel);
+        std::snprintf(diff, sizeof diff, "%.0f / %.3f / %.3f%%", r.maxDiff, r.rmse8, r.over2);
+      }
     }
     std::printf("| %s | %d^2 | %d | %s | %.3f | %.3f | %s | %s | %.1f | %.1f | %d | %d | %.0f%% | %s |\n",
       r.scene.c_str(), r.size, r.blend, r.lod ? "on" : "off", r.cudaKernel, r.cudaFrame, cpu, ratio,
