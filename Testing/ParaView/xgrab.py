@@ -58,7 +58,22 @@ def write_png(path, w, h, data):
                 + chunk(b"IDAT", zlib.compress(data, 9)) + chunk(b"IEND", b""))
 
 
+def painted_fraction(data):
+    """Fraction of non-black bytes: the GUI paints nothing while its first render runs."""
+    return 1.0 - data.count(0) / float(len(data))
+
+
 if __name__ == "__main__":
+    # xgrab.py out.png [--wait-painted SECONDS]: poll until most of the screen is painted.
+    import time
+    deadline = time.time() + (float(sys.argv[3]) if len(sys.argv) > 3 else 0.0)
     w, h, data = grab()
+    while painted_fraction(data) < 0.5 and time.time() < deadline:
+        time.sleep(5)
+        w, h, data = grab()
+    if painted_fraction(data) >= 0.5 and len(sys.argv) > 3:
+        time.sleep(5)  # let the last repaint land
+        w, h, data = grab()
     write_png(sys.argv[1], w, h, data)
-    print("saved %dx%d screen to %s" % (w, h, sys.argv[1]))
+    print("saved %dx%d screen to %s (%.0f %% painted)" % (w, h, sys.argv[1],
+                                                       100 * painted_fraction(data)))
