@@ -4,6 +4,7 @@
 // detail). The fitter's error, the sampler and both ray casters call this code.
 #pragma once
 
+#include "rbf/NodeLoad.h"
 #include "rbf/Octree.h"
 
 namespace rbf
@@ -216,7 +217,7 @@ RBF_HOSTDEV inline float evaluateBlendRange(
     {
       if (!detail::slotUsed<Blend>(s) || slotNode[s] == NoNode || wt[s] <= 0.0f)
         continue;
-      const PackedNode n = tree.nodes[slotNode[s]];
+      const PackedNode n = loadNode(tree.nodes + slotNode[s]); // two 128-bit loads on the GPU
       int cx = (s & 1) ? ax.nbr : ax.own;
       int cy = (s & 2) ? ay.nbr : ay.own;
       int cz = (s & 4) ? az.nbr : az.own;

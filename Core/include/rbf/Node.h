@@ -44,7 +44,8 @@ struct alignas(16) PackedNode
 static_assert(sizeof(PackedNode) == 32, "PackedNode must be 32 bytes");
 
 /// Quantise a centre coordinate given as a fraction of the cell [0,1): exact for multiples
-/// of 1/256, error at most 1/512 of the cell otherwise.
+/// of 1/256 (the fitter's centres sit at samples, 1/4 and 3/4), error at most 1/512 of the
+/// cell below 255.5/256 and under 1/256 above it (codes stop at 255/256).
 RBF_HOSTDEV RBF_INLINE uint8_t quantizeCentre(float fractionOfCell)
 {
   float q = fractionOfCell * 256.0f + 0.5f;
