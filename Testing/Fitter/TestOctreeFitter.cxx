@@ -15,6 +15,7 @@
 #include "rbf/Octree.h"
 
 #include <vtkCallbackCommand.h>
+#include <vtkCellData.h>
 #include <vtkCharArray.h>
 #include <vtkCommand.h>
 #include <vtkDoubleArray.h>
@@ -240,7 +241,7 @@ int main(int, char**)
       RBF_CHECK(errs->count > 0);
       RBF_CHECK(errs->last.find("NaN") != std::string::npos);
       vtkHyperTreeGrid* htg = vtkHyperTreeGrid::SafeDownCast(fit->GetOutputDataObject(0));
-      RBF_CHECK(!htg || htg->GetNumberOfCells() == 0);
+      RBF_CHECK(!htg || htg->GetCellData()->GetNumberOfTuples() == 0);
     }
     {
       vtkNew<vtkImageData> img;
@@ -306,7 +307,7 @@ int main(int, char**)
     fit->SetThreshold(0.0005); // modified: runs again
     fit->Update();
     vtkHyperTreeGrid* htg = vtkHyperTreeGrid::SafeDownCast(fit->GetOutputDataObject(0));
-    RBF_CHECK(htg && htg->GetNumberOfCells() == 0);
+    RBF_CHECK(htg && htg->GetCellData()->GetNumberOfTuples() == 0);
     RBF_CHECK(fit->GetNumberOfRBFs() == 0);
     RBF_CHECK(errs->count == 0);
     fit->SetAbortExecute(0);
