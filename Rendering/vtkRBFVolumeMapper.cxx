@@ -30,6 +30,9 @@
 #include "vtkVolumeProperty.h"
 
 #include "rbf/Render.h"
+#ifdef RBF_HAVE_CUDA
+#include "rbf/CudaRender.h"
+#endif
 #if __has_include("rbf/Fit.h")
 #include "rbf/Fit.h"
 #define RBF_MAPPER_HAVE_FIT 1
@@ -53,6 +56,7 @@ struct vtkRBFVolumeMapper::Internals
   std::vector<float> ZBuffer;
   double InteractiveScale = 1.0;
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
+  bool WarnedCudaFallback = false; // Auto fell back to the CPU: say why, once per mapper
 };
 
 namespace
@@ -104,6 +108,9 @@ vtkRBFVolumeMapper::~vtkRBFVolumeMapper()
   {
     this->ImageDisplayHelper->Delete();
   }
+#ifdef RBF_HAVE_CUDA
+  rbf::cudaReleaseRenderCache();
+#endif
 }
 
 //------------------------------------------------------------------------------
@@ -544,7 +551,7 @@ static void cameraMatrices(vtkCamera* cam, vtkVolume* vol, double aspect, vtkMat
 
 //------------------------------------------------------------------------------
 static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int backend, int* used,
-  double* seconds)
+  double* seconds, bool* warnedFallback)
 {
   rbf::Backend b = backend == vtkRBFVolumeMapper::BACKEND_CPU
     ? rbf::Backend::CPU
@@ -561,6 +568,21 @@ static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int b
     return false;
   }
   *used = u == rbf::Backend::CUDA ? vtkRBFVolumeMapper::BACKEND_CUDA : vtkRBFVolumeMapper::BACKEND_CPU;
+#ifdef RBF_HAVE_CUDA
+  if (b == rbf::Backend::Auto && u == rbf::Backend::CPU && warnedFallback && !*warnedFallback)
+  {
+    std::string why = rbf::cudaLastRenderError();
+    if (why.empty())
+    {
+      why = rbf::cudaUnavailableReason();
+    }
+    vtkWarningWithObjectMacro(self, "CUDA backend not usable, rendering on the CPU: "
+        << (why.empty() ? std::string("no usable device") : why));
+    *warnedFallback = true;
+  }
+#else
+  (void)warnedFallback;
+#endif
   return true;
 }
 
@@ -668,7 +690,7 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   int used = -1;
   double seconds = 0.0;
-  bool ok = runFrame(this, p, this->Backend, &used, &seconds);
+  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback);
   this->LastUsedBackend = used;
   this->LastRenderTime = seconds;
   if (!ok)
@@ -738,7 +760,7 @@ bool vtkRBFVolumeMapper::RenderToImage(
   p.depthOut = depth->GetPointer(0);
   int used = -1;
   double seconds = 0.0;
-  bool ok = runFrame(this, p, this->Backend, &used, &seconds);
+  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback);
   this->LastUsedBackend = used;
   this->LastRenderTime = seconds;
   if (!ok)
@@ -757,6 +779,10 @@ void vtkRBFVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   {
     this->ImageDisplayHelper->ReleaseGraphicsResources(w);
   }
+#ifdef RBF_HAVE_CUDA
+  // The device copy of the nodes and the image buffers go with the window's resources.
+  rbf::cudaReleaseRenderCache();
+#endif
 }
 
 //------------------------------------------------------------------------------

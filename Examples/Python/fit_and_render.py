@@ -53,7 +53,8 @@ def main(argv):
     fitter.AddObserver(vtkCommand.ProgressEvent, progress)
     fitter.Update()
     sys.stderr.write("\n")
-    if fitter.GetErrorCode() or fitter.GetOutput().GetNumberOfCells() == 0:
+    # (cell data tuples: vtkHyperTreeGrid.GetNumberOfCells is VTK 9.2+, one tuple per RBF)
+    if fitter.GetErrorCode() or fitter.GetOutput().GetCellData().GetNumberOfTuples() == 0:
         print("error: the fit failed (see the message above)")
         return 1
     fd = fitter.GetOutput().GetFieldData()

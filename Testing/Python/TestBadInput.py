@@ -41,7 +41,7 @@ def expect_error(alg, what, words=()):
     for w in words:
         t.check(w.lower() in msg.lower(), "%s: the message mentions '%s'" % (what, w))
     data = alg.GetOutputDataObject(0)
-    n = data.GetNumberOfCells() if data is not None else 0
+    n = t.cell_count(data)
     t.check(n == 0, "%s: the output is empty (%d cells)" % (what, n))
 
 
@@ -118,8 +118,8 @@ expect_error(fitter_for(image((8, 8, 8), values=lambda i: float("nan") if i == 1
 ok = fitter_for(image((9, 8, 7), values=lambda i: float(i % 11)))
 errs = Errors(ok)
 ok.Update()
-t.check(not errs.messages and ok.GetOutput().GetNumberOfCells() >= 1,
-        "a valid fit still works after the failures (%d RBFs)" % ok.GetOutput().GetNumberOfCells())
+t.check(not errs.messages and t.cell_count(ok.GetOutput()) >= 1,
+        "a valid fit still works after the failures (%d RBFs)" % t.cell_count(ok.GetOutput()))
 
 # ---- abort from a progress observer: no partial output, and the next run works ------------
 big = fitter_for(image((40, 40, 40), values=lambda i: float((i * 7919) % 101)))
@@ -135,13 +135,13 @@ def abort_soon(caller, _event):
 tag = big.AddObserver(vtkCommand.ProgressEvent, abort_soon)
 big.Update()
 t.check(state["calls"] >= 1, "the fit reports progress (%d events)" % state["calls"])
-t.check(big.GetOutput().GetNumberOfCells() == 0, "an aborted fit leaves an empty output")
+t.check(t.cell_count(big.GetOutput()) == 0, "an aborted fit leaves an empty output")
 big.RemoveObserver(tag)
 big.SetAbortExecute(0)
 big.Modified()
 big.Update()
-t.check(big.GetOutput().GetNumberOfCells() >= 1, "the same filter fits after the abort (%d RBFs)"
-        % big.GetOutput().GetNumberOfCells())
+t.check(t.cell_count(big.GetOutput()) >= 1, "the same filter fits after the abort (%d RBFs)"
+        % t.cell_count(big.GetOutput()))
 
 # ---- a truncated copy of a valid file -----------------------------------------------------
 good = os.path.join(out, "good.rbf")
@@ -157,7 +157,7 @@ expect_error(reader_for(write_bytes("flipped.rbf", bytes(flipped))), "one flippe
 r = reader_for(good)
 errs = Errors(r)
 r.Update()
-t.check(not errs.messages and r.GetOutput().GetNumberOfCells() == ok.GetOutput().GetNumberOfCells(),
+t.check(not errs.messages and t.cell_count(r.GetOutput()) == t.cell_count(ok.GetOutput()),
         "the untouched file reads back")
 # Writing to a folder that does not exist fails cleanly and leaves nothing behind.
 w2 = rbfvolume.vtkRBFOctreeWriter()

@@ -49,7 +49,7 @@ import rbfvolume  # noqa: E402
 reader = rbfvolume.vtkRBFOctreeReader()
 reader.SetFileName(rbf)
 reader.Update()
-n = reader.GetOutput().GetNumberOfCells()
+n = t.cell_count(reader.GetOutput())
 t.check(n >= 1, "the .rbf reads back (%d RBFs)" % n)
 img = t.read_png(png)
 bg = img[0, 0, :3]

@@ -129,7 +129,7 @@ def case(name, image, truth=None, rms_target=1.0, min_foreground_psnr=28.0):
     rms_reported = field(htg, "RBFRMSPercent")
     print("%s: %d RBFs, %d levels, RMS %.4f %%, max %.4f %%" % (
         name, count, field(htg, "RBFLevels"), rms_reported, field(htg, "RBFMaxPercent")))
-    t.check(count == htg.GetNumberOfCells() and count >= 1, "%s: one cell per RBF" % name)
+    t.check(count == t.cell_count(htg) and count >= 1, "%s: one cell per RBF" % name)
     t.check(rms_reported <= rms_target * 1.0001, "%s: the fit meets its %.2f %% RMS target"
             % (name, rms_target))
 
@@ -143,7 +143,7 @@ def case(name, image, truth=None, rms_target=1.0, min_foreground_psnr=28.0):
     reader.SetFileName(rbf_path)
     reader.Update()
     back = reader.GetOutput()
-    t.check(back.GetNumberOfCells() == count, "%s: read back %d RBFs" % (name, count))
+    t.check(t.cell_count(back) == count, "%s: read back %d RBFs" % (name, count))
     # The exact stored codes, node by node: the tree's BFS order is the global index.
     for arr in ("CentreCode", "BoundCode", "OctreeSigma", "w0", "w1"):
         a = vtk_to_numpy(htg.GetCellData().GetArray(arr))

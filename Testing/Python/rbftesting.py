@@ -131,3 +131,13 @@ def psnr_foreground(a, b, background, tol=4.0 / 255.0):
         return float("inf"), 0
     e = float(np.sqrt(np.mean((rgb(a)[m] - rgb(b)[m]) ** 2)))
     return (float("inf") if e == 0 else 20.0 * math.log10(1.0 / e)), int(m.sum())
+
+
+def cell_count(data):
+    """Cells of a data object; vtkHyperTreeGrid.GetNumberOfCells exists from VTK 9.2 only, so
+    an octree counts its cell-data tuples (one per RBF) on VTK 9.1 too."""
+    if data is None:
+        return 0
+    if data.IsA("vtkHyperTreeGrid"):
+        return data.GetCellData().GetNumberOfTuples()
+    return data.GetNumberOfCells()
