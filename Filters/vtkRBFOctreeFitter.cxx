@@ -24,56 +24,54 @@
 
 vtkStandardNewMacro(vtkRBFOctreeFitter);
 
-namespace
-{
-bool kindOf(int vtkType, rbf::ScalarKind& kind)
+//------------------------------------------------------------------------------
+bool vtkRBFOctreeFitter::ScalarKindFor(int vtkType, rbf::ScalarKind* out)
 {
   switch (vtkType)
   {
     case VTK_CHAR:
     case VTK_SIGNED_CHAR:
-      kind = rbf::ScalarKind::Int8;
+      *out = rbf::ScalarKind::Int8;
       return true;
     case VTK_UNSIGNED_CHAR:
-      kind = rbf::ScalarKind::UInt8;
+      *out = rbf::ScalarKind::UInt8;
       return true;
     case VTK_SHORT:
-      kind = rbf::ScalarKind::Int16;
+      *out = rbf::ScalarKind::Int16;
       return true;
     case VTK_UNSIGNED_SHORT:
-      kind = rbf::ScalarKind::UInt16;
+      *out = rbf::ScalarKind::UInt16;
       return true;
     case VTK_INT:
-      kind = rbf::ScalarKind::Int32;
+      *out = rbf::ScalarKind::Int32;
       return true;
     case VTK_UNSIGNED_INT:
-      kind = rbf::ScalarKind::UInt32;
+      *out = rbf::ScalarKind::UInt32;
       return true;
     case VTK_LONG:
-      kind = sizeof(long) == 8 ? rbf::ScalarKind::Int64 : rbf::ScalarKind::Int32;
+      *out = sizeof(long) == 8 ? rbf::ScalarKind::Int64 : rbf::ScalarKind::Int32;
       return true;
     case VTK_UNSIGNED_LONG:
-      kind = sizeof(unsigned long) == 8 ? rbf::ScalarKind::UInt64 : rbf::ScalarKind::UInt32;
+      *out = sizeof(unsigned long) == 8 ? rbf::ScalarKind::UInt64 : rbf::ScalarKind::UInt32;
       return true;
     case VTK_LONG_LONG:
     case VTK_ID_TYPE:
-      kind = sizeof(vtkIdType) == 8 || vtkType == VTK_LONG_LONG ? rbf::ScalarKind::Int64
+      *out = sizeof(vtkIdType) == 8 || vtkType == VTK_LONG_LONG ? rbf::ScalarKind::Int64
                                                                : rbf::ScalarKind::Int32;
       return true;
     case VTK_UNSIGNED_LONG_LONG:
-      kind = rbf::ScalarKind::UInt64;
+      *out = rbf::ScalarKind::UInt64;
       return true;
     case VTK_FLOAT:
-      kind = rbf::ScalarKind::Float32;
+      *out = rbf::ScalarKind::Float32;
       return true;
     case VTK_DOUBLE:
-      kind = rbf::ScalarKind::Float64;
+      *out = rbf::ScalarKind::Float64;
       return true;
     default:
       return false;
   }
 }
-} // namespace
 
 //------------------------------------------------------------------------------
 vtkRBFOctreeFitter::vtkRBFOctreeFitter()
@@ -221,7 +219,7 @@ int vtkRBFOctreeFitter::RequestData(
   // (bit arrays, implicit or structure-of-arrays layouts) copy the component to doubles.
   vtkNew<vtkDoubleArray> copy;
   rbf::ScalarKind kind;
-  if (kindOf(array->GetDataType(), kind) && array->HasStandardMemoryLayout())
+  if (ScalarKindFor(array->GetDataType(), &kind) && array->HasStandardMemoryLayout())
   {
     in.data = array->GetVoidPointer(0);
     in.kind = kind;

@@ -26,12 +26,30 @@
 #include "RBFVolumeFiltersModule.h" // For export macro
 #include "vtkDataObjectAlgorithm.h"
 
+#include <cstdint>
+
+#ifndef __VTK_WRAP__
+namespace rbf
+{
+enum class ScalarKind : uint32_t; // rbf/Fit.h
+}
+#endif
+
 class RBFVOLUMEFILTERS_EXPORT vtkRBFOctreeFitter : public vtkDataObjectAlgorithm
 {
 public:
   static vtkRBFOctreeFitter* New();
   vtkTypeMacro(vtkRBFOctreeFitter, vtkDataObjectAlgorithm);
   void PrintSelf(ostream& os, vtkIndent indent) override;
+
+#ifndef __VTK_WRAP__
+  /**
+   * The core's sample type for a VTK scalar type (VTK_CHAR ... VTK_DOUBLE, the platform's
+   * long and vtkIdType sizes honoured). False for types the fitter cannot read in place.
+   * The one mapping used by this filter, vtkRBFVolumeMapper's image input and `rbf fit`.
+   */
+  static bool ScalarKindFor(int vtkType, rbf::ScalarKind* kind);
+#endif
 
   enum ThresholdModes
   {

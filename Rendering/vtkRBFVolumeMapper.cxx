@@ -2,6 +2,7 @@
 #include "vtkRBFVolumeMapper.h"
 
 #include "vtkRBFOctreeConverter.h"
+#include "vtkRBFOctreeFitter.h"
 
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
@@ -187,36 +188,10 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
     img->GetDimensions(fin.dims);
     img->GetOrigin(fin.origin);
     img->GetSpacing(fin.spacing);
-    switch (s->GetDataType())
+    if (!vtkRBFOctreeFitter::ScalarKindFor(s->GetDataType(), &fin.kind))
     {
-      case VTK_CHAR:
-      case VTK_SIGNED_CHAR:
-        fin.kind = rbf::ScalarKind::Int8;
-        break;
-      case VTK_UNSIGNED_CHAR:
-        fin.kind = rbf::ScalarKind::UInt8;
-        break;
-      case VTK_SHORT:
-        fin.kind = rbf::ScalarKind::Int16;
-        break;
-      case VTK_UNSIGNED_SHORT:
-        fin.kind = rbf::ScalarKind::UInt16;
-        break;
-      case VTK_INT:
-        fin.kind = rbf::ScalarKind::Int32;
-        break;
-      case VTK_UNSIGNED_INT:
-        fin.kind = rbf::ScalarKind::UInt32;
-        break;
-      case VTK_FLOAT:
-        fin.kind = rbf::ScalarKind::Float32;
-        break;
-      case VTK_DOUBLE:
-        fin.kind = rbf::ScalarKind::Float64;
-        break;
-      default:
-        *err = std::string("unsupported scalar type ") + s->GetDataTypeAsString();
-        return false;
+      *err = std::string("unsupported scalar type ") + s->GetDataTypeAsString();
+      return false;
     }
     rbf::FitControl ctl;
     ctl.progress = [self](double f, const char*) { self->UpdateProgress(f); };

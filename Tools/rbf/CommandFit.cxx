@@ -4,6 +4,7 @@
 
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
+#include "vtkRBFOctreeFitter.h"
 
 #include <vtkAlgorithm.h>
 #include <vtkDICOMImageReader.h>
@@ -121,28 +122,6 @@ std::string human(double bytes)
   else
     std::snprintf(b, sizeof(b), "%.1f KB", bytes / 1024.0);
   return b;
-}
-
-bool kindOf(int vtkType, rbf::ScalarKind& kind)
-{
-  switch (vtkType)
-  {
-    case VTK_CHAR:
-    case VTK_SIGNED_CHAR: kind = rbf::ScalarKind::Int8; return true;
-    case VTK_UNSIGNED_CHAR: kind = rbf::ScalarKind::UInt8; return true;
-    case VTK_SHORT: kind = rbf::ScalarKind::Int16; return true;
-    case VTK_UNSIGNED_SHORT: kind = rbf::ScalarKind::UInt16; return true;
-    case VTK_INT: kind = rbf::ScalarKind::Int32; return true;
-    case VTK_UNSIGNED_INT: kind = rbf::ScalarKind::UInt32; return true;
-    case VTK_LONG:
-    case VTK_LONG_LONG:
-    case VTK_ID_TYPE: kind = rbf::ScalarKind::Int64; return true;
-    case VTK_UNSIGNED_LONG:
-    case VTK_UNSIGNED_LONG_LONG: kind = rbf::ScalarKind::UInt64; return true;
-    case VTK_FLOAT: kind = rbf::ScalarKind::Float32; return true;
-    case VTK_DOUBLE: kind = rbf::ScalarKind::Float64; return true;
-    default: return false;
-  }
 }
 
 int fitMain(int argc, char** argv)
@@ -465,7 +444,8 @@ int fitMain(int argc, char** argv)
   }
   vtkNew<vtkDoubleArray> copy;
   rbf::ScalarKind kind;
-  if (kindOf(array->GetDataType(), kind) && array->HasStandardMemoryLayout())
+  if (vtkRBFOctreeFitter::ScalarKindFor(array->GetDataType(), &kind) &&
+    array->HasStandardMemoryLayout())
   {
     in.data = array->GetVoidPointer(0);
     in.kind = kind;
