@@ -5,7 +5,7 @@
 // (input + everything the fit allocates) / input = 1 + (peak - RSS before the fit) / input.
 //
 //   FitBenchmark [--data DIR] [--threads N] [--cases unc128,unc256,rm,syn512,syn1024,table1]
-//                [--node-rms X] [--rms X]
+//                [--node-rms X] [--rms X] [--write DIR]
 //
 // Datasets:
 //   unc256  UNC CT head (ct_head_unc.vti, 256x256x113 uint16) resampled to 256^3 by linear
@@ -231,6 +231,7 @@ double statusMB(const char* key)
 std::string dataDir = RBF_BENCH_DATA_DIR;
 int threads = 0;
 double nodeRms = -1, globalRms = -1;
+std::string writeDir; // --write DIR: each case's octree as DIR/<case>-<widths>.rbf
 
 Row runCase(const std::string& which, rbf::WidthMethod wm)
 {
@@ -310,6 +311,13 @@ Row runCase(const std::string& which, rbf::WidthMethod wm)
     return row;
   }
   row.seconds = rep.seconds;
+  if (!writeDir.empty())
+  {
+    std::string werr;
+    const std::string path = writeDir + "/" + which + "-" + row.method + ".rbf";
+    if (!rbf::writeOctree(t, path, &werr))
+      std::fprintf(stderr, "cannot write %s: %s\n", path.c_str(), werr.c_str());
+  }
   row.rbfs = static_cast<double>(rep.rbfs);
   row.fileMB = rbf::fileSizeFor(t) / 1048576.0;
   row.rms = t.info.results.rmsPercent;
@@ -387,10 +395,13 @@ int main(int argc, char** argv)
       nodeRms = std::atof(next().c_str()) / 100.0;
     else if (a == "--rms")
       globalRms = std::atof(next().c_str()) / 100.0;
+    else if (a == "--write")
+      writeDir = next();
     else
     {
       std::fprintf(stderr,
         "usage: FitBenchmark [--data DIR] [--threads N] [--cases LIST] [--node-rms PCT | --rms PCT]\n"
+        "                    [--write DIR]  (each case's octree as DIR/<case>-<widths>.rbf)\n"
         "  cases: unc128,unc256,rm,syn512,syn1024,table1 (default: all but syn1024)\n");
       return 2;
     }

@@ -2,9 +2,9 @@
 // The multiresolution fitter (paper 3.1-3.4). See Docs/Fitting.md for the design.
 //
 // Memory: the input is read in place through a typed reader (never copied to float); the
-// pyramid below full resolution (about 1/7 of the sample count, float), one residual
-// buffer of the largest such level, the running full-resolution reconstruction (float, one
-// value per input sample) and the octree.
+// pyramid levels 0..L-3 (about n/56 floats; level L-2 is made from the input where needed),
+// the current level's residuals for its needed cells only, the running full-resolution
+// reconstruction (float, one value per input sample) and the octree.
 #include "rbf/Fit.h"
 
 #include "rbf/Bounds.h"
@@ -139,7 +139,8 @@ struct Setup
   int dims[3];
   size_t count = 0; // input samples
   double vmin = 0, vmax = 0, mean = 0;
-  // pyr[d] for d <= L-2: level d box-averaged over valid samples, extents pext[d].
+  // pyr[d] for d <= L-3: level d box-averaged over valid samples, extents pext[d] (level L-2
+  // is made from the input where needed: finestLevelValue).
   std::vector<std::vector<float>> pyr;
   std::vector<std::array<int, 3>> pext;
   const FitControl* control = nullptr;
@@ -205,6 +206,42 @@ bool scanInput(Setup& S, std::string* err)
   return true;
 }
 
+/**
+ * Value of level-d pyramid sample (x, y, z): the mean of the (up to) 2^3 samples of level
+ * d+1 below it, weighted by how many valid input samples each averages (axisCount), so
+ * padding never biases a mean. fine(fx, fy, fz) gives a level-(d+1) value.
+ */
+template <class Fine>
+inline float boxMean(const Setup& S, int d, int x, int y, int z, const Fine& fine)
+{
+  const std::array<int, 3>& f = S.pext[d + 1];
+  const int sf = S.N >> (d + 2); // full-res samples per finer-level sample
+  double sw = 0, sv = 0;
+  for (int c = 0; c < 8; ++c)
+  {
+    int fx = 2 * x + (c & 1), fy = 2 * y + ((c >> 1) & 1), fz = 2 * z + (c >> 2);
+    if (fx >= f[0] || fy >= f[1] || fz >= f[2])
+      continue;
+    double w =
+      axisCount(fx, sf, S.dims[0]) * axisCount(fy, sf, S.dims[1]) * axisCount(fz, sf, S.dims[2]);
+    if (w <= 0)
+      continue;
+    sw += w;
+    sv += w * fine(fx, fy, fz);
+  }
+  return sw > 0 ? static_cast<float>(sv / sw) : 0.0f;
+}
+
+/// Level L-2 (the finest below full resolution) is not stored: its sample is the mean of
+/// at most 8 input samples, computed where it is needed (the same value a stored one had).
+template <class Rd>
+inline float finestLevelValue(const Setup& S, const Rd& rd, int x, int y, int z)
+{
+  return boxMean(S, S.L - 2, x, y, z, [&](int fx, int fy, int fz) {
+    return rd(fx + static_cast<size_t>(S.dims[0]) * (fy + static_cast<size_t>(S.dims[1]) * fz));
+  });
+}
+
 void buildPyramid(Setup& S)
 {
   const int L = S.L;
@@ -216,43 +253,27 @@ void buildPyramid(Setup& S)
     for (int a = 0; a < 3; ++a)
       S.pext[d][a] = (S.dims[a] + s - 1) / s;
   }
-  // Finest stored level from the input, then each level from the next finer one. Values are
-  // means over the valid input samples; the weight (count) is analytic (axisCount), so
-  // padding never biases a mean.
-  for (int d = L - 2; d >= 0; --d)
+  // Levels 0..L-3 are stored (about n/56 floats), each from the next finer one; level L-3
+  // from the finest level L-2, whose values are made from the input on the fly (storing it
+  // would cost n/8 floats: half the size of an 8-bit input).
+  for (int d = L - 3; d >= 0; --d)
   {
     const std::array<int, 3> e = S.pext[d];
     const std::array<int, 3> f = S.pext[d + 1];
     S.pyr[d].assign(static_cast<size_t>(e[0]) * e[1] * e[2], 0.0f);
     float* out = S.pyr[d].data();
-    const int sf = S.N >> (d + 2); // full-res samples per finer-level sample
     auto reduce = [&](auto fine) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
       for (int z = 0; z < e[2]; ++z)
         for (int y = 0; y < e[1]; ++y)
           for (int x = 0; x < e[0]; ++x)
-          {
-            double sw = 0, sv = 0;
-            for (int c = 0; c < 8; ++c)
-            {
-              int fx = 2 * x + (c & 1), fy = 2 * y + ((c >> 1) & 1), fz = 2 * z + (c >> 2);
-              if (fx >= f[0] || fy >= f[1] || fz >= f[2])
-                continue;
-              double w = axisCount(fx, sf, S.dims[0]) * axisCount(fy, sf, S.dims[1]) *
-                axisCount(fz, sf, S.dims[2]);
-              if (w <= 0)
-                continue;
-              sw += w;
-              sv += w * fine(fx, fy, fz);
-            }
             out[x + static_cast<size_t>(e[0]) * (y + static_cast<size_t>(e[1]) * z)] =
-              sw > 0 ? static_cast<float>(sv / sw) : 0.0f;
-          }
+              boxMean(S, d, x, y, z, fine);
     };
-    if (d == L - 2)
+    if (d == L - 3)
       withReader(S.in, [&](auto rd) {
         reduce([&](int x, int y, int z) {
-          return rd(x + static_cast<size_t>(S.dims[0]) * (y + static_cast<size_t>(S.dims[1]) * z));
+          return static_cast<double>(finestLevelValue(S, rd, x, y, z));
         });
       });
     else
@@ -529,6 +550,49 @@ void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters
     n.sigma[a] = static_cast<float>(sg[a]);
 }
 
+/**
+ * The error pass's inner loop over one row of full-resolution samples: adds depth d's
+ * terms onto the running reconstruction with the one evaluator (rbf::evaluateBlendRange,
+ * called here with its blend mode, depth range and null gradient known at compile time;
+ * `flatten` inlines it into this loop so the unused gradient work is dropped. Same
+ * function, same float operations in the same order: the values are bit-identical to
+ * evaluate(0..d)). mask(x) says whether sample x gets any term of depth d (ring cells:
+ * only octants next to an active cell); sse/maxAbs accumulate when `measure` is set.
+ */
+template <int Blend, class Rd, class Mask>
+__attribute__((flatten)) void errorRow(const OctreeView& v, int d, float invN, float uy, float uz,
+  int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure, const Mask& mask,
+  double& sse, double& maxAbs)
+{
+  for (int x = x0; x < x1; ++x, ++j)
+  {
+    if (!mask(x))
+      continue;
+    const float r = evaluateBlendRange<Blend>(
+      v, make_vec3((x + 0.5f) * invN, uy, uz), d, d, nullptr, recon[j]);
+    recon[j] = r;
+    if (measure)
+    {
+      const double ev = static_cast<double>(r) - rd(j);
+      sse += ev * ev;
+      maxAbs = std::max(maxAbs, std::fabs(ev));
+    }
+  }
+}
+
+/// The residual pass's evaluation at a pyramid position (the renderer's F over depths < d).
+template <int Blend>
+__attribute__((flatten)) float evaluateAbove(const OctreeView& v, Vec3 u, int maxLevel)
+{
+  return evaluateBlendRange<Blend>(v, u, 0, maxLevel, nullptr);
+}
+
+float evaluateAboveDispatch(const OctreeView& v, Vec3 u, int maxLevel, int blend)
+{
+  return blend == 1 ? evaluateAbove<1>(v, u, maxLevel)
+                    : (blend == 4 ? evaluateAbove<4>(v, u, maxLevel) : evaluateAbove<8>(v, u, maxLevel));
+}
+
 struct NodeError
 {
   double sse = 0, maxAbs = 0, count = 0;
@@ -599,9 +663,10 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     std::fill(recon.begin(), recon.end(), 0.0f);
   }
   bool stable = true; // no decision so far depends on where in the bracket lambda is
+  // Residuals of the current level, only for the needed cells' samples: slot
+  // rank(cell) * 8 + octant, rank = the cell's position among the needed cells.
   std::vector<float> res;
-  if (L >= 2)
-    res.resize(S.pyr[L - 2].size());
+  std::vector<uint32_t> neededRank; // set bits of needed.words before each word
   CellBits active, needed;
   const bool blendWeighted = blend != 1 && std::getenv("RBF_FIT_PLAIN_LSQ") == nullptr;
 
@@ -680,31 +745,46 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     const std::array<int, 3> pe = S.pext[d];
     const int s = N >> (d + 1);
     auto ridx = [&](int x, int y, int z) {
-      return static_cast<size_t>(x) + static_cast<size_t>(pe[0]) * (y + static_cast<size_t>(pe[1]) * z);
+      const size_t i = needed.index(x >> 1, y >> 1, z >> 1), w = i >> 6;
+      const uint64_t below = needed.words[w] & ((1ull << (i & 63)) - 1);
+      return 8 * (static_cast<size_t>(neededRank[w]) + static_cast<size_t>(__builtin_popcountll(below))) +
+        static_cast<size_t>((x & 1) | ((y & 1) << 1) | ((z & 1) << 2));
     };
 
     // 1. Residuals at this level's sample positions: pyramid - F_{<d} (the one evaluator).
     if (!fullRes)
     {
-      const float* pyr = S.pyr[d].data();
-      const long nn = static_cast<long>(neededList.size());
-#pragma omp parallel for schedule(dynamic, 64) num_threads(S.threads)
-      for (long i = 0; i < nn; ++i)
+      neededRank.resize(needed.words.size());
+      uint32_t rank = 0;
+      for (size_t w = 0; w < needed.words.size(); ++w)
       {
-        const Cell c = neededList[i];
-        for (int k = 0; k < 8; ++k)
-        {
-          int x = 2 * c.x + (k & 1), y = 2 * c.y + ((k >> 1) & 1), z = 2 * c.z + (k >> 2);
-          if (x >= pe[0] || y >= pe[1] || z >= pe[2])
-            continue;
-          size_t j = ridx(x, y, z);
-          float f = 0.0f;
-          if (d > 0)
-            f = evaluate(view,
-              make_vec3((x + 0.5f) / R, (y + 0.5f) / R, (z + 0.5f) / R), d - 1, blend, nullptr);
-          res[j] = pyr[j] - f;
-        }
+        neededRank[w] = rank;
+        rank += static_cast<uint32_t>(__builtin_popcountll(needed.words[w]));
       }
+      res.assign(8 * neededList.size(), 0.0f);
+      const bool finest = d == L - 2; // not stored: made from the input here
+      const float* pyr = finest ? nullptr : S.pyr[d].data();
+      const long nn = static_cast<long>(neededList.size());
+      withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(dynamic, 64) num_threads(S.threads)
+        for (long i = 0; i < nn; ++i)
+        {
+          const Cell c = neededList[i];
+          for (int k = 0; k < 8; ++k)
+          {
+            int x = 2 * c.x + (k & 1), y = 2 * c.y + ((k >> 1) & 1), z = 2 * c.z + (k >> 2);
+            if (x >= pe[0] || y >= pe[1] || z >= pe[2])
+              continue;
+            float f = 0.0f;
+            if (d > 0)
+              f = evaluateAboveDispatch(view,
+                make_vec3((x + 0.5f) / R, (y + 0.5f) / R, (z + 0.5f) / R), d - 1, blend);
+            const float p = finest ? finestLevelValue(S, rd, x, y, z)
+                                   : pyr[x + static_cast<size_t>(pe[0]) * (y + static_cast<size_t>(pe[1]) * z)];
+            res[8 * static_cast<size_t>(i) + k] = p - f;
+          }
+        }
+      });
     }
 
     tB = now();
@@ -843,21 +923,26 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
             const int oyz = (y - y0 >= half ? 2 : 0) | (z - z0 >= half ? 4 : 0);
             if (!isActive && !octant[oyz] && !octant[oyz | 1])
               continue;
-            size_t j = fidx(x0, y, z);
-            for (int x = x0; x < x1; ++x, ++j)
+            const size_t j = fidx(x0, y, z);
+            // Onto the running value: bit-identical to evaluate(0..d), what the sampler gets.
+            auto all = [](int) { return true; };
+            auto ring = [&](int x) { return octant[oyz | (x - x0 >= half ? 1 : 0)]; };
+            float* rc = recon.data();
+            if (isActive)
             {
-              if (!isActive && !octant[oyz | (x - x0 >= half ? 1 : 0)])
-                continue;
-              // Onto the running value: bit-identical to evaluate(0..d), what the sampler gets.
-              float r = evaluateRange(
-                v2, make_vec3((x + 0.5f) * invN, uy, uz), d, d, blend, nullptr, recon[j]);
-              recon[j] = r;
-              if (isActive)
-              {
-                double ev = static_cast<double>(r) - rd(j);
-                e.sse += ev * ev;
-                e.maxAbs = std::max(e.maxAbs, std::fabs(ev));
-              }
+              if (blend == 1)
+                errorRow<1>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+              else if (blend == 4)
+                errorRow<4>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+              else
+                errorRow<8>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+            }
+            else
+            {
+              if (blend == 4)
+                errorRow<4>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+              else
+                errorRow<8>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
             }
           }
           if (isActive)
