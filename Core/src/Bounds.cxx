@@ -1,5 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
+// Conservative bounds of the reconstructed function over every node's cell. The method and
+// its derivation are in Docs/Reconstruction.md ("Bounds for empty-space skipping").
 #include "rbf/Bounds.h"
+
+#include "rbf/Evaluate.h"
 
 #include <algorithm>
 #include <cmath>
@@ -23,24 +27,492 @@ struct Interval
     lo = std::min(lo, o.lo);
     hi = std::max(hi, o.hi);
   }
+  void intersect(const Interval& o)
+  {
+    lo = std::max(lo, o.lo);
+    hi = std::min(hi, o.hi);
+  }
+  bool empty() const { return lo > hi; }
+  double width() const { return hi - lo; }
 };
 
-Interval nodeInterval(const PackedNode& n)
+constexpr Interval Empty{ 1e300, -1e300 };
+constexpr uint32_t Outside = 0xFFFFFFFEu; // neighbour cell outside the domain
+constexpr int BlendModes[3] = { 1, 4, 8 };
+
+/// One depth of the path from the root to a node: the node, its cell and its 3x3x3
+/// neighbourhood at that depth (NoNode: missing, Outside: beyond the domain).
+struct Frame
 {
-  double a = n.w0, b = static_cast<double>(n.w0) + static_cast<double>(n.w1);
-  return Interval{ std::min(a, b), std::max(a, b) };
+  uint32_t node;
+  int cell[3];
+  uint32_t nbr[27];
+};
+
+
+/// A node's g = w0 + w1 phi over a box: its range and per-axis bounds of |dg/du_k|, from
+/// the exact per-axis extrema of the separable Gaussian.
+struct NodeOverBox
+{
+  Interval value;
+  double d1[3];
+};
+
+NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cellSize,
+  const double lo[3], const double hi[3])
+{
+  // Single precision (the exponentials dominate the cost); every rounding here is far below
+  // the relative margin computeConservativeBounds widens all bounds by.
+  float eMin[3], eMax[3], e1[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double mu = cellLo[a] + static_cast<double>(dequantizeCentre(n.mu[a])) * cellSize;
+    const double s = static_cast<double>(n.sigma[a]);
+    const float p = static_cast<float>((lo[a] - mu) / s), q = static_cast<float>((hi[a] - mu) / s);
+    const float near = (p <= 0.0f && q >= 0.0f) ? 0.0f : std::min(std::fabs(p), std::fabs(q));
+    const float far = std::max(std::fabs(p), std::fabs(q));
+    eMax[a] = std::exp(-0.5f * near * near);
+    eMin[a] = std::exp(-0.5f * far * far);
+    // sup of |t| e^{-t^2/2} over |t| in [near, far]: unimodal, peak at |t| = 1.
+    float h;
+    if (near >= 1.0f)
+      h = near * eMax[a];
+    else if (far <= 1.0f)
+      h = far * eMin[a];
+    else
+      h = 0.60653066f; // e^{-1/2}
+    e1[a] = h / static_cast<float>(s);
+  }
+  NodeOverBox r;
+  const double w0 = n.w0, w1 = n.w1, aw = std::fabs(w1);
+  const double phiLo = static_cast<double>(eMin[0]) * eMin[1] * eMin[2];
+  const double phiHi = static_cast<double>(eMax[0]) * eMax[1] * eMax[2];
+  r.value =
+    Interval{ w0 + std::min(w1 * phiLo, w1 * phiHi), w0 + std::max(w1 * phiLo, w1 * phiHi) };
+  r.d1[0] = aw * e1[0] * eMax[1] * eMax[2];
+  r.d1[1] = aw * eMax[0] * e1[1] * eMax[2];
+  r.d1[2] = aw * eMax[0] * eMax[1] * e1[2];
+  return r;
 }
 
-constexpr uint32_t Outside = 0xFFFFFFFEu; // neighbour cell outside the domain
+/// A box inside a node's cell: the cell itself (vd == the node's depth) or one of its
+/// virtual sub-cells at depth vd, refined where the cell's bound is still wide.
+struct Box
+{
+  int vd;
+  int cell[3];
+};
 
-struct Frame
+/// A node deeper than a leaf whose blending support meets the leaf's cell.
+struct LeakNode
 {
   uint32_t node;
   int depth;
   int cell[3];
-  Interval above; // bound of depths < depth, over the parent's cell
-  uint32_t nbr[27];
 };
+
+struct SlotScan;
+
+class Bounder
+{
+public:
+  Bounder(const Octree& tree, double refineWidth)
+    : Tree(tree)
+    , View(tree.view())
+    , RefineWidth(refineWidth)
+  {
+    MaxVirtualDepth = static_cast<int>(tree.info.log2N) - 1;
+  }
+
+  /// The node's bound: F truncated at its depth or deeper, over its cell, all blend modes.
+  Interval nodeBound(const Frame* path, int depth, bool leaf, double* magnitude) const
+  {
+    std::vector<LeakNode> leaks;
+    if (leaf)
+      collectLeaks(path[depth], depth, &leaks);
+    Box box{ depth, { path[depth].cell[0], path[depth].cell[1], path[depth].cell[2] } };
+    // Large leaves cover most of the volume and are few: refine those.
+    int budget = leaf && depth + 4 <= MaxVirtualDepth ? 64 : 0;
+    return refine(path, depth, box, leaks, magnitude, &budget);
+  }
+
+private:
+  Interval refine(const Frame* path, int depth, const Box& box, const std::vector<LeakNode>& leaks,
+    double* magnitude, int* budget) const;
+  Interval boxBound(const Frame* path, int depth, const Box& box,
+    const std::vector<LeakNode>& leaks, double* magnitude) const;
+  void depthTerm(const Frame* path, int depth, const Box& box, int j, Interval out[3],
+    double* magnitude) const;
+  void collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* out) const;
+
+  void scanSlots(const Frame* path, const Box& box, int j, SlotScan* out) const;
+
+  const Octree& Tree;
+  OctreeView View;
+  double RefineWidth;
+  int MaxVirtualDepth;
+};
+
+/**
+ * Depth j's term T_j (j <= the node's depth) over a box, per blend mode (1, 4, 8).
+ * T_j = sum_s b_s g_s with a partition of unity b (missing nodes are slots with g = 0), so
+ * T_j lies in the hull of the slots' g over the box. Often tighter when the box is small
+ * against depth j's cells: the mean-value form T_j(c) +- sum_k h_k sup|dT_j/du_k|, T_j(c) from
+ * the shared evaluator at the box centre and, since sum_s db_s = 0,
+ *   |dT_j/du_k| <= (sum_s |db_s/du_k|) * R + max_s sup|dg_s/du_k|,
+ * R half the hull's width. The 8-sample weights give sum_s |db_s/du_k| = 2|s'_k|, the
+ * renormalised 4-sample ones at most 8|s'_k| (their sum is >= 1/2), with |s'_k| = 4 t res_j at
+ * distance t (in depth-j cells) from the cell centre; 1-sample has the own node only.
+ */
+/// The slots of depth j on a box: their hull, the own node's range, derivative bounds.
+struct SlotScan
+{
+  Interval hull = Empty, own = Empty;
+  double slope[3] = { 0, 0, 0 }, ownSlope[3] = { 0, 0, 0 };
+  double mag = 0.0;
+  Interval slotValue[8];
+  int slotAxes[8];
+  int slots = 0;
+};
+
+void Bounder::scanSlots(const Frame* path, const Box& box, int j, SlotScan* out) const
+{
+  const Frame& at = path[j];
+  const double size = 1.0 / static_cast<double>(1 << box.vd);
+  const double cellSize = 1.0 / static_cast<double>(1 << j);
+  double lo[3], hi[3];
+  int from[3], to[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = box.cell[a] * size;
+    hi[a] = lo[a] + size;
+    const bool upper = j < box.vd && ((box.cell[a] >> (box.vd - j - 1)) & 1) != 0;
+    from[a] = j == box.vd ? -1 : (upper ? 0 : -1);
+    to[a] = j == box.vd ? 1 : (upper ? 1 : 0);
+  }
+  SlotScan& r = *out;
+  Interval& hull = r.hull;
+  Interval& own = r.own;
+  double* slope = r.slope;
+  double* ownSlope = r.ownSlope;
+  double& mag = r.mag;
+  Interval* slotValue = r.slotValue;
+  int* slotAxes = r.slotAxes;
+  int& slots = r.slots;
+  for (int dz = from[2]; dz <= to[2]; ++dz)
+    for (int dy = from[1]; dy <= to[1]; ++dy)
+      for (int dx = from[0]; dx <= to[0]; ++dx)
+      {
+        const uint32_t m = at.nbr[(dx + 1) + 3 * (dy + 1) + 9 * (dz + 1)];
+        if (m == Outside)
+          continue;
+        const int axes = (dx != 0 ? 1 : 0) | (dy != 0 ? 2 : 0) | (dz != 0 ? 4 : 0);
+        if (m == NoNode)
+        {
+          hull.include(0.0);
+          if (j < box.vd && axes != 0)
+          {
+            slotValue[slots] = Interval{ 0.0, 0.0 };
+            slotAxes[slots++] = axes;
+          }
+          continue;
+        }
+        const double cl[3] = { (at.cell[0] + dx) * cellSize, (at.cell[1] + dy) * cellSize,
+          (at.cell[2] + dz) * cellSize };
+        const NodeOverBox g = nodeOverBox(Tree.nodes[m], cl, cellSize, lo, hi);
+        hull.include(g.value);
+        if (j < box.vd && axes != 0)
+        {
+          slotValue[slots] = g.value;
+          slotAxes[slots++] = axes;
+        }
+        mag = std::max(mag, std::max(std::fabs(g.value.lo), std::fabs(g.value.hi)));
+        for (int a = 0; a < 3; ++a)
+          slope[a] = std::max(slope[a], g.d1[a]);
+        if (dx == 0 && dy == 0 && dz == 0)
+        {
+          own = g.value;
+          for (int a = 0; a < 3; ++a)
+            ownSlope[a] = g.d1[a];
+        }
+      }
+}
+
+void Bounder::depthTerm(const Frame* path, int depth, const Box& box, int j, Interval out[3],
+  double* magnitude) const
+{
+  (void)depth;
+  const Frame& at = path[j];
+  const double res = static_cast<double>(1 << j);
+  const double size = 1.0 / static_cast<double>(1 << box.vd);
+  const double cellSize = 1.0 / res;
+  double lo[3], hi[3], centre[3], half[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = box.cell[a] * size;
+    hi[a] = lo[a] + size;
+    centre[a] = lo[a] + 0.5 * size;
+    half[a] = 0.5 * size;
+  }
+  // Slots that can carry weight on the box: the own cell and, per axis, the neighbour on the
+  // box's side of the depth-j cell centre; both sides when the box is the depth-j cell.
+  double tMax[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double c0 = (at.cell[a] + 0.5) * cellSize;
+    tMax[a] = j == box.vd
+      ? 0.5
+      : std::min(0.5, std::max(std::fabs(lo[a] - c0), std::fabs(hi[a] - c0)) * res);
+  }
+  const Vec3 u = make_vec3(
+    static_cast<float>(centre[0]), static_cast<float>(centre[1]), static_cast<float>(centre[2]));
+  SlotScan sc;
+  scanSlots(path, box, j, &sc);
+  const Interval hull = sc.hull, own = sc.own;
+  const double* slope = sc.slope;
+  const double* ownSlope = sc.ownSlope;
+  const double mag = sc.mag;
+  const Interval* slotValue = sc.slotValue;
+  const int* slotAxes = sc.slotAxes;
+  const int slots = sc.slots;
+  *magnitude += mag;
+  out[0] = own;
+  {
+    double w = 0.0;
+    for (int a = 0; a < 3; ++a)
+      w += half[a] * ownSlope[a];
+    if (2.0 * w < own.width())
+    {
+      const double v = evaluateRange(View, u, j, j, 1, nullptr);
+      out[0].intersect(Interval{ v - w, v + w });
+    }
+  }
+  // Weighted form (box inside one half of the depth-j cell per axis): with the partition of
+  // unity, T_j = g_own + sum_{s != own} b_s (g_s - g_own), and 0 <= b_s <= bmax_s on the box:
+  // 8-sample b_s <= prod over s's neighbour axes of s(t_max), 4-sample (face slots only, the
+  // weights' sum >= 1/2) b_s <= 2 s(t_max).
+  Interval weighted[2] = { Empty, Empty };
+  if (j < box.vd && !own.empty())
+  {
+    double sMax[3];
+    for (int a = 0; a < 3; ++a)
+      sMax[a] = 2.0 * tMax[a] * tMax[a];
+    for (int b = 0; b < 2; ++b)
+    {
+      Interval w = own;
+      for (int k = 0; k < slots; ++k)
+      {
+        const int axes = slotAxes[k];
+        const int count = (axes & 1) + ((axes >> 1) & 1) + ((axes >> 2) & 1);
+        double bmax;
+        if (b == 0)
+        {
+          if (count != 1)
+            continue; // not a slot of the 4-sample scheme
+          bmax = std::min(1.0, 2.0 * sMax[axes == 1 ? 0 : (axes == 2 ? 1 : 2)]);
+        }
+        else
+        {
+          bmax = 1.0;
+          for (int a = 0; a < 3; ++a)
+            if (axes & (1 << a))
+              bmax *= sMax[a];
+        }
+        const double dlo = slotValue[k].lo - own.hi, dhi = slotValue[k].hi - own.lo;
+        w.lo += std::min(0.0, bmax * dlo);
+        w.hi += std::max(0.0, bmax * dhi);
+      }
+      weighted[b] = w;
+    }
+  }
+  const double r = 0.5 * hull.width();
+  for (int b = 1; b < 3; ++b)
+  {
+    out[b] = hull;
+    if (!weighted[b - 1].empty())
+      out[b].intersect(weighted[b - 1]);
+    const double factor = BlendModes[b] == 8 ? 2.0 : 8.0;
+    double w = 0.0;
+    for (int a = 0; a < 3; ++a)
+      w += half[a] * (factor * 4.0 * tMax[a] * res * r + slope[a]);
+    if (2.0 * w < out[b].width())
+    {
+      const double v = evaluateRange(View, u, j, j, BlendModes[b], nullptr);
+      out[b].intersect(Interval{ v - w, v + w });
+    }
+  }
+}
+
+/**
+ * Deeper depths on a leaf's cell: nodes of depths > the leaf's whose blending support (their
+ * cell grown by half a cell) meets the cell leak into it from subdivided neighbours.
+ */
+void Bounder::collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* out) const
+{
+  const double size = 1.0 / static_cast<double>(1 << depth);
+  double lo[3], hi[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = own.cell[a] * size;
+    hi[a] = lo[a] + size;
+  }
+  std::vector<LeakNode> work;
+  for (int k = 0; k < 27; ++k)
+  {
+    const uint32_t m = own.nbr[k];
+    if (k == 13 || m == Outside || m == NoNode || Tree.nodes[m].firstChild == 0)
+      continue;
+    work.push_back(LeakNode{ m, depth,
+      { own.cell[0] + (k % 3) - 1, own.cell[1] + (k / 3) % 3 - 1, own.cell[2] + k / 9 - 1 } });
+  }
+  while (!work.empty())
+  {
+    const LeakNode it = work.back();
+    work.pop_back();
+    const uint32_t first = Tree.nodes[it.node].firstChild;
+    const int cd = it.depth + 1;
+    if (first == 0 || cd >= View.levels)
+      continue;
+    const double cs = 1.0 / static_cast<double>(1 << cd);
+    for (int c = 0; c < 8; ++c)
+    {
+      LeakNode ch{ first + static_cast<uint32_t>(c), cd,
+        { 2 * it.cell[0] + (c & 1), 2 * it.cell[1] + ((c >> 1) & 1),
+          2 * it.cell[2] + ((c >> 2) & 1) } };
+      bool meets = true;
+      for (int a = 0; a < 3; ++a)
+        meets = meets && std::max(lo[a], (ch.cell[a] - 0.5) * cs) < std::min(hi[a], (ch.cell[a] + 1.5) * cs);
+      if (!meets)
+        continue;
+      out->push_back(ch);
+      work.push_back(ch);
+    }
+  }
+}
+
+/**
+ * Every truncation L >= depth of F over the box, all blend modes: the depths <= depth by
+ * depthTerm, summed; for L > depth (a leaf's cell only) the leaking nodes: the box's own
+ * slot is missing there, so each deeper T_j lies in the hull of 0 and their g over the box.
+ */
+Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
+  const std::vector<LeakNode>& leaks, double* magnitude) const
+{
+  Interval sum[3] = { { 0, 0 }, { 0, 0 }, { 0, 0 } };
+  double mag = 0.0;
+  for (int j = 0; j <= depth; ++j)
+  {
+    Interval t[3];
+    depthTerm(path, depth, box, j, t, &mag);
+    for (int b = 0; b < 3; ++b)
+    {
+      sum[b].lo += t[b].lo;
+      sum[b].hi += t[b].hi;
+    }
+  }
+  Interval all = Empty;
+  for (int b = 0; b < 3; ++b)
+    all.include(sum[b]);
+  if (!leaks.empty())
+  {
+    const double size = 1.0 / static_cast<double>(1 << box.vd);
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      lo[a] = box.cell[a] * size;
+      hi[a] = lo[a] + size;
+    }
+    Interval deeper[MaxLevels];
+    for (int j = 0; j < MaxLevels; ++j)
+      deeper[j] = Empty;
+    for (const LeakNode& m : leaks)
+    {
+      const double cs = 1.0 / static_cast<double>(1 << m.depth);
+      double slo[3], shi[3], cl[3];
+      bool meets = true;
+      for (int a = 0; a < 3; ++a)
+      {
+        cl[a] = m.cell[a] * cs;
+        slo[a] = std::max(lo[a], cl[a] - 0.5 * cs);
+        shi[a] = std::min(hi[a], cl[a] + 1.5 * cs);
+        meets = meets && slo[a] < shi[a];
+      }
+      if (!meets)
+        continue;
+      const NodeOverBox g = nodeOverBox(Tree.nodes[m.node], cl, cs, slo, shi);
+      deeper[m.depth].include(g.value);
+      deeper[m.depth].include(0.0);
+    }
+    for (int b = 1; b < 3; ++b)
+    {
+      Interval s = sum[b];
+      for (int j = depth + 1; j < View.levels; ++j)
+      {
+        if (deeper[j].empty())
+          continue;
+        s.lo += deeper[j].lo;
+        s.hi += deeper[j].hi;
+        mag += std::max(std::fabs(deeper[j].lo), std::fabs(deeper[j].hi));
+        all.include(s);
+      }
+    }
+  }
+  *magnitude = std::max(*magnitude, mag);
+  return all;
+}
+
+/// Where a box's bound is wide, the hull of its eight halves' bounds (each rigorous, and
+/// tighter: the mean-value widths shrink with the box) narrows it.
+Interval Bounder::refine(const Frame* path, int depth, const Box& box,
+  const std::vector<LeakNode>& leaks, double* magnitude, int* budget) const
+{
+  Interval b = boxBound(path, depth, box, leaks, magnitude);
+  if (!(b.width() > RefineWidth) || box.vd >= MaxVirtualDepth || *budget < 8)
+    return b;
+  *budget -= 8;
+  Interval h = Empty;
+  for (int c = 0; c < 8; ++c)
+  {
+    Box sub{ box.vd + 1,
+      { 2 * box.cell[0] + (c & 1), 2 * box.cell[1] + ((c >> 1) & 1), 2 * box.cell[2] + ((c >> 2) & 1) } };
+    h.include(refine(path, depth, sub, leaks, magnitude, budget));
+  }
+  b.intersect(h);
+  return b;
+}
+
+void childFrame(const Octree& tree, const Frame& f, int depth, int c, Frame* out)
+{
+  const PackedNode& n = tree.nodes[f.node];
+  Frame& ch = *out;
+  ch.node = n.firstChild + static_cast<uint32_t>(c);
+  ch.cell[0] = 2 * f.cell[0] + (c & 1);
+  ch.cell[1] = 2 * f.cell[1] + ((c >> 1) & 1);
+  ch.cell[2] = 2 * f.cell[2] + ((c >> 2) & 1);
+  const int res = 1 << (depth + 1);
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+      {
+        const int k = (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1);
+        const int q[3] = { ch.cell[0] + dx, ch.cell[1] + dy, ch.cell[2] + dz };
+        if (q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= res || q[1] >= res || q[2] >= res)
+        {
+          ch.nbr[k] = Outside;
+          continue;
+        }
+        const int pk = ((q[0] >> 1) - f.cell[0] + 1) + 3 * ((q[1] >> 1) - f.cell[1] + 1) +
+          9 * ((q[2] >> 1) - f.cell[2] + 1);
+        const uint32_t p = f.nbr[pk];
+        if (p == Outside || p == NoNode || tree.nodes[p].firstChild == 0)
+        {
+          ch.nbr[k] = NoNode;
+          continue;
+        }
+        ch.nbr[k] =
+          tree.nodes[p].firstChild + ((q[0] & 1) | ((q[1] & 1) << 1) | ((q[2] & 1) << 2));
+      }
+}
 
 } // namespace
 
@@ -49,152 +521,132 @@ void computeConservativeBounds(Octree& tree)
   const size_t count = tree.nodes.size();
   if (count == 0)
     return;
-  const std::vector<uint64_t> perLevel = tree.nodesPerLevel();
-  const int levels = static_cast<int>(perLevel.size());
+  const OctreeView view = tree.view();
+  const int levels = view.levels;
+  std::vector<Interval> bound(count, Empty);
+  std::vector<double> magnitude(count, 0.0);
+  // Cells whose bound is wider than 2 % of the data range are refined (virtual sub-cells).
+  const double range = tree.info.valueMax - tree.info.valueMin;
+  const Bounder bounder(tree, range > 0.0 && std::isfinite(range) ? 0.02 * range : 1e300);
 
-  // Depth of every node (BFS ranges).
-  std::vector<uint8_t> depthOf(count);
-  {
-    uint64_t i = 0;
-    for (int d = 0; d < levels; ++d)
-      for (uint64_t k = 0; k < perLevel[d]; ++k)
-        depthOf[i++] = static_cast<uint8_t>(d);
-  }
-
-  // Bottom-up per-depth hulls of each internal node's strict subtree (index 0 = children).
-  std::vector<uint64_t> offset(count, 0);
-  std::vector<uint8_t> span(count, 0);
-  uint64_t total = 0;
-  // span[n] = deepest subtree depth below n, computed bottom-up (children have larger indices).
-  for (size_t i = count; i-- > 0;)
-  {
-    const PackedNode& n = tree.nodes[i];
-    if (n.firstChild == 0)
-      continue;
-    uint8_t s = 1;
-    for (int c = 0; c < 8; ++c)
-      s = std::max<uint8_t>(s, static_cast<uint8_t>(1 + span[n.firstChild + c]));
-    span[i] = s;
-  }
-  for (size_t i = 0; i < count; ++i)
-  {
-    offset[i] = total;
-    total += span[i];
-  }
-  std::vector<Interval> hull(total, Interval{ 0.0, 0.0 });
-  for (size_t i = count; i-- > 0;)
-  {
-    const PackedNode& n = tree.nodes[i];
-    if (n.firstChild == 0)
-      continue;
-    Interval* h = &hull[offset[i]];
-    for (int c = 0; c < 8; ++c)
-    {
-      uint32_t ci = n.firstChild + c;
-      h[0].include(nodeInterval(tree.nodes[ci]));
-      for (int j = 0; j < span[ci]; ++j)
-        h[j + 1].include(hull[offset[ci] + j]);
-    }
-  }
-
-  std::vector<Interval> bound(count);
-  std::vector<Frame> stack;
-  stack.reserve(8 * static_cast<size_t>(levels) + 8);
+  // Path frames down to a split depth (serial), then one task per subtree there.
   Frame root;
   root.node = 0;
-  root.depth = 0;
   root.cell[0] = root.cell[1] = root.cell[2] = 0;
-  root.above = Interval{ 0.0, 0.0 };
   for (int k = 0; k < 27; ++k)
     root.nbr[k] = Outside;
   root.nbr[13] = 0;
-  stack.push_back(root);
-  std::vector<Interval> deeper;
-  while (!stack.empty())
+  std::vector<std::vector<Frame>> tasks;
+  const int split = std::min(2, levels - 1);
   {
-    Frame f = stack.back();
-    stack.pop_back();
-    // This depth's term over the cell: hull of the 3x3x3 neighbourhood (0 where missing).
-    Interval here{ 1e300, -1e300 };
-    int maxSpan = 0;
-    for (int k = 0; k < 27; ++k)
+    std::vector<std::vector<Frame>> cur(1, std::vector<Frame>(1, root));
+    for (int d = 0; d < split; ++d)
     {
-      uint32_t m = f.nbr[k];
-      if (m == Outside)
-        continue;
-      if (m == NoNode)
-        here.include(0.0);
-      else
+      std::vector<std::vector<Frame>> next;
+      for (const std::vector<Frame>& t : cur)
       {
-        here.include(nodeInterval(tree.nodes[m]));
-        maxSpan = std::max<int>(maxSpan, span[m]);
+        const Frame& f = t.back();
+        if (tree.nodes[f.node].firstChild == 0)
+        {
+          tasks.push_back(t);
+          continue;
+        }
+        for (int c = 0; c < 8; ++c)
+        {
+          std::vector<Frame> n = t;
+          Frame ch;
+          childFrame(tree, f, d, c, &ch);
+          n.push_back(ch);
+          next.push_back(std::move(n));
+        }
       }
+      cur.swap(next);
     }
-    Interval upTo{ f.above.lo + here.lo, f.above.hi + here.hi };
-    Interval total{ upTo.lo, upTo.hi };
-    for (int j = 0; j < maxSpan; ++j)
-    {
-      Interval dj{ 0.0, 0.0 };
-      for (int k = 0; k < 27; ++k)
-      {
-        uint32_t m = f.nbr[k];
-        if (m != Outside && m != NoNode && j < span[m])
-          dj.include(hull[offset[m] + j]);
-      }
-      total.lo += dj.lo;
-      total.hi += dj.hi;
-    }
-    bound[f.node] = total;
-
-    const PackedNode& n = tree.nodes[f.node];
-    if (n.firstChild == 0)
-      continue;
-    const int res = 1 << (f.depth + 1);
-    for (int c = 0; c < 8; ++c)
-    {
-      Frame ch;
-      ch.node = n.firstChild + c;
-      ch.depth = f.depth + 1;
-      ch.cell[0] = 2 * f.cell[0] + (c & 1);
-      ch.cell[1] = 2 * f.cell[1] + ((c >> 1) & 1);
-      ch.cell[2] = 2 * f.cell[2] + ((c >> 2) & 1);
-      ch.above = upTo;
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx)
-          {
-            int k = (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1);
-            int q[3] = { ch.cell[0] + dx, ch.cell[1] + dy, ch.cell[2] + dz };
-            if (q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= res || q[1] >= res || q[2] >= res)
-            {
-              ch.nbr[k] = Outside;
-              continue;
-            }
-            int pk = ((q[0] >> 1) - f.cell[0] + 1) + 3 * ((q[1] >> 1) - f.cell[1] + 1) +
-              9 * ((q[2] >> 1) - f.cell[2] + 1);
-            uint32_t p = f.nbr[pk];
-            if (p == Outside || p == NoNode || tree.nodes[p].firstChild == 0)
-            {
-              ch.nbr[k] = NoNode;
-              continue;
-            }
-            ch.nbr[k] =
-              tree.nodes[p].firstChild + ((q[0] & 1) | ((q[1] & 1) << 1) | ((q[2] & 1) << 2));
-          }
-      stack.push_back(ch);
-    }
+    for (std::vector<Frame>& t : cur)
+      tasks.push_back(std::move(t));
+  }
+  // Nodes above the split depth (the tasks' paths, minus their last frames).
+  std::vector<std::vector<Frame>> above;
+  {
+    std::vector<char> seen(count, 0);
+    for (const std::vector<Frame>& t : tasks)
+      for (size_t k = 0; k + 1 < t.size(); ++k)
+        if (!seen[t[k].node])
+        {
+          seen[t[k].node] = 1;
+          above.emplace_back(t.begin(), t.begin() + static_cast<long>(k) + 1);
+        }
   }
 
-  double lo = 1e300, hi = -1e300;
-  double mag = 0.0;
+  const long long taskCount = static_cast<long long>(tasks.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (long long ti = 0; ti < taskCount; ++ti)
+  {
+    std::vector<Frame> path = tasks[static_cast<size_t>(ti)];
+    path.reserve(static_cast<size_t>(levels) + 1);
+    const int base = static_cast<int>(path.size()) - 1;
+    std::vector<int> next(static_cast<size_t>(levels) + 1, 0);
+    int depth = base;
+    while (depth >= base)
+    {
+      const Frame& f = path[static_cast<size_t>(depth)];
+      const PackedNode& n = tree.nodes[f.node];
+      int& c = next[static_cast<size_t>(depth)];
+      if (n.firstChild == 0 || c == 8)
+      {
+        double mag = 0.0;
+        Interval b = bounder.nodeBound(path.data(), depth, n.firstChild == 0, &mag);
+        if (n.firstChild != 0)
+        {
+          // F_L for L > d over C: the children's cells cover C.
+          for (int k = 0; k < 8; ++k)
+          {
+            b.include(bound[n.firstChild + k]);
+            mag = std::max(mag, magnitude[n.firstChild + k]);
+          }
+          c = 0;
+        }
+        bound[f.node] = b;
+        magnitude[f.node] = mag;
+        path.pop_back();
+        --depth;
+        continue;
+      }
+      Frame ch;
+      childFrame(tree, f, depth, c, &ch);
+      ++c;
+      path.push_back(ch);
+      ++depth;
+    }
+  }
+  // Above the split, deepest first (children have larger indices than their parents).
+  std::sort(above.begin(), above.end(),
+    [](const std::vector<Frame>& a, const std::vector<Frame>& b) { return a.size() > b.size(); });
+  for (const std::vector<Frame>& p : above)
+  {
+    const int depth = static_cast<int>(p.size()) - 1;
+    const PackedNode& n = tree.nodes[p.back().node];
+    double mag = 0.0;
+    Interval b = bounder.nodeBound(p.data(), depth, false, &mag);
+    for (int k = 0; k < 8; ++k)
+    {
+      b.include(bound[n.firstChild + k]);
+      mag = std::max(mag, magnitude[n.firstChild + k]);
+    }
+    bound[p.back().node] = b;
+    magnitude[p.back().node] = mag;
+  }
+
+  double lo = 1e300, hi = -1e300, magAll = 0.0;
   for (size_t i = 0; i < count; ++i)
   {
     lo = std::min(lo, bound[i].lo);
     hi = std::max(hi, bound[i].hi);
+    magAll = std::max(magAll, magnitude[i]);
   }
-  mag = std::max(std::fabs(lo), std::fabs(hi));
-  // Float evaluation and float dequantisation round; widen by far more than either can.
-  const double margin = 1e-5 * std::max(mag, 1e-30) + 1e-30;
+  // The renderer sums the terms in float and dequantises the bounds in float: widen by far
+  // more than the rounding of a sum of that many terms of that size can reach.
+  const double margin = 1e-5 * std::max({ magAll, std::fabs(lo), std::fabs(hi), 1e-30 });
   lo -= 2 * margin;
   hi += 2 * margin;
   if (!(hi > lo))

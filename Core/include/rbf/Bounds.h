@@ -8,16 +8,19 @@ namespace rbf
 
 /**
  * Fill every node's vmin/vmax (and info.boundLo/boundHi) with conservative bounds of the
- * reconstructed function F over the node's cell, valid for every blending mode and every
- * maximum depth (level of detail): empty-space skipping may then jump over a cell whose
- * interval misses the transfer function's visible range without ever changing the image.
+ * reconstructed function over the node's cell, for 1-, 4- and 8-sample blending and for F
+ * truncated at the node's own depth or any deeper one (maxLevel >= depth): empty-space
+ * skipping may jump over a cell whose interval misses the visible range, at a sample whose
+ * level of detail reaches the node's depth, without ever changing the image.
  *
- * Over a cell C at depth d, F = (sum of depths <= d) + (sum of deeper depths). At each depth
- * F's term is a convex combination of g_m = w0 + w1 phi in [min(w0, w0+w1), max(...)] over
- * nodes m whose support (cell grown by half a cell) meets C, i.e. C's 3x3x3 neighbourhood,
- * with 0 for missing nodes. Depths above d reuse the parent's (larger) interval; deeper
- * depths use per-depth hulls of the neighbours' subtrees, always including 0 so truncating
- * the octree for level of detail stays inside the bound.
+ * Tight where the fit's depths cancel each other: over the cell C of a node at depth d,
+ * F_d is bounded by the intersection of (a) the sum over depths of each depth's hull (a
+ * convex combination of the nodes' Gaussians over C) and (b) the coarse depths jointly by a
+ * second-order Taylor bound about C's centre (value and gradient from the shared evaluator,
+ * remainder from bounds of the Gaussians' and blend weights' second derivatives) plus the
+ * hulls of the last one to three depths. Deeper truncations: the children's bounds (an
+ * internal node's cell is covered by its children's), and for a leaf the hulls of the
+ * deeper nodes whose blending support leaks into C. Docs/Reconstruction.md derives it.
  */
 void computeConservativeBounds(Octree& tree);
 

@@ -220,6 +220,17 @@ RBF_HOSTDEV RBF_INLINE int nextMember(
   return c;
 }
 
+/// Depth a sample at t evaluates with: the octree's (or maxLevel's) minus the LOD reduction,
+/// not below lodMinLevel once reduced. Never increases along the ray.
+RBF_HOSTDEV RBF_INLINE int sampleLevel(const RenderParams& p, float t, float tEntry, int depthMax)
+{
+  int red = lodReduction(p, t, tEntry);
+  int level = depthMax - red;
+  if (level < p.lodMinLevel && red > 0)
+    level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
+  return level;
+}
+
 struct RayShade
 {
   Vec3 viewWorld; // unit, towards the eye
@@ -256,15 +267,18 @@ RBF_HOSTDEV RBF_INLINE void shadeColor(const RenderParams& p, Vec3 gradOct, Vec3
   *b = *b > 1.0f ? 1.0f : *b;
 }
 
-/// Shallowest node on the path to u whose bounds make it skippable by pred; returns its
-/// depth (and cell) or -1. Descends by location code like rbf::locate.
+/// Shallowest node on the path to u, at most maxLevel deep, whose bounds make it skippable by
+/// pred; returns its depth (and cell) or -1. Descends by location code like rbf::locate.
+/// A node's bounds hold for F truncated at its own depth or deeper (rbf::nodeBounds), so
+/// the caller may skip its cell only where every sample in it uses at least that depth.
 template <typename Pred>
-RBF_HOSTDEV RBF_INLINE int skippableCell(
-  const OctreeView& tree, Vec3 u, int cell[3], Pred pred, int* deepest = nullptr)
+RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
+  int maxLevel, int* deepest = nullptr)
 {
   float px = clamp01(u.x), py = clamp01(u.y), pz = clamp01(u.z);
   uint32_t node = 0;
-  for (int d = 0; d < tree.levels; ++d)
+  const int depthLimit = maxLevel < tree.levels - 1 ? maxLevel : tree.levels - 1;
+  for (int d = 0; d <= depthLimit; ++d)
   {
     const int res = 1 << d;
     int c[3];
@@ -424,26 +438,27 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
     if (p.skipEmpty && t >= noSkipUntil)
     {
       int cell[3], deepest = 0;
-      int d = skippableCell(p.tree, u, cell, skip, &deepest);
+      int d = skippableCell(p.tree, u, cell, skip, sampleLevel(p, t, s.t0, depthMax), &deepest);
       if (d < 0)
         noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
       else
       {
         float te = t + cellExit(u, s.dir, cell, d);
-        // A hair before the exit: a sample that rounds onto the face is still evaluated.
-        int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
-        kn = kn > k + 1 ? kn : k + 1;
-        k = nextMember(p, kn, s.jit, s.t0);
-        continue;
+        // Levels only fall along the ray: if the exit's is still >= d, so is every skipped one.
+        if (sampleLevel(p, te, s.t0, depthMax) >= d)
+        {
+          // A hair before the exit: a sample that rounds onto the face is still evaluated.
+          int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
+          kn = kn > k + 1 ? kn : k + 1;
+          k = nextMember(p, kn, s.jit, s.t0);
+          continue;
+        }
       }
     }
-    int red = lodReduction(p, t, s.t0);
     int next = nextMember(p, k + 1, s.jit, s.t0);
     if (!p.cropping || cropVisible(p, u))
     {
-      int level = depthMax - red;
-      if (level < p.lodMinLevel && red > 0)
-        level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
+      int level = sampleLevel(p, t, s.t0, depthMax);
       // Value first: most samples the bounds cannot skip are still transparent, and the
       // gradient is needed only where the sample contributes.
       float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
@@ -496,18 +511,21 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
     if (p.skipEmpty && any)
     {
       int cell[3], d;
+      const int here = sampleLevel(p, t, s.t0, depthMax);
       if (Max)
       {
         MaxSkip m;
         m.cur = best;
-        d = skippableCell(p.tree, u, cell, m);
+        d = skippableCell(p.tree, u, cell, m, here);
       }
       else
       {
         MinSkip m;
         m.cur = best;
-        d = skippableCell(p.tree, u, cell, m);
+        d = skippableCell(p.tree, u, cell, m, here);
       }
+      if (d >= 0 && sampleLevel(p, t + cellExit(u, s.dir, cell, d), s.t0, depthMax) < d)
+        d = -1;
       if (d >= 0)
       {
         float te = t + cellExit(u, s.dir, cell, d);
@@ -517,13 +535,10 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
         continue;
       }
     }
-    int red = lodReduction(p, t, s.t0);
     int next = nextMember(p, k + 1, s.jit, s.t0);
     if (!p.cropping || cropVisible(p, u))
     {
-      int level = depthMax - red;
-      if (level < p.lodMinLevel && red > 0)
-        level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
+      int level = sampleLevel(p, t, s.t0, depthMax);
       float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
       if (Max ? v > best : v < best)
       {
@@ -564,11 +579,8 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
     if (t > s.t1)
       break;
     Vec3 u = s.start + t * s.dir;
-    int red = lodReduction(p, t, s.t0);
     int next = nextMember(p, k + 1, s.jit, s.t0);
-    int level = depthMax - red;
-    if (level < p.lodMinLevel && red > 0)
-      level = p.lodMinLevel < depthMax ? p.lodMinLevel : depthMax;
+    int level = sampleLevel(p, t, s.t0, depthMax);
     bool inCrop = !p.cropping || cropVisible(p, u);
     if (!inCrop)
     {
@@ -633,9 +645,11 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
     if (p.skipEmpty)
     {
       int cell[3], deepest = 0;
-      int d = t >= noSkipUntil ? skippableCell(p.tree, u, cell, skip, &deepest) : -1;
+      int d = t >= noSkipUntil ? skippableCell(p.tree, u, cell, skip, level, &deepest) : -1;
       if (d < 0 && t >= noSkipUntil)
         noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
+      if (d >= 0 && sampleLevel(p, t + cellExit(u, s.dir, cell, d), s.t0, depthMax) < d)
+        d = -1;
       if (d >= 0)
       {
         // No crossing inside the cell: resume at the last lattice sample inside it, so the
