@@ -71,8 +71,10 @@ NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cell
     const float p = static_cast<float>((lo[a] - mu) / s), q = static_cast<float>((hi[a] - mu) / s);
     const float near = (p <= 0.0f && q >= 0.0f) ? 0.0f : std::min(std::fabs(p), std::fabs(q));
     const float far = std::max(std::fabs(p), std::fabs(q));
-    eMax[a] = std::exp(-0.5f * near * near);
-    eMin[a] = std::exp(-0.5f * far * far);
+    // Skip the exponentials whose value is known: 1 at the centre, and past 12 sigma a
+    // bound (0 below, 1e-30 above exp(-72)) is as good as the value.
+    eMax[a] = near == 0.0f ? 1.0f : (near > 12.0f ? 1e-30f : std::exp(-0.5f * near * near));
+    eMin[a] = far > 12.0f ? 0.0f : std::exp(-0.5f * far * far);
     // sup of |t| e^{-t^2/2} over |t| in [near, far]: unimodal, peak at |t| = 1.
     float h;
     if (near >= 1.0f)
