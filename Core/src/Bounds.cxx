@@ -67,8 +67,8 @@ NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cell
   for (int a = 0; a < 3; ++a)
   {
     const double mu = cellLo[a] + static_cast<double>(dequantizeCentre(n.mu[a])) * cellSize;
-    const double s = static_cast<double>(n.sigma[a]);
-    const float p = static_cast<float>((lo[a] - mu) / s), q = static_cast<float>((hi[a] - mu) / s);
+    const double inv = 1.0 / static_cast<double>(n.sigma[a]);
+    const float p = static_cast<float>((lo[a] - mu) * inv), q = static_cast<float>((hi[a] - mu) * inv);
     const float near = (p <= 0.0f && q >= 0.0f) ? 0.0f : std::min(std::fabs(p), std::fabs(q));
     const float far = std::max(std::fabs(p), std::fabs(q));
     // Skip the exponentials whose value is known: 1 at the centre, and past 12 sigma a
@@ -83,7 +83,7 @@ NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cell
       h = far * eMin[a];
     else
       h = 0.60653066f; // e^{-1/2}
-    e1[a] = h / static_cast<float>(s);
+    e1[a] = h * static_cast<float>(inv);
   }
   NodeOverBox r;
   const double w0 = n.w0, w1 = n.w1, aw = std::fabs(w1);
@@ -648,7 +648,9 @@ void computeConservativeBounds(Octree& tree)
   }
   // The renderer sums the terms in float and dequantises the bounds in float: widen by far
   // more than the rounding of a sum of that many terms of that size can reach.
-  const double margin = 1e-5 * std::max({ magAll, std::fabs(lo), std::fabs(hi), 1e-30 });
+  // (The evaluator's differences u - mu of numbers near 1, divided by widths down to a
+  // fraction of a finest cell, cost the most: about 1e-5 of a Gaussian's weight.)
+  const double margin = 1e-4 * std::max({ magAll, std::fabs(lo), std::fabs(hi), 1e-30 });
   lo -= 2 * margin;
   hi += 2 * margin;
   if (!(hi > lo))
