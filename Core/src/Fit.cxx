@@ -556,20 +556,22 @@ void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters
  * called here with its blend mode, depth range and null gradient known at compile time;
  * `flatten` inlines it into this loop so the unused gradient work is dropped. Same
  * function, same float operations in the same order: the values are bit-identical to
- * evaluate(0..d)). mask(x) says whether sample x gets any term of depth d (ring cells:
- * only octants next to an active cell); sse/maxAbs accumulate when `measure` is set.
+ * evaluate(0..d)). recon[j] holds evaluate(0..minLevel-1); minLevel < d when the cell's
+ * earlier increments were postponed (see subsetRow). mask(x) says whether sample x gets any
+ * term of depth d (ring cells: only octants next to an active cell); sse/maxAbs accumulate
+ * when `measure` is set.
  */
 template <int Blend, class Rd, class Mask>
-__attribute__((flatten)) void errorRow(const OctreeView& v, int d, float invN, float uy, float uz,
-  int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure, const Mask& mask,
-  double& sse, double& maxAbs)
+__attribute__((flatten)) void errorRow(const OctreeView& v, int minLevel, int d, float invN,
+  float uy, float uz, int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure,
+  const Mask& mask, double& sse, double& maxAbs)
 {
   for (int x = x0; x < x1; ++x, ++j)
   {
     if (!mask(x))
       continue;
     const float r = evaluateBlendRange<Blend>(
-      v, make_vec3((x + 0.5f) * invN, uy, uz), d, d, nullptr, recon[j]);
+      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, recon[j]);
     recon[j] = r;
     if (measure)
     {
@@ -577,6 +579,31 @@ __attribute__((flatten)) void errorRow(const OctreeView& v, int d, float invN, f
       sse += ev * ev;
       maxAbs = std::max(maxAbs, std::fabs(ev));
     }
+  }
+}
+
+/**
+ * Squared-error sum and max |error| of F_{0..d} over every `step`-th sample of a row, from
+ * x0 on, without storing anything: a subset of a cell's samples. The sum over a subset is
+ * a lower bound of the cell's sum (and the max a lower bound of its max), so when it
+ * already makes the subdivision rule true the node is subdivided exactly as the full sum
+ * would decide, and the cell's own error pass at this depth can be skipped: its samples
+ * get this depth's terms together with the next depth's, in one call (same terms, same
+ * order, same float result; one location-code descent instead of two).
+ */
+template <int Blend, class Rd>
+__attribute__((flatten)) void subsetRow(const OctreeView& v, int minLevel, int d, float invN,
+  float uy, float uz, int x0, int x1, int step, size_t rowBase, const float* recon, const Rd& rd,
+  double& sse, double& maxAbs)
+{
+  for (int x = x0; x < x1; x += step)
+  {
+    const size_t j = rowBase + static_cast<size_t>(x);
+    const float r = evaluateBlendRange<Blend>(
+      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, recon[j]);
+    const double ev = static_cast<double>(r) - rd(j);
+    sse += ev * ev;
+    maxAbs = std::max(maxAbs, std::fabs(ev));
   }
 }
 
@@ -623,6 +650,8 @@ struct Snapshot
   size_t levelBegin = 0;
   std::vector<float> recon;
   std::vector<NodeError> nodeErr;
+  std::vector<uint8_t> pend;      // per node of `depth`: first depth its samples lack
+  std::vector<uint8_t> postponed; // per node of `depth`: its increment was postponed
 };
 
 /// unstable(e): whether the node's decision could differ for another pass that may resume
@@ -647,6 +676,9 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
   Octree& tree = out.tree;
   tree.nodes.clear();
   std::vector<Cell> cells(1, Cell{ 0, 0, 0 });
+  // pend[i]: the first depth whose terms the samples of node i's cell do not have yet in
+  // recon (i's depth unless an ancestor's increment was postponed, see subsetRow).
+  std::vector<uint8_t> pend(1, 0), postponed;
   size_t levelBegin = 0;
   int firstDepth = 0;
   if (resume && resume->valid)
@@ -656,6 +688,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     levelBegin = resume->levelBegin;
     recon = resume->recon;
     firstDepth = resume->depth;
+    pend = resume->pend;
+    postponed = resume->postponed;
   }
   else
   {
@@ -882,9 +916,99 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         for (size_t i = 0; i < ringList.size(); ++i)
           addPieces(static_cast<uint32_t>(count + i), ringList[i]);
       std::vector<NodeError> pieceErr(activePieces);
+      // Samples of each active node's cell (within the input).
+      std::vector<double> cellCount(count, 0.0);
+      for (size_t p = 0; p < activePieces; ++p)
+      {
+        const Cell& c = cells[pieces[p].item];
+        cellCount[pieces[p].item] += static_cast<double>(pieces[p].row1 - pieces[p].row0) *
+          (std::min(static_cast<int>(c.x) * cs + cs, S.dims[0]) - static_cast<int>(c.x) * cs);
+      }
+      // Postpone the increment of nodes whose subdivision a subset of their samples already
+      // proves (every 4th sample per axis, then every 2nd where the first subset's sum
+      // promises it). Not at depth L-2 and deeper: the full-resolution fit reads recon.
+      postponed.assign(count, 0);
+      const bool noSubset = std::getenv("RBF_FIT_NO_SUBSET") != nullptr; // A/B, tests
+      if (!noSubset && d < maxDepth && d < L - 2 && cs >= 8)
+      {
+        std::vector<NodeError> sub4(count), stageErr(activePieces);
+        for (int step : { 4, 2 })
+        {
+          std::vector<char> tryNode(count, 0);
+          for (size_t i = 0; i < count; ++i)
+          {
+            if (cellCount[i] <= 0 || postponed[i])
+              continue;
+            NodeError guess = sub4[i];
+            guess.sse *= 4.0; // half of what every 2nd sample would give if like every 4th
+            guess.count = cellCount[i];
+            tryNode[i] = step == 4 || rule(guess, d);
+          }
+          const long na = static_cast<long>(activePieces);
+          withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
+            for (long p = 0; p < na; ++p)
+            {
+              const Piece pc = pieces[p];
+              NodeError e;
+              if (!tryNode[pc.item] || aborted(S))
+              {
+                stageErr[p] = e;
+                continue;
+              }
+              const Cell c = cells[pc.item];
+              const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
+              const int x1 = std::min(x0 + cs, S.dims[0]);
+              const int ry = std::min(cs, S.dims[1] - y0);
+              const int off = step / 2, ml = pend[pc.item];
+              for (uint32_t row = pc.row0; row < pc.row1; ++row)
+              {
+                const int ly = static_cast<int>(row % ry), lz = static_cast<int>(row / ry);
+                if (ly % step != off || lz % step != off)
+                  continue;
+                const int y = y0 + ly, z = z0 + lz;
+                const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+                const size_t base = fidx(0, y, z);
+                if (blend == 1)
+                  subsetRow<1>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, recon.data(), rd, e.sse, e.maxAbs);
+                else if (blend == 4)
+                  subsetRow<4>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, recon.data(), rd, e.sse, e.maxAbs);
+                else
+                  subsetRow<8>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, recon.data(), rd, e.sse, e.maxAbs);
+              }
+              stageErr[p] = e;
+            }
+          });
+          if (aborted(S))
+            return false;
+          std::vector<NodeError> sub(count);
+          for (size_t p = 0; p < activePieces; ++p)
+          {
+            NodeError& ne = sub[pieces[p].item];
+            ne.sse += stageErr[p].sse;
+            ne.maxAbs = std::max(ne.maxAbs, stageErr[p].maxAbs);
+          }
+          for (size_t i = 0; i < count; ++i)
+          {
+            if (!tryNode[i])
+              continue;
+            sub[i].count = cellCount[i];
+            if (step == 4)
+              sub4[i] = sub[i];
+            // In a bracketed global-RMS search the decision must also hold for every
+            // lambda of the bracket (a later pass may resume from this level).
+            if (rule(sub[i], d) && !unstable(sub[i]))
+            {
+              postponed[i] = 1;
+              nodeErr[i] = sub[i]; // a lower bound: enough for the decision
+            }
+          }
+        }
+      }
       if (timing)
         for (const Piece& pc : pieces)
-          evals += static_cast<size_t>(pc.row1 - pc.row0) * rowLen;
+          if (pc.item >= count || !postponed[pc.item])
+            evals += static_cast<size_t>(pc.row1 - pc.row0) * rowLen;
       const long np = static_cast<long>(pieces.size());
       withReader(S.in, [&](auto rd) {
 #pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
@@ -894,6 +1018,10 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
             continue;
           const Piece pc = pieces[p];
           const bool isActive = pc.item < count;
+          if (isActive && postponed[pc.item])
+            continue;
+          // Ring cells belong to leaves of earlier depths: never postponed, so current.
+          const int ml = isActive ? pend[pc.item] : d;
           const Cell c = isActive ? cells[pc.item] : ringList[pc.item - count];
           const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
           const int x1 = std::min(x0 + cs, S.dims[0]);
@@ -931,18 +1059,18 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
             if (isActive)
             {
               if (blend == 1)
-                errorRow<1>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+                errorRow<1>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
               else if (blend == 4)
-                errorRow<4>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+                errorRow<4>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
               else
-                errorRow<8>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+                errorRow<8>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
             }
             else
             {
               if (blend == 4)
-                errorRow<4>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+                errorRow<4>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
               else
-                errorRow<8>(v2, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+                errorRow<8>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
             }
           }
           if (isActive)
@@ -956,6 +1084,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         return false;
       for (size_t p = 0; p < activePieces; ++p)
       {
+        if (postponed[pieces[p].item])
+          continue;
         NodeError& ne = nodeErr[pieces[p].item];
         ne.sse += pieceErr[p].sse;
         ne.maxAbs = std::max(ne.maxAbs, pieceErr[p].maxAbs);
@@ -977,12 +1107,15 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       save->levelBegin = levelBegin;
       save->recon = recon;
       save->nodeErr = nodeErr;
+      save->pend = pend;
+      save->postponed = postponed;
     }
     for (size_t i = 0; i < count && stable; ++i)
       if (nodeErr[i].count > 0 && unstable(nodeErr[i]))
         stable = false;
     // 4. Subdivide (BFS: the children of this depth's nodes are the next depth, in order).
     std::vector<Cell> next;
+    std::vector<uint8_t> nextPend;
     if (d < maxDepth)
       for (size_t i = 0; i < count; ++i)
       {
@@ -998,10 +1131,13 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         for (int k = 0; k < 8; ++k)
           next.push_back(Cell{ 2 * cells[i].x + (k & 1), 2 * cells[i].y + ((k >> 1) & 1),
             2 * cells[i].z + (k >> 2) });
+        nextPend.insert(nextPend.end(), 8,
+          static_cast<uint8_t>(postponed[i] ? pend[i] : static_cast<uint8_t>(d + 1)));
       }
     levelBegin = tree.nodes.size();
     tree.nodes.resize(tree.nodes.size() + next.size(), PackedNode{});
     cells.swap(next);
+    pend.swap(nextPend);
     if (maxNodes > 0 && tree.nodes.size() > maxNodes)
     {
       out.ok = false;
