@@ -30,7 +30,13 @@
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
+#include <atomic>
+#include <cstdlib>
+#include <fstream>
+#include <unistd.h>
+
 #include "rbf/Render.h"
+#include "rbf/SceneRecord.h"
 #ifdef RBF_HAVE_CUDA
 #include "rbf/CudaRender.h"
 #endif
@@ -525,6 +531,39 @@ static void cameraMatrices(vtkCamera* cam, vtkVolume* vol, double aspect, vtkMat
 }
 
 //------------------------------------------------------------------------------
+// RBF_RECORD_SCENES=<folder>: every frame is also written there as an rbf::SceneRecord, named
+// after the program and its first argument (a test's scene), so it can be replayed without
+// VTK (Testing/GPU/TestCudaReplay.cxx renders the records with CUDA on a GPU machine).
+static void recordFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p)
+{
+  const char* dir = std::getenv("RBF_RECORD_SCENES");
+  if (!dir || !*dir)
+  {
+    return;
+  }
+  std::string name = "frame";
+  std::ifstream cmd("/proc/self/cmdline", std::ios::binary);
+  std::string arg0, arg1;
+  if (cmd && std::getline(cmd, arg0, '\0'))
+  {
+    std::getline(cmd, arg1, '\0');
+    name = arg0.substr(arg0.find_last_of('/') + 1);
+    if (!arg1.empty() && arg1[0] != '-' && arg1.find('/') == std::string::npos)
+    {
+      name += "-" + arg1;
+    }
+  }
+  static std::atomic<int> counter(0);
+  const std::string path = std::string(dir) + "/" + name + "-" +
+    std::to_string(static_cast<long>(getpid())) + "-" + std::to_string(counter++) + ".rbfscene";
+  std::string err;
+  if (!rbf::writeSceneRecord(path, p, &err))
+  {
+    vtkWarningWithObjectMacro(self, "RBF_RECORD_SCENES: " << err);
+  }
+}
+
+//------------------------------------------------------------------------------
 static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int backend, int* used,
   double* seconds, bool* warnedFallback)
 {
@@ -543,6 +582,7 @@ static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int b
     return false;
   }
   *used = u == rbf::Backend::CUDA ? vtkRBFVolumeMapper::BACKEND_CUDA : vtkRBFVolumeMapper::BACKEND_CPU;
+  recordFrame(self, p);
 #ifdef RBF_HAVE_CUDA
   if (b == rbf::Backend::Auto && u == rbf::Backend::CPU && warnedFallback && !*warnedFallback)
   {

@@ -1,0 +1,154 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "rbf/SceneRecord.h"
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <unistd.h>
+
+namespace rbf
+{
+namespace
+{
+
+constexpr char Magic[8] = { 'R', 'B', 'F', 'S', 'C', 'E', 'N', 'E' };
+constexpr uint32_t Version = 1;
+enum Flags : uint32_t
+{
+  HasDepthLimit = 1,
+  HasRGBA = 2,
+  HasRGBA8 = 4,
+  HasDepth = 8
+};
+
+struct Header
+{
+  char magic[8];
+  uint32_t version;
+  uint32_t paramsSize;
+  uint32_t nodeCount;
+  uint32_t width, height;
+  uint32_t flags;
+};
+
+bool fail(std::string* err, const std::string& m)
+{
+  if (err)
+    *err = m;
+  return false;
+}
+
+} // namespace
+
+bool writeSceneRecord(const std::string& path, const RenderParams& p, std::string* err)
+{
+  if (p.width <= 0 || p.height <= 0 || (p.tree.nodeCount > 0 && !p.tree.nodes))
+    return fail(err, "scene record: no image or no nodes");
+  const size_t pixels = static_cast<size_t>(p.width) * static_cast<size_t>(p.height);
+  Header h;
+  std::memcpy(h.magic, Magic, 8);
+  h.version = Version;
+  h.paramsSize = sizeof(RenderParams);
+  h.nodeCount = p.tree.nodeCount;
+  h.width = static_cast<uint32_t>(p.width);
+  h.height = static_cast<uint32_t>(p.height);
+  h.flags = (p.depthLimit ? HasDepthLimit : 0) | (p.rgbaOut ? HasRGBA : 0) |
+    (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0);
+  RenderParams q = p;
+  q.tree.nodes = nullptr;
+  q.depthLimit = nullptr;
+  q.rgbaOut = nullptr;
+  q.rgba8Out = nullptr;
+  q.depthOut = nullptr;
+  const std::string tmp = path + ".tmp" + std::to_string(static_cast<long>(getpid()));
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f)
+      return fail(err, "scene record: cannot write " + tmp);
+    f.write(reinterpret_cast<const char*>(&h), sizeof(h));
+    f.write(reinterpret_cast<const char*>(&q), sizeof(q));
+    f.write(reinterpret_cast<const char*>(p.tree.nodes),
+      static_cast<std::streamsize>(sizeof(PackedNode) * p.tree.nodeCount));
+    if (p.depthLimit)
+      f.write(reinterpret_cast<const char*>(p.depthLimit),
+        static_cast<std::streamsize>(sizeof(float) * pixels));
+    if (p.rgbaOut)
+      f.write(reinterpret_cast<const char*>(p.rgbaOut),
+        static_cast<std::streamsize>(sizeof(float) * 4 * pixels));
+    if (p.rgba8Out)
+      f.write(reinterpret_cast<const char*>(p.rgba8Out), static_cast<std::streamsize>(4 * pixels));
+    if (p.depthOut)
+      f.write(reinterpret_cast<const char*>(p.depthOut),
+        static_cast<std::streamsize>(sizeof(float) * pixels));
+    f.flush();
+    if (!f)
+    {
+      f.close();
+      std::remove(tmp.c_str());
+      return fail(err, "scene record: write failed for " + tmp);
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+  {
+    std::remove(tmp.c_str());
+    return fail(err, "scene record: cannot rename to " + path);
+  }
+  return true;
+}
+
+bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err)
+{
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f)
+    return fail(err, "scene record: cannot open " + path);
+  const uint64_t size = static_cast<uint64_t>(f.tellg());
+  f.seekg(0);
+  Header h;
+  if (size < sizeof(h) || !f.read(reinterpret_cast<char*>(&h), sizeof(h)))
+    return fail(err, path + ": too short for a scene record");
+  if (std::memcmp(h.magic, Magic, 8) != 0 || h.version != Version)
+    return fail(err, path + ": not a version-1 scene record");
+  if (h.paramsSize != sizeof(RenderParams))
+    return fail(err, path + ": recorded with another RenderParams layout (" +
+        std::to_string(h.paramsSize) + " bytes, this build has " +
+        std::to_string(sizeof(RenderParams)) + ")");
+  if (h.width == 0 || h.height == 0 || h.width > 65536 || h.height > 65536)
+    return fail(err, path + ": bad image size");
+  const uint64_t pixels = uint64_t(h.width) * h.height;
+  const uint64_t need = sizeof(h) + sizeof(RenderParams) + uint64_t(h.nodeCount) * sizeof(PackedNode) +
+    ((h.flags & HasDepthLimit) ? 4 * pixels : 0) + ((h.flags & HasRGBA) ? 16 * pixels : 0) +
+    ((h.flags & HasRGBA8) ? 4 * pixels : 0) + ((h.flags & HasDepth) ? 4 * pixels : 0);
+  if (need != size)
+    return fail(err, path + ": size " + std::to_string(size) + " does not match its header (" +
+        std::to_string(need) + ")");
+  f.read(reinterpret_cast<char*>(&rec.params), sizeof(RenderParams));
+  rec.nodes.resize(h.nodeCount);
+  f.read(reinterpret_cast<char*>(rec.nodes.data()),
+    static_cast<std::streamsize>(sizeof(PackedNode) * h.nodeCount));
+  auto load = [&](uint32_t flag, auto& v, size_t n) {
+    v.clear();
+    if (h.flags & flag)
+    {
+      v.resize(n);
+      f.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
+    }
+  };
+  load(HasDepthLimit, rec.depthLimit, pixels);
+  load(HasRGBA, rec.rgba, 4 * pixels);
+  load(HasRGBA8, rec.rgba8, 4 * pixels);
+  load(HasDepth, rec.depth, pixels);
+  if (!f)
+    return fail(err, path + ": read failed");
+  RenderParams& p = rec.params;
+  if (p.width != static_cast<int32_t>(h.width) || p.height != static_cast<int32_t>(h.height) ||
+    p.tree.nodeCount != h.nodeCount)
+    return fail(err, path + ": parameters disagree with the header");
+  p.tree.nodes = rec.nodes.empty() ? nullptr : rec.nodes.data();
+  p.depthLimit = rec.depthLimit.empty() ? nullptr : rec.depthLimit.data();
+  p.rgbaOut = nullptr;
+  p.rgba8Out = nullptr;
+  p.depthOut = nullptr;
+  return true;
+}
+
+} // namespace rbf
