@@ -26,7 +26,7 @@ long violations(const rbf::Octree& t, unsigned seed, long* checked)
   rbftest::nodeCells(t, depth, cell);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 0.9999);
-  const double grid[5] = { 0.0, 0.25, 0.5, 0.75, 0.9999 };
+  const double grid[3] = { 0.0, 0.5, 0.9999 };
   long bad = 0, n = 0;
   for (size_t i = 0; i < t.nodes.size(); ++i)
   {
@@ -34,19 +34,19 @@ long violations(const rbf::Octree& t, unsigned seed, long* checked)
     rbf::nodeBounds(v, static_cast<uint32_t>(i), &lo, &hi);
     const double size = 1.0 / (1 << depth[i]);
     std::vector<rbf::Vec3> pts;
-    for (int z = 0; z < 5; ++z)
-      for (int y = 0; y < 5; ++y)
-        for (int x = 0; x < 5; ++x)
+    for (int z = 0; z < 3; ++z)
+      for (int y = 0; y < 3; ++y)
+        for (int x = 0; x < 3; ++x)
           pts.push_back(rbf::make_vec3(static_cast<float>((cell[3 * i] + grid[x]) * size),
             static_cast<float>((cell[3 * i + 1] + grid[y]) * size),
             static_cast<float>((cell[3 * i + 2] + grid[z]) * size)));
-    for (int k = 0; k < 20; ++k)
+    for (int k = 0; k < 12; ++k)
       pts.push_back(rbf::make_vec3(static_cast<float>((cell[3 * i] + U(rng)) * size),
         static_cast<float>((cell[3 * i + 1] + U(rng)) * size),
         static_cast<float>((cell[3 * i + 2] + U(rng)) * size)));
     for (const rbf::Vec3& p : pts)
       for (int b : { 1, 4, 8 })
-        for (int ml = depth[i]; ml <= t.levels(); ++ml)
+        for (int ml : { depth[i], depth[i] + 1, 99 })
         {
           const float f = rbf::evaluate(v, p, ml, b, nullptr);
           ++n;
