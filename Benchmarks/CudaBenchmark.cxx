@@ -428,6 +428,9 @@ int main(int argc, char** argv)
       std::fprintf(stderr, "%s: %s\n", headPath.c_str(), err.c_str());
       return 1;
     }
+    // Empty-space skipping reads the node bounds: use this build's rbfcore's, not the
+    // ones the file was written with.
+    rbf::computeConservativeBounds(s->tree);
     scenes.push_back(std::move(s));
 #else
     std::fprintf(stderr, "--head needs rbf/FileFormat.h, not in this build\n");
@@ -492,6 +495,8 @@ int main(int argc, char** argv)
     {
       std::ifstream probe(synthCache, std::ios::binary);
       loaded = probe && rbf::readOctree(synthCache, s->tree, 0, &err);
+      if (loaded) // the bounds of this build's rbfcore, not the ones stored with the cache
+        rbf::computeConservativeBounds(s->tree);
     }
 #endif
     if (!loaded)

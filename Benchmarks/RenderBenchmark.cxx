@@ -20,6 +20,7 @@
 #include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
 
+#include "rbf/Bounds.h"
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
 #include "rbf/TransferFunction.h"
@@ -116,7 +117,10 @@ bool fitOrLoad(Dataset& ds, const std::string& cache)
   std::string err;
   if (access(rbfPath.c_str(), R_OK) == 0 && rbf::readOctree(rbfPath, ds.tree, 0, &err))
   {
-    std::printf("# %s: cached fit %s (%zu RBFs)\n", ds.name.c_str(), rbfPath.c_str(), ds.tree.nodes.size());
+    // Empty-space skipping reads the node bounds: recompute them with this build's code.
+    rbf::computeConservativeBounds(ds.tree);
+    std::printf("# %s: cached fit %s (%zu RBFs; bounds recomputed)\n", ds.name.c_str(),
+      rbfPath.c_str(), ds.tree.nodes.size());
   }
   else
   {

@@ -33,7 +33,12 @@ namespace
 // (g0, g4, g5, g6, c0, c4, c5) picks another variant for measurement.
 __constant__ RenderParams constParams;
 
-template <int MinBlocks, bool Constant>
+// Cache is the per-ray evaluator (RayCast.h detail::RayCacheMode): an optional third letter
+// of RBF_CUDA_KERNEL, i = node indices in local memory, t = node indices and node constants
+// (NodeTerm), n = none. Default: none (every sample descends from the root, as before the
+// CPU got the cache): the i/t variants compile and give the same image by construction
+// (core.TestEvaluateCache on the host) but have not yet run on a GPU (Docs/CUDA.md).
+template <int MinBlocks, bool Constant, int Cache = detail::RayCacheNone>
 struct RayFunctor
 {
   static constexpr int MinBlocksPerSM = MinBlocks;
@@ -41,9 +46,9 @@ struct RayFunctor
   __device__ void operator()(int x, int y) const
   {
     if (Constant)
-      castRay(constParams, x, y);
+      castRay<Cache>(constParams, x, y);
     else
-      castRay(*p, x, y);
+      castRay<Cache>(*p, x, y);
   }
 };
 
@@ -51,17 +56,21 @@ struct Variant
 {
   int minBlocks;
   bool constant;
+  int cache;
 };
 
 Variant kernelVariant()
 {
   static const Variant v = [] {
-    Variant r{ 4, false }; // the measured best on an H100 (Docs/CUDA.md)
+    Variant r{ 4, false, detail::RayCacheNone }; // the measured best on an H100 (Docs/CUDA.md)
     const char* e = std::getenv("RBF_CUDA_KERNEL");
-    if (e && (e[0] == 'g' || e[0] == 'c') && e[1] >= '0' && e[1] <= '9' && !e[2])
+    if (e && (e[0] == 'g' || e[0] == 'c') && e[1] >= '0' && e[1] <= '9' &&
+      (!e[2] || ((e[2] == 'n' || e[2] == 'i' || e[2] == 't') && !e[3])))
     {
       r.constant = e[0] == 'c';
       r.minBlocks = e[1] - '0';
+      r.cache = e[2] == 'i' ? detail::RayCacheNodes
+                            : (e[2] == 't' ? detail::RayCacheTerms : detail::RayCacheNone);
     }
     return r;
   }();
@@ -269,6 +278,22 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
       launched = launchRays<RayFunctor<4, true>>(dp, w, h, ks, err);
     else
       launched = launchRays<RayFunctor<0, true>>(dp, w, h, ks, err);
+  }
+  else if (variant.cache == detail::RayCacheNodes)
+  {
+    if (variant.minBlocks == 0)
+      launched = launchRays<RayFunctor<0, false, detail::RayCacheNodes>>(dp, w, h, ks, err);
+    else
+      launched = launchRays<RayFunctor<4, false, detail::RayCacheNodes>>(dp, w, h, ks, err);
+  }
+  else if (variant.cache == detail::RayCacheTerms)
+  {
+    if (variant.minBlocks == 0)
+      launched = launchRays<RayFunctor<0, false, detail::RayCacheTerms>>(dp, w, h, ks, err);
+    else if (variant.minBlocks == 2)
+      launched = launchRays<RayFunctor<2, false, detail::RayCacheTerms>>(dp, w, h, ks, err);
+    else
+      launched = launchRays<RayFunctor<4, false, detail::RayCacheTerms>>(dp, w, h, ks, err);
   }
   else
   {

@@ -35,7 +35,8 @@ namespace rbf
 namespace detail
 {
 
-RBF_HOSTDEV RBF_INLINE float clamp01(float v) { return v < 0.0f ? 0.0f : (v > 1.0f ? 1.0f : v); }
+/// Clamp to [0, 1]; NaN goes to 0 (so cell indices stay defined for any input).
+RBF_HOSTDEV RBF_INLINE float clamp01(float v) { return v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f; }
 
 /// Per-axis position relative to the cells at one depth.
 struct AxisState
@@ -46,13 +47,12 @@ struct AxisState
   float ds;     // d s / d u (octree units)
 };
 
+/// u in [0, 1] (clamped by the caller), so u * res >= 0 and truncation is floor.
 RBF_HOSTDEV RBF_INLINE AxisState axisState(float u, int res, bool blend)
 {
   AxisState a;
   float c = u * static_cast<float>(res);
-  int o = static_cast<int>(floorf(c));
-  if (o < 0)
-    o = 0;
+  int o = static_cast<int>(c);
   if (o > res - 1)
     o = res - 1;
   a.own = o;
@@ -76,31 +76,142 @@ RBF_HOSTDEV RBF_INLINE AxisState axisState(float u, int res, bool blend)
   return a;
 }
 
+/// The blend slots a mode uses, numbered compactly: slot bits are x + 2y + 4z (bit set =
+/// the neighbour on that axis). 1-sample: {0}; 4-sample: {0, 1, 2, 4}; 8-sample: all.
 template <int Blend>
-RBF_HOSTDEV RBF_INLINE bool slotUsed(int s)
+struct Slots
 {
-  return Blend == 8 ? true : (Blend == 4 ? (s == 0 || s == 1 || s == 2 || s == 4) : s == 0);
+  static constexpr int count = Blend == 1 ? 1 : (Blend == 4 ? 4 : 8);
+  RBF_HOSTDEV static constexpr int bits(int i) { return Blend == 4 ? (i == 3 ? 4 : i) : i; }
+  /// Compact index of a slot whose bits are used by this mode.
+  RBF_HOSTDEV static constexpr int index(int bits) { return Blend == 4 ? (bits == 4 ? 3 : bits) : bits; }
+};
+
+/// Partition-of-unity weights of one depth's slots and their gradients.
+template <int Blend>
+struct SlotWeights
+{
+  float wt[Slots<Blend>::count], wgx[Slots<Blend>::count], wgy[Slots<Blend>::count],
+    wgz[Slots<Blend>::count];
+  float inv, sgx, sgy, sgz;
+};
+
+template <int Blend>
+RBF_HOSTDEV RBF_INLINE void slotWeights(
+  const AxisState& ax, const AxisState& ay, const AxisState& az, SlotWeights<Blend>& w)
+{
+  float sum = 0.0f;
+  w.sgx = w.sgy = w.sgz = 0.0f;
+#ifdef __CUDACC__
+#pragma unroll
+#endif
+  for (int i = 0; i < Slots<Blend>::count; ++i)
+  {
+    const int s = Slots<Blend>::bits(i);
+    float fx = (s & 1) ? ax.s : 1.0f - ax.s, dfx = (s & 1) ? ax.ds : -ax.ds;
+    float fy = (s & 2) ? ay.s : 1.0f - ay.s, dfy = (s & 2) ? ay.ds : -ay.ds;
+    float fz = (s & 4) ? az.s : 1.0f - az.s, dfz = (s & 4) ? az.ds : -az.ds;
+    w.wt[i] = fx * fy * fz;
+    w.wgx[i] = dfx * fy * fz;
+    w.wgy[i] = fx * dfy * fz;
+    w.wgz[i] = fx * fy * dfz;
+    sum += w.wt[i];
+    w.sgx += w.wgx[i];
+    w.sgy += w.wgy[i];
+    w.sgz += w.wgz[i];
+  }
+  // 8-sample weights sum to one by construction; 4-sample ones are renormalised.
+  w.inv = Blend == 4 ? 1.0f / sum : 1.0f;
+}
+
+/// Add slot i's term b g (and its gradient b grad g + g grad b) to the sums.
+template <int Blend>
+RBF_HOSTDEV RBF_INLINE void addSlot(const SlotWeights<Blend>& w, int i, float g, float ngx,
+  float ngy, float ngz, bool wantGrad, float& value, float& gx, float& gy, float& gz)
+{
+  float b = w.wt[i] * w.inv;
+  value += b * g;
+  if (wantGrad)
+  {
+    float bgx = w.wgx[i], bgy = w.wgy[i], bgz = w.wgz[i];
+    if (Blend == 4)
+    {
+      bgx = (w.wgx[i] - w.wt[i] * w.inv * w.sgx) * w.inv;
+      bgy = (w.wgy[i] - w.wt[i] * w.inv * w.sgy) * w.inv;
+      bgz = (w.wgz[i] - w.wt[i] * w.inv * w.sgz) * w.inv;
+    }
+    gx += b * ngx + g * bgx;
+    gy += b * ngy + g * bgy;
+    gz += b * ngz + g * bgz;
+  }
+}
+
+/// The node of slot i at depth d (cells cx, cy, cz of that depth) from the slots of depth
+/// d - 1 (location codes: children 2k + bit); ownPrev = the own cells of depth d - 1.
+template <int Blend>
+RBF_HOSTDEV RBF_INLINE uint32_t childSlot(const OctreeView& tree, const uint32_t* prev, int cx,
+  int cy, int cz, const int ownPrev[3])
+{
+  if (cx < 0 || cy < 0 || cz < 0)
+    return NoNode;
+  int ps = ((cx >> 1) != ownPrev[0] ? 1 : 0) | ((cy >> 1) != ownPrev[1] ? 2 : 0) |
+    ((cz >> 1) != ownPrev[2] ? 4 : 0);
+  uint32_t parent = prev[Slots<Blend>::index(ps)];
+  if (parent == NoNode)
+    return NoNode;
+  uint32_t first = loadFirstChild(tree.nodes + parent);
+  if (first == 0)
+    return NoNode;
+  return first + static_cast<uint32_t>((cx & 1) | ((cy & 1) << 1) | ((cz & 1) << 2));
 }
 
 } // namespace detail
+
+/**
+ * One node's Gaussian with its per-node constants resolved: centre in octree units, inverse
+ * widths, weights. What the evaluator computes per node and the ray casters' cache keeps.
+ */
+struct NodeTerm
+{
+  float mx, my, mz, ix, iy, iz, w0, w1;
+};
+
+/// cellLo/cellSize locate the node's cell.
+RBF_HOSTDEV RBF_INLINE NodeTerm nodeTerm(
+  const PackedNode& n, float lox, float loy, float loz, float cellSize)
+{
+  NodeTerm t;
+  t.mx = lox + dequantizeCentre(n.mu[0]) * cellSize;
+  t.my = loy + dequantizeCentre(n.mu[1]) * cellSize;
+  t.mz = loz + dequantizeCentre(n.mu[2]) * cellSize;
+  t.ix = 1.0f / n.sigma[0];
+  t.iy = 1.0f / n.sigma[1];
+  t.iz = 1.0f / n.sigma[2];
+  t.w0 = n.w0;
+  t.w1 = n.w1;
+  return t;
+}
+
+/// g(u) = w0 + w1 exp(-|(u - mu) / sigma|^2 / 2) and, if gx is non-null, its gradient.
+RBF_HOSTDEV RBF_INLINE float termValue(
+  const NodeTerm& t, float ux, float uy, float uz, float* gx, float* gy, float* gz)
+{
+  float dx = (ux - t.mx) * t.ix, dy = (uy - t.my) * t.iy, dz = (uz - t.mz) * t.iz;
+  float e = t.w1 * expf(-0.5f * (dx * dx + dy * dy + dz * dz));
+  if (gx)
+  {
+    *gx = -e * dx * t.ix;
+    *gy = -e * dy * t.iy;
+    *gz = -e * dz * t.iz;
+  }
+  return t.w0 + e;
+}
 
 /// Gaussian of one node and its gradient at u; cellLo/cellSize locate the node's cell.
 RBF_HOSTDEV RBF_INLINE float nodeValue(const PackedNode& n, float ux, float uy, float uz, float lox,
   float loy, float loz, float cellSize, float* gx, float* gy, float* gz)
 {
-  float mx = lox + dequantizeCentre(n.mu[0]) * cellSize;
-  float my = loy + dequantizeCentre(n.mu[1]) * cellSize;
-  float mz = loz + dequantizeCentre(n.mu[2]) * cellSize;
-  float ix = 1.0f / n.sigma[0], iy = 1.0f / n.sigma[1], iz = 1.0f / n.sigma[2];
-  float dx = (ux - mx) * ix, dy = (uy - my) * iy, dz = (uz - mz) * iz;
-  float e = n.w1 * expf(-0.5f * (dx * dx + dy * dy + dz * dz));
-  if (gx)
-  {
-    *gx = -e * dx * ix;
-    *gy = -e * dy * iy;
-    *gz = -e * dz * iz;
-  }
-  return n.w0 + e;
+  return termValue(nodeTerm(n, lox, loy, loz, cellSize), ux, uy, uz, gx, gy, gz);
 }
 
 /**
@@ -116,6 +227,7 @@ template <int Blend>
 RBF_HOSTDEV inline float evaluateBlendRange(
   const OctreeView& tree, Vec3 u, int minLevel, int maxLevel, Vec3* grad, float start = 0.0f)
 {
+  typedef detail::Slots<Blend> S;
   float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
   float value = start, gx = 0.0f, gy = 0.0f, gz = 0.0f;
   if (tree.nodeCount == 0)
@@ -129,10 +241,10 @@ RBF_HOSTDEV inline float evaluateBlendRange(
     depthLimit = maxLevel < 0 ? 0 : maxLevel;
 
   const bool blend = Blend != 1;
-  uint32_t slotNode[8];
+  uint32_t slotNode[S::count];
   int ownPrev[3] = { 0, 0, 0 };
-  for (int s = 0; s < 8; ++s)
-    slotNode[s] = NoNode;
+  for (int i = 0; i < S::count; ++i)
+    slotNode[i] = NoNode;
   slotNode[0] = 0; // level 0: the root; neighbours are outside the domain
 
   for (int d = 0; d <= depthLimit; ++d)
@@ -144,36 +256,20 @@ RBF_HOSTDEV inline float evaluateBlendRange(
     // Find this depth's nodes from the previous depth's slots (location-code descent).
     if (d > 0)
     {
-      uint32_t next[8];
+      uint32_t next[S::count];
+      bool any = false;
 #ifdef __CUDACC__
 #pragma unroll
 #endif
-      for (int s = 0; s < 8; ++s)
+      for (int i = 0; i < S::count; ++i)
       {
-        next[s] = NoNode;
-        if (!detail::slotUsed<Blend>(s))
-          continue;
-        int cx = (s & 1) ? ax.nbr : ax.own;
-        int cy = (s & 2) ? ay.nbr : ay.own;
-        int cz = (s & 4) ? az.nbr : az.own;
-        if (cx < 0 || cy < 0 || cz < 0)
-          continue;
-        int ps = ((cx >> 1) != ownPrev[0] ? 1 : 0) | ((cy >> 1) != ownPrev[1] ? 2 : 0) |
-          ((cz >> 1) != ownPrev[2] ? 4 : 0);
-        uint32_t parent = slotNode[ps];
-        if (parent == NoNode)
-          continue;
-        uint32_t first = tree.nodes[parent].firstChild;
-        if (first == 0)
-          continue;
-        next[s] = first + static_cast<uint32_t>((cx & 1) | ((cy & 1) << 1) | ((cz & 1) << 2));
+        const int s = S::bits(i);
+        next[i] = detail::childSlot<Blend>(tree, slotNode, (s & 1) ? ax.nbr : ax.own,
+          (s & 2) ? ay.nbr : ay.own, (s & 4) ? az.nbr : az.own, ownPrev);
+        any = any || next[i] != NoNode;
       }
-      bool any = false;
-      for (int s = 0; s < 8; ++s)
-      {
-        slotNode[s] = next[s];
-        any = any || next[s] != NoNode;
-      }
+      for (int i = 0; i < S::count; ++i)
+        slotNode[i] = next[i];
       if (!any)
         break;
     }
@@ -183,67 +279,215 @@ RBF_HOSTDEV inline float evaluateBlendRange(
     if (d < minLevel)
       continue;
 
-    // Partition-of-unity weights of the slots and their gradients.
-    float wt[8], wgx[8], wgy[8], wgz[8];
-    float sum = 0.0f, sgx = 0.0f, sgy = 0.0f, sgz = 0.0f;
-#ifdef __CUDACC__
-#pragma unroll
-#endif
-    for (int s = 0; s < 8; ++s)
-    {
-      wt[s] = wgx[s] = wgy[s] = wgz[s] = 0.0f;
-      if (!detail::slotUsed<Blend>(s))
-        continue;
-      float fx = (s & 1) ? ax.s : 1.0f - ax.s, dfx = (s & 1) ? ax.ds : -ax.ds;
-      float fy = (s & 2) ? ay.s : 1.0f - ay.s, dfy = (s & 2) ? ay.ds : -ay.ds;
-      float fz = (s & 4) ? az.s : 1.0f - az.s, dfz = (s & 4) ? az.ds : -az.ds;
-      wt[s] = fx * fy * fz;
-      wgx[s] = dfx * fy * fz;
-      wgy[s] = fx * dfy * fz;
-      wgz[s] = fx * fy * dfz;
-      sum += wt[s];
-      sgx += wgx[s];
-      sgy += wgy[s];
-      sgz += wgz[s];
-    }
-    // 8-sample weights sum to one by construction; 4-sample ones are renormalised.
-    float inv = Blend == 4 ? 1.0f / sum : 1.0f;
-
+    detail::SlotWeights<Blend> w;
+    detail::slotWeights<Blend>(ax, ay, az, w);
     const float cellSize = 1.0f / static_cast<float>(res);
 #ifdef __CUDACC__
 #pragma unroll
 #endif
-    for (int s = 0; s < 8; ++s)
+    for (int i = 0; i < S::count; ++i)
     {
-      if (!detail::slotUsed<Blend>(s) || slotNode[s] == NoNode || wt[s] <= 0.0f)
+      if (slotNode[i] == NoNode || w.wt[i] <= 0.0f)
         continue;
-      const PackedNode n = loadNode(tree.nodes + slotNode[s]); // two 128-bit loads on the GPU
+      const int s = S::bits(i);
+      const PackedNode n = loadNode(tree.nodes + slotNode[i]); // two 128-bit loads on the GPU
       int cx = (s & 1) ? ax.nbr : ax.own;
       int cy = (s & 2) ? ay.nbr : ay.own;
       int cz = (s & 4) ? az.nbr : az.own;
-      float ngx, ngy, ngz;
-      float g = nodeValue(n, px, py, pz, cx * cellSize, cy * cellSize, cz * cellSize, cellSize,
-        grad ? &ngx : nullptr, &ngy, &ngz);
-      float b = wt[s] * inv;
-      value += b * g;
-      if (grad)
-      {
-        float bgx = wgx[s], bgy = wgy[s], bgz = wgz[s];
-        if (Blend == 4)
-        {
-          bgx = (wgx[s] - wt[s] * inv * sgx) * inv;
-          bgy = (wgy[s] - wt[s] * inv * sgy) * inv;
-          bgz = (wgz[s] - wt[s] * inv * sgz) * inv;
-        }
-        gx += b * ngx + g * bgx;
-        gy += b * ngy + g * bgy;
-        gz += b * ngz + g * bgz;
-      }
+      float ngx = 0.0f, ngy = 0.0f, ngz = 0.0f;
+      float g = termValue(nodeTerm(n, cx * cellSize, cy * cellSize, cz * cellSize, cellSize), px,
+        py, pz, grad ? &ngx : nullptr, &ngy, &ngz);
+      detail::addSlot<Blend>(w, i, g, ngx, ngy, ngz, grad != nullptr, value, gx, gy, gz);
     }
   }
   if (grad)
     *grad = make_vec3(gx, gy, gz);
   return value;
+}
+
+/**
+ * Per-ray memory of the location-code descent (what consecutive samples of a ray share).
+ * Slot nodes of depth d depend only on the sample's cell at depth d + 1 (own cell = its
+ * parent, neighbour side = its octant bit), so one key, the cell at the deepest depth,
+ * tells how many depths of the last descent still hold: those above the highest bit in
+ * which the old and new keys differ. With Terms, the node constants (NodeTerm) are kept
+ * too, so a sample that stays in the same cells reads no node and divides nothing.
+ * evaluateBlendCached gives exactly evaluateBlend's value and gradient, bit for bit
+ * (same nodes, same NodeTerm, same arithmetic in the same order).
+ * Start every ray with reset(); octrees deeper than MaxDepth fall back to the plain
+ * descent.
+ */
+template <int Blend, bool Terms>
+struct SlotCache
+{
+  static constexpr int Count = detail::Slots<Blend>::count;
+  static constexpr int MaxDepth = 12;
+  int key[3];   // cell at depth `levels` of the last update
+  int filled;   // depths [0, filled) hold the slot nodes (and terms) for key
+  int empty;    // first depth (< filled) without any slot node, or MaxDepth
+  uint32_t node[MaxDepth][Count];
+  NodeTerm term[Terms ? MaxDepth : 1][Terms ? Count : 1];
+
+  RBF_HOSTDEV void reset()
+  {
+    filled = 0;
+    empty = MaxDepth;
+    key[0] = key[1] = key[2] = 0;
+  }
+
+  /**
+   * Make depths 0..depthTo valid for the clamped point p (depthTo <= levels - 1 <=
+   * MaxDepth - 1). Returns how many depths carry nodes: depths [0, n) are evaluated, n <=
+   * depthTo + 1.
+   */
+  RBF_HOSTDEV int update(const OctreeView& tree, float px, float py, float pz, int depthTo)
+  {
+    typedef detail::Slots<Blend> S;
+    const int L = tree.levels;
+    const float scale = static_cast<float>(1 << L);
+    const int top = (1 << L) - 1;
+    int k[3] = { static_cast<int>(px * scale), static_cast<int>(py * scale),
+      static_cast<int>(pz * scale) };
+    for (int a = 0; a < 3; ++a)
+      k[a] = k[a] > top ? top : k[a];
+    const unsigned diff = static_cast<unsigned>((k[0] ^ key[0]) | (k[1] ^ key[1]) | (k[2] ^ key[2]));
+    if (diff)
+    {
+#if defined(__CUDA_ARCH__)
+      const int h = 31 - __clz(diff);
+#else
+      const int h = 31 - __builtin_clz(diff);
+#endif
+      const int v = L - 1 - h; // depths < v keep their slot nodes
+      if (v < filled)
+        filled = v;
+      if (empty >= filled)
+        empty = MaxDepth;
+      key[0] = k[0];
+      key[1] = k[1];
+      key[2] = k[2];
+    }
+    if (empty < filled)
+      return empty < depthTo + 1 ? empty : depthTo + 1;
+    const bool blend = Blend != 1;
+    for (int d = filled; d <= depthTo; ++d)
+    {
+      // own / neighbour cells at depth d from the key (what axisState gives, exactly).
+      int own[3], nbr[3], ownPrev[3];
+      const int res = 1 << d;
+      for (int a = 0; a < 3; ++a)
+      {
+        own[a] = k[a] >> (L - d);
+        ownPrev[a] = own[a] >> 1;
+        nbr[a] = -1;
+        if (blend)
+        {
+          int n = ((k[a] >> (L - d - 1)) & 1) ? own[a] + 1 : own[a] - 1;
+          nbr[a] = n >= 0 && n < res ? n : -1;
+        }
+      }
+      bool any = false;
+#ifdef __CUDACC__
+#pragma unroll
+#endif
+      for (int i = 0; i < S::count; ++i)
+      {
+        const int s = S::bits(i);
+        uint32_t nd;
+        if (d == 0)
+          nd = i == 0 ? 0u : NoNode;
+        else
+          nd = detail::childSlot<Blend>(tree, node[d - 1], (s & 1) ? nbr[0] : own[0],
+            (s & 2) ? nbr[1] : own[1], (s & 4) ? nbr[2] : own[2], ownPrev);
+        node[d][i] = nd;
+        any = any || nd != NoNode;
+        if (Terms && nd != NoNode)
+        {
+          const float cellSize = 1.0f / static_cast<float>(res);
+          const int cx = (s & 1) ? nbr[0] : own[0], cy = (s & 2) ? nbr[1] : own[1],
+                    cz = (s & 4) ? nbr[2] : own[2];
+          term[Terms ? d : 0][Terms ? i : 0] = nodeTerm(
+            loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
+        }
+      }
+      filled = d + 1;
+      if (!any)
+      {
+        empty = d;
+        return d;
+      }
+    }
+    return depthTo + 1;
+  }
+};
+
+/**
+ * evaluateBlend(tree, u, maxLevel, grad) through a ray's SlotCache: the same value and
+ * gradient bit for bit, without repeating the descent (and with Terms the node reads) for
+ * the depths whose cells have not changed since the cache's last point.
+ */
+namespace detail
+{
+template <int Blend, bool Terms, bool Grad>
+RBF_HOSTDEV inline float evaluateCached(
+  const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache)
+{
+  typedef detail::Slots<Blend> S;
+  float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
+  float value = 0.0f, gx = 0.0f, gy = 0.0f, gz = 0.0f;
+  int depthLimit = tree.levels - 1;
+  if (maxLevel < depthLimit)
+    depthLimit = maxLevel < 0 ? 0 : maxLevel;
+  const int depths = cache.update(tree, px, py, pz, depthLimit);
+  const bool blend = Blend != 1;
+  for (int d = 0; d < depths; ++d)
+  {
+    const int res = 1 << d;
+    detail::AxisState ax = detail::axisState(px, res, blend);
+    detail::AxisState ay = detail::axisState(py, res, blend);
+    detail::AxisState az = detail::axisState(pz, res, blend);
+    detail::SlotWeights<Blend> w;
+    detail::slotWeights<Blend>(ax, ay, az, w);
+    const float cellSize = 1.0f / static_cast<float>(res);
+#ifdef __CUDACC__
+#pragma unroll
+#endif
+    for (int i = 0; i < S::count; ++i)
+    {
+      const uint32_t nd = cache.node[d][i];
+      if (nd == NoNode || w.wt[i] <= 0.0f)
+        continue;
+      NodeTerm t;
+      if (Terms)
+        t = cache.term[Terms ? d : 0][Terms ? i : 0];
+      else
+      {
+        const int s = S::bits(i);
+        int cx = (s & 1) ? ax.nbr : ax.own;
+        int cy = (s & 2) ? ay.nbr : ay.own;
+        int cz = (s & 4) ? az.nbr : az.own;
+        t = nodeTerm(loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize,
+          cellSize);
+      }
+      float ngx = 0.0f, ngy = 0.0f, ngz = 0.0f;
+      float g = termValue(t, px, py, pz, Grad ? &ngx : nullptr, &ngy, &ngz);
+      detail::addSlot<Blend>(w, i, g, ngx, ngy, ngz, Grad, value, gx, gy, gz);
+    }
+  }
+  if (Grad)
+    *grad = make_vec3(gx, gy, gz);
+  return value;
+}
+} // namespace detail
+
+template <int Blend, bool Terms>
+RBF_HOSTDEV inline float evaluateBlendCached(
+  const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache)
+{
+  if (tree.nodeCount == 0 || tree.levels > SlotCache<Blend, Terms>::MaxDepth)
+    return evaluateBlendRange<Blend>(tree, u, 0, maxLevel, grad);
+  return grad ? detail::evaluateCached<Blend, Terms, true>(tree, u, maxLevel, grad, cache)
+              : detail::evaluateCached<Blend, Terms, false>(tree, u, maxLevel, grad, cache);
 }
 
 template <int Blend>

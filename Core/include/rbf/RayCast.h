@@ -307,6 +307,74 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
   return -1;
 }
 
+/// Which per-ray evaluator castRay uses: the plain evaluator at every sample, or through a
+/// SlotCache (node indices only, or node indices and NodeTerm constants). All three give
+/// the same image bit for bit; they differ in speed and per-ray memory.
+enum RayCacheMode : int
+{
+  RayCacheNone = 0,
+  RayCacheNodes = 1,
+  RayCacheTerms = 2
+};
+
+/// The evaluator of one ray: evaluateBlend and the skip test's descent, optionally sharing
+/// one SlotCache (the skip test reads the own-cell path of the same descent).
+template <int Blend, int Mode>
+struct RayEval
+{
+  SlotCache<Blend, Mode == RayCacheTerms> cache;
+  RBF_HOSTDEV void reset() { cache.reset(); }
+  RBF_HOSTDEV float value(const OctreeView& tree, Vec3 u, int level, Vec3* grad)
+  {
+    return evaluateBlendCached<Blend>(tree, u, level, grad, cache);
+  }
+  /// skippableCell through the cache (same result).
+  template <typename Pred>
+  RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
+    int maxLevel, int* deepest = nullptr)
+  {
+    if (tree.levels > SlotCache<Blend, Mode == RayCacheTerms>::MaxDepth)
+      return skippableCell(tree, u, cell, pred, maxLevel, deepest);
+    const int depthLimit = maxLevel < tree.levels - 1 ? maxLevel : tree.levels - 1;
+    if (depthLimit < 0) // as skippableCell: nothing descended, nothing written
+      return -1;
+    const int n = cache.update(tree, clamp01(u.x), clamp01(u.y), clamp01(u.z), depthLimit);
+    const int L = tree.levels;
+    for (int d = 0; d < n; ++d)
+    {
+      const uint32_t node = cache.node[d][0];
+      if (node == NoNode)
+        return -1;
+      cell[0] = cache.key[0] >> (L - d);
+      cell[1] = cache.key[1] >> (L - d);
+      cell[2] = cache.key[2] >> (L - d);
+      if (deepest)
+        *deepest = d;
+      float lo, hi;
+      nodeBounds(tree, node, &lo, &hi);
+      if (pred(lo, hi))
+        return d;
+    }
+    return -1;
+  }
+};
+
+template <int Blend>
+struct RayEval<Blend, RayCacheNone>
+{
+  RBF_HOSTDEV void reset() {}
+  RBF_HOSTDEV float value(const OctreeView& tree, Vec3 u, int level, Vec3* grad)
+  {
+    return evaluateBlend<Blend>(tree, u, level, grad);
+  }
+  template <typename Pred>
+  RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
+    int maxLevel, int* deepest = nullptr)
+  {
+    return skippableCell(tree, u, cell, pred, maxLevel, deepest);
+  }
+};
+
 struct CompositeSkip
 {
   float lo, hi;
@@ -415,9 +483,11 @@ RBF_HOSTDEV RBF_INLINE bool setupRay(const RenderParams& p, int x, int y, RaySet
   return true;
 }
 
-template <int Blend>
+template <int Blend, int Mode>
 RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const RaySetup& s)
 {
+  RayEval<Blend, Mode> ev;
+  ev.reset();
   const float step = p.sampleDistance;
   const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
   float cr = 0.0f, cg = 0.0f, cb = 0.0f, ca = 0.0f, depth = -1.0f;
@@ -429,6 +499,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
   // The skip test depends only on the cells on the sample's path: after a failed test it
   // cannot succeed before the deepest of those cells is left.
   float noSkipUntil = -1.0f;
+  bool lastContributed = false;
   while (true)
   {
     float t = (static_cast<float>(k) + s.jit) * step;
@@ -438,7 +509,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
     if (p.skipEmpty && t >= noSkipUntil)
     {
       int cell[3], deepest = 0;
-      int d = skippableCell(p.tree, u, cell, skip, sampleLevel(p, t, s.t0, depthMax), &deepest);
+      int d = ev.skippable(p.tree, u, cell, skip, sampleLevel(p, t, s.t0, depthMax), &deepest);
       if (d < 0)
         noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
       else
@@ -451,6 +522,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
           int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
           kn = kn > k + 1 ? kn : k + 1;
           k = nextMember(p, kn, s.jit, s.t0);
+          lastContributed = false;
           continue;
         }
       }
@@ -459,18 +531,23 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
     if (!p.cropping || cropVisible(p, u))
     {
       int level = sampleLevel(p, t, s.t0, depthMax);
-      // Value first: most samples the bounds cannot skip are still transparent, and the
-      // gradient is needed only where the sample contributes.
-      float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
+      // The gradient only where the sample contributes: after a transparent sample the
+      // value alone (most unskipped samples are still transparent), after a contributing one
+      // value and gradient in one pass (the next one likely contributes too). The value is
+      // the same bits either way.
+      Vec3 g;
+      const bool withGrad = p.shade && lastContributed;
+      float v = ev.value(p.tree, u, level, withGrad ? &g : nullptr);
       float a = lookupOpacity(p.tf, v);
+      lastContributed = a > 0.0f;
       if (a > 0.0f)
       {
         float r, gg, b;
         lookupColor(p.tf, v, &r, &gg, &b);
         if (p.shade)
         {
-          Vec3 g;
-          evaluateBlend<Blend>(p.tree, u, level, &g);
+          if (!withGrad)
+            ev.value(p.tree, u, level, &g);
           shadeColor(p, g, s.viewWorld, &r, &gg, &b);
         }
         if (depth < 0.0f)
@@ -493,9 +570,11 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
   writePixel(p, idx, cr, cg, cb, ca, depth);
 }
 
-template <int Blend, bool Max>
+template <int Blend, int Mode, bool Max>
 RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const RaySetup& s)
 {
+  RayEval<Blend, Mode> ev;
+  ev.reset();
   const float step = p.sampleDistance;
   const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
   float best = Max ? -3.0e38f : 3.0e38f, depth = -1.0f;
@@ -516,13 +595,13 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
       {
         MaxSkip m;
         m.cur = best;
-        d = skippableCell(p.tree, u, cell, m, here);
+        d = ev.skippable(p.tree, u, cell, m, here);
       }
       else
       {
         MinSkip m;
         m.cur = best;
-        d = skippableCell(p.tree, u, cell, m, here);
+        d = ev.skippable(p.tree, u, cell, m, here);
       }
       if (d >= 0 && sampleLevel(p, t + cellExit(u, s.dir, cell, d), s.t0, depthMax) < d)
         d = -1;
@@ -539,7 +618,7 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
     if (!p.cropping || cropVisible(p, u))
     {
       int level = sampleLevel(p, t, s.t0, depthMax);
-      float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
+      float v = ev.value(p.tree, u, level, nullptr);
       if (Max ? v > best : v < best)
       {
         best = v;
@@ -559,9 +638,11 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
   writePixel(p, idx, r * a, g * a, b * a, a, depth);
 }
 
-template <int Blend>
+template <int Blend, int Mode>
 RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetup& s)
 {
+  RayEval<Blend, Mode> ev;
+  ev.reset();
   const float step = p.sampleDistance;
   const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
   const int nIso = p.isoCount < MaxIsoValues ? p.isoCount : MaxIsoValues;
@@ -588,7 +669,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
       k = next;
       continue;
     }
-    float v = evaluateBlend<Blend>(p.tree, u, level, nullptr);
+    float v = ev.value(p.tree, u, level, nullptr);
     if (havePrev)
     {
       // Crossings inside (tPrev, t], nearest first (iso values sorted by crossing distance).
@@ -624,7 +705,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
           if (p.shade)
           {
             Vec3 grad;
-            evaluateBlend<Blend>(p.tree, uc, level, &grad);
+            ev.value(p.tree, uc, level, &grad);
             shadeColor(p, grad, s.viewWorld, &r, &g, &b);
           }
           if (depth < 0.0f)
@@ -645,7 +726,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
     if (p.skipEmpty)
     {
       int cell[3], deepest = 0;
-      int d = t >= noSkipUntil ? skippableCell(p.tree, u, cell, skip, level, &deepest) : -1;
+      int d = t >= noSkipUntil ? ev.skippable(p.tree, u, cell, skip, level, &deepest) : -1;
       if (d < 0 && t >= noSkipUntil)
         noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
       if (d >= 0 && sampleLevel(p, t + cellExit(u, s.dir, cell, d), s.t0, depthMax) < d)
@@ -674,29 +755,40 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
   writePixel(p, idx, cr, cg, cb, ca, depth);
 }
 
-template <int Blend>
+template <int Blend, int Mode>
 RBF_HOSTDEV inline void castRayBlend(const RenderParams& p, int idx, const RaySetup& s)
 {
   switch (p.blendMode)
   {
     case BlendMode::MaximumIntensity:
-      castRayExtremum<Blend, true>(p, idx, s);
+      castRayExtremum<Blend, Mode, true>(p, idx, s);
       break;
     case BlendMode::MinimumIntensity:
-      castRayExtremum<Blend, false>(p, idx, s);
+      castRayExtremum<Blend, Mode, false>(p, idx, s);
       break;
     case BlendMode::Isosurface:
-      castRayIso<Blend>(p, idx, s);
+      castRayIso<Blend, Mode>(p, idx, s);
       break;
     default:
-      castRayComposite<Blend>(p, idx, s);
+      castRayComposite<Blend, Mode>(p, idx, s);
       break;
   }
 }
 
 } // namespace detail
 
+/// Per-ray evaluator by default: node indices and constants cached on the CPU (a few KB of
+/// stack per ray, measured 2x faster); on the GPU the plain descent until the cached
+/// variants have been measured and tested there (RBF_CUDA_KERNEL, Docs/CUDA.md).
+#if defined(__CUDA_ARCH__)
+constexpr int DefaultRayCacheMode = detail::RayCacheNone;
+#else
+constexpr int DefaultRayCacheMode = detail::RayCacheTerms;
+#endif
+
 /// Trace the ray of pixel (x, y) and write its outputs. Pixels outside the image are ignored.
+/// Mode (detail::RayCacheMode) changes only the speed, never the image.
+template <int Mode = DefaultRayCacheMode>
 RBF_HOSTDEV inline void castRay(const RenderParams& p, int x, int y)
 {
   if (x < 0 || y < 0 || x >= p.width || y >= p.height)
@@ -709,11 +801,11 @@ RBF_HOSTDEV inline void castRay(const RenderParams& p, int x, int y)
     return;
   }
   if (p.blend == 1)
-    detail::castRayBlend<1>(p, idx, s);
+    detail::castRayBlend<1, Mode>(p, idx, s);
   else if (p.blend == 4)
-    detail::castRayBlend<4>(p, idx, s);
+    detail::castRayBlend<4, Mode>(p, idx, s);
   else
-    detail::castRayBlend<8>(p, idx, s);
+    detail::castRayBlend<8, Mode>(p, idx, s);
 }
 
 } // namespace rbf
