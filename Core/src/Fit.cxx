@@ -552,7 +552,8 @@ void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters
 
 /**
  * The error pass's inner loop over one row of full-resolution samples: adds depth d's
- * terms onto the running reconstruction with the one evaluator (rbf::evaluateBlendRange,
+ * terms onto the running reconstruction with the one evaluator (rbf::evaluateBlendRange
+ * through a row's SlotCache,
  * called here with its blend mode, depth range and null gradient known at compile time;
  * `flatten` inlines it into this loop so the unused gradient work is dropped. Same
  * function, same float operations in the same order: the values are bit-identical to
@@ -566,12 +567,16 @@ __attribute__((flatten)) void errorRow(const OctreeView& v, int minLevel, int d,
   float uy, float uz, int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure,
   const Mask& mask, double& sse, double& maxAbs)
 {
+  // Consecutive samples of a row share most depths' cells: the ray casters' descent cache
+  // (same function, bit for bit) skips re-descending those.
+  SlotCache<Blend, true> cache;
+  cache.reset();
   for (int x = x0; x < x1; ++x, ++j)
   {
     if (!mask(x))
       continue;
-    const float r = evaluateBlendRange<Blend>(
-      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, recon[j]);
+    const float r = evaluateBlendRangeCached<Blend, true>(
+      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, cache, recon[j]);
     recon[j] = r;
     if (measure)
     {
@@ -596,11 +601,13 @@ __attribute__((flatten)) void subsetRow(const OctreeView& v, int minLevel, int d
   float uy, float uz, int x0, int x1, int step, size_t rowBase, const float* recon, const Rd& rd,
   double& sse, double& maxAbs)
 {
+  SlotCache<Blend, true> cache;
+  cache.reset();
   for (int x = x0; x < x1; x += step)
   {
     const size_t j = rowBase + static_cast<size_t>(x);
-    const float r = evaluateBlendRange<Blend>(
-      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, recon[j]);
+    const float r = evaluateBlendRangeCached<Blend, true>(
+      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, cache, recon[j]);
     const double ev = static_cast<double>(r) - rd(j);
     sse += ev * ev;
     maxAbs = std::max(maxAbs, std::fabs(ev));

@@ -429,18 +429,18 @@ struct SlotCache
 namespace detail
 {
 template <int Blend, bool Terms, bool Grad>
-RBF_HOSTDEV inline float evaluateCached(
-  const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache)
+RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minLevel,
+  int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start)
 {
   typedef detail::Slots<Blend> S;
   float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
-  float value = 0.0f, gx = 0.0f, gy = 0.0f, gz = 0.0f;
+  float value = start, gx = 0.0f, gy = 0.0f, gz = 0.0f;
   int depthLimit = tree.levels - 1;
   if (maxLevel < depthLimit)
     depthLimit = maxLevel < 0 ? 0 : maxLevel;
   const int depths = cache.update(tree, px, py, pz, depthLimit);
   const bool blend = Blend != 1;
-  for (int d = 0; d < depths; ++d)
+  for (int d = minLevel < 0 ? 0 : minLevel; d < depths; ++d)
   {
     const int res = 1 << d;
     detail::AxisState ax = detail::axisState(px, res, blend);
@@ -480,14 +480,24 @@ RBF_HOSTDEV inline float evaluateCached(
 }
 } // namespace detail
 
+/// evaluateBlendRange(tree, u, minLevel, maxLevel, grad, start) through a SlotCache: the
+/// same value bit for bit (what the fitter's error pass adds along a row of samples).
+template <int Blend, bool Terms>
+RBF_HOSTDEV inline float evaluateBlendRangeCached(const OctreeView& tree, Vec3 u, int minLevel,
+  int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start = 0.0f)
+{
+  if (tree.nodeCount == 0 || tree.levels > SlotCache<Blend, Terms>::MaxDepth)
+    return evaluateBlendRange<Blend>(tree, u, minLevel, maxLevel, grad, start);
+  return grad
+    ? detail::evaluateCached<Blend, Terms, true>(tree, u, minLevel, maxLevel, grad, cache, start)
+    : detail::evaluateCached<Blend, Terms, false>(tree, u, minLevel, maxLevel, grad, cache, start);
+}
+
 template <int Blend, bool Terms>
 RBF_HOSTDEV inline float evaluateBlendCached(
   const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache)
 {
-  if (tree.nodeCount == 0 || tree.levels > SlotCache<Blend, Terms>::MaxDepth)
-    return evaluateBlendRange<Blend>(tree, u, 0, maxLevel, grad);
-  return grad ? detail::evaluateCached<Blend, Terms, true>(tree, u, maxLevel, grad, cache)
-              : detail::evaluateCached<Blend, Terms, false>(tree, u, maxLevel, grad, cache);
+  return evaluateBlendRangeCached<Blend, Terms>(tree, u, 0, maxLevel, grad, cache);
 }
 
 template <int Blend>
