@@ -143,7 +143,7 @@ private:
     double* magnitude, int* budget) const;
   Interval boxBound(const Frame* path, int depth, const Box& box,
     const std::vector<LeakNode>& leaks, double* magnitude) const;
-  void depthTerm(const Frame* path, int depth, const Box& box, int j, Interval out[3],
+  void depthTerm(const Frame* path, const Box& box, int j, Interval out[3],
     double* magnitude) const;
   void collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* out) const;
 
@@ -240,10 +240,9 @@ void Bounder::scanSlots(const Frame* path, const Box& box, int j, SlotScan* out)
       }
 }
 
-void Bounder::depthTerm(const Frame* path, int depth, const Box& box, int j, Interval out[3],
+void Bounder::depthTerm(const Frame* path, const Box& box, int j, Interval out[3],
   double* magnitude) const
 {
-  (void)depth;
   const Frame& at = path[j];
   const double res = static_cast<double>(1 << j);
   const double size = 1.0 / static_cast<double>(1 << box.vd);
@@ -405,7 +404,7 @@ Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
   for (int j = 0; j <= depth; ++j)
   {
     Interval t[3];
-    depthTerm(path, depth, box, j, t, &mag);
+    depthTerm(path, box, j, t, &mag);
     for (int b = 0; b < 3; ++b)
     {
       sum[b].lo += t[b].lo;
