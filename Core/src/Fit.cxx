@@ -134,6 +134,9 @@ struct Setup
   FitInput in;
   FitParameters params;
   int threads = 1;
+  // No whole-volume reconstruction: every error pass evaluates F_{0..d} from scratch and a
+  // last pass the whole-volume error (FitControl::Memory::Low).
+  bool lowMemory = false;
   int L = 1;      // log2N: number of possible levels
   int N = 2;      // cube side
   int dims[3];
@@ -562,22 +565,25 @@ void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters
  * term of depth d (ring cells: only octants next to an active cell); sse/maxAbs accumulate
  * when `measure` is set.
  */
-template <int Blend, class Rd, class Mask>
+template <int Blend, bool Store, class Rd, class Mask>
 __attribute__((flatten)) void errorRow(const OctreeView& v, int minLevel, int d, float invN,
   float uy, float uz, int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure,
   const Mask& mask, double& sse, double& maxAbs)
 {
   // Consecutive samples of a row share most depths' cells: the ray casters' descent cache
-  // (same function, bit for bit) skips re-descending those.
+  // (same function, bit for bit) skips re-descending those. Without Store (low-memory
+  // mode) there is no running value: F_{0..d} from scratch (minLevel 0, start 0), the same
+  // terms in the same order, so the same float.
   SlotCache<Blend, true> cache;
   cache.reset();
   for (int x = x0; x < x1; ++x, ++j)
   {
     if (!mask(x))
       continue;
-    const float r = evaluateBlendRangeCached<Blend, true>(
-      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, cache, recon[j]);
-    recon[j] = r;
+    const float r = evaluateBlendRangeCached<Blend, true>(v, make_vec3((x + 0.5f) * invN, uy, uz),
+      Store ? minLevel : 0, d, nullptr, cache, Store ? recon[j] : 0.0f);
+    if (Store)
+      recon[j] = r;
     if (measure)
     {
       const double ev = static_cast<double>(r) - rd(j);
@@ -596,7 +602,7 @@ __attribute__((flatten)) void errorRow(const OctreeView& v, int minLevel, int d,
  * get this depth's terms together with the next depth's, in one call (same terms, same
  * order, same float result; one location-code descent instead of two).
  */
-template <int Blend, class Rd>
+template <int Blend, bool Stored, class Rd>
 __attribute__((flatten)) void subsetRow(const OctreeView& v, int minLevel, int d, float invN,
   float uy, float uz, int x0, int x1, int step, size_t rowBase, const float* recon, const Rd& rd,
   double& sse, double& maxAbs)
@@ -606,9 +612,32 @@ __attribute__((flatten)) void subsetRow(const OctreeView& v, int minLevel, int d
   for (int x = x0; x < x1; x += step)
   {
     const size_t j = rowBase + static_cast<size_t>(x);
-    const float r = evaluateBlendRangeCached<Blend, true>(
-      v, make_vec3((x + 0.5f) * invN, uy, uz), minLevel, d, nullptr, cache, recon[j]);
+    const float r = evaluateBlendRangeCached<Blend, true>(v, make_vec3((x + 0.5f) * invN, uy, uz),
+      Stored ? minLevel : 0, d, nullptr, cache, Stored ? recon[j] : 0.0f);
     const double ev = static_cast<double>(r) - rd(j);
+    sse += ev * ev;
+    maxAbs = std::max(maxAbs, std::fabs(ev));
+  }
+}
+
+/**
+ * Low-memory mode's whole-volume error for one row of input samples: F over all depths
+ * from scratch (through the row's descent cache, the same float as the running
+ * reconstruction), its squared error added in index order onto `sse`: the same sum, in the
+ * same order, as the reconstruction mode's per-slice loop over recon.
+ */
+template <int Blend, class Rd>
+__attribute__((flatten)) void finalRow(const OctreeView& v, float invN, float uy, float uz, int nx,
+  size_t rowBase, const Rd& rd, double& sse, double& maxAbs)
+{
+  SlotCache<Blend, true> cache;
+  cache.reset();
+  const int all = v.levels > 0 ? v.levels - 1 : 0;
+  for (int x = 0; x < nx; ++x)
+  {
+    const float r = evaluateBlendRangeCached<Blend, true>(
+      v, make_vec3((x + 0.5f) * invN, uy, uz), 0, all, nullptr, cache);
+    const double ev = static_cast<double>(r) - rd(rowBase + static_cast<size_t>(x));
     sse += ev * ev;
     maxAbs = std::max(maxAbs, std::fabs(ev));
   }
@@ -693,7 +722,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     tree.nodes = resume->nodes;
     cells = resume->cells;
     levelBegin = resume->levelBegin;
-    recon = resume->recon;
+    if (!S.lowMemory)
+      recon = resume->recon;
     firstDepth = resume->depth;
     pend = resume->pend;
     postponed = resume->postponed;
@@ -701,7 +731,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
   else
   {
     tree.nodes.push_back(PackedNode{});
-    std::fill(recon.begin(), recon.end(), 0.0f);
+    if (!S.lowMemory)
+      std::fill(recon.begin(), recon.end(), 0.0f);
   }
   bool stable = true; // no decision so far depends on where in the bracket lambda is
   // Residuals of the current level, only for the needed cells' samples: slot
@@ -793,7 +824,11 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
     };
 
     // 1. Residuals at this level's sample positions: pyramid - F_{<d} (the one evaluator).
-    if (!fullRes)
+    //    At full resolution in low-memory mode (no running reconstruction to read), F_{<d}
+    //    itself at the input samples of the needed cells: the fit reads input - F in double
+    //    there, as it reads input - recon otherwise (the same float F).
+    const bool fullResF = fullRes && S.lowMemory;
+    if (!fullRes || fullResF)
     {
       neededRank.resize(needed.words.size());
       uint32_t rank = 0;
@@ -804,7 +839,7 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       }
       res.assign(8 * neededList.size(), 0.0f);
       const bool finest = d == L - 2; // not stored: made from the input here
-      const float* pyr = finest ? nullptr : S.pyr[d].data();
+      const float* pyr = finest || fullRes ? nullptr : S.pyr[d].data();
       const long nn = static_cast<long>(neededList.size());
       withReader(S.in, [&](auto rd) {
 #pragma omp parallel for schedule(dynamic, 64) num_threads(S.threads)
@@ -820,6 +855,11 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
             if (d > 0)
               f = evaluateAboveDispatch(view,
                 make_vec3((x + 0.5f) / R, (y + 0.5f) / R, (z + 0.5f) / R), d - 1, blend);
+            if (fullResF)
+            {
+              res[8 * static_cast<size_t>(i) + k] = f;
+              continue;
+            }
             const float p = finest ? finestLevelValue(S, rd, x, y, z)
                                    : pyr[x + static_cast<size_t>(pe[0]) * (y + static_cast<size_t>(pe[1]) * z)];
             res[8 * static_cast<size_t>(i) + k] = p - f;
@@ -855,7 +895,9 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
                   if (w <= 0)
                     continue;
                   double r;
-                  if (fullRes)
+                  if (fullResF)
+                    r = rd(fidx(x, y, z)) - static_cast<double>(res[ridx(x, y, z)]);
+                  else if (fullRes)
                   {
                     size_t j = fidx(x, y, z);
                     r = rd(j) - static_cast<double>(recon[j]);
@@ -919,7 +961,9 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         if (active.inside(cells[i].x, cells[i].y, cells[i].z))
           addPieces(static_cast<uint32_t>(i), cells[i]);
       const size_t activePieces = pieces.size();
-      if (blend != 1)
+      // Ring cells only keep the running reconstruction current (their samples get the
+      // neighbours' terms); without one (low memory) nothing is measured there.
+      if (blend != 1 && !S.lowMemory)
         for (size_t i = 0; i < ringList.size(); ++i)
           addPieces(static_cast<uint32_t>(count + i), ringList[i]);
       std::vector<NodeError> pieceErr(activePieces);
@@ -967,7 +1011,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
               const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
               const int x1 = std::min(x0 + cs, S.dims[0]);
               const int ry = std::min(cs, S.dims[1] - y0);
-              const int off = step / 2, ml = pend[pc.item];
+              const int off = step / 2, ml = S.lowMemory ? 0 : pend[pc.item];
+              const bool low = S.lowMemory;
               for (uint32_t row = pc.row0; row < pc.row1; ++row)
               {
                 const int ly = static_cast<int>(row % ry), lz = static_cast<int>(row / ry);
@@ -976,12 +1021,22 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
                 const int y = y0 + ly, z = z0 + lz;
                 const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
                 const size_t base = fidx(0, y, z);
-                if (blend == 1)
-                  subsetRow<1>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, recon.data(), rd, e.sse, e.maxAbs);
+                const float* rc = recon.data();
+                if (low)
+                {
+                  if (blend == 1)
+                    subsetRow<1, false>(v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
+                  else if (blend == 4)
+                    subsetRow<4, false>(v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
+                  else
+                    subsetRow<8, false>(v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
+                }
+                else if (blend == 1)
+                  subsetRow<1, true>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
                 else if (blend == 4)
-                  subsetRow<4>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, recon.data(), rd, e.sse, e.maxAbs);
+                  subsetRow<4, true>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
                 else
-                  subsetRow<8>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, recon.data(), rd, e.sse, e.maxAbs);
+                  subsetRow<8, true>(v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
               }
               stageErr[p] = e;
             }
@@ -1063,21 +1118,30 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
             auto all = [](int) { return true; };
             auto ring = [&](int x) { return octant[oyz | (x - x0 >= half ? 1 : 0)]; };
             float* rc = recon.data();
-            if (isActive)
+            if (S.lowMemory) // active cells only (no ring pieces): F_{0..d} from scratch
             {
               if (blend == 1)
-                errorRow<1>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+                errorRow<1, false>(v2, 0, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
               else if (blend == 4)
-                errorRow<4>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+                errorRow<4, false>(v2, 0, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
               else
-                errorRow<8>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+                errorRow<8, false>(v2, 0, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+            }
+            else if (isActive)
+            {
+              if (blend == 1)
+                errorRow<1, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+              else if (blend == 4)
+                errorRow<4, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+              else
+                errorRow<8, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
             }
             else
             {
               if (blend == 4)
-                errorRow<4>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+                errorRow<4, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
               else
-                errorRow<8>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+                errorRow<8, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
             }
           }
           if (isActive)
@@ -1112,7 +1176,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       save->nodes = tree.nodes;
       save->cells = cells;
       save->levelBegin = levelBegin;
-      save->recon = recon;
+      if (!S.lowMemory)
+        save->recon = recon; // (low memory: nothing to keep, the next pass recomputes)
       save->nodeErr = nodeErr;
       save->pend = pend;
       save->postponed = postponed;
@@ -1159,6 +1224,51 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
   }
 
   // Whole-volume error (deterministic: per-slice partials summed in order).
+  if (S.lowMemory)
+  {
+    // No reconstruction kept: F on every input sample from scratch, row by row through the
+    // descent cache; each slice's squared errors are summed in index order, the slices in
+    // order, exactly as the loop over recon below (the same sum, bit for bit).
+    if (S.control && S.control->progress)
+      S.control->progress(progressHi - 0.02 * (progressHi - progressLo), "error");
+    const int nz = S.dims[2];
+    std::vector<double> sse(nz), mx(nz);
+    const OctreeView v = tree.view();
+    auto tE = now();
+    withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
+      for (int z = 0; z < nz; ++z)
+      {
+        double a = 0, m = 0;
+        if (!aborted(S))
+          for (int y = 0; y < ny; ++y)
+          {
+            const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+            const size_t base = fidx(0, y, z);
+            if (blend == 1)
+              finalRow<1>(v, invN, uy, uz, nx, base, rd, a, m);
+            else if (blend == 4)
+              finalRow<4>(v, invN, uy, uz, nx, base, rd, a, m);
+            else
+              finalRow<8>(v, invN, uy, uz, nx, base, rd, a, m);
+          }
+        sse[z] = a;
+        mx[z] = m;
+      }
+    });
+    if (aborted(S))
+      return false;
+    if (timing)
+      std::fprintf(stderr, "whole-volume error (low memory): %.3fs\n", secs(tE, now()));
+    out.sse = 0;
+    out.maxAbs = 0;
+    for (int z = 0; z < nz; ++z)
+    {
+      out.sse += sse[z];
+      out.maxAbs = std::max(out.maxAbs, mx[z]);
+    }
+  }
+  else
   {
     const int nz = S.dims[2];
     std::vector<double> sse(nz), mx(nz);
@@ -1234,6 +1344,11 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     return fail("the input is too large for the octree's depth limit");
   S.N = 1 << S.L;
   S.count = static_cast<size_t>(S.dims[0]) * S.dims[1] * S.dims[2];
+  // Auto: without the running reconstruction when it would be larger than the input.
+  S.lowMemory = control.memory == FitControl::Memory::Low ||
+    (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) < 4);
+  if (const char* m = std::getenv("RBF_FIT_MEMORY")) // A/B in benchmarks: low | recon
+    S.lowMemory = std::strcmp(m, "low") == 0 ? true : (std::strcmp(m, "recon") == 0 ? false : S.lowMemory);
   if (control.progress)
     control.progress(0.0, "scan");
   if (!scanInput(S, err))
@@ -1283,7 +1398,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     buildPyramid(S);
     if (aborted(S))
       return fail("aborted");
-    std::vector<float> recon(S.count);
+    std::vector<float> recon(S.lowMemory ? 0 : S.count);
     const double tau = params.threshold * range;
     std::string perr;
     if (params.thresholdMode == ThresholdMode::NodeRMS)
@@ -1464,6 +1579,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   rep.rbfs = out.nodes.size();
   rep.levels = out.levels();
   rep.rmsAbsolute = rms;
+  rep.lowMemory = S.lowMemory;
   rep.maxAbsolute = best.maxAbs;
   if (control.progress)
     control.progress(1.0, "done");

@@ -57,6 +57,25 @@ struct FitControl
   std::function<void(double fraction, const char* phase)> progress;
   /// Polled during the fit; when it becomes true the fit stops and returns false.
   const std::atomic<bool>* abort = nullptr;
+  /**
+   * Memory layout of the error passes (the octree and the reported errors are the same,
+   * bit for bit, in every mode; only time and peak memory differ; Docs/Fitting.md "Memory"):
+   *   Reconstruction: a running float reconstruction of every input sample (n floats, 4x
+   *                   an 8-bit input), each level adding its terms onto it;
+   *   Low:            no whole-volume array: each level evaluates F_{0..d} from scratch on the
+   *                   samples it measures, and a last pass evaluates F on every sample for
+   *                   the whole-volume RMS/max (slower where the coarse levels cover the
+   *                   whole volume);
+   *   Auto:           Low when the reconstruction would be larger than the input (samples of
+   *                   fewer than 4 bytes), else Reconstruction.
+   */
+  enum class Memory
+  {
+    Auto,
+    Reconstruction,
+    Low
+  };
+  Memory memory = Memory::Auto;
 };
 
 /// Statistics of a finished fit (besides tree.info.results).
@@ -69,6 +88,7 @@ struct FitReport
   double valueRange = 0.0;  // valueMax - valueMin
   double seconds = 0.0;
   int passes = 1;           // full fits run (GlobalRMS bisects, MaxAbsolute may tighten)
+  bool lowMemory = false;   // the error passes ran without the whole-volume reconstruction
   double nodeThreshold = 0; // the per-node threshold actually used, fraction of the range
 };
 
