@@ -5,7 +5,11 @@
 // (input + everything the fit allocates) / input = 1 + (peak - RSS before the fit) / input.
 //
 //   FitBenchmark [--data DIR] [--threads N] [--cases unc128,unc256,rm,syn512,syn1024,table1]
-//                [--node-rms X] [--rms X] [--write DIR]
+//                [--node-rms X] [--rms X] [--write DIR] [--memory auto|low|recon]
+//
+// --memory picks rbf::FitControl::Memory (default auto: low for the 8-bit cases syn512,
+// syn1024 and rm, the running reconstruction for the 16-bit UNC head); the last column
+// says which one ran. The octrees are the same in every mode.
 //
 // Datasets:
 //   unc256  UNC CT head (ct_head_unc.vti, 256x256x113 uint16) resampled to 256^3 by linear
@@ -210,7 +214,7 @@ struct Row
   char method[24];
   double dataMB, seconds, cpuSeconds, rbfs, fileMB, rms, maxe, peakMB, beforeMB, fitPeakMB;
   int threads, levels, passes;
-  bool ok;
+  bool ok, lowMemory;
   char err[160];
 };
 
@@ -232,6 +236,7 @@ std::string dataDir = RBF_BENCH_DATA_DIR;
 int threads = 0;
 double nodeRms = -1, globalRms = -1;
 std::string writeDir; // --write DIR: each case's octree as DIR/<case>-<widths>.rbf
+rbf::FitControl::Memory memoryMode = rbf::FitControl::Memory::Auto;
 
 Row runCase(const std::string& which, rbf::WidthMethod wm)
 {
@@ -293,6 +298,7 @@ Row runCase(const std::string& which, rbf::WidthMethod wm)
   }
   rbf::FitControl c;
   c.threads = threads;
+  c.memory = memoryMode;
   rbf::Octree t;
   rbf::FitReport rep;
   std::string err;
@@ -324,6 +330,7 @@ Row runCase(const std::string& which, rbf::WidthMethod wm)
   row.maxe = t.info.results.maxPercent;
   row.levels = rep.levels;
   row.passes = rep.passes;
+  row.lowMemory = rep.lowMemory;
 #ifdef _OPENMP
   row.threads = threads > 0 ? threads : omp_get_max_threads();
 #else
@@ -370,9 +377,10 @@ void printRow(const Row& r)
     std::printf("| %-8s | %-11s | %-9s | %s |\n", r.name, r.dims, r.method, r.err);
     return;
   }
-  std::printf("| %-8s | %-11s | %-9s | %8.1f MB | %7.2f s (CPU %.1f s) | %8.1fK | %7.2f MB | %6.3f%% | %6.2f%% | %7.0f MB (%.2fx; fit +%.0f MB) | %d | %d | %d |\n",
+  std::printf("| %-8s | %-11s | %-9s | %8.1f MB | %7.2f s (CPU %.1f s) | %8.1fK | %7.2f MB | %6.3f%% | %6.2f%% | %7.0f MB (%.2fx; fit +%.0f MB) | %d | %d | %d | %s |\n",
     r.name, r.dims, r.method, r.dataMB, r.seconds, r.cpuSeconds, r.rbfs / 1000.0, r.fileMB, r.rms, r.maxe,
-    r.fitPeakMB, 1.0 + (r.fitPeakMB - r.beforeMB) / std::max(r.dataMB, 1e-9), r.fitPeakMB - r.beforeMB, r.threads, r.levels, r.passes);
+    r.fitPeakMB, 1.0 + (r.fitPeakMB - r.beforeMB) / std::max(r.dataMB, 1e-9), r.fitPeakMB - r.beforeMB, r.threads, r.levels, r.passes,
+    r.lowMemory ? "low" : "recon");
   std::fflush(stdout);
 }
 
@@ -397,11 +405,18 @@ int main(int argc, char** argv)
       globalRms = std::atof(next().c_str()) / 100.0;
     else if (a == "--write")
       writeDir = next();
+    else if (a == "--memory")
+    {
+      const std::string m = next();
+      memoryMode = m == "low" ? rbf::FitControl::Memory::Low
+                              : (m == "recon" ? rbf::FitControl::Memory::Reconstruction : rbf::FitControl::Memory::Auto);
+    }
     else
     {
       std::fprintf(stderr,
         "usage: FitBenchmark [--data DIR] [--threads N] [--cases LIST] [--node-rms PCT | --rms PCT]\n"
         "                    [--write DIR]  (each case's octree as DIR/<case>-<widths>.rbf)\n"
+        "                    [--memory auto|low|recon]  (rbf::FitControl::Memory)\n"
         "  cases: unc128,unc256,rm,syn512,syn1024,table1 (default: all but syn1024)\n");
       return 2;
     }
@@ -409,8 +424,8 @@ int main(int argc, char** argv)
   std::printf("Fit threshold: %s %.3g%%; blend 8; RMS and max as %% of each input's value range\n",
     globalRms > 0 ? "global RMS target" : "per-node RMS", 100 * (globalRms > 0 ? globalRms : (nodeRms > 0 ? nodeRms : 0.02)));
   std::printf("\nTable 2 (anisotropic MLE widths)\n");
-  std::printf("| data     | dims        | widths    | data size   | fit time (CPU time, all threads) | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| data     | dims        | widths    | data size   | fit time (CPU time, all threads) | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits | memory |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::stringstream ss(cases);
   std::string c;
   bool table1 = false;
@@ -426,8 +441,8 @@ int main(int argc, char** argv)
   if (table1)
   {
     std::printf("\nTable 1 (UNC head 256^3: width selection)\n");
-    std::printf("| data     | dims        | widths    | data size   | fit time (CPU time, all threads) | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("| data     | dims        | widths    | data size   | fit time (CPU time, all threads) | RBFs      | .rbf size  | RMS     | max     | peak RSS (x input)     | threads | levels | fits | memory |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (rbf::WidthMethod wm : { rbf::WidthMethod::Isotropic, rbf::WidthMethod::Iterative, rbf::WidthMethod::MLE })
       printRow(runIsolated("unc256", wm));
   }

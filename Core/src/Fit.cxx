@@ -1344,9 +1344,10 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     return fail("the input is too large for the octree's depth limit");
   S.N = 1 << S.L;
   S.count = static_cast<size_t>(S.dims[0]) * S.dims[1] * S.dims[2];
-  // Auto: without the running reconstruction when it would be larger than the input.
+  // Auto: without the running reconstruction for 8-bit samples (where it alone is 4x the
+  // input); wider samples keep the faster running reconstruction (Docs/Fitting.md "Memory").
   S.lowMemory = control.memory == FitControl::Memory::Low ||
-    (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) < 4);
+    (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) == 1);
   if (const char* m = std::getenv("RBF_FIT_MEMORY")) // A/B in benchmarks: low | recon
     S.lowMemory = std::strcmp(m, "low") == 0 ? true : (std::strcmp(m, "recon") == 0 ? false : S.lowMemory);
   if (control.progress)

@@ -66,8 +66,9 @@ struct FitControl
    *                   samples it measures, and a last pass evaluates F on every sample for
    *                   the whole-volume RMS/max (slower where the coarse levels cover the
    *                   whole volume);
-   *   Auto:           Low when the reconstruction would be larger than the input (samples of
-   *                   fewer than 4 bytes), else Reconstruction.
+   *   Auto:           Low for 8-bit samples (the reconstruction alone would be 4x the input),
+   *                   Reconstruction for wider ones (2x or less of a 16-bit input, and the
+   *                   error passes about 2x faster).
    */
   enum class Memory
   {
