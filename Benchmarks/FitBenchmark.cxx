@@ -7,9 +7,9 @@
 //   FitBenchmark [--data DIR] [--threads N] [--cases unc128,unc256,rm,syn512,syn1024,table1]
 //                [--node-rms X] [--rms X] [--write DIR] [--memory auto|low|recon]
 //
-// --memory picks rbf::FitControl::Memory (default auto: low for the 8-bit cases syn512,
-// syn1024 and rm, the running reconstruction for the 16-bit UNC head); the last column
-// says which one ran. The octrees are the same in every mode.
+// --memory picks rbf::FitControl::Memory (default auto: low for syn512 and syn1024, 8-bit
+// and at least 2^26 samples; the running reconstruction for the UNC head and R-M); the last
+// column says which one ran. The octrees are the same in every mode.
 //
 // Datasets:
 //   unc256  UNC CT head (ct_head_unc.vti, 256x256x113 uint16) resampled to 256^3 by linear

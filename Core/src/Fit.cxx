@@ -3,8 +3,9 @@
 //
 // Memory: the input is read in place through a typed reader (never copied to float); the
 // pyramid levels 0..L-3 (about n/56 floats; level L-2 is made from the input where needed),
-// the current level's residuals for its needed cells only, the running full-resolution
-// reconstruction (float, one value per input sample) and the octree.
+// the current level's residuals for its needed cells only and the octree; in the
+// Reconstruction memory mode also the running full-resolution reconstruction (float, one
+// value per input sample), which the Low mode does without (FitControl::Memory).
 #include "rbf/Fit.h"
 
 #include "rbf/Bounds.h"
@@ -1344,10 +1345,12 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     return fail("the input is too large for the octree's depth limit");
   S.N = 1 << S.L;
   S.count = static_cast<size_t>(S.dims[0]) * S.dims[1] * S.dims[2];
-  // Auto: without the running reconstruction for 8-bit samples (where it alone is 4x the
-  // input); wider samples keep the faster running reconstruction (Docs/Fitting.md "Memory").
+  // Auto: without the running reconstruction where it would be larger than the input
+  // (samples of fewer than 4 bytes) and at least AutoLowSamples floats; smaller or wider
+  // inputs keep the faster running reconstruction (Docs/Fitting.md "Memory").
   S.lowMemory = control.memory == FitControl::Memory::Low ||
-    (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) == 1);
+    (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) < 4 &&
+      S.count >= FitControl::AutoLowSamples);
   if (const char* m = std::getenv("RBF_FIT_MEMORY")) // A/B in benchmarks: low | recon
     S.lowMemory = std::strcmp(m, "low") == 0 ? true : (std::strcmp(m, "recon") == 0 ? false : S.lowMemory);
   if (control.progress)

@@ -7,7 +7,8 @@
 // for every threshold mode, blend 1/4/8, 1 and 2 threads, with and without the
 // subset-proved subdivisions (RBF_FIT_NO_SUBSET); the reported RMS and max against an
 // independent truth (F from the shared evaluator at every input sample, errors summed in
-// double here); Auto picking Low for 8-bit input; abort during the last pass.
+// double here); Auto keeping the reconstruction for small volumes; abort during the last
+// pass.
 #include "Check.h"
 
 #include "rbf/Evaluate.h"
@@ -109,7 +110,8 @@ void compare(const char* name, const std::vector<T>& v, rbf::ScalarKind kind, co
   const Outcome aut = run(in, p, M::Auto, 2);
   RBF_CHECK(!rec.report.lowMemory);
   RBF_CHECK(low.report.lowMemory);
-  RBF_CHECK(aut.report.lowMemory == (rbf::scalarKindSize(kind) == 1));
+  // Auto: Low only from FitControl::AutoLowSamples samples on (these volumes are smaller).
+  RBF_CHECK(!aut.report.lowMemory);
   const bool s = same(rec, low);
   RBF_CHECK(s);
   RBF_CHECK(same(low, low1));
@@ -150,9 +152,10 @@ double field(int x, int y, int z, const int dims[3])
 
 int main()
 {
+  // Small volumes: the test also runs under ASan/UBSan in a Debug build.
   // 8-bit input (the case the low-memory mode is for), non-cubic, with some noise.
   {
-    const int dims[3] = { 70, 64, 50 };
+    const int dims[3] = { 46, 40, 34 };
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> U(-3, 3);
     std::vector<uint8_t> v(static_cast<size_t>(dims[0]) * dims[1] * dims[2]);
@@ -168,9 +171,9 @@ int main()
     compare("uint8", v, rbf::ScalarKind::UInt8, dims, rbf::ThresholdMode::GlobalRMS, 0.02, 4);
     compare("uint8", v, rbf::ScalarKind::UInt8, dims, rbf::ThresholdMode::MaxAbsolute, 0.25, 8);
   }
-  // Float input (Auto keeps the reconstruction there), a 64^3 cube.
+  // Float input, a 32^3 cube.
   {
-    const int dims[3] = { 64, 64, 64 };
+    const int dims[3] = { 32, 32, 32 };
     std::vector<float> v(static_cast<size_t>(dims[0]) * dims[1] * dims[2]);
     size_t k = 0;
     for (int z = 0; z < dims[2]; ++z)

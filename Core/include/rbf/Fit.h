@@ -66,9 +66,11 @@ struct FitControl
    *                   samples it measures, and a last pass evaluates F on every sample for
    *                   the whole-volume RMS/max (slower where the coarse levels cover the
    *                   whole volume);
-   *   Auto:           Low for 8-bit samples (the reconstruction alone would be 4x the input),
-   *                   Reconstruction for wider ones (2x or less of a 16-bit input, and the
-   *                   error passes about 2x faster).
+   *   Auto:           Low where the reconstruction would be larger than the input (samples
+   *                   of 1 or 2 bytes) and at least AutoLowSamples floats (256 MiB, e.g.
+   *                   512^3 uint8: 1.26x the input instead of 5.24x, 1.6-2.5x the time);
+   *                   Reconstruction otherwise (float input, and volumes whose fit is small
+   *                   in absolute terms, where the 1.6-2.7x longer fit would matter more).
    */
   enum class Memory
   {
@@ -77,6 +79,7 @@ struct FitControl
     Low
   };
   Memory memory = Memory::Auto;
+  static constexpr size_t AutoLowSamples = size_t(1) << 26;
 };
 
 /// Statistics of a finished fit (besides tree.info.results).
