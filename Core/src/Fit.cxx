@@ -13,12 +13,14 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -662,6 +664,22 @@ struct NodeError
   double sse = 0, maxAbs = 0, count = 0;
 };
 
+inline void atomicAdd(std::atomic<double>& a, double v)
+{
+  double o = a.load(std::memory_order_relaxed);
+  while (!a.compare_exchange_weak(o, o + v, std::memory_order_relaxed))
+  {
+  }
+}
+
+inline void atomicMax(std::atomic<double>& a, double v)
+{
+  double o = a.load(std::memory_order_relaxed);
+  while (o < v && !a.compare_exchange_weak(o, v, std::memory_order_relaxed))
+  {
+  }
+}
+
 struct PassResult
 {
   Octree tree;
@@ -1072,6 +1090,30 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
         for (const Piece& pc : pieces)
           if (pc.item >= count || !postponed[pc.item])
             evals += static_cast<size_t>(pc.row1 - pc.row0) * rowLen;
+      // Low memory: nothing is stored, so a cell's pass can stop as soon as the rows it has
+      // measured so far (all its pieces together) prove the subdivision, as a subset does:
+      // their squared-error sum and max are lower bounds of the cell's. Which rows that took
+      // depends on the threads; the decision does not (every rule is monotone in sse and
+      // max, and, in a bracketed global-RMS search, the bound must lie outside the bracket,
+      // as for the subsets). Cells that are not proven are measured on all their samples
+      // and summed in the fixed order below, as before.
+      const bool earlyStop = S.lowMemory && !noSubset && d < maxDepth && cs >= 8;
+      std::unique_ptr<std::atomic<int>[]> stopCell;
+      std::unique_ptr<std::atomic<double>[]> doneSse, doneMax;
+      std::vector<NodeError> proof;
+      if (earlyStop)
+      {
+        stopCell.reset(new std::atomic<int>[count]);
+        doneSse.reset(new std::atomic<double>[count]);
+        doneMax.reset(new std::atomic<double>[count]);
+        for (size_t i = 0; i < count; ++i)
+        {
+          stopCell[i].store(0, std::memory_order_relaxed);
+          doneSse[i].store(0.0, std::memory_order_relaxed);
+          doneMax[i].store(0.0, std::memory_order_relaxed);
+        }
+        proof.assign(count, NodeError());
+      }
       const long np = static_cast<long>(pieces.size());
       withReader(S.in, [&](auto rd) {
 #pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
@@ -1083,6 +1125,8 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
           const bool isActive = pc.item < count;
           if (isActive && postponed[pc.item])
             continue;
+          const bool canStop = earlyStop && isActive;
+          bool stopped = false;
           // Ring cells belong to leaves of earlier depths: never postponed, so current.
           const int ml = isActive ? pend[pc.item] : d;
           const Cell c = isActive ? cells[pc.item] : ringList[pc.item - count];
@@ -1109,6 +1153,11 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
           const int half = cs / 2;
           for (uint32_t row = pc.row0; row < pc.row1; ++row)
           {
+            if (canStop && stopCell[pc.item].load(std::memory_order_relaxed))
+            {
+              stopped = true; // another piece of the cell proved it
+              break;
+            }
             const int y = y0 + static_cast<int>(row % ry), z = z0 + static_cast<int>(row / ry);
             const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
             const int oyz = (y - y0 >= half ? 2 : 0) | (z - z0 >= half ? 4 : 0);
@@ -1127,6 +1176,20 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
                 errorRow<4, false>(v2, 0, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
               else
                 errorRow<8, false>(v2, 0, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+              if (canStop)
+              {
+                NodeError g;
+                g.sse = doneSse[pc.item].load(std::memory_order_relaxed) + e.sse;
+                g.maxAbs = std::max(doneMax[pc.item].load(std::memory_order_relaxed), e.maxAbs);
+                g.count = cellCount[pc.item];
+                if (rule(g, d) && !unstable(g))
+                {
+                  if (stopCell[pc.item].exchange(1) == 0)
+                    proof[pc.item] = g;
+                  stopped = true;
+                  break;
+                }
+              }
             }
             else if (isActive)
             {
@@ -1145,6 +1208,11 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
                 errorRow<8, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
             }
           }
+          if (canStop && !stopped)
+          {
+            atomicAdd(doneSse[pc.item], e.sse);
+            atomicMax(doneMax[pc.item], e.maxAbs);
+          }
           if (isActive)
           {
             e.count = static_cast<double>(pc.row1 - pc.row0) * (x1 - x0);
@@ -1154,6 +1222,13 @@ bool fitPass(const Setup& S, Rule rule, PassResult& out, std::vector<float>& rec
       });
       if (aborted(S))
         return false;
+      if (earlyStop)
+        for (size_t i = 0; i < count; ++i)
+          if (stopCell[i].load(std::memory_order_relaxed))
+          {
+            postponed[i] = 1; // proven: subdivided, its pieces' partial sums are not used
+            nodeErr[i] = proof[i];
+          }
       for (size_t p = 0; p < activePieces; ++p)
       {
         if (postponed[pieces[p].item])
