@@ -63,14 +63,14 @@ struct FitControl
    *   Reconstruction: a running float reconstruction of every input sample (n floats, 4x
    *                   an 8-bit input), each level adding its terms onto it;
    *   Low:            no whole-volume array: each level evaluates F_{0..d} from scratch on the
-   *                   samples it measures, and a last pass evaluates F on every sample for
-   *                   the whole-volume RMS/max (slower where the coarse levels cover the
-   *                   whole volume);
+   *                   samples it measures (a cell's pass stops once its subdivision is
+   *                   proven), and a last pass evaluates F on every sample for the
+   *                   whole-volume RMS/max (about 1.5-2x the time of Reconstruction);
    *   Auto:           Low where the reconstruction would be larger than the input (samples
    *                   of 1 or 2 bytes) and at least AutoLowSamples floats (256 MiB, e.g.
-   *                   512^3 uint8: 1.26x the input instead of 5.24x, 1.6-2.5x the time);
+   *                   512^3 uint8: 1.27x the input instead of 5.24x, 1.9x the time);
    *                   Reconstruction otherwise (float input, and volumes whose fit is small
-   *                   in absolute terms, where the 1.6-2.7x longer fit would matter more).
+   *                   in absolute terms, where the longer fit would matter more).
    */
   enum class Memory
   {
