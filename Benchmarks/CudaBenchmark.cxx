@@ -166,6 +166,7 @@ rbf::Octree synthesise(uint64_t targetNodes)
     coarse.levels = d;
     coarse.boundLo = 0;
     coarse.boundScale = 1;
+    coarse.terms = nullptr;
     const double h = 1.0 / (1 << d);
 #pragma omp parallel for schedule(static)
     for (long long i = static_cast<long long>(levelBegin); i < static_cast<long long>(levelEnd); ++i)

@@ -8,6 +8,9 @@
 #include <cuda_runtime.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
 
 namespace rbf
 {
@@ -95,7 +98,11 @@ void CudaOctreeBuffer::release()
 {
   if (this->Nodes)
     cudaFree(this->Nodes);
+  if (this->Terms)
+    cudaFree(this->Terms);
   this->Nodes = nullptr;
+  this->Terms = nullptr;
+  this->TermBytes = 0;
   this->Bytes = 0;
   this->View = OctreeView{};
   this->Version = 0;
@@ -152,10 +159,45 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
   this->Bytes = bytes;
   this->View = host;
   this->View.nodes = static_cast<const PackedNode*>(this->Nodes);
+  this->View.terms = nullptr;
+  this->uploadTerms(host);
   this->Version = version;
   this->Held = true;
   ++this->Uploads;
   return true;
+}
+
+void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
+{
+  // Optional: a failure here only costs speed, never the frame (View.terms stays null).
+  const char* env = std::getenv("RBF_CUDA_TERMS");
+  if (host.nodeCount == 0 || (env && std::strcmp(env, "0") == 0))
+    return;
+  const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(NodeTerm);
+  std::size_t freeB = 0, totalB = 0;
+  // Leave a margin for the frame buffers and other users of the card.
+  if (cudaMemGetInfo(&freeB, &totalB) != cudaSuccess || bytes + (256u << 20) > freeB)
+  {
+    cudaGetLastError();
+    return;
+  }
+  std::vector<NodeTerm> terms(host.nodeCount);
+  computeNodeTerms(host, terms.data());
+  if (cudaMalloc(&this->Terms, bytes) != cudaSuccess)
+  {
+    cudaGetLastError();
+    this->Terms = nullptr;
+    return;
+  }
+  if (cudaMemcpy(this->Terms, terms.data(), bytes, cudaMemcpyHostToDevice) != cudaSuccess)
+  {
+    cudaGetLastError();
+    cudaFree(this->Terms);
+    this->Terms = nullptr;
+    return;
+  }
+  this->TermBytes = bytes;
+  this->View.terms = static_cast<const NodeTerm*>(this->Terms);
 }
 
 namespace

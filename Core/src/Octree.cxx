@@ -50,6 +50,7 @@ OctreeView Octree::view() const
   v.levels = levels();
   v.boundLo = static_cast<float>(info.boundLo);
   v.boundScale = static_cast<float>((info.boundHi - info.boundLo) / 65535.0);
+  v.terms = nullptr;
   return v;
 }
 

@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "rbf/SceneRecord.h"
 
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <unistd.h>
+#include <vector>
 
 namespace rbf
 {
@@ -56,6 +58,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
     (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0);
   RenderParams q = p;
   q.tree.nodes = nullptr;
+  q.tree.terms = nullptr; // a replay computes terms from the nodes (the same function)
   q.depthLimit = nullptr;
   q.rgbaOut = nullptr;
   q.rgba8Out = nullptr;
@@ -108,20 +111,37 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     return fail(err, path + ": too short for a scene record");
   if (std::memcmp(h.magic, Magic, 8) != 0 || h.version != Version)
     return fail(err, path + ": not a version-1 scene record");
-  if (h.paramsSize != sizeof(RenderParams))
+  // Records made before OctreeView had its terms pointer (session 2's, 8 bytes shorter):
+  // the view's first 24 bytes, then the rest of RenderParams unchanged, 8 bytes earlier.
+  constexpr uint32_t PreTermsSize = sizeof(RenderParams) - 8;
+  constexpr size_t PreTermsView = offsetof(OctreeView, terms);
+  static_assert(PreTermsView == 24 && offsetof(RenderParams, width) == 32, "RenderParams layout");
+  const bool preTerms = h.paramsSize == PreTermsSize;
+  if (h.paramsSize != sizeof(RenderParams) && !preTerms)
     return fail(err, path + ": recorded with another RenderParams layout (" +
         std::to_string(h.paramsSize) + " bytes, this build has " +
         std::to_string(sizeof(RenderParams)) + ")");
   if (h.width == 0 || h.height == 0 || h.width > 65536 || h.height > 65536)
     return fail(err, path + ": bad image size");
   const uint64_t pixels = uint64_t(h.width) * h.height;
-  const uint64_t need = sizeof(h) + sizeof(RenderParams) + uint64_t(h.nodeCount) * sizeof(PackedNode) +
+  const uint64_t need = sizeof(h) + h.paramsSize + uint64_t(h.nodeCount) * sizeof(PackedNode) +
     ((h.flags & HasDepthLimit) ? 4 * pixels : 0) + ((h.flags & HasRGBA) ? 16 * pixels : 0) +
     ((h.flags & HasRGBA8) ? 4 * pixels : 0) + ((h.flags & HasDepth) ? 4 * pixels : 0);
   if (need != size)
     return fail(err, path + ": size " + std::to_string(size) + " does not match its header (" +
         std::to_string(need) + ")");
-  f.read(reinterpret_cast<char*>(&rec.params), sizeof(RenderParams));
+  if (preTerms)
+  {
+    std::vector<char> raw(h.paramsSize);
+    f.read(raw.data(), static_cast<std::streamsize>(raw.size()));
+    char* dst = reinterpret_cast<char*>(&rec.params);
+    std::memcpy(dst, raw.data(), PreTermsView);
+    std::memcpy(dst + offsetof(RenderParams, width), raw.data() + PreTermsView,
+      raw.size() - PreTermsView);
+  }
+  else
+    f.read(reinterpret_cast<char*>(&rec.params), sizeof(RenderParams));
+  rec.params.tree.terms = nullptr;
   rec.nodes.resize(h.nodeCount);
   f.read(reinterpret_cast<char*>(rec.nodes.data()),
     static_cast<std::streamsize>(sizeof(PackedNode) * h.nodeCount));

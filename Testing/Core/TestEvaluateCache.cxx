@@ -4,7 +4,8 @@
 // at every sample of random rays (steps far below a cell, jumps, changing maximum depth as
 // with LOD, points outside the unit cube, on cell faces, NaN), and the cached skip test must
 // find the same cell as skippableCell. The plain evaluator itself is checked against the
-// float64 reference in TestEvaluate.
+// float64 reference in TestEvaluate. Also the evaluator reading precomputed NodeTerms
+// (computeNodeTerms, the CUDA backend's OctreeView::terms): the same bits again.
 #include "Check.h"
 #include "HandBuilt.h"
 
@@ -14,6 +15,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <vector>
 
 namespace
 {
@@ -32,10 +34,15 @@ struct Above
   bool operator()(float lo, float) const { return lo > level; }
 };
 
+/// terms (optional): precomputed NodeTerms (computeNodeTerms), given to the cached evaluator
+/// and to a second plain evaluation; the reference is always the plain one without them.
 template <int Blend, int Mode>
-void checkRays(const rbf::Octree& t, unsigned seed, int rays, Counts& c)
+void checkRays(const rbf::Octree& t, unsigned seed, int rays, Counts& c,
+  const rbf::NodeTerm* terms = nullptr)
 {
   const rbf::OctreeView v = t.view();
+  rbf::OctreeView vt = v;
+  vt.terms = terms;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> U(-0.1f, 1.1f), step(1e-5f, 0.02f);
   const int levels = v.levels;
@@ -63,19 +70,21 @@ void checkRays(const rbf::Octree& t, unsigned seed, int rays, Counts& c)
         int cell0[3] = { -1, -1, -1 }, cell1[3] = { -1, -1, -1 }, deep0 = -7, deep1 = -7;
         Above pred{ static_cast<float>(k % 5) * 0.4f - 1.0f };
         int d0 = rbf::detail::skippableCell(v, u, cell0, pred, level, &deep0);
-        int d1 = ev.skippable(v, u, cell1, pred, level, &deep1);
+        int d1 = ev.skippable(vt, u, cell1, pred, level, &deep1);
         if (d0 != d1 || deep0 != deep1 || cell0[0] != cell1[0] || cell0[1] != cell1[1] ||
           cell0[2] != cell1[2])
           ++c.skipMismatches;
       }
       float f0 = rbf::evaluateBlend<Blend>(v, u, level, nullptr);
-      float f1 = ev.value(v, u, level, nullptr);
-      rbf::Vec3 g0, g1;
+      float f1 = ev.value(vt, u, level, nullptr);
+      rbf::Vec3 g0, g1, g2;
       float h0 = rbf::evaluateBlend<Blend>(v, u, level, &g0);
-      float h1 = ev.value(v, u, level, &g1);
+      float h1 = ev.value(vt, u, level, &g1);
+      float h2 = rbf::evaluateBlend<Blend>(vt, u, level, &g2);
       ++c.samples;
       if (!sameBits(f0, f1) || !sameBits(h0, h1) || !sameBits(g0.x, g1.x) ||
-        !sameBits(g0.y, g1.y) || !sameBits(g0.z, g1.z))
+        !sameBits(g0.y, g1.y) || !sameBits(g0.z, g1.z) || !sameBits(h0, h2) ||
+        !sameBits(g0.x, g2.x) || !sameBits(g0.y, g2.y) || !sameBits(g0.z, g2.z))
       {
         if (c.mismatches < 5)
           std::fprintf(stderr, "blend %d mode %d ray %d sample %d: %.9g vs %.9g\n", Blend, Mode,
@@ -92,6 +101,13 @@ void checkAllBlends(const rbf::Octree& t, unsigned seed, int rays, Counts& c)
   checkRays<1, Mode>(t, seed, rays, c);
   checkRays<4, Mode>(t, seed + 1, rays, c);
   checkRays<8, Mode>(t, seed + 2, rays, c);
+  // The same through precomputed terms (what the CUDA backend evaluates with).
+  std::vector<rbf::NodeTerm> terms(t.nodes.size());
+  rbf::computeNodeTerms(t.view(), terms.data());
+  checkRays<1, Mode>(t, seed + 3, rays, c, terms.data());
+  checkRays<4, Mode>(t, seed + 4, rays, c, terms.data());
+  checkRays<8, Mode>(t, seed + 5, rays, c, terms.data());
+  checkRays<4, rbf::detail::RayCacheNone>(t, seed + 6, rays, c, terms.data());
 }
 
 /// A tree of `levels` depths that refines one cell per depth (deeper than the cache holds

@@ -61,9 +61,16 @@ public:
   std::size_t bytes() const { return this->Bytes; }
   /// How many times ensure() actually copied nodes (tests check the caching with it).
   int uploads() const { return this->Uploads; }
+  /// Bytes of the precomputed NodeTerm buffer beside the nodes (deviceView().terms), 0 when
+  /// there is none: it needs as much memory again as the nodes, so it is left out when it
+  /// does not fit (or RBF_CUDA_TERMS=0); the function is the same either way.
+  std::size_t termBytes() const { return this->TermBytes; }
 
 private:
+  void uploadTerms(const OctreeView& host);
   void* Nodes = nullptr;
+  void* Terms = nullptr;
+  std::size_t TermBytes = 0;
   std::size_t Bytes = 0;
   OctreeView View{};
   uint64_t Version = 0;

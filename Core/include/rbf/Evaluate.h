@@ -167,16 +167,7 @@ RBF_HOSTDEV RBF_INLINE uint32_t childSlot(const OctreeView& tree, const uint32_t
 
 } // namespace detail
 
-/**
- * One node's Gaussian with its per-node constants resolved: centre in octree units, inverse
- * widths, weights. What the evaluator computes per node and the ray casters' cache keeps.
- */
-struct NodeTerm
-{
-  float mx, my, mz, ix, iy, iz, w0, w1;
-};
-
-/// cellLo/cellSize locate the node's cell.
+/// One node's constants (NodeTerm.h); cellLo/cellSize locate the node's cell.
 RBF_HOSTDEV RBF_INLINE NodeTerm nodeTerm(
   const PackedNode& n, float lox, float loy, float loz, float cellSize)
 {
@@ -192,12 +183,44 @@ RBF_HOSTDEV RBF_INLINE NodeTerm nodeTerm(
   return t;
 }
 
+/// The term of node nd, whose cell at its depth is (cx, cy, cz): precomputed when the view
+/// carries terms, else from the node (the same bits: computeNodeTerms calls nodeTerm).
+RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
+  const OctreeView& tree, uint32_t nd, int cx, int cy, int cz, float cellSize)
+{
+  if (tree.terms)
+    return loadTerm(tree.terms + nd);
+  return nodeTerm(loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
+}
+
+/// nodeTerm of every node of the tree, by node index (out holds tree.nodeCount terms).
+/// Children outside the buffer are left out (their terms stay untouched). OpenMP.
+void computeNodeTerms(const OctreeView& tree, NodeTerm* out);
+
+/**
+ * exp(x) of the Gaussian (x <= 0). On the GPU the hardware exp2 (__expf: ex2.approx, two
+ * instructions instead of about ten; error within 2 + 1.16|x| ulp, i.e. a few 1e-7 relative
+ * where the Gaussian matters), on the CPU libm's expf, which differ from each other by
+ * about as much as the two expf did (1-2 ulp there). Images of the two backends meet
+ * issue 5's 2/255 with it (gpu.TestCudaRender, gpu.TestCudaReplay); the outward 16-bit
+ * quantisation of node bounds is far wider than the difference. RBF_CUDA_PRECISE_EXP
+ * restores expf on the device.
+ */
+RBF_HOSTDEV RBF_INLINE float gaussExp(float x)
+{
+#if defined(__CUDA_ARCH__) && !defined(RBF_CUDA_PRECISE_EXP)
+  return __expf(x);
+#else
+  return expf(x);
+#endif
+}
+
 /// g(u) = w0 + w1 exp(-|(u - mu) / sigma|^2 / 2) and, if gx is non-null, its gradient.
 RBF_HOSTDEV RBF_INLINE float termValue(
   const NodeTerm& t, float ux, float uy, float uz, float* gx, float* gy, float* gz)
 {
   float dx = (ux - t.mx) * t.ix, dy = (uy - t.my) * t.iy, dz = (uz - t.mz) * t.iz;
-  float e = t.w1 * expf(-0.5f * (dx * dx + dy * dy + dz * dz));
+  float e = t.w1 * gaussExp(-0.5f * (dx * dx + dy * dy + dz * dz));
   if (gx)
   {
     *gx = -e * dx * t.ix;
@@ -290,13 +313,13 @@ RBF_HOSTDEV inline float evaluateBlendRange(
       if (slotNode[i] == NoNode || w.wt[i] <= 0.0f)
         continue;
       const int s = S::bits(i);
-      const PackedNode n = loadNode(tree.nodes + slotNode[i]); // two 128-bit loads on the GPU
       int cx = (s & 1) ? ax.nbr : ax.own;
       int cy = (s & 2) ? ay.nbr : ay.own;
       int cz = (s & 4) ? az.nbr : az.own;
       float ngx = 0.0f, ngy = 0.0f, ngz = 0.0f;
-      float g = termValue(nodeTerm(n, cx * cellSize, cy * cellSize, cz * cellSize, cellSize), px,
-        py, pz, grad ? &ngx : nullptr, &ngy, &ngz);
+      // two 128-bit loads on the GPU (of the node, or of its precomputed term)
+      float g = termValue(slotTerm(tree, slotNode[i], cx, cy, cz, cellSize), px, py, pz,
+        grad ? &ngx : nullptr, &ngy, &ngz);
       detail::addSlot<Blend>(w, i, g, ngx, ngy, ngz, grad != nullptr, value, gx, gy, gz);
     }
   }
@@ -406,8 +429,7 @@ struct SlotCache
           const float cellSize = 1.0f / static_cast<float>(res);
           const int cx = (s & 1) ? nbr[0] : own[0], cy = (s & 2) ? nbr[1] : own[1],
                     cz = (s & 4) ? nbr[2] : own[2];
-          term[Terms ? d : 0][Terms ? i : 0] = nodeTerm(
-            loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
+          term[Terms ? d : 0][Terms ? i : 0] = slotTerm(tree, nd, cx, cy, cz, cellSize);
         }
       }
       filled = d + 1;
@@ -466,8 +488,7 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
         int cx = (s & 1) ? ax.nbr : ax.own;
         int cy = (s & 2) ? ay.nbr : ay.own;
         int cz = (s & 4) ? az.nbr : az.own;
-        t = nodeTerm(loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize,
-          cellSize);
+        t = slotTerm(tree, nd, cx, cy, cz, cellSize);
       }
       float ngx = 0.0f, ngy = 0.0f, ngz = 0.0f;
       float g = termValue(t, px, py, pz, Grad ? &ngx : nullptr, &ngy, &ngz);

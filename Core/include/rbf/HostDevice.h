@@ -34,11 +34,36 @@ RBF_HOSTDEV RBF_INLINE Vec3 make_vec3(float x, float y, float z)
   v.z = z;
   return v;
 }
-RBF_HOSTDEV RBF_INLINE Vec3 operator+(Vec3 a, Vec3 b) { return make_vec3(a.x + b.x, a.y + b.y, a.z + b.z); }
-RBF_HOSTDEV RBF_INLINE Vec3 operator-(Vec3 a, Vec3 b) { return make_vec3(a.x - b.x, a.y - b.y, a.z - b.z); }
-RBF_HOSTDEV RBF_INLINE Vec3 operator*(Vec3 a, float s) { return make_vec3(a.x * s, a.y * s, a.z * s); }
-RBF_HOSTDEV RBF_INLINE Vec3 operator*(float s, Vec3 a) { return make_vec3(a.x * s, a.y * s, a.z * s); }
-RBF_HOSTDEV RBF_INLINE float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+/// Rounded float product and sum that the CUDA compiler may not fuse into one FMA. The
+/// ray geometry (pixel rays, sample positions, clipping planes) goes through Vec3 and so
+/// gets the same bits on the CPU (no FMA in the default x86-64 build) and the GPU: a
+/// one-ulp difference in a ray's entry can add or drop a whole sample of the lattice, which
+/// is a visible pixel difference, not a rounding one.
+RBF_HOSTDEV RBF_INLINE float mulRn(float a, float b)
+{
+#if defined(__CUDA_ARCH__)
+  return __fmul_rn(a, b);
+#else
+  return a * b;
+#endif
+}
+RBF_HOSTDEV RBF_INLINE float addRn(float a, float b)
+{
+#if defined(__CUDA_ARCH__)
+  return __fadd_rn(a, b);
+#else
+  return a + b;
+#endif
+}
+
+RBF_HOSTDEV RBF_INLINE Vec3 operator+(Vec3 a, Vec3 b) { return make_vec3(addRn(a.x, b.x), addRn(a.y, b.y), addRn(a.z, b.z)); }
+RBF_HOSTDEV RBF_INLINE Vec3 operator-(Vec3 a, Vec3 b) { return make_vec3(addRn(a.x, -b.x), addRn(a.y, -b.y), addRn(a.z, -b.z)); }
+RBF_HOSTDEV RBF_INLINE Vec3 operator*(Vec3 a, float s) { return make_vec3(mulRn(a.x, s), mulRn(a.y, s), mulRn(a.z, s)); }
+RBF_HOSTDEV RBF_INLINE Vec3 operator*(float s, Vec3 a) { return make_vec3(mulRn(a.x, s), mulRn(a.y, s), mulRn(a.z, s)); }
+RBF_HOSTDEV RBF_INLINE float dot(Vec3 a, Vec3 b)
+{
+  return addRn(addRn(mulRn(a.x, b.x), mulRn(a.y, b.y)), mulRn(a.z, b.z));
+}
 RBF_HOSTDEV RBF_INLINE float get(const Vec3& v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
 RBF_HOSTDEV RBF_INLINE void set(Vec3& v, int a, float s)
 {

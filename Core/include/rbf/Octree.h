@@ -5,6 +5,7 @@
 #pragma once
 
 #include "rbf/Node.h"
+#include "rbf/NodeTerm.h"
 
 #include <string>
 #include <vector>
@@ -29,6 +30,10 @@ struct OctreeView
   int32_t levels;   // number of depths present (root only: 1)
   float boundLo;    // vmin/vmax dequantisation: value = boundLo + q * boundScale
   float boundScale; // (boundHi - boundLo) / 65535
+  /// Optional: nodeTerm() of every node, precomputed (computeNodeTerms; the CUDA backend
+  /// keeps one on the device). Null: the evaluator computes each term from its node.
+  /// Either way the same function, bit for bit on one machine.
+  const NodeTerm* terms;
 };
 
 /// How the fitter chose widths; stored in the file for provenance.
