@@ -35,6 +35,13 @@ if(RBF_ENABLE_CUDA)
         PROPERTIES COMPILE_OPTIONS "-use_fast_math")
     endif()
   endif()
+  # The hardware exp2 for the Gaussians of the ray caster and the sampler (rbf::gaussExp in
+  # Evaluate.h; most of what fast math bought). Off until a GPU run of the tests and the
+  # replay has checked it (session 3 got no second GPU run; Docs/CUDA.md).
+  option(RBF_CUDA_FAST_EXP "Evaluate the Gaussians with the GPU's hardware exp2 (__expf)" OFF)
+  if(RBF_CUDA_FAST_EXP)
+    target_compile_options(rbfcore PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-DRBF_CUDA_FAST_EXP>)
+  endif()
   target_compile_definitions(rbfcore PUBLIC RBF_HAVE_CUDA=1)
 endif()
 configure_file(include/rbf/Config.h.in include/rbf/Config.h @ONLY)

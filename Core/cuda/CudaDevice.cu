@@ -170,8 +170,9 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
 void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
 {
   // Optional: a failure here only costs speed, never the frame (View.terms stays null).
+  // Opt-in (RBF_CUDA_TERMS=1) until a GPU run has timed and tested it (Docs/CUDA.md).
   const char* env = std::getenv("RBF_CUDA_TERMS");
-  if (host.nodeCount == 0 || (env && std::strcmp(env, "0") == 0))
+  if (host.nodeCount == 0 || !env || std::strcmp(env, "1") != 0)
     return;
   const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(NodeTerm);
   std::size_t freeB = 0, totalB = 0;

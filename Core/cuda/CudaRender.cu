@@ -35,9 +35,9 @@ __constant__ RenderParams constParams;
 
 // Cache is the per-ray evaluator (RayCast.h detail::RayCacheMode): an optional third letter
 // of RBF_CUDA_KERNEL, i = node indices in local memory, t = node indices and node constants
-// (NodeTerm), n = none. Default: none (every sample descends from the root, as before the
-// CPU got the cache): the i/t variants compile and give the same image by construction
-// (core.TestEvaluateCache on the host) but have not yet run on a GPU (Docs/CUDA.md).
+// (NodeTerm), n = none. Default: none (every sample descends from the root): the i/t
+// variants give the same image (core.TestEvaluateCache) but were slower on an H100 in
+// session 3 (local memory; Docs/CUDA.md).
 template <int MinBlocks, bool Constant, int Cache = detail::RayCacheNone>
 struct RayFunctor
 {

@@ -198,17 +198,16 @@ RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
 void computeNodeTerms(const OctreeView& tree, NodeTerm* out);
 
 /**
- * exp(x) of the Gaussian (x <= 0). On the GPU the hardware exp2 (__expf: ex2.approx, two
- * instructions instead of about ten; error within 2 + 1.16|x| ulp, i.e. a few 1e-7 relative
- * where the Gaussian matters), on the CPU libm's expf, which differ from each other by
- * about as much as the two expf did (1-2 ulp there). Images of the two backends meet
- * issue 5's 2/255 with it (gpu.TestCudaRender, gpu.TestCudaReplay); the outward 16-bit
- * quantisation of node bounds is far wider than the difference. RBF_CUDA_PRECISE_EXP
- * restores expf on the device.
+ * exp(x) of the Gaussian (x <= 0): expf, or with the CMake option RBF_CUDA_FAST_EXP the
+ * GPU's hardware exp2 on the device (__expf: ex2.approx, two instructions instead of about
+ * ten; error within 2 + 1.16|x| ulp, a few 1e-7 relative where the Gaussian matters, against
+ * the 1-2 ulp by which CUDA's and libm's expf already differ). The outward 16-bit
+ * quantisation of node bounds is far wider than the difference. Off by default until the
+ * GPU tests and the scene replay have run with it (Docs/CUDA.md).
  */
 RBF_HOSTDEV RBF_INLINE float gaussExp(float x)
 {
-#if defined(__CUDA_ARCH__) && !defined(RBF_CUDA_PRECISE_EXP)
+#if defined(__CUDA_ARCH__) && defined(RBF_CUDA_FAST_EXP)
   return __expf(x);
 #else
   return expf(x);
