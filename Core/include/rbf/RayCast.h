@@ -779,7 +779,8 @@ RBF_HOSTDEV inline void castRayBlend(const RenderParams& p, int idx, const RaySe
 
 /// Per-ray evaluator by default: node indices and constants cached on the CPU (a few KB of
 /// stack per ray, measured 2x faster); on the GPU the plain descent: there the cache lives
-/// in local memory and measured 1.3-3.3x slower on an H100 (RBF_CUDA_KERNEL, Docs/CUDA.md).
+/// in local memory: 1.3-3.3x slower on an H100, except node indices with fast math (11 %
+/// faster on the head, equal on the 16M tree; RBF_CUDA_KERNEL, Docs/CUDA.md).
 #if defined(__CUDA_ARCH__)
 constexpr int DefaultRayCacheMode = detail::RayCacheNone;
 #else
