@@ -246,6 +246,9 @@ int vtkRBFOctreeFitter::RequestData(
   std::atomic<bool> abortFlag(false);
   rbf::FitControl control;
   control.threads = this->NumberOfThreads;
+  control.memory = this->MemoryMode == MEMORY_LOW ? rbf::FitControl::Memory::Low
+    : this->MemoryMode == MEMORY_RECONSTRUCTION   ? rbf::FitControl::Memory::Reconstruction
+                                                  : rbf::FitControl::Memory::Auto;
   control.abort = &abortFlag;
   control.progress = [this, &abortFlag](double f, const char*) {
     this->UpdateProgress(f);
@@ -299,6 +302,11 @@ void vtkRBFOctreeFitter::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "MaximumLevels: " << this->MaximumLevels << "\n";
   os << indent << "Component: " << this->Component << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "MemoryMode: "
+     << (this->MemoryMode == MEMORY_LOW ? "Low"
+           : this->MemoryMode == MEMORY_RECONSTRUCTION ? "Reconstruction"
+                                                       : "Auto")
+     << "\n";
   os << indent << "NumberOfRBFs: " << this->NumberOfRBFs << "\n";
   os << indent << "NumberOfLevels: " << this->NumberOfLevels << "\n";
   os << indent << "RMSErrorPercent: " << this->RMSErrorPercent << "\n";

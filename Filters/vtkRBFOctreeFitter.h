@@ -69,6 +69,12 @@ public:
     CONSTANT_MINIMUM = 1,
     CONSTANT_MEAN = 2
   };
+  enum MemoryModes
+  {
+    MEMORY_AUTO = 0,           ///< LOW for large 8/16-bit volumes (>= 2^26 samples), else RECONSTRUCTION
+    MEMORY_RECONSTRUCTION = 1, ///< keep a float reconstruction of every sample (fastest)
+    MEMORY_LOW = 2             ///< no whole-volume array (peak near the input's size, ~2x time)
+  };
 
   ///@{
   /**
@@ -146,6 +152,18 @@ public:
 
   ///@{
   /**
+   * Peak memory against time of the error passes (Docs/Fitting.md, "Memory"). The octree
+   * and the reported errors are the same, bit for bit, in every mode. Initial value is
+   * MEMORY_AUTO: MEMORY_LOW where a float reconstruction would be larger than the input
+   * (1- and 2-byte samples) and at least 2^26 samples (e.g. 512^3 uint8: 1.27x the input
+   * instead of 5.24x, at about 1.9x the time), MEMORY_RECONSTRUCTION otherwise.
+   */
+  vtkSetClampMacro(MemoryMode, int, MEMORY_AUTO, MEMORY_LOW);
+  vtkGetMacro(MemoryMode, int);
+  ///@}
+
+  ///@{
+  /**
    * Results of the last successful fit (0 / -1 before one).
    */
   vtkGetMacro(NumberOfRBFs, vtkIdType);
@@ -175,6 +193,7 @@ protected:
   int MaximumLevels = 0;
   int Component = 0;
   int NumberOfThreads = 0;
+  int MemoryMode = MEMORY_AUTO;
 
   vtkIdType NumberOfRBFs = 0;
   int NumberOfLevels = 0;

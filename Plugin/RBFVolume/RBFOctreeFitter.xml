@@ -101,6 +101,15 @@
         <IntRangeDomain name="range" min="0" max="256" />
         <Documentation>OpenMP threads (0: all cores). The result does not depend on it.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="MemoryMode" command="SetMemoryMode" default_values="0"
+                         number_of_elements="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Auto" />
+          <Entry value="1" text="Reconstruction (fastest)" />
+          <Entry value="2" text="Low (near the input's size)" />
+        </EnumerationDomain>
+        <Documentation>Peak memory against time of the error passes. The octree is the same in every mode. Auto: Low for 8/16-bit volumes of 2^26 samples or more.</Documentation>
+      </IntVectorProperty>
       <Hints>
         <ShowInMenu category="RBF Volume" />
       </Hints>

@@ -106,6 +106,18 @@ int main(int argc, char** argv)
     RBF_CHECK(t.info.dims[0] == nx && t.info.dims[2] == nz);
     RBF_CHECK_NEAR(t.info.spacing[2], 1.25, 1e-12);
   }
+  // --memory low / recon: the same file (the modes differ only in time and peak memory).
+  for (const char* m : modes)
+  {
+    const std::string o1 = dir + "/fitlow.rbf", o2 = dir + "/fitrecon.rbf";
+    std::remove(o1.c_str());
+    std::remove(o2.c_str());
+    RBF_CHECK(run("'" + vti + "' -o '" + o1 + "' " + m + " --memory low") == 0);
+    RBF_CHECK(run("'" + vti + "' -o '" + o2 + "' " + m + " --memory recon") == 0);
+    std::vector<char> b1 = slurp(o1), b2 = slurp(o2);
+    std::printf("%s, --memory low vs recon: identical %d\n", m, b1 == b2 ? 1 : 0);
+    RBF_CHECK(!b1.empty() && b1 == b2);
+  }
   // Raw input with --dims/--type gives the same file as the .vti (spacing given too).
   {
     const std::string o1 = dir + "/fitv.rbf", o2 = dir + "/fitr.rbf";
@@ -122,6 +134,7 @@ int main(int argc, char** argv)
     RBF_CHECK(run("'" + vti + "' -o '" + o + "' --blend 3") == 2);
     RBF_CHECK(run("'" + vti + "' -o '" + o + "' --rms abc") == 2);
     RBF_CHECK(run("'" + vti + "' -o '" + o + "' --frobnicate") == 2);
+    RBF_CHECK(run("'" + vti + "' -o '" + o + "' --memory some") == 2);
     RBF_CHECK(run("'" + vti + "'") == 2);
     RBF_CHECK(run("'" + rawPath + "' -o '" + o + "' --dims 400 36 30 --type uint16") != 0);
     RBF_CHECK(run("'" + vti + "' -o '" + o + "' --max-error 0.001") != 0); // unreachable

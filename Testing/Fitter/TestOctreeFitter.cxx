@@ -214,6 +214,17 @@ int main(int, char**)
       vtkHyperTreeGrid::SafeDownCast(fit->GetOutputDataObject(0)), t, &err));
     RBF_CHECK(reference.size() == t.nodes.size() &&
       std::memcmp(reference.data(), t.nodes.data(), 32 * reference.size()) == 0);
+    // MemoryMode changes only time and peak memory: the same nodes without the float
+    // reconstruction of the volume.
+    RBF_CHECK(fit->GetMemoryMode() == vtkRBFOctreeFitter::MEMORY_AUTO);
+    fit->SetMemoryMode(vtkRBFOctreeFitter::MEMORY_LOW);
+    fit->Update();
+    rbf::Octree tl;
+    RBF_CHECK(vtkRBFOctreeConverter::FromHyperTreeGrid(
+      vtkHyperTreeGrid::SafeDownCast(fit->GetOutputDataObject(0)), tl, &err));
+    RBF_CHECK(reference.size() == tl.nodes.size() &&
+      std::memcmp(reference.data(), tl.nodes.data(), 32 * reference.size()) == 0);
+    fit->SetMemoryMode(vtkRBFOctreeFitter::MEMORY_AUTO);
     // A component the array does not have: an error.
     vtkNew<Errors> errs;
     fit->AddObserver(vtkCommand::ErrorEvent, errs);

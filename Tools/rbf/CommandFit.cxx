@@ -59,6 +59,9 @@ void usage()
     "  --constant zero|min|mean          initial constant term (default zero)\n"
     "  --blend 1|4|8    reconstruction the error is measured with (default 8)\n"
     "  --threads N      OpenMP threads (default all; the output is the same for any N)\n"
+    "  --memory auto|low|recon   error passes without (low) or with (recon) a float copy\n"
+    "                   of the volume; same octree, low ~2x the time (default auto: low for\n"
+    "                   8/16-bit volumes of 2^26 samples or more)\n"
     "  --array NAME     point array to fit (default: the active scalars, else the first)\n"
     "  --component K    component of the array (default 0)\n"
     "  raw input: --dims X Y Z --type int8|uint8|int16|uint16|int32|uint32|float32|float64\n"
@@ -131,6 +134,7 @@ int fitMain(int argc, char** argv)
   p.thresholdMode = rbf::ThresholdMode::GlobalRMS;
   p.threshold = 0.02;
   int threads = 0, component = 0, header = 0;
+  rbf::FitControl::Memory memory = rbf::FitControl::Memory::Auto;
   int rawDims[3] = { 0, 0, 0 };
   double rawSpacing[3] = { 1, 1, 1 }, rawOrigin[3] = { 0, 0, 0 };
   bool bigEndian = false;
@@ -217,6 +221,20 @@ int fitMain(int argc, char** argv)
       if (b != 1 && b != 4 && b != 8)
         return bad(argv[i]);
       p.blend = static_cast<uint32_t>(b);
+    }
+    else if (a == "--memory")
+    {
+      if (!need(1))
+        return 2;
+      std::string m = argv[++i];
+      if (m == "auto")
+        memory = rbf::FitControl::Memory::Auto;
+      else if (m == "low")
+        memory = rbf::FitControl::Memory::Low;
+      else if (m == "recon")
+        memory = rbf::FitControl::Memory::Reconstruction;
+      else
+        return bad(argv[i]);
     }
     else if (a == "--threads")
     {
@@ -465,6 +483,7 @@ int fitMain(int argc, char** argv)
   std::signal(SIGINT, onSigint);
   rbf::FitControl control;
   control.threads = threads;
+  control.memory = memory;
   control.abort = &interrupted;
   control.progress = [](double f, const char* phase) { rbf::tool::progressLine(phase, f); };
   rbf::Octree tree;
