@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// `rbf fit` end to end: 1 and 2 threads write byte-identical .rbf files (also for the
-// global-RMS search and raw input), the written octree reads back with the reported RMS,
+// `rbf fit` end to end: 1 and 2 threads and both --memory modes write byte-identical .rbf
+// files (also for the global-RMS search and raw input), the written octree reads back with
+// the reported RMS,
 // and bad input / bad options fail with a non-zero status and leave no output file.
 // argv[1]: scratch folder, argv[2]: the rbf executable.
 #include "Check.h"
@@ -88,35 +89,31 @@ int main(int argc, char** argv)
     f.write(reinterpret_cast<const char*>(raw.data()), 2 * raw.size());
   }
 
-  // Determinism across thread counts, for each threshold mode.
+  // Determinism across thread counts and memory modes (--memory changes only time and
+  // peak memory), for each threshold mode.
   const char* modes[] = { "--node-rms 2", "--rms 3%", "--max-error 40" };
   for (const char* m : modes)
   {
-    const std::string o1 = dir + "/fit1.rbf", o2 = dir + "/fit2.rbf";
+    const std::string o1 = dir + "/fit1.rbf";
     std::remove(o1.c_str());
-    std::remove(o2.c_str());
     RBF_CHECK(run("'" + vti + "' -o '" + o1 + "' " + m + " --threads 1") == 0);
-    RBF_CHECK(run("'" + vti + "' -o '" + o2 + "' " + m + " --threads 2") == 0);
-    std::vector<char> b1 = slurp(o1), b2 = slurp(o2);
-    std::printf("%s: %zu bytes, identical %d\n", m, b1.size(), b1 == b2 ? 1 : 0);
-    RBF_CHECK(!b1.empty() && b1 == b2);
+    const std::vector<char> b1 = slurp(o1);
+    RBF_CHECK(!b1.empty());
+    for (const char* variant : { "--threads 2", "--memory low", "--memory recon" })
+    {
+      const std::string o2 = dir + "/fit2.rbf";
+      std::remove(o2.c_str());
+      RBF_CHECK(run("'" + vti + "' -o '" + o2 + "' " + m + " " + variant) == 0);
+      const std::vector<char> b2 = slurp(o2);
+      std::printf("%s, --threads 1 vs %s: %zu bytes, identical %d\n", m, variant, b1.size(),
+        b1 == b2 ? 1 : 0);
+      RBF_CHECK(b1 == b2);
+    }
     rbf::Octree t;
     std::string err;
     RBF_CHECK(rbf::readOctree(o1, t, 0, &err));
     RBF_CHECK(t.info.dims[0] == nx && t.info.dims[2] == nz);
     RBF_CHECK_NEAR(t.info.spacing[2], 1.25, 1e-12);
-  }
-  // --memory low / recon: the same file (the modes differ only in time and peak memory).
-  for (const char* m : modes)
-  {
-    const std::string o1 = dir + "/fitlow.rbf", o2 = dir + "/fitrecon.rbf";
-    std::remove(o1.c_str());
-    std::remove(o2.c_str());
-    RBF_CHECK(run("'" + vti + "' -o '" + o1 + "' " + m + " --memory low") == 0);
-    RBF_CHECK(run("'" + vti + "' -o '" + o2 + "' " + m + " --memory recon") == 0);
-    std::vector<char> b1 = slurp(o1), b2 = slurp(o2);
-    std::printf("%s, --memory low vs recon: identical %d\n", m, b1 == b2 ? 1 : 0);
-    RBF_CHECK(!b1.empty() && b1 == b2);
   }
   // Raw input with --dims/--type gives the same file as the .vti (spacing given too).
   {
