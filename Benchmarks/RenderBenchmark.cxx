@@ -36,6 +36,7 @@
 #include <vtkPiecewiseFunction.h>
 #include <vtkPointData.h>
 #include <vtkRenderWindow.h>
+#include <vtkSMPTools.h>
 #include <vtkRenderer.h>
 #include <vtkTimerLog.h>
 #include <vtkUnsignedCharArray.h>
@@ -226,10 +227,12 @@ int main(int argc, char* argv[])
   if (which.find("rm") != std::string::npos)
     sets.push_back({ "rm256", "richtmyer_meshkov_256x256x240.vti", "LLNL R-M 256^2x240", nullptr, {}, nullptr });
 
+  // The fixed-point mapper threads through vtkSMPTools: ParaView 5.11's VTK on Debian has the
+  // Sequential backend (1 thread), Debian's plain VTK 9.1 a threaded one.
   std::printf("# RenderBenchmark: %dx%d image, median of %d frames, %d OpenMP threads for the RBF mapper;\n"
-              "# vtkFixedPointVolumeRayCastMapper threads: ParaView 5.11's VTK uses the Sequential SMP "
-              "backend (1 thread).\n",
-    size, size, frames, omp_get_max_threads());
+              "# vtkFixedPointVolumeRayCastMapper: vtkSMPTools backend %s, %d threads.\n",
+    size, size, frames, omp_get_max_threads(), vtkSMPTools::GetBackend(),
+    vtkSMPTools::GetEstimatedNumberOfThreads());
   std::printf("| data | style | blend | LOD | sample dist | RBF ms | VTK fixed-point ms | ratio | RBF volume MB | raw volume MB |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   int ran = 0;
