@@ -5,6 +5,7 @@
 // volumes, padding (non-cubic dims), every scalar type, determinism across thread counts,
 // bad input and abort.
 #include "Check.h"
+#include "FitTestUtil.h"
 #include "HandBuilt.h"
 
 #include "rbf/Evaluate.h"
@@ -59,35 +60,11 @@ rbf::FitInput inputOf(const std::vector<float>& v, const int dims[3])
   return in;
 }
 
-/// RMS and max |F - input| over the input samples, F from the shared evaluator (what the
-/// sampler computes), accumulated in double here.
-template <class T>
-void independentError(const rbf::Octree& t, const T* v, const int dims[3], int blend,
-  double& rms, double& mx)
-{
-  const rbf::OctreeView view = t.view();
-  const double N = t.cubeSide();
-  double sse = 0;
-  mx = 0;
-  size_t i = 0;
-  for (int z = 0; z < dims[2]; ++z)
-    for (int y = 0; y < dims[1]; ++y)
-      for (int x = 0; x < dims[0]; ++x, ++i)
-      {
-        rbf::Vec3 u = rbf::make_vec3(
-          static_cast<float>((x + 0.5) / N), static_cast<float>((y + 0.5) / N), static_cast<float>((z + 0.5) / N));
-        double e = static_cast<double>(rbf::evaluate(view, u, 99, blend, nullptr)) - static_cast<double>(v[i]);
-        sse += e * e;
-        mx = std::max(mx, std::fabs(e));
-      }
-  rms = std::sqrt(sse / static_cast<double>(i));
-}
+using rbftest::independentError;
 
 bool sameTree(const rbf::Octree& a, const rbf::Octree& b)
 {
-  return a.nodes.size() == b.nodes.size() &&
-    std::memcmp(a.nodes.data(), b.nodes.data(), a.nodes.size() * sizeof(rbf::PackedNode)) == 0 &&
-    a.info.results.rmsPercent == b.info.results.rmsPercent &&
+  return rbftest::sameNodes(a, b) && a.info.results.rmsPercent == b.info.results.rmsPercent &&
     a.info.results.maxPercent == b.info.results.maxPercent && a.info.boundLo == b.info.boundLo &&
     a.info.boundHi == b.info.boundHi;
 }

@@ -10,6 +10,7 @@
 // double here); Auto keeping the reconstruction for small volumes; abort during the last
 // pass.
 #include "Check.h"
+#include "FitTestUtil.h"
 
 #include "rbf/Evaluate.h"
 #include "rbf/Fit.h"
@@ -27,66 +28,26 @@
 namespace
 {
 
-struct Outcome
-{
-  bool ok = false;
-  rbf::Octree tree;
-  rbf::FitReport report;
-  std::string err;
-};
+using rbftest::FitOutcome;
+using rbftest::independentError;
 
-Outcome run(const rbf::FitInput& in, const rbf::FitParameters& p, rbf::FitControl::Memory m,
+FitOutcome run(const rbf::FitInput& in, const rbf::FitParameters& p, rbf::FitControl::Memory m,
   int threads, bool subset = true)
 {
-  if (subset)
-    unsetenv("RBF_FIT_NO_SUBSET");
-  else
-    setenv("RBF_FIT_NO_SUBSET", "1", 1);
-  Outcome o;
   rbf::FitControl c;
   c.threads = threads;
   c.memory = m;
-  o.ok = rbf::fitOctree(in, p, o.tree, &o.err, c, &o.report);
-  unsetenv("RBF_FIT_NO_SUBSET");
-  return o;
+  return rbftest::runFit(in, p, c, subset);
 }
 
-bool same(const Outcome& a, const Outcome& b)
+bool same(const FitOutcome& a, const FitOutcome& b)
 {
-  return a.ok == b.ok && a.tree.nodes.size() == b.tree.nodes.size() &&
-    (a.tree.nodes.empty() ||
-      std::memcmp(a.tree.nodes.data(), b.tree.nodes.data(),
-        a.tree.nodes.size() * sizeof(rbf::PackedNode)) == 0) &&
+  return a.ok == b.ok && rbftest::sameNodes(a.tree, b.tree) &&
     a.tree.info.results.rmsPercent == b.tree.info.results.rmsPercent &&
     a.tree.info.results.maxPercent == b.tree.info.results.maxPercent &&
     a.report.rmsAbsolute == b.report.rmsAbsolute && a.report.maxAbsolute == b.report.maxAbsolute &&
     a.report.passes == b.report.passes && a.tree.info.boundLo == b.tree.info.boundLo &&
     a.tree.info.boundHi == b.tree.info.boundHi;
-}
-
-/// RMS and max |F - input| over the input samples, F from the shared evaluator (what the
-/// sampler computes), accumulated in double here.
-template <class T>
-void independentError(const rbf::Octree& t, const T* v, const int dims[3], int blend,
-  double& rms, double& mx)
-{
-  const rbf::OctreeView view = t.view();
-  const double N = t.cubeSide();
-  double sse = 0;
-  mx = 0;
-  size_t i = 0;
-  for (int z = 0; z < dims[2]; ++z)
-    for (int y = 0; y < dims[1]; ++y)
-      for (int x = 0; x < dims[0]; ++x, ++i)
-      {
-        rbf::Vec3 u = rbf::make_vec3(static_cast<float>((x + 0.5) / N),
-          static_cast<float>((y + 0.5) / N), static_cast<float>((z + 0.5) / N));
-        double e = static_cast<double>(rbf::evaluate(view, u, 99, blend, nullptr)) -
-          static_cast<double>(v[i]);
-        sse += e * e;
-        mx = std::max(mx, std::fabs(e));
-      }
-  rms = std::sqrt(sse / static_cast<double>(i));
 }
 
 template <class T>
@@ -103,11 +64,11 @@ void compare(const char* name, const std::vector<T>& v, rbf::ScalarKind kind, co
   p.threshold = threshold;
   p.blend = blend;
   typedef rbf::FitControl::Memory M;
-  const Outcome rec = run(in, p, M::Reconstruction, 2);
-  const Outcome low = run(in, p, M::Low, 2);
-  const Outcome low1 = run(in, p, M::Low, 1);
-  const Outcome lowFull = run(in, p, M::Low, 2, false);
-  const Outcome aut = run(in, p, M::Auto, 2);
+  const FitOutcome rec = run(in, p, M::Reconstruction, 2);
+  const FitOutcome low = run(in, p, M::Low, 2);
+  const FitOutcome low1 = run(in, p, M::Low, 1);
+  const FitOutcome lowFull = run(in, p, M::Low, 2, false);
+  const FitOutcome aut = run(in, p, M::Auto, 2);
   RBF_CHECK(!rec.report.lowMemory);
   RBF_CHECK(low.report.lowMemory);
   // Auto: Low only from FitControl::AutoLowSamples samples on (these volumes are smaller).

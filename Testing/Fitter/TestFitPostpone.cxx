@@ -7,6 +7,7 @@
 // (RBF_FIT_NO_SUBSET). Run on the bundled head CT (Data/headsq.vti, 128^3 octree space,
 // so subsets are tried at depths 0-4) and on a synthetic 70x64x50 field (non-cubic).
 #include "Check.h"
+#include "FitTestUtil.h"
 #include "ExpatWorkaround.h"
 
 #include "rbf/Fit.h"
@@ -29,33 +30,14 @@
 namespace
 {
 
-struct Outcome
-{
-  bool ok = false;
-  rbf::Octree tree;
-  rbf::FitReport report;
-  std::string err;
-};
+using rbftest::FitOutcome;
+using rbftest::sameNodes;
 
-Outcome run(const rbf::FitInput& in, const rbf::FitParameters& p, bool subset, int threads)
+FitOutcome run(const rbf::FitInput& in, const rbf::FitParameters& p, bool subset, int threads)
 {
-  if (subset)
-    unsetenv("RBF_FIT_NO_SUBSET");
-  else
-    setenv("RBF_FIT_NO_SUBSET", "1", 1);
-  Outcome o;
   rbf::FitControl c;
   c.threads = threads;
-  o.ok = rbf::fitOctree(in, p, o.tree, &o.err, c, &o.report);
-  unsetenv("RBF_FIT_NO_SUBSET");
-  return o;
-}
-
-bool sameNodes(const rbf::Octree& a, const rbf::Octree& b)
-{
-  return a.nodes.size() == b.nodes.size() &&
-    (a.nodes.empty() ||
-      std::memcmp(a.nodes.data(), b.nodes.data(), a.nodes.size() * sizeof(rbf::PackedNode)) == 0);
+  return rbftest::runFit(in, p, c, subset);
 }
 
 void compare(const char* name, const rbf::FitInput& in, rbf::ThresholdMode mode, double threshold,
@@ -65,9 +47,9 @@ void compare(const char* name, const rbf::FitInput& in, rbf::ThresholdMode mode,
   p.thresholdMode = mode;
   p.threshold = threshold;
   p.blend = blend;
-  Outcome full = run(in, p, false, 2);
-  Outcome fast = run(in, p, true, 2);
-  Outcome fast1 = run(in, p, true, 1);
+  FitOutcome full = run(in, p, false, 2);
+  FitOutcome fast = run(in, p, true, 2);
+  FitOutcome fast1 = run(in, p, true, 1);
   RBF_CHECK(full.ok == fast.ok);
   RBF_CHECK(fast.ok == fast1.ok);
   if (!full.ok || !fast.ok)
