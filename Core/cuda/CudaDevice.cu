@@ -170,9 +170,10 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
 void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
 {
   // Optional: a failure here only costs speed, never the frame (View.terms stays null).
-  // Opt-in (RBF_CUDA_TERMS=1) until a GPU run has timed and tested it (Docs/CUDA.md).
+  // On by default (H100, session 4: the 1024^2 target frames 23 % / 19 % faster, tests,
+  // replay and sanitizers clean); RBF_CUDA_TERMS=0 turns it off (Docs/CUDA.md).
   const char* env = std::getenv("RBF_CUDA_TERMS");
-  if (host.nodeCount == 0 || !env || std::strcmp(env, "1") != 0)
+  if (host.nodeCount == 0 || (env && std::strcmp(env, "0") == 0))
     return;
   const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(NodeTerm);
   std::size_t freeB = 0, totalB = 0;

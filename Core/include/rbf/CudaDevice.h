@@ -62,7 +62,7 @@ public:
   /// How many times ensure() actually copied nodes (tests check the caching with it).
   int uploads() const { return this->Uploads; }
   /// Bytes of the precomputed NodeTerm buffer beside the nodes (deviceView().terms), 0 when
-  /// there is none: made only with RBF_CUDA_TERMS=1 (opt-in until measured on a GPU), and
+  /// there is none: made by default (RBF_CUDA_TERMS=0 turns it off), and
   /// left out when it does not fit (it needs as much memory again as the nodes); the
   /// function is the same either way.
   std::size_t termBytes() const { return this->TermBytes; }
