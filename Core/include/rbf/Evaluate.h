@@ -4,6 +4,7 @@
 // detail). The fitter's error, the sampler and both ray casters call this code.
 #pragma once
 
+#include "rbf/GaussExp.h"
 #include "rbf/NodeLoad.h"
 #include "rbf/Octree.h"
 
@@ -96,7 +97,7 @@ struct SlotWeights
   float inv, sgx, sgy, sgz;
 };
 
-template <int Blend>
+template <int Blend, bool Grad = true>
 RBF_HOSTDEV RBF_INLINE void slotWeights(
   const AxisState& ax, const AxisState& ay, const AxisState& az, SlotWeights<Blend>& w)
 {
@@ -108,30 +109,43 @@ RBF_HOSTDEV RBF_INLINE void slotWeights(
   for (int i = 0; i < Slots<Blend>::count; ++i)
   {
     const int s = Slots<Blend>::bits(i);
-    float fx = (s & 1) ? ax.s : 1.0f - ax.s, dfx = (s & 1) ? ax.ds : -ax.ds;
-    float fy = (s & 2) ? ay.s : 1.0f - ay.s, dfy = (s & 2) ? ay.ds : -ay.ds;
-    float fz = (s & 4) ? az.s : 1.0f - az.s, dfz = (s & 4) ? az.ds : -az.ds;
+    float fx = (s & 1) ? ax.s : 1.0f - ax.s;
+    float fy = (s & 2) ? ay.s : 1.0f - ay.s;
+    float fz = (s & 4) ? az.s : 1.0f - az.s;
     w.wt[i] = fx * fy * fz;
-    w.wgx[i] = dfx * fy * fz;
-    w.wgy[i] = fx * dfy * fz;
-    w.wgz[i] = fx * fy * dfz;
     sum += w.wt[i];
-    w.sgx += w.wgx[i];
-    w.sgy += w.wgy[i];
-    w.sgz += w.wgz[i];
+    if (Grad)
+    {
+      float dfx = (s & 1) ? ax.ds : -ax.ds, dfy = (s & 2) ? ay.ds : -ay.ds,
+            dfz = (s & 4) ? az.ds : -az.ds;
+      w.wgx[i] = dfx * fy * fz;
+      w.wgy[i] = fx * dfy * fz;
+      w.wgz[i] = fx * fy * dfz;
+      w.sgx += w.wgx[i];
+      w.sgy += w.wgy[i];
+      w.sgz += w.wgz[i];
+    }
   }
   // 8-sample weights sum to one by construction; 4-sample ones are renormalised.
   w.inv = Blend == 4 ? 1.0f / sum : 1.0f;
 }
 
-/// Add slot i's term b g (and its gradient b grad g + g grad b) to the sums.
-template <int Blend>
-RBF_HOSTDEV RBF_INLINE void addSlot(const SlotWeights<Blend>& w, int i, float g, float ngx,
-  float ngy, float ngz, bool wantGrad, float& value, float& gx, float& gy, float& gz)
+/**
+ * Slot i's term b g at p and, with Grad, its gradient b grad g + g grad b, for the node
+ * constants (mx..w1; NodeTerm): the one body of the Gaussians in every evaluation path. The
+ * caller sums a depth's slot terms with sumSlots, absent slots and slots of weight 0 as 0.
+ */
+template <int Blend, bool Grad>
+RBF_HOSTDEV RBF_INLINE void slotContribution(const SlotWeights<Blend>& w, int i, float mx,
+  float my, float mz, float ix, float iy, float iz, float w0, float w1, float px, float py,
+  float pz, float& tv, float& tgx, float& tgy, float& tgz)
 {
-  float b = w.wt[i] * w.inv;
-  value += b * g;
-  if (wantGrad)
+  const float dx = (px - mx) * ix, dy = (py - my) * iy, dz = (pz - mz) * iz;
+  const float e = w1 * gaussExp(-0.5f * (dx * dx + dy * dy + dz * dz));
+  const float g = w0 + e;
+  const float b = w.wt[i] * w.inv;
+  tv = b * g;
+  if (Grad)
   {
     float bgx = w.wgx[i], bgy = w.wgy[i], bgz = w.wgz[i];
     if (Blend == 4)
@@ -140,10 +154,21 @@ RBF_HOSTDEV RBF_INLINE void addSlot(const SlotWeights<Blend>& w, int i, float g,
       bgy = (w.wgy[i] - w.wt[i] * w.inv * w.sgy) * w.inv;
       bgz = (w.wgz[i] - w.wt[i] * w.inv * w.sgz) * w.inv;
     }
-    gx += b * ngx + g * bgx;
-    gy += b * ngy + g * bgy;
-    gz += b * ngz + g * bgz;
+    tgx = b * (-e * dx * ix) + g * bgx;
+    tgy = b * (-e * dy * iy) + g * bgy;
+    tgz = b * (-e * dz * iz) + g * bgz;
   }
+}
+
+/// A depth's slot terms summed pairwise (independent adds, and the same order everywhere).
+template <int Count>
+RBF_HOSTDEV RBF_INLINE float sumSlots(const float* t)
+{
+  if (Count == 1)
+    return t[0];
+  if (Count == 4)
+    return (t[0] + t[1]) + (t[2] + t[3]);
+  return ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]));
 }
 
 /// The node of slot i at depth d (cells cx, cy, cz of that depth) from the slots of depth
@@ -196,45 +221,6 @@ RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
 /// nodeTerm of every node of the tree, by node index (out holds tree.nodeCount terms).
 /// Children outside the buffer are left out (their terms stay untouched). OpenMP.
 void computeNodeTerms(const OctreeView& tree, NodeTerm* out);
-
-/**
- * exp(x) of the Gaussian (x <= 0): expf, or with the CMake option RBF_CUDA_FAST_EXP the
- * GPU's hardware exp2 on the device (__expf: ex2.approx, two instructions instead of about
- * ten; error within 2 + 1.16|x| ulp, a few 1e-7 relative where the Gaussian matters, against
- * the 1-2 ulp by which CUDA's and libm's expf already differ). The outward 16-bit
- * quantisation of node bounds is far wider than the difference. Off by default until the
- * GPU tests and the scene replay have run with it (Docs/CUDA.md).
- */
-RBF_HOSTDEV RBF_INLINE float gaussExp(float x)
-{
-#if defined(__CUDA_ARCH__) && defined(RBF_CUDA_FAST_EXP)
-  return __expf(x);
-#else
-  return expf(x);
-#endif
-}
-
-/// g(u) = w0 + w1 exp(-|(u - mu) / sigma|^2 / 2) and, if gx is non-null, its gradient.
-RBF_HOSTDEV RBF_INLINE float termValue(
-  const NodeTerm& t, float ux, float uy, float uz, float* gx, float* gy, float* gz)
-{
-  float dx = (ux - t.mx) * t.ix, dy = (uy - t.my) * t.iy, dz = (uz - t.mz) * t.iz;
-  float e = t.w1 * gaussExp(-0.5f * (dx * dx + dy * dy + dz * dz));
-  if (gx)
-  {
-    *gx = -e * dx * t.ix;
-    *gy = -e * dy * t.iy;
-    *gz = -e * dz * t.iz;
-  }
-  return t.w0 + e;
-}
-
-/// Gaussian of one node and its gradient at u; cellLo/cellSize locate the node's cell.
-RBF_HOSTDEV RBF_INLINE float nodeValue(const PackedNode& n, float ux, float uy, float uz, float lox,
-  float loy, float loz, float cellSize, float* gx, float* gy, float* gz)
-{
-  return termValue(nodeTerm(n, lox, loy, loz, cellSize), ux, uy, uz, gx, gy, gz);
-}
 
 /**
  * The terms of F(u) from depths minLevel..maxLevel and, if grad is non-null, their gradient
@@ -304,22 +290,34 @@ RBF_HOSTDEV inline float evaluateBlendRange(
     detail::SlotWeights<Blend> w;
     detail::slotWeights<Blend>(ax, ay, az, w);
     const float cellSize = 1.0f / static_cast<float>(res);
+    float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
 #ifdef __CUDACC__
 #pragma unroll
 #endif
     for (int i = 0; i < S::count; ++i)
     {
+      tv[i] = tgx[i] = tgy[i] = tgz[i] = 0.0f;
       if (slotNode[i] == NoNode || w.wt[i] <= 0.0f)
         continue;
       const int s = S::bits(i);
       int cx = (s & 1) ? ax.nbr : ax.own;
       int cy = (s & 2) ? ay.nbr : ay.own;
       int cz = (s & 4) ? az.nbr : az.own;
-      float ngx = 0.0f, ngy = 0.0f, ngz = 0.0f;
       // two 128-bit loads on the GPU (of the node, or of its precomputed term)
-      float g = termValue(slotTerm(tree, slotNode[i], cx, cy, cz, cellSize), px, py, pz,
-        grad ? &ngx : nullptr, &ngy, &ngz);
-      detail::addSlot<Blend>(w, i, g, ngx, ngy, ngz, grad != nullptr, value, gx, gy, gz);
+      const NodeTerm t = slotTerm(tree, slotNode[i], cx, cy, cz, cellSize);
+      if (grad)
+        detail::slotContribution<Blend, true>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
+          t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
+      else
+        detail::slotContribution<Blend, false>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
+          t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
+    }
+    value += detail::sumSlots<S::count>(tv);
+    if (grad)
+    {
+      gx += detail::sumSlots<S::count>(tgx);
+      gy += detail::sumSlots<S::count>(tgy);
+      gz += detail::sumSlots<S::count>(tgz);
     }
   }
   if (grad)
@@ -348,7 +346,13 @@ struct SlotCache
   int filled;   // depths [0, filled) hold the slot nodes (and terms) for key
   int empty;    // first depth (< filled) without any slot node, or MaxDepth
   uint32_t node[MaxDepth][Count];
-  NodeTerm term[Terms ? MaxDepth : 1][Terms ? Count : 1];
+  /// A depth's node constants by slot, one array per constant (NodeTerm's fields), so the
+  /// slots of a depth are evaluated side by side (SIMD on the CPU); absent slots hold 0.
+  struct DepthTerms
+  {
+    float mx[Count], my[Count], mz[Count], ix[Count], iy[Count], iz[Count], w0[Count], w1[Count];
+  };
+  DepthTerms term[Terms ? MaxDepth : 1];
 
   RBF_HOSTDEV void reset()
   {
@@ -423,12 +427,25 @@ struct SlotCache
             (s & 2) ? nbr[1] : own[1], (s & 4) ? nbr[2] : own[2], ownPrev);
         node[d][i] = nd;
         any = any || nd != NoNode;
-        if (Terms && nd != NoNode)
+        if (Terms)
         {
-          const float cellSize = 1.0f / static_cast<float>(res);
-          const int cx = (s & 1) ? nbr[0] : own[0], cy = (s & 2) ? nbr[1] : own[1],
-                    cz = (s & 4) ? nbr[2] : own[2];
-          term[Terms ? d : 0][Terms ? i : 0] = slotTerm(tree, nd, cx, cy, cz, cellSize);
+          NodeTerm t = { 0, 0, 0, 0, 0, 0, 0, 0 };
+          if (nd != NoNode)
+          {
+            const float cellSize = 1.0f / static_cast<float>(res);
+            const int cx = (s & 1) ? nbr[0] : own[0], cy = (s & 2) ? nbr[1] : own[1],
+                      cz = (s & 4) ? nbr[2] : own[2];
+            t = slotTerm(tree, nd, cx, cy, cz, cellSize);
+          }
+          DepthTerms& dt = term[Terms ? d : 0];
+          dt.mx[i] = t.mx;
+          dt.my[i] = t.my;
+          dt.mz[i] = t.mz;
+          dt.ix[i] = t.ix;
+          dt.iy[i] = t.iy;
+          dt.iz[i] = t.iz;
+          dt.w0[i] = t.w0;
+          dt.w1[i] = t.w1;
         }
       }
       filled = d + 1;
@@ -461,6 +478,43 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
     depthLimit = maxLevel < 0 ? 0 : maxLevel;
   const int depths = cache.update(tree, px, py, pz, depthLimit);
   const bool blend = Blend != 1;
+  if (Blend == 1 && Terms)
+  {
+    // One slot per depth, of weight 1 at every depth: the depths side by side instead
+    // (the same weights slotWeights gives each depth, the same sums in the same order).
+    const detail::AxisState a0 = detail::axisState(0.0f, 1, false);
+    detail::SlotWeights<Blend> w;
+    detail::slotWeights<Blend, Grad>(a0, a0, a0, w);
+    float tv[SlotCache<Blend, Terms>::MaxDepth], tgx[SlotCache<Blend, Terms>::MaxDepth],
+      tgy[SlotCache<Blend, Terms>::MaxDepth], tgz[SlotCache<Blend, Terms>::MaxDepth];
+    const int d0 = minLevel < 0 ? 0 : minLevel;
+    RBF_SIMD_LOOP
+    for (int d = d0; d < depths; ++d)
+    {
+      const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
+      float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
+      detail::slotContribution<Blend, Grad>(w, 0, t.mx[0], t.my[0], t.mz[0], t.ix[0], t.iy[0],
+        t.iz[0], t.w0[0], t.w1[0], px, py, pz, v, a, b, c);
+      const bool on = cache.node[d][0] != NoNode;
+      tv[d] = detail::selectBits(on, v, 0.0f);
+      tgx[d] = detail::selectBits(on, a, 0.0f);
+      tgy[d] = detail::selectBits(on, b, 0.0f);
+      tgz[d] = detail::selectBits(on, c, 0.0f);
+    }
+    for (int d = d0; d < depths; ++d)
+    {
+      value += tv[d];
+      if (Grad)
+      {
+        gx += tgx[d];
+        gy += tgy[d];
+        gz += tgz[d];
+      }
+    }
+    if (Grad)
+      *grad = make_vec3(gx, gy, gz);
+    return value;
+  }
   for (int d = minLevel < 0 ? 0 : minLevel; d < depths; ++d)
   {
     const int res = 1 << d;
@@ -468,30 +522,69 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
     detail::AxisState ay = detail::axisState(py, res, blend);
     detail::AxisState az = detail::axisState(pz, res, blend);
     detail::SlotWeights<Blend> w;
-    detail::slotWeights<Blend>(ax, ay, az, w);
-    const float cellSize = 1.0f / static_cast<float>(res);
+    detail::slotWeights<Blend, Grad>(ax, ay, az, w);
+    float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
+    if (Terms)
+    {
+      // Every slot at once, absent ones and those of weight 0 masked to +0 afterwards (the
+      // same bits as skipping them): one vector pass of the depth's Gaussians on the CPU.
+      const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
+      // In groups of four slots (one SSE vector); 8-sample blending skips a group with no
+      // node (the far z side of a coarse depth, or beyond a refinement boundary).
+      constexpr int W = S::count < 4 ? S::count : 4;
+      for (int i0 = 0; i0 < S::count; i0 += W)
+      {
+        bool any = false;
+        for (int j = 0; j < W; ++j)
+          any = any || cache.node[d][i0 + j] != NoNode;
+        if (!any)
+        {
+          for (int j = 0; j < W; ++j)
+            tv[i0 + j] = tgx[i0 + j] = tgy[i0 + j] = tgz[i0 + j] = 0.0f;
+          continue;
+        }
+        RBF_SIMD_LOOP
+        for (int j = 0; j < W; ++j)
+        {
+          const int i = i0 + j;
+          float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
+          detail::slotContribution<Blend, Grad>(w, i, t.mx[i], t.my[i], t.mz[i], t.ix[i],
+            t.iy[i], t.iz[i], t.w0[i], t.w1[i], px, py, pz, v, a, b, c);
+          const bool on = (cache.node[d][i] != NoNode) & (w.wt[i] > 0.0f); // no branch
+          tv[i] = detail::selectBits(on, v, 0.0f);
+          tgx[i] = detail::selectBits(on, a, 0.0f);
+          tgy[i] = detail::selectBits(on, b, 0.0f);
+          tgz[i] = detail::selectBits(on, c, 0.0f);
+        }
+      }
+    }
+    else
+    {
+      const float cellSize = 1.0f / static_cast<float>(res);
 #ifdef __CUDACC__
 #pragma unroll
 #endif
-    for (int i = 0; i < S::count; ++i)
-    {
-      const uint32_t nd = cache.node[d][i];
-      if (nd == NoNode || w.wt[i] <= 0.0f)
-        continue;
-      NodeTerm t;
-      if (Terms)
-        t = cache.term[Terms ? d : 0][Terms ? i : 0];
-      else
+      for (int i = 0; i < S::count; ++i)
       {
+        tv[i] = tgx[i] = tgy[i] = tgz[i] = 0.0f;
+        const uint32_t nd = cache.node[d][i];
+        if (nd == NoNode || w.wt[i] <= 0.0f)
+          continue;
         const int s = S::bits(i);
         int cx = (s & 1) ? ax.nbr : ax.own;
         int cy = (s & 2) ? ay.nbr : ay.own;
         int cz = (s & 4) ? az.nbr : az.own;
-        t = slotTerm(tree, nd, cx, cy, cz, cellSize);
+        const NodeTerm t = slotTerm(tree, nd, cx, cy, cz, cellSize);
+        detail::slotContribution<Blend, Grad>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
+          t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
       }
-      float ngx = 0.0f, ngy = 0.0f, ngz = 0.0f;
-      float g = termValue(t, px, py, pz, Grad ? &ngx : nullptr, &ngy, &ngz);
-      detail::addSlot<Blend>(w, i, g, ngx, ngy, ngz, Grad, value, gx, gy, gz);
+    }
+    value += detail::sumSlots<S::count>(tv);
+    if (Grad)
+    {
+      gx += detail::sumSlots<S::count>(tgx);
+      gy += detail::sumSlots<S::count>(tgy);
+      gz += detail::sumSlots<S::count>(tgz);
     }
   }
   if (Grad)

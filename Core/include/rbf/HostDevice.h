@@ -14,6 +14,17 @@
 #define RBF_INLINE inline
 #endif
 
+// A short fixed-count loop whose iterations are independent (a depth's blend slots):
+// vectorised on the host (OpenMP SIMD; selects in it by bit masks, detail::selectBits),
+// unrolled on the device.
+#if defined(__CUDACC__)
+#define RBF_SIMD_LOOP _Pragma("unroll")
+#elif defined(_OPENMP)
+#define RBF_SIMD_LOOP _Pragma("omp simd")
+#else
+#define RBF_SIMD_LOOP
+#endif
+
 #include <cstdint>
 #include <cmath>
 
