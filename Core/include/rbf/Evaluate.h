@@ -478,7 +478,7 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
     depthLimit = maxLevel < 0 ? 0 : maxLevel;
   const int depths = cache.update(tree, px, py, pz, depthLimit);
   const bool blend = Blend != 1;
-  if (Blend == 1 && Terms)
+  if constexpr (Blend == 1 && Terms)
   {
     // One slot per depth, of weight 1 at every depth: the depths side by side instead
     // (the same weights slotWeights gives each depth, the same sums in the same order).
@@ -515,76 +515,79 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
       *grad = make_vec3(gx, gy, gz);
     return value;
   }
-  for (int d = minLevel < 0 ? 0 : minLevel; d < depths; ++d)
+  else
   {
-    const int res = 1 << d;
-    detail::AxisState ax = detail::axisState(px, res, blend);
-    detail::AxisState ay = detail::axisState(py, res, blend);
-    detail::AxisState az = detail::axisState(pz, res, blend);
-    detail::SlotWeights<Blend> w;
-    detail::slotWeights<Blend, Grad>(ax, ay, az, w);
-    float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
-    if (Terms)
+    for (int d = minLevel < 0 ? 0 : minLevel; d < depths; ++d)
     {
-      // Every slot at once, absent ones and those of weight 0 masked to +0 afterwards (the
-      // same bits as skipping them): one vector pass of the depth's Gaussians on the CPU.
-      const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
-      // In groups of four slots (one SSE vector); 8-sample blending skips a group with no
-      // node (the far z side of a coarse depth, or beyond a refinement boundary).
-      constexpr int W = S::count < 4 ? S::count : 4;
-      for (int i0 = 0; i0 < S::count; i0 += W)
+      const int res = 1 << d;
+      detail::AxisState ax = detail::axisState(px, res, blend);
+      detail::AxisState ay = detail::axisState(py, res, blend);
+      detail::AxisState az = detail::axisState(pz, res, blend);
+      detail::SlotWeights<Blend> w;
+      detail::slotWeights<Blend, Grad>(ax, ay, az, w);
+      float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
+      if (Terms)
       {
-        bool any = false;
-        for (int j = 0; j < W; ++j)
-          any = any || cache.node[d][i0 + j] != NoNode;
-        if (!any)
+        // Every slot at once, absent ones and those of weight 0 masked to +0 afterwards (the
+        // same bits as skipping them): one vector pass of the depth's Gaussians on the CPU.
+        const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
+        // In groups of four slots (one SSE vector); 8-sample blending skips a group with no
+        // node (the far z side of a coarse depth, or beyond a refinement boundary).
+        constexpr int W = S::count < 4 ? S::count : 4;
+        for (int i0 = 0; i0 < S::count; i0 += W)
         {
+          bool any = false;
           for (int j = 0; j < W; ++j)
-            tv[i0 + j] = tgx[i0 + j] = tgy[i0 + j] = tgz[i0 + j] = 0.0f;
-          continue;
-        }
-        RBF_SIMD_LOOP
-        for (int j = 0; j < W; ++j)
-        {
-          const int i = i0 + j;
-          float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
-          detail::slotContribution<Blend, Grad>(w, i, t.mx[i], t.my[i], t.mz[i], t.ix[i],
-            t.iy[i], t.iz[i], t.w0[i], t.w1[i], px, py, pz, v, a, b, c);
-          const bool on = (cache.node[d][i] != NoNode) & (w.wt[i] > 0.0f); // no branch
-          tv[i] = detail::selectBits(on, v, 0.0f);
-          tgx[i] = detail::selectBits(on, a, 0.0f);
-          tgy[i] = detail::selectBits(on, b, 0.0f);
-          tgz[i] = detail::selectBits(on, c, 0.0f);
+            any = any || cache.node[d][i0 + j] != NoNode;
+          if (!any)
+          {
+            for (int j = 0; j < W; ++j)
+              tv[i0 + j] = tgx[i0 + j] = tgy[i0 + j] = tgz[i0 + j] = 0.0f;
+            continue;
+          }
+          RBF_SIMD_LOOP
+          for (int j = 0; j < W; ++j)
+          {
+            const int i = i0 + j;
+            float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
+            detail::slotContribution<Blend, Grad>(w, i, t.mx[i], t.my[i], t.mz[i], t.ix[i],
+              t.iy[i], t.iz[i], t.w0[i], t.w1[i], px, py, pz, v, a, b, c);
+            const bool on = (cache.node[d][i] != NoNode) & (w.wt[i] > 0.0f); // no branch
+            tv[i] = detail::selectBits(on, v, 0.0f);
+            tgx[i] = detail::selectBits(on, a, 0.0f);
+            tgy[i] = detail::selectBits(on, b, 0.0f);
+            tgz[i] = detail::selectBits(on, c, 0.0f);
+          }
         }
       }
-    }
-    else
-    {
-      const float cellSize = 1.0f / static_cast<float>(res);
-#ifdef __CUDACC__
-#pragma unroll
-#endif
-      for (int i = 0; i < S::count; ++i)
+      else
       {
-        tv[i] = tgx[i] = tgy[i] = tgz[i] = 0.0f;
-        const uint32_t nd = cache.node[d][i];
-        if (nd == NoNode || w.wt[i] <= 0.0f)
-          continue;
-        const int s = S::bits(i);
-        int cx = (s & 1) ? ax.nbr : ax.own;
-        int cy = (s & 2) ? ay.nbr : ay.own;
-        int cz = (s & 4) ? az.nbr : az.own;
-        const NodeTerm t = slotTerm(tree, nd, cx, cy, cz, cellSize);
-        detail::slotContribution<Blend, Grad>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
-          t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
+        const float cellSize = 1.0f / static_cast<float>(res);
+  #ifdef __CUDACC__
+  #pragma unroll
+  #endif
+        for (int i = 0; i < S::count; ++i)
+        {
+          tv[i] = tgx[i] = tgy[i] = tgz[i] = 0.0f;
+          const uint32_t nd = cache.node[d][i];
+          if (nd == NoNode || w.wt[i] <= 0.0f)
+            continue;
+          const int s = S::bits(i);
+          int cx = (s & 1) ? ax.nbr : ax.own;
+          int cy = (s & 2) ? ay.nbr : ay.own;
+          int cz = (s & 4) ? az.nbr : az.own;
+          const NodeTerm t = slotTerm(tree, nd, cx, cy, cz, cellSize);
+          detail::slotContribution<Blend, Grad>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
+            t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
+        }
       }
-    }
-    value += detail::sumSlots<S::count>(tv);
-    if (Grad)
-    {
-      gx += detail::sumSlots<S::count>(tgx);
-      gy += detail::sumSlots<S::count>(tgy);
-      gz += detail::sumSlots<S::count>(tgz);
+      value += detail::sumSlots<S::count>(tv);
+      if (Grad)
+      {
+        gx += detail::sumSlots<S::count>(tgx);
+        gy += detail::sumSlots<S::count>(tgy);
+        gz += detail::sumSlots<S::count>(tgz);
+      }
     }
   }
   if (Grad)
