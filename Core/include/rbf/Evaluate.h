@@ -171,6 +171,30 @@ RBF_HOSTDEV RBF_INLINE float sumSlots(const float* t)
   return ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]));
 }
 
+/// One slot's (or a sum of slots') term and gradient.
+struct SlotSum
+{
+  float v, gx, gy, gz;
+};
+
+/**
+ * leaf(i0) + ... + leaf(i0 + N - 1) in sumSlots' pairwise order, added as they are
+ * computed: only log2(N) partial sums are alive at a time (what keeps 8-sample blending in
+ * registers on the GPU, where a depth's 8 x 4 terms held for one sum spilled).
+ */
+template <int N, typename Leaf>
+RBF_HOSTDEV RBF_INLINE SlotSum pairwiseSlots(int i0, const Leaf& leaf)
+{
+  if constexpr (N == 1)
+    return leaf(i0);
+  else
+  {
+    const SlotSum a = pairwiseSlots<N / 2>(i0, leaf);
+    const SlotSum b = pairwiseSlots<N / 2>(i0 + N / 2, leaf);
+    return SlotSum{ a.v + b.v, a.gx + b.gx, a.gy + b.gy, a.gz + b.gz };
+  }
+}
+
 /// The node of slot i at depth d (cells cx, cy, cz of that depth) from the slots of depth
 /// d - 1 (location codes: children 2k + bit); ownPrev = the own cells of depth d - 1.
 template <int Blend>
@@ -290,15 +314,10 @@ RBF_HOSTDEV inline float evaluateBlendRange(
     detail::SlotWeights<Blend> w;
     detail::slotWeights<Blend>(ax, ay, az, w);
     const float cellSize = 1.0f / static_cast<float>(res);
-    float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
-#ifdef __CUDACC__
-#pragma unroll
-#endif
-    for (int i = 0; i < S::count; ++i)
-    {
-      tv[i] = tgx[i] = tgy[i] = tgz[i] = 0.0f;
+    const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
+      detail::SlotSum r{ 0.0f, 0.0f, 0.0f, 0.0f };
       if (slotNode[i] == NoNode || w.wt[i] <= 0.0f)
-        continue;
+        return r;
       const int s = S::bits(i);
       int cx = (s & 1) ? ax.nbr : ax.own;
       int cy = (s & 2) ? ay.nbr : ay.own;
@@ -307,17 +326,18 @@ RBF_HOSTDEV inline float evaluateBlendRange(
       const NodeTerm t = slotTerm(tree, slotNode[i], cx, cy, cz, cellSize);
       if (grad)
         detail::slotContribution<Blend, true>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
-          t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
+          t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
       else
         detail::slotContribution<Blend, false>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
-          t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
-    }
-    value += detail::sumSlots<S::count>(tv);
+          t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
+      return r;
+    });
+    value += sum.v;
     if (grad)
     {
-      gx += detail::sumSlots<S::count>(tgx);
-      gy += detail::sumSlots<S::count>(tgy);
-      gz += detail::sumSlots<S::count>(tgz);
+      gx += sum.gx;
+      gy += sum.gy;
+      gz += sum.gz;
     }
   }
   if (grad)
