@@ -505,22 +505,17 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
     const detail::AxisState a0 = detail::axisState(0.0f, 1, false);
     detail::SlotWeights<Blend> w;
     detail::slotWeights<Blend, Grad>(a0, a0, a0, w);
-    // Whole groups of four depths (no scalar remainder): lanes past the last depth read the
-    // last depth's term and are masked to +0.
-    constexpr int Lanes = SlotCache<Blend, Terms>::MaxDepth + 3;
-    float tv[Lanes], tgx[Lanes], tgy[Lanes], tgz[Lanes];
+    float tv[SlotCache<Blend, Terms>::MaxDepth], tgx[SlotCache<Blend, Terms>::MaxDepth],
+      tgy[SlotCache<Blend, Terms>::MaxDepth], tgz[SlotCache<Blend, Terms>::MaxDepth];
     const int d0 = minLevel < 0 ? 0 : minLevel;
-    const int dEnd = d0 + ((depths - d0 + 3) & ~3);
-    const int dLast = depths - 1;
     RBF_SIMD_LOOP
-    for (int d = d0; d < dEnd; ++d)
+    for (int d = d0; d < depths; ++d)
     {
-      const int dl = d < dLast ? d : dLast;
-      const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? dl : 0];
+      const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
       float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
       detail::slotContribution<Blend, Grad>(w, 0, t.mx[0], t.my[0], t.mz[0], t.ix[0], t.iy[0],
         t.iz[0], t.w0[0], t.w1[0], px, py, pz, v, a, b, c);
-      const bool on = (d < depths) & (cache.node[dl][0] != NoNode);
+      const bool on = cache.node[d][0] != NoNode;
       tv[d] = detail::selectBits(on, v, 0.0f);
       tgx[d] = detail::selectBits(on, a, 0.0f);
       tgy[d] = detail::selectBits(on, b, 0.0f);
