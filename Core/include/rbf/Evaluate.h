@@ -133,7 +133,8 @@ RBF_HOSTDEV RBF_INLINE void slotWeights(
 /**
  * Slot i's term b g at p and, with Grad, its gradient b grad g + g grad b, for the node
  * constants (mx..w1; NodeTerm): the one body of the Gaussians in every evaluation path. The
- * caller sums a depth's slot terms with sumSlots, absent slots and slots of weight 0 as 0.
+ * caller sums a depth's slot terms with pairwiseSlots, absent slots and slots of weight 0
+ * as 0.
  */
 template <int Blend, bool Grad>
 RBF_HOSTDEV RBF_INLINE void slotContribution(const SlotWeights<Blend>& w, int i, float mx,
@@ -160,17 +161,6 @@ RBF_HOSTDEV RBF_INLINE void slotContribution(const SlotWeights<Blend>& w, int i,
   }
 }
 
-/// A depth's slot terms summed pairwise (independent adds, and the same order everywhere).
-template <int Count>
-RBF_HOSTDEV RBF_INLINE float sumSlots(const float* t)
-{
-  if (Count == 1)
-    return t[0];
-  if (Count == 4)
-    return (t[0] + t[1]) + (t[2] + t[3]);
-  return ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]));
-}
-
 /// One slot's (or a sum of slots') term and gradient.
 struct SlotSum
 {
@@ -178,8 +168,9 @@ struct SlotSum
 };
 
 /**
- * leaf(i0) + ... + leaf(i0 + N - 1) in sumSlots' pairwise order, added as they are
- * computed: only log2(N) partial sums are alive at a time (what keeps 8-sample blending in
+ * leaf(i0) + ... + leaf(i0 + N - 1) added pairwise, ((0 + 1) + (2 + 3)) + ((4 + 5) + ...):
+ * the one order of a depth's slot sums in every path. Added as they are computed, only
+ * log2(N) partial sums are alive at a time (what keeps 8-sample blending in
  * registers on the GPU, where a depth's 8 x 4 terms held for one sum spilled).
  */
 template <int N, typename Leaf>
@@ -545,9 +536,10 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
       detail::AxisState az = detail::axisState(pz, res, blend);
       detail::SlotWeights<Blend> w;
       detail::slotWeights<Blend, Grad>(ax, ay, az, w);
-      float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
+      detail::SlotSum sum;
       if (Terms)
       {
+        float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
         // Every slot at once, absent ones and those of weight 0 masked to +0 afterwards (the
         // same bits as skipping them): one vector pass of the depth's Gaussians on the CPU.
         const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
@@ -579,34 +571,33 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
             tgz[i] = detail::selectBits(on, c, 0.0f);
           }
         }
+        sum = detail::pairwiseSlots<S::count>(
+          0, [&](int i) { return detail::SlotSum{ tv[i], tgx[i], tgy[i], tgz[i] }; });
       }
       else
       {
         const float cellSize = 1.0f / static_cast<float>(res);
-  #ifdef __CUDACC__
-  #pragma unroll
-  #endif
-        for (int i = 0; i < S::count; ++i)
-        {
-          tv[i] = tgx[i] = tgy[i] = tgz[i] = 0.0f;
+        sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
+          detail::SlotSum r{ 0.0f, 0.0f, 0.0f, 0.0f };
           const uint32_t nd = cache.node[d][i];
           if (nd == NoNode || w.wt[i] <= 0.0f)
-            continue;
+            return r;
           const int s = S::bits(i);
           int cx = (s & 1) ? ax.nbr : ax.own;
           int cy = (s & 2) ? ay.nbr : ay.own;
           int cz = (s & 4) ? az.nbr : az.own;
           const NodeTerm t = slotTerm(tree, nd, cx, cy, cz, cellSize);
           detail::slotContribution<Blend, Grad>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
-            t.w1, px, py, pz, tv[i], tgx[i], tgy[i], tgz[i]);
-        }
+            t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
+          return r;
+        });
       }
-      value += detail::sumSlots<S::count>(tv);
+      value += sum.v;
       if (Grad)
       {
-        gx += detail::sumSlots<S::count>(tgx);
-        gy += detail::sumSlots<S::count>(tgy);
-        gz += detail::sumSlots<S::count>(tgz);
+        gx += sum.gx;
+        gy += sum.gy;
+        gz += sum.gz;
       }
     }
   }
