@@ -72,7 +72,9 @@ RBF_HOSTDEV RBF_INLINE float expNonPositive(float x)
   p = p * r + 1.6666665459e-1f;
   p = p * r + 5.0000001201e-1f;
   const float y = p * (r * r) + r + 1.0f;
-  const float e = y * bitsAsFloat((ni + 127) << 23);
+  // The exponent field by an unsigned shift: for a NaN argument ni is garbage (the result
+  // is NaN through y either way) and a signed shift would overflow.
+  const float e = y * bitsAsFloat(static_cast<int32_t>(static_cast<uint32_t>(ni + 127) << 23));
   return selectBits(x < -87.0f, 0.0f, e);
 }
 
