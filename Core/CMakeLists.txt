@@ -36,8 +36,8 @@ if(RBF_ENABLE_CUDA)
     endif()
   endif()
   # The hardware exp2 for the Gaussians of the ray caster and the sampler (rbf::gaussExp in
-  # Evaluate.h; most of what fast math bought). Off until a GPU run of the tests and the
-  # replay has checked it (session 3 got no second GPU run; Docs/CUDA.md).
+  # GaussExp.h). Session 4 on an H100: 3-4 % on the target frames, the scene replay passes
+  # with it; off until the GPU unit tests have run with it too (Docs/CUDA.md).
   option(RBF_CUDA_FAST_EXP "Evaluate the Gaussians with the GPU's hardware exp2 (__expf)" OFF)
   if(RBF_CUDA_FAST_EXP)
     target_compile_options(rbfcore PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-DRBF_CUDA_FAST_EXP>)
