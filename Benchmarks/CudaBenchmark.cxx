@@ -8,6 +8,7 @@
 //                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
+//                 [--no-tails]
 //
 // The synthesised octree is NOT a fit: it is a full tree to depth 7 refined twice more in a
 // band around a wrinkled interface (a Richtmyer-Meshkov-like mixing layer), each node's
@@ -353,6 +354,7 @@ int main(int argc, char** argv)
   std::vector<int> sizes = { 512, 1024 }, blends = { 1, 4, 8 }, lods = { 0, 1 };
   int reps = 10;
   bool useCuda = true;
+  bool useTails = true;
   for (int i = 1; i < argc; ++i)
   {
     std::string a = argv[i];
@@ -379,6 +381,8 @@ int main(int argc, char** argv)
       need(1), savePath = argv[++i];
     else if (a == "--synth-nodes")
       need(1), synthNodes = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--no-tails")
+      useTails = false; // every sample evaluated in full (the tail bounds' early out off)
     else if (a == "--no-cuda")
       useCuda = false; // a dry run of the scenes and the CPU backend (machines without a GPU)
     else if (a == "--synth-cache")
@@ -517,6 +521,12 @@ int main(int argc, char** argv)
   }
   for (auto& s : scenes)
   {
+    Clock::time_point tt = Clock::now();
+    if (useTails)
+      rbf::ensureTailBounds(s->tree);
+    else
+      s->tree.tails.clear();
+    std::printf("%s: tail bounds %s (%.0f ms)\n", s->name.c_str(), useTails ? "on" : "off", msSince(tt));
     std::vector<uint64_t> per = s->tree.nodesPerLevel();
     std::printf("%s: %zu nodes (%.0f MiB), per level:", s->name.c_str(), s->tree.nodes.size(),
       s->tree.nodes.size() * 32.0 / 1048576);

@@ -35,6 +35,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "rbf/Bounds.h"
 #include "rbf/Render.h"
 #include "rbf/SceneRecord.h"
 #ifdef RBF_HAVE_CUDA
@@ -221,6 +222,9 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
     *err = "the octree is empty";
     return false;
   }
+  // The composite caster's early out for invisible samples (a hyper tree grid or a file
+  // carries only the node bounds).
+  rbf::ensureTailBounds(in.Tree);
   in.Tree.worldBounds(in.Bounds);
   in.CachedInput = obj;
   in.CachedTime = obj->GetMTime();
@@ -244,7 +248,9 @@ double* vtkRBFVolumeMapper::GetBounds()
 //------------------------------------------------------------------------------
 vtkIdType vtkRBFVolumeMapper::GetVolumeMemorySize()
 {
-  return static_cast<vtkIdType>(this->Internal->Tree.nodes.size() * sizeof(rbf::PackedNode));
+  const rbf::Octree& t = this->Internal->Tree;
+  return static_cast<vtkIdType>(
+    t.nodes.size() * sizeof(rbf::PackedNode) + t.tails.size() * sizeof(uint32_t));
 }
 
 //------------------------------------------------------------------------------

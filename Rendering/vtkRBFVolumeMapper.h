@@ -194,7 +194,8 @@ public:
   /// Seconds of the last frame's ray casting (without display).
   vtkGetMacro(LastRenderTime, double);
 
-  /// Bytes of the octree node buffer (the memory the volume takes while rendering).
+  /// Bytes of the octree node buffer and its tail bounds (the memory the volume takes while
+  /// rendering on the CPU).
   vtkIdType GetVolumeMemorySize();
 
   ///@{

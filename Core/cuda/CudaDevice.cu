@@ -100,9 +100,13 @@ void CudaOctreeBuffer::release()
     cudaFree(this->Nodes);
   if (this->Terms)
     cudaFree(this->Terms);
+  if (this->Tails)
+    cudaFree(this->Tails);
   this->Nodes = nullptr;
   this->Terms = nullptr;
+  this->Tails = nullptr;
   this->TermBytes = 0;
+  this->TailBytes = 0;
   this->Bytes = 0;
   this->View = OctreeView{};
   this->Version = 0;
@@ -160,46 +164,79 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
   this->View = host;
   this->View.nodes = static_cast<const PackedNode*>(this->Nodes);
   this->View.terms = nullptr;
+  this->View.tails = nullptr;
+  this->View.tailScale = 0.0f;
   this->uploadTerms(host);
+  this->uploadTails(host);
   this->Version = version;
   this->Held = true;
   ++this->Uploads;
   return true;
 }
 
-void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
+namespace
 {
-  // Optional: a failure here only costs speed, never the frame (View.terms stays null).
-  // On by default (H100, session 4: the 1024^2 target frames 23 % / 19 % faster, tests,
-  // replay and sanitizers clean); RBF_CUDA_TERMS=0 turns it off (Docs/CUDA.md).
-  const char* env = std::getenv("RBF_CUDA_TERMS");
-  if (host.nodeCount == 0 || (env && std::strcmp(env, "0") == 0))
-    return;
-  const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(NodeTerm);
+/// An optional side buffer (node terms, tail bounds): null when it does not fit beside a
+/// margin for the frame buffers and other users of the card, or a CUDA call failed; it
+/// only costs speed, never the frame.
+void* uploadOptional(const void* src, std::size_t bytes)
+{
   std::size_t freeB = 0, totalB = 0;
-  // Leave a margin for the frame buffers and other users of the card.
   if (cudaMemGetInfo(&freeB, &totalB) != cudaSuccess || bytes + (256u << 20) > freeB)
   {
     cudaGetLastError();
-    return;
+    return nullptr;
   }
+  void* dst = nullptr;
+  if (cudaMalloc(&dst, bytes) != cudaSuccess)
+  {
+    cudaGetLastError();
+    return nullptr;
+  }
+  if (cudaMemcpy(dst, src, bytes, cudaMemcpyHostToDevice) != cudaSuccess)
+  {
+    cudaGetLastError();
+    cudaFree(dst);
+    return nullptr;
+  }
+  return dst;
+}
+
+bool disabledByEnv(const char* name)
+{
+  const char* env = std::getenv(name);
+  return env && std::strcmp(env, "0") == 0;
+}
+} // namespace
+
+void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
+{
+  // On by default (H100, session 4: the 1024^2 target frames 23 % / 19 % faster, tests,
+  // replay and sanitizers clean); RBF_CUDA_TERMS=0 turns it off (Docs/CUDA.md).
+  if (host.nodeCount == 0 || disabledByEnv("RBF_CUDA_TERMS"))
+    return;
+  const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(NodeTerm);
   std::vector<NodeTerm> terms(host.nodeCount);
   computeNodeTerms(host, terms.data());
-  if (cudaMalloc(&this->Terms, bytes) != cudaSuccess)
-  {
-    cudaGetLastError();
-    this->Terms = nullptr;
+  this->Terms = uploadOptional(terms.data(), bytes);
+  if (!this->Terms)
     return;
-  }
-  if (cudaMemcpy(this->Terms, terms.data(), bytes, cudaMemcpyHostToDevice) != cudaSuccess)
-  {
-    cudaGetLastError();
-    cudaFree(this->Terms);
-    this->Terms = nullptr;
-    return;
-  }
   this->TermBytes = bytes;
   this->View.terms = static_cast<const NodeTerm*>(this->Terms);
+}
+
+void CudaOctreeBuffer::uploadTails(const OctreeView& host)
+{
+  // The host's tail bounds, when it has them (RBF_CUDA_TAILS=0: evaluate every sample).
+  if (host.nodeCount == 0 || !host.tails || disabledByEnv("RBF_CUDA_TAILS"))
+    return;
+  const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(uint32_t);
+  this->Tails = uploadOptional(host.tails, bytes);
+  if (!this->Tails)
+    return;
+  this->TailBytes = bytes;
+  this->View.tails = static_cast<const uint32_t*>(this->Tails);
+  this->View.tailScale = host.tailScale;
 }
 
 namespace

@@ -138,7 +138,42 @@ public:
     return refine(path, depth, box, leaks, magnitude, &budget);
   }
 
+  /// T_depth (the node's own depth's term) over its cell, all blend modes.
+  Interval ownTerm(const Frame* path, int depth, double* magnitude) const
+  {
+    const Box box{ depth, { path[depth].cell[0], path[depth].cell[1], path[depth].cell[2] } };
+    Interval t[3];
+    depthTerm(path, box, depth, t, magnitude);
+    Interval all = Empty;
+    for (int b = 0; b < 3; ++b)
+      all.include(t[b]);
+    return all;
+  }
+
+  /// What the depths below a leaf add over its cell (the leaking neighbours' descendants;
+  /// nothing with 1-sample blending), for every truncation: 0 included.
+  Interval leafTail(const Frame* path, int depth, double* magnitude) const
+  {
+    std::vector<LeakNode> leaks;
+    collectLeaks(path[depth], depth, &leaks);
+    const Box box{ depth, { path[depth].cell[0], path[depth].cell[1], path[depth].cell[2] } };
+    Interval deeper[MaxLevels];
+    leakDepths(box, leaks, deeper);
+    Interval all{ 0.0, 0.0 }, s{ 0.0, 0.0 };
+    for (int j = depth + 1; j < View.levels; ++j)
+    {
+      if (deeper[j].empty())
+        continue;
+      s.lo += deeper[j].lo;
+      s.hi += deeper[j].hi;
+      *magnitude += std::max(std::fabs(deeper[j].lo), std::fabs(deeper[j].hi));
+      all.include(s);
+    }
+    return all;
+  }
+
 private:
+  void leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const;
   Interval refine(const Frame* path, int depth, const Box& box, const std::vector<LeakNode>& leaks,
     double* magnitude, int* budget) const;
   Interval boxBound(const Frame* path, int depth, const Box& box,
@@ -391,6 +426,39 @@ void Bounder::collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* o
   }
 }
 
+/// Per depth below a leaf, the hull of 0 and the leaking nodes' g over the box: the box's
+/// own slot is missing there, so each deeper T_j lies in it.
+void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const
+{
+  const double size = 1.0 / static_cast<double>(1 << box.vd);
+  double lo[3], hi[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = box.cell[a] * size;
+    hi[a] = lo[a] + size;
+  }
+  for (int j = 0; j < MaxLevels; ++j)
+    deeper[j] = Empty;
+  for (const LeakNode& m : leaks)
+  {
+    const double cs = 1.0 / static_cast<double>(1 << m.depth);
+    double slo[3], shi[3], cl[3];
+    bool meets = true;
+    for (int a = 0; a < 3; ++a)
+    {
+      cl[a] = m.cell[a] * cs;
+      slo[a] = std::max(lo[a], cl[a] - 0.5 * cs);
+      shi[a] = std::min(hi[a], cl[a] + 1.5 * cs);
+      meets = meets && slo[a] < shi[a];
+    }
+    if (!meets)
+      continue;
+    const NodeOverBox g = nodeOverBox(Tree.nodes[m.node], cl, cs, slo, shi);
+    deeper[m.depth].include(g.value);
+    deeper[m.depth].include(0.0);
+  }
+}
+
 /**
  * Every truncation L >= depth of F over the box, all blend modes: the depths <= depth by
  * depthTerm, summed; for L > depth (a leaf's cell only) the leaking nodes: the box's own
@@ -416,34 +484,8 @@ Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
     all.include(sum[b]);
   if (!leaks.empty())
   {
-    const double size = 1.0 / static_cast<double>(1 << box.vd);
-    double lo[3], hi[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      lo[a] = box.cell[a] * size;
-      hi[a] = lo[a] + size;
-    }
     Interval deeper[MaxLevels];
-    for (int j = 0; j < MaxLevels; ++j)
-      deeper[j] = Empty;
-    for (const LeakNode& m : leaks)
-    {
-      const double cs = 1.0 / static_cast<double>(1 << m.depth);
-      double slo[3], shi[3], cl[3];
-      bool meets = true;
-      for (int a = 0; a < 3; ++a)
-      {
-        cl[a] = m.cell[a] * cs;
-        slo[a] = std::max(lo[a], cl[a] - 0.5 * cs);
-        shi[a] = std::min(hi[a], cl[a] + 1.5 * cs);
-        meets = meets && slo[a] < shi[a];
-      }
-      if (!meets)
-        continue;
-      const NodeOverBox g = nodeOverBox(Tree.nodes[m.node], cl, cs, slo, shi);
-      deeper[m.depth].include(g.value);
-      deeper[m.depth].include(0.0);
-    }
+    leakDepths(box, leaks, deeper);
     for (int b = 1; b < 3; ++b)
     {
       Interval s = sum[b];
@@ -515,21 +557,15 @@ void childFrame(const Octree& tree, const Frame& f, int depth, int c, Frame* out
       }
 }
 
-} // namespace
-
-void computeConservativeBounds(Octree& tree)
+/**
+ * visit(path, depth) for every node, children before their parent: path[0..depth] are the
+ * frames from the root to the node. Subtrees below depth 2 run in parallel (a visit may
+ * write its own node's entries and read its children's), the few nodes above them after.
+ */
+template <typename Visit>
+void visitPostOrder(const Octree& tree, const Visit& visit)
 {
-  const size_t count = tree.nodes.size();
-  if (count == 0)
-    return;
-  const OctreeView view = tree.view();
-  const int levels = view.levels;
-  std::vector<Interval> bound(count, Empty);
-  std::vector<double> magnitude(count, 0.0);
-  // Cells whose bound is wider than 2 % of the data range are refined (virtual sub-cells).
-  const double range = tree.info.valueMax - tree.info.valueMin;
-  const Bounder bounder(tree, range > 0.0 && std::isfinite(range) ? 0.02 * range : 1e300);
-
+  const int levels = tree.view().levels;
   // Path frames down to a split depth (serial), then one task per subtree there.
   Frame root;
   root.node = 0;
@@ -569,7 +605,7 @@ void computeConservativeBounds(Octree& tree)
   // Nodes above the split depth (the tasks' paths, minus their last frames).
   std::vector<std::vector<Frame>> above;
   {
-    std::vector<char> seen(count, 0);
+    std::vector<char> seen(tree.nodes.size(), 0);
     for (const std::vector<Frame>& t : tasks)
       for (size_t k = 0; k + 1 < t.size(); ++k)
         if (!seen[t[k].node])
@@ -595,20 +631,8 @@ void computeConservativeBounds(Octree& tree)
       int& c = next[static_cast<size_t>(depth)];
       if (n.firstChild == 0 || c == 8)
       {
-        double mag = 0.0;
-        Interval b = bounder.nodeBound(path.data(), depth, n.firstChild == 0, &mag);
-        if (n.firstChild != 0)
-        {
-          // F_L for L > d over C: the children's cells cover C.
-          for (int k = 0; k < 8; ++k)
-          {
-            b.include(bound[n.firstChild + k]);
-            mag = std::max(mag, magnitude[n.firstChild + k]);
-          }
-          c = 0;
-        }
-        bound[f.node] = b;
-        magnitude[f.node] = mag;
+        visit(path.data(), depth);
+        c = 0;
         path.pop_back();
         --depth;
         continue;
@@ -624,19 +648,38 @@ void computeConservativeBounds(Octree& tree)
   std::sort(above.begin(), above.end(),
     [](const std::vector<Frame>& a, const std::vector<Frame>& b) { return a.size() > b.size(); });
   for (const std::vector<Frame>& p : above)
-  {
-    const int depth = static_cast<int>(p.size()) - 1;
-    const PackedNode& n = tree.nodes[p.back().node];
+    visit(p.data(), static_cast<int>(p.size()) - 1);
+}
+
+} // namespace
+
+void computeConservativeBounds(Octree& tree)
+{
+  const size_t count = tree.nodes.size();
+  if (count == 0)
+    return;
+  std::vector<Interval> bound(count, Empty);
+  std::vector<double> magnitude(count, 0.0);
+  // Cells whose bound is wider than 2 % of the data range are refined (virtual sub-cells).
+  const double range = tree.info.valueMax - tree.info.valueMin;
+  const Bounder bounder(tree, range > 0.0 && std::isfinite(range) ? 0.02 * range : 1e300);
+  visitPostOrder(tree, [&](const Frame* path, int depth) {
+    const uint32_t node = path[depth].node;
+    const PackedNode& n = tree.nodes[node];
     double mag = 0.0;
-    Interval b = bounder.nodeBound(p.data(), depth, false, &mag);
-    for (int k = 0; k < 8; ++k)
+    Interval b = bounder.nodeBound(path, depth, n.firstChild == 0, &mag);
+    if (n.firstChild != 0)
     {
-      b.include(bound[n.firstChild + k]);
-      mag = std::max(mag, magnitude[n.firstChild + k]);
+      // F_L for L > d over C: the children's cells cover C.
+      for (int k = 0; k < 8; ++k)
+      {
+        b.include(bound[n.firstChild + k]);
+        mag = std::max(mag, magnitude[n.firstChild + k]);
+      }
     }
-    bound[p.back().node] = b;
-    magnitude[p.back().node] = mag;
-  }
+    bound[node] = b;
+    magnitude[node] = mag;
+  });
 
   double lo = 1e300, hi = -1e300, magAll = 0.0;
   for (size_t i = 0; i < count; ++i)
@@ -661,6 +704,70 @@ void computeConservativeBounds(Octree& tree)
     tree.nodes[i].vmin = quantizeLower(bound[i].lo - margin, lo, hi);
     tree.nodes[i].vmax = quantizeUpper(bound[i].hi + margin, lo, hi);
   }
+  computeTailBounds(tree);
+}
+
+void computeTailBounds(Octree& tree)
+{
+  const size_t count = tree.nodes.size();
+  tree.tails.clear();
+  tree.tailScale = 0.0f;
+  if (count == 0)
+    return;
+  // No refinement: a node's own term over its cell is one depthTerm (the mean-value forms
+  // already tighten it where the cell is small against the slots' Gaussians).
+  const Bounder bounder(tree, 1e300);
+  std::vector<Interval> own(count, Empty), tail(count, Empty);
+  std::vector<double> magnitude(count, 0.0);
+  visitPostOrder(tree, [&](const Frame* path, int depth) {
+    const uint32_t node = path[depth].node;
+    const PackedNode& n = tree.nodes[node];
+    double mag = 0.0;
+    own[node] = bounder.ownTerm(path, depth, &mag);
+    Interval t{ 0.0, 0.0 }; // truncated at the node's own depth: nothing added
+    if (n.firstChild == 0)
+      t = bounder.leafTail(path, depth, &mag);
+    else
+      // The children's cells cover the node's: below it, a sample adds its child's depth
+      // term and then what lies below that child.
+      for (int k = 0; k < 8; ++k)
+      {
+        const uint32_t c = n.firstChild + static_cast<uint32_t>(k);
+        t.include(Interval{ own[c].lo + tail[c].lo, own[c].hi + tail[c].hi });
+      }
+    tail[node] = t;
+    magnitude[node] = mag;
+  });
+  double magAll = 0.0, extent = 0.0;
+  for (size_t i = 0; i < count; ++i)
+  {
+    magAll = std::max(magAll, magnitude[i]);
+    extent = std::max(
+      { extent, std::fabs(own[i].lo + tail[i].lo), std::fabs(own[i].hi + tail[i].hi) });
+  }
+  // The same float-rounding margin as the node bounds, for a sum of up to `levels` depths
+  // (each depth's magnitude at most magAll) compared against a float partial sum.
+  const double levels = static_cast<double>(tree.view().levels);
+  const double margin = 1e-4 *
+    std::max({ levels * magAll, std::fabs(tree.info.boundLo), std::fabs(tree.info.boundHi),
+      tree.info.valueMax - tree.info.valueMin, 1e-30 });
+  const double scale = (extent + 4.0 * margin) / 32000.0;
+  if (!(scale > 0.0) || !std::isfinite(scale))
+    return; // no tails: the renderer evaluates every sample in full
+  tree.tails.resize(count);
+  const float fscale = static_cast<float>(scale);
+  const double dscale = static_cast<double>(fscale);
+  for (size_t i = 0; i < count; ++i)
+  {
+    // Stored: the node's own depth and everything below it (the evaluator tests a sample
+    // before it spends the node's depth on it).
+    const double lo = std::floor((own[i].lo + tail[i].lo - margin) / dscale) - 1.0;
+    const double hi = std::ceil((own[i].hi + tail[i].hi + margin) / dscale) + 1.0;
+    const uint32_t qlo = static_cast<uint32_t>(std::max(0.0, std::min(65535.0, lo + 32768.0)));
+    const uint32_t qhi = static_cast<uint32_t>(std::max(0.0, std::min(65535.0, hi + 32768.0)));
+    tree.tails[i] = qlo | (qhi << 16);
+  }
+  tree.tailScale = fscale;
 }
 
 } // namespace rbf

@@ -51,6 +51,9 @@ OctreeView Octree::view() const
   v.boundLo = static_cast<float>(info.boundLo);
   v.boundScale = static_cast<float>((info.boundHi - info.boundLo) / 65535.0);
   v.terms = nullptr;
+  const bool tailed = !tails.empty() && tails.size() == nodes.size();
+  v.tails = tailed ? tails.data() : nullptr;
+  v.tailScale = tailed ? tailScale : 0.0f;
   return v;
 }
 
@@ -183,6 +186,9 @@ void Octree::truncateLevels(int maxLevels)
   nodes.resize(keep);
   for (uint64_t i = lastBegin; i < keep; ++i)
     nodes[i].firstChild = 0;
+  // A kept node's tail bounds every truncation of the deeper depths, the new leaves' (0) too.
+  if (tails.size() > keep)
+    tails.resize(keep);
 }
 
 } // namespace rbf

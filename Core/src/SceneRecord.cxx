@@ -20,7 +20,8 @@ enum Flags : uint32_t
   HasDepthLimit = 1,
   HasRGBA = 2,
   HasRGBA8 = 4,
-  HasDepth = 8
+  HasDepth = 8,
+  HasTails = 16 // the view's tail bounds, after the nodes
 };
 
 struct Header
@@ -55,10 +56,12 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   h.width = static_cast<uint32_t>(p.width);
   h.height = static_cast<uint32_t>(p.height);
   h.flags = (p.depthLimit ? HasDepthLimit : 0) | (p.rgbaOut ? HasRGBA : 0) |
-    (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0);
+    (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0) |
+    (p.tree.tails && p.tree.nodeCount > 0 ? HasTails : 0);
   RenderParams q = p;
   q.tree.nodes = nullptr;
   q.tree.terms = nullptr; // a replay computes terms from the nodes (the same function)
+  q.tree.tails = nullptr;
   q.depthLimit = nullptr;
   q.rgbaOut = nullptr;
   q.rgba8Out = nullptr;
@@ -72,6 +75,9 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
     f.write(reinterpret_cast<const char*>(&q), sizeof(q));
     f.write(reinterpret_cast<const char*>(p.tree.nodes),
       static_cast<std::streamsize>(sizeof(PackedNode) * p.tree.nodeCount));
+    if (h.flags & HasTails)
+      f.write(reinterpret_cast<const char*>(p.tree.tails),
+        static_cast<std::streamsize>(sizeof(uint32_t) * p.tree.nodeCount));
     if (p.depthLimit)
       f.write(reinterpret_cast<const char*>(p.depthLimit),
         static_cast<std::streamsize>(sizeof(float) * pixels));
@@ -111,13 +117,18 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     return fail(err, path + ": too short for a scene record");
   if (std::memcmp(h.magic, Magic, 8) != 0 || h.version != Version)
     return fail(err, path + ": not a version-1 scene record");
-  // Records made before OctreeView had its terms pointer (session 2's, 8 bytes shorter):
-  // the view's first 24 bytes, then the rest of RenderParams unchanged, 8 bytes earlier.
-  constexpr uint32_t PreTermsSize = sizeof(RenderParams) - 8;
-  constexpr size_t PreTermsView = offsetof(OctreeView, terms);
-  static_assert(PreTermsView == 24 && offsetof(RenderParams, width) == 32, "RenderParams layout");
-  const bool preTerms = h.paramsSize == PreTermsSize;
-  if (h.paramsSize != sizeof(RenderParams) && !preTerms)
+  // Earlier layouts differ only in OctreeView's length: session 2's records end the view
+  // before its terms pointer (24 bytes), session 3's and 4's before its tails (32 bytes);
+  // the rest of RenderParams follows unchanged.
+  constexpr size_t ViewNow = offsetof(RenderParams, width);
+  static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
+      ViewNow == 48,
+    "RenderParams layout");
+  size_t viewBytes = 0;
+  for (size_t v : { ViewNow, size_t(32), size_t(24) })
+    if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v))
+      viewBytes = v;
+  if (viewBytes == 0)
     return fail(err, path + ": recorded with another RenderParams layout (" +
         std::to_string(h.paramsSize) + " bytes, this build has " +
         std::to_string(sizeof(RenderParams)) + ")");
@@ -125,26 +136,34 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     return fail(err, path + ": bad image size");
   const uint64_t pixels = uint64_t(h.width) * h.height;
   const uint64_t need = sizeof(h) + h.paramsSize + uint64_t(h.nodeCount) * sizeof(PackedNode) +
+    ((h.flags & HasTails) ? 4 * uint64_t(h.nodeCount) : 0) +
     ((h.flags & HasDepthLimit) ? 4 * pixels : 0) + ((h.flags & HasRGBA) ? 16 * pixels : 0) +
     ((h.flags & HasRGBA8) ? 4 * pixels : 0) + ((h.flags & HasDepth) ? 4 * pixels : 0);
   if (need != size)
     return fail(err, path + ": size " + std::to_string(size) + " does not match its header (" +
         std::to_string(need) + ")");
-  if (preTerms)
   {
     std::vector<char> raw(h.paramsSize);
     f.read(raw.data(), static_cast<std::streamsize>(raw.size()));
     char* dst = reinterpret_cast<char*>(&rec.params);
-    std::memcpy(dst, raw.data(), PreTermsView);
-    std::memcpy(dst + offsetof(RenderParams, width), raw.data() + PreTermsView,
-      raw.size() - PreTermsView);
+    std::memset(dst, 0, ViewNow);
+    std::memcpy(dst, raw.data(), viewBytes);
+    std::memcpy(dst + ViewNow, raw.data() + viewBytes, raw.size() - viewBytes);
   }
-  else
-    f.read(reinterpret_cast<char*>(&rec.params), sizeof(RenderParams));
   rec.params.tree.terms = nullptr;
+  rec.params.tree.tails = nullptr;
   rec.nodes.resize(h.nodeCount);
   f.read(reinterpret_cast<char*>(rec.nodes.data()),
     static_cast<std::streamsize>(sizeof(PackedNode) * h.nodeCount));
+  rec.tails.clear();
+  if (h.flags & HasTails)
+  {
+    rec.tails.resize(h.nodeCount);
+    f.read(reinterpret_cast<char*>(rec.tails.data()),
+      static_cast<std::streamsize>(sizeof(uint32_t) * h.nodeCount));
+  }
+  else
+    rec.params.tree.tailScale = 0.0f;
   auto load = [&](uint32_t flag, auto& v, size_t n) {
     v.clear();
     if (h.flags & flag)
@@ -164,6 +183,7 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     p.tree.nodeCount != h.nodeCount)
     return fail(err, path + ": parameters disagree with the header");
   p.tree.nodes = rec.nodes.empty() ? nullptr : rec.nodes.data();
+  p.tree.tails = rec.tails.empty() ? nullptr : rec.tails.data();
   p.depthLimit = rec.depthLimit.empty() ? nullptr : rec.depthLimit.data();
   p.rgbaOut = nullptr;
   p.rgba8Out = nullptr;

@@ -24,4 +24,22 @@ namespace rbf
  */
 void computeConservativeBounds(Octree& tree);
 
+/**
+ * Fill tree.tails: per node at depth d, a conservative bound of what depth d and the depths
+ * below it add to F over the node's cell (sum of T_j for j from d to any truncation L >= d)
+ * for 1-, 4- and 8-sample blending, widened for the evaluator's float rounding. It is the
+ * node's own depth term over its cell plus its tail: for a leaf the hull of 0 and of the
+ * deeper nodes that leak into it (as for its node bound), for an internal node the hull of
+ * 0 and of its children's stored bounds. computeConservativeBounds calls it; a file's
+ * reader (the file stores only the node bounds) calls ensureTailBounds before rendering.
+ */
+void computeTailBounds(Octree& tree);
+
+/// computeTailBounds unless the tree already has one tail per node.
+inline void ensureTailBounds(Octree& tree)
+{
+  if (tree.tails.size() != tree.nodes.size())
+    computeTailBounds(tree);
+}
+
 } // namespace rbf

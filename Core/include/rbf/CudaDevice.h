@@ -66,12 +66,18 @@ public:
   /// left out when it does not fit (it needs as much memory again as the nodes); the
   /// function is the same either way.
   std::size_t termBytes() const { return this->TermBytes; }
+  /// Bytes of the tail bounds beside the nodes (deviceView().tails; the host view's, when
+  /// it has them, unless RBF_CUDA_TAILS=0), 0 when there are none.
+  std::size_t tailBytes() const { return this->TailBytes; }
 
 private:
   void uploadTerms(const OctreeView& host);
+  void uploadTails(const OctreeView& host);
   void* Nodes = nullptr;
   void* Terms = nullptr;
+  void* Tails = nullptr;
   std::size_t TermBytes = 0;
+  std::size_t TailBytes = 0;
   std::size_t Bytes = 0;
   OctreeView View{};
   uint64_t Version = 0;

@@ -238,6 +238,33 @@ RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
 void computeNodeTerms(const OctreeView& tree, NodeTerm* out);
 
 /**
+ * Early out of a value-only evaluation (the composite ray caster's transparent samples):
+ * before depth d >= 1, if the sum of depths < d plus the bound of what the sample's depth-d
+ * node and those below it add (OctreeView::tails) misses [lo, hi], F(u) lies outside the
+ * visible range, so the evaluation stops with culled = true and its value is only a partial
+ * sum (use it for nothing). With no tails, or culled false, the value is the evaluator's,
+ * bit for bit. Only for full sums (minLevel 0, start 0, or start = the depths below
+ * minLevel).
+ */
+struct TailCull
+{
+  float lo, hi;
+  bool culled;
+};
+
+namespace detail
+{
+RBF_HOSTDEV RBF_INLINE bool tailMisses(
+  const OctreeView& tree, uint32_t node, float value, const TailCull& cull)
+{
+  const uint32_t q = tree.tails[node];
+  const float tlo = static_cast<float>(static_cast<int>(q & 0xFFFFu) - 32768) * tree.tailScale;
+  const float thi = static_cast<float>(static_cast<int>(q >> 16) - 32768) * tree.tailScale;
+  return value + thi < cull.lo || value + tlo > cull.hi;
+}
+} // namespace detail
+
+/**
  * The terms of F(u) from depths minLevel..maxLevel and, if grad is non-null, their gradient
  * (octree units). u is clamped to the unit cube. maxLevel: deepest depth used (0 = root
  * only); values >= levels use the whole octree. minLevel > 0 gives one level's increment
@@ -245,10 +272,11 @@ void computeNodeTerms(const OctreeView& tree, NodeTerm* out);
  * `start` is the value the terms are added onto, in the same order and float arithmetic
  * as the full evaluation: a fitter that keeps evaluateRange(0..d-1) per sample and passes
  * it here gets exactly evaluate(0..d), bit for bit.
+ * cull (value only, grad null): stop early where the sample is known to be invisible.
  */
 template <int Blend>
-RBF_HOSTDEV inline float evaluateBlendRange(
-  const OctreeView& tree, Vec3 u, int minLevel, int maxLevel, Vec3* grad, float start = 0.0f)
+RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int minLevel,
+  int maxLevel, Vec3* grad, float start = 0.0f, TailCull* cull = nullptr)
 {
   typedef detail::Slots<Blend> S;
   float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
@@ -301,6 +329,12 @@ RBF_HOSTDEV inline float evaluateBlendRange(
     ownPrev[2] = az.own;
     if (d < minLevel)
       continue;
+    if (cull && d > 0 && tree.tails && slotNode[0] != NoNode &&
+      detail::tailMisses(tree, slotNode[0], value, *cull))
+    {
+      cull->culled = true;
+      break;
+    }
 
     detail::SlotWeights<Blend> w;
     detail::slotWeights<Blend>(ax, ay, az, w);
@@ -479,7 +513,7 @@ namespace detail
 {
 template <int Blend, bool Terms, bool Grad>
 RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minLevel,
-  int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start)
+  int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start, TailCull* cull)
 {
   typedef detail::Slots<Blend> S;
   float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
@@ -530,6 +564,12 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
   {
     for (int d = minLevel < 0 ? 0 : minLevel; d < depths; ++d)
     {
+      if (!Grad && cull && d > 0 && tree.tails && cache.node[d][0] != NoNode &&
+        detail::tailMisses(tree, cache.node[d][0], value, *cull))
+      {
+        cull->culled = true;
+        break;
+      }
       const int res = 1 << d;
       detail::AxisState ax = detail::axisState(px, res, blend);
       detail::AxisState ay = detail::axisState(py, res, blend);
@@ -611,26 +651,29 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
 /// same value bit for bit (what the fitter's error pass adds along a row of samples).
 template <int Blend, bool Terms>
 RBF_HOSTDEV inline float evaluateBlendRangeCached(const OctreeView& tree, Vec3 u, int minLevel,
-  int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start = 0.0f)
+  int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start = 0.0f,
+  TailCull* cull = nullptr)
 {
   if (tree.nodeCount == 0 || tree.levels > SlotCache<Blend, Terms>::MaxDepth)
-    return evaluateBlendRange<Blend>(tree, u, minLevel, maxLevel, grad, start);
-  return grad
-    ? detail::evaluateCached<Blend, Terms, true>(tree, u, minLevel, maxLevel, grad, cache, start)
-    : detail::evaluateCached<Blend, Terms, false>(tree, u, minLevel, maxLevel, grad, cache, start);
+    return evaluateBlendRange<Blend>(tree, u, minLevel, maxLevel, grad, start, grad ? nullptr : cull);
+  return grad ? detail::evaluateCached<Blend, Terms, true>(
+                  tree, u, minLevel, maxLevel, grad, cache, start, nullptr)
+              : detail::evaluateCached<Blend, Terms, false>(
+                  tree, u, minLevel, maxLevel, grad, cache, start, cull);
 }
 
 template <int Blend, bool Terms>
-RBF_HOSTDEV inline float evaluateBlendCached(
-  const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache)
+RBF_HOSTDEV inline float evaluateBlendCached(const OctreeView& tree, Vec3 u, int maxLevel,
+  Vec3* grad, SlotCache<Blend, Terms>& cache, TailCull* cull = nullptr)
 {
-  return evaluateBlendRangeCached<Blend, Terms>(tree, u, 0, maxLevel, grad, cache);
+  return evaluateBlendRangeCached<Blend, Terms>(tree, u, 0, maxLevel, grad, cache, 0.0f, cull);
 }
 
 template <int Blend>
-RBF_HOSTDEV RBF_INLINE float evaluateBlend(const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad)
+RBF_HOSTDEV RBF_INLINE float evaluateBlend(
+  const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, TailCull* cull = nullptr)
 {
-  return evaluateBlendRange<Blend>(tree, u, 0, maxLevel, grad);
+  return evaluateBlendRange<Blend>(tree, u, 0, maxLevel, grad, 0.0f, grad ? nullptr : cull);
 }
 
 /// Runtime blend dispatch: blend is 1, 4 or 8 (anything else is treated as 8).

@@ -34,6 +34,14 @@ struct OctreeView
   /// keeps one on the device). Null: the evaluator computes each term from its node.
   /// Either way the same function, bit for bit on one machine.
   const NodeTerm* terms;
+  /// Optional: per node, what its depth and the depths below it can add to F over its
+  /// cell (any blending, any truncation; computeTailBounds), as two 16-bit codes
+  /// (lo | hi << 16): bound = (code - 32768) * tailScale. With it the composite ray caster
+  /// stops evaluating a sample once its partial sum plus the bound misses the visible range
+  /// (rbf::TailCull). Null: every sample is evaluated in full. Never changes a value that
+  /// is returned.
+  const uint32_t* tails;
+  float tailScale;
 };
 
 /// How the fitter chose widths; stored in the file for provenance.
@@ -92,6 +100,10 @@ class Octree
 public:
   OctreeInfo info;
   std::vector<PackedNode> nodes; // breadth-first
+  /// OctreeView::tails (computeTailBounds; computeConservativeBounds and readOctree fill
+  /// it); used by view() only while it has one entry per node.
+  std::vector<uint32_t> tails;
+  float tailScale = 0.0f;
 
   int levels() const;                         // number of depths present
   std::vector<uint64_t> nodesPerLevel() const; // size levels()

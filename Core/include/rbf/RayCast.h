@@ -324,9 +324,10 @@ struct RayEval
 {
   SlotCache<Blend, Mode == RayCacheTerms> cache;
   RBF_HOSTDEV void reset() { cache.reset(); }
-  RBF_HOSTDEV float value(const OctreeView& tree, Vec3 u, int level, Vec3* grad)
+  RBF_HOSTDEV float value(
+    const OctreeView& tree, Vec3 u, int level, Vec3* grad, TailCull* cull = nullptr)
   {
-    return evaluateBlendCached<Blend>(tree, u, level, grad, cache);
+    return evaluateBlendCached<Blend>(tree, u, level, grad, cache, cull);
   }
   /// skippableCell through the cache (same result).
   template <typename Pred>
@@ -363,9 +364,10 @@ template <int Blend>
 struct RayEval<Blend, RayCacheNone>
 {
   RBF_HOSTDEV void reset() {}
-  RBF_HOSTDEV float value(const OctreeView& tree, Vec3 u, int level, Vec3* grad)
+  RBF_HOSTDEV float value(
+    const OctreeView& tree, Vec3 u, int level, Vec3* grad, TailCull* cull = nullptr)
   {
-    return evaluateBlend<Blend>(tree, u, level, grad);
+    return evaluateBlend<Blend>(tree, u, level, grad, cull);
   }
   template <typename Pred>
   RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
@@ -537,8 +539,12 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
       // the same bits either way.
       Vec3 g;
       const bool withGrad = p.shade && lastContributed;
-      float v = ev.value(p.tree, u, level, withGrad ? &g : nullptr);
-      float a = lookupOpacity(p.tf, v);
+      // A value-only evaluation may stop once the sample is known to be invisible (the
+      // tail bounds; with skipping only, so that skipping off evaluates everything).
+      TailCull cull{ p.visibleLo, p.visibleHi, false };
+      float v = ev.value(p.tree, u, level, withGrad ? &g : nullptr,
+        p.skipEmpty && !withGrad ? &cull : nullptr);
+      float a = cull.culled ? 0.0f : lookupOpacity(p.tf, v);
       lastContributed = a > 0.0f;
       if (a > 0.0f)
       {
