@@ -237,6 +237,30 @@ RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
 /// Children outside the buffer are left out (their terms stay untouched). OpenMP.
 void computeNodeTerms(const OctreeView& tree, NodeTerm* out);
 
+namespace detail
+{
+/// Slot i of a depth from its node (NoNode or weight 0: nothing): the slot's cell, its
+/// NodeTerm (two 128-bit loads on the GPU, of the node or of its precomputed term) and its
+/// contribution. What the plain descent and the node-index cache both evaluate.
+template <int Blend, bool Grad>
+RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, int i,
+  const SlotWeights<Blend>& w, const AxisState& ax, const AxisState& ay, const AxisState& az,
+  float cellSize, float px, float py, float pz)
+{
+  SlotSum r{ 0.0f, 0.0f, 0.0f, 0.0f };
+  if (node == NoNode || w.wt[i] <= 0.0f)
+    return r;
+  const int s = Slots<Blend>::bits(i);
+  const int cx = (s & 1) ? ax.nbr : ax.own;
+  const int cy = (s & 2) ? ay.nbr : ay.own;
+  const int cz = (s & 4) ? az.nbr : az.own;
+  const NodeTerm t = slotTerm(tree, node, cx, cy, cz, cellSize);
+  slotContribution<Blend, Grad>(
+    w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0, t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
+  return r;
+}
+} // namespace detail
+
 /**
  * Early out of a value-only evaluation (the composite ray caster's transparent samples):
  * before depth d >= 1, if the sum of depths < d plus the bound of what the sample's depth-d
@@ -340,22 +364,10 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
     detail::slotWeights<Blend>(ax, ay, az, w);
     const float cellSize = 1.0f / static_cast<float>(res);
     const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
-      detail::SlotSum r{ 0.0f, 0.0f, 0.0f, 0.0f };
-      if (slotNode[i] == NoNode || w.wt[i] <= 0.0f)
-        return r;
-      const int s = S::bits(i);
-      int cx = (s & 1) ? ax.nbr : ax.own;
-      int cy = (s & 2) ? ay.nbr : ay.own;
-      int cz = (s & 4) ? az.nbr : az.own;
-      // two 128-bit loads on the GPU (of the node, or of its precomputed term)
-      const NodeTerm t = slotTerm(tree, slotNode[i], cx, cy, cz, cellSize);
-      if (grad)
-        detail::slotContribution<Blend, true>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
-          t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
-      else
-        detail::slotContribution<Blend, false>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
-          t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
-      return r;
+      return grad ? detail::nodeSlot<Blend, true>(tree, slotNode[i], i, w, ax, ay, az, cellSize,
+                      px, py, pz)
+                  : detail::nodeSlot<Blend, false>(tree, slotNode[i], i, w, ax, ay, az,
+                      cellSize, px, py, pz);
     });
     value += sum.v;
     if (grad)
@@ -618,18 +630,8 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
       {
         const float cellSize = 1.0f / static_cast<float>(res);
         sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
-          detail::SlotSum r{ 0.0f, 0.0f, 0.0f, 0.0f };
-          const uint32_t nd = cache.node[d][i];
-          if (nd == NoNode || w.wt[i] <= 0.0f)
-            return r;
-          const int s = S::bits(i);
-          int cx = (s & 1) ? ax.nbr : ax.own;
-          int cy = (s & 2) ? ay.nbr : ay.own;
-          int cz = (s & 4) ? az.nbr : az.own;
-          const NodeTerm t = slotTerm(tree, nd, cx, cy, cz, cellSize);
-          detail::slotContribution<Blend, Grad>(w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0,
-            t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
-          return r;
+          return detail::nodeSlot<Blend, Grad>(
+            tree, cache.node[d][i], i, w, ax, ay, az, cellSize, px, py, pz);
         });
       }
       value += sum.v;
