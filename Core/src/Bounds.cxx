@@ -704,7 +704,9 @@ void computeConservativeBounds(Octree& tree)
     tree.nodes[i].vmin = quantizeLower(bound[i].lo - margin, lo, hi);
     tree.nodes[i].vmax = quantizeUpper(bound[i].hi + margin, lo, hi);
   }
-  computeTailBounds(tree);
+  // New node bounds make any tail bounds stale (they share the margin's scale).
+  tree.tails.clear();
+  tree.tailScale = 0.0f;
 }
 
 void computeTailBounds(Octree& tree)

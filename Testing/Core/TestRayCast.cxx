@@ -223,11 +223,13 @@ void testSkipAndTerminationInvariance()
       {
         rbf::Octree t = rbftest::randomTree(5, 12, 0.6);
         rbf::computeConservativeBounds(t);
-        Frame ref, fast;
-        for (Frame* f : { &ref, &fast })
+        rbf::Octree untailed = t;
+        rbf::computeTailBounds(t);
+        Frame ref, fast, bare;
+        for (Frame* f : { &ref, &fast, &bare })
         {
           rbf::setDefaultParams(*f->p);
-          rbf::setOctree(*f->p, t);
+          rbf::setOctree(*f->p, f == &bare ? untailed : t);
           f->p->blend = blend;
           f->p->blendMode = static_cast<rbf::BlendMode>(mode);
           f->p->shade = 1;
@@ -253,8 +255,12 @@ void testSkipAndTerminationInvariance()
         ref.p->skipEmpty = 0;
         ref.p->earlyTermination = 2.0f; // off
         fast.p->skipEmpty = 1;
+        bare.p->skipEmpty = 1; // skipping without the tail bounds' early out
         renderFrame(ref);
         renderFrame(fast);
+        renderFrame(bare);
+        // The early out only drops samples of zero opacity: the same image, bit for bit.
+        RBF_CHECK(fast.rgba == bare.rgba && fast.depth == bare.depth);
         double d = maxDiff(ref.rgba, fast.rgba);
         double covered = 0;
         for (size_t i = 3; i < ref.rgba.size(); i += 4)

@@ -154,6 +154,8 @@ int main()
       {
         rbf::Octree t = rbftest::randomTree(5, seed, p);
         rbf::computeConservativeBounds(t);
+        RBF_CHECK(t.tails.empty()); // a renderer's structure: not made with the node bounds
+        rbf::ensureTailBounds(t);
         RBF_CHECK(t.tails.size() == t.nodes.size());
         const std::vector<rbf::Vec3> pts = samplePoints(t, seed, 400);
         bad += tailViolations(t, pts, &checked);
@@ -190,6 +192,7 @@ int main()
   rbf::Octree t;
   std::string err;
   RBF_CHECK(rbf::fitOctree(in, par, t, &err));
+  rbf::ensureTailBounds(t);
   RBF_CHECK(t.tails.size() == t.nodes.size());
   const std::vector<rbf::Vec3> pts = samplePoints(t, 11, 3000);
   {

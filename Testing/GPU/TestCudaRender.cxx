@@ -116,6 +116,7 @@ void sceneMIPGaussian()
   const float w0 = 0.1f, w1 = 0.8f, sx = 0.15f, sy = 0.2f, sz = 0.1f;
   rbf::Octree t = rbftest::singleRoot(w0, w1, 0.5f, 0.5f, 0.5f, sx, sy, sz, 5);
   rbf::computeConservativeBounds(t);
+  rbf::computeTailBounds(t); // the renderers' early out, on both backends
   for (int skip = 0; skip < 2; ++skip)
   {
     Frame f;
@@ -147,6 +148,7 @@ void sceneCompositeConstant()
 {
   rbf::Octree t = rbftest::singleRoot(0.5f, 0.0f, 0.5f, 0.5f, 0.5f, 1, 1, 1, 4);
   rbf::computeConservativeBounds(t);
+  rbf::computeTailBounds(t); // the renderers' early out, on both backends
   Frame f;
   rbf::setDefaultParams(*f.p);
   rbf::setOctree(*f.p, t);
@@ -165,6 +167,7 @@ void sceneIsoBall()
 {
   rbf::Octree t = rbftest::singleRoot(0.0f, 1.0f, 0.5f, 0.5f, 0.5f, 0.2f, 0.2f, 0.2f, 5);
   rbf::computeConservativeBounds(t);
+  rbf::computeTailBounds(t); // the renderers' early out, on both backends
   for (int skip = 0; skip < 2; ++skip)
   {
     Frame f;
@@ -212,6 +215,7 @@ void sceneRandomTrees()
   static const char* modes[] = { "composite", "MIP", "MinIP", "isosurface" };
   rbf::Octree t = rbftest::randomTree(5, 12, 0.6);
   rbf::computeConservativeBounds(t);
+  rbf::computeTailBounds(t); // the renderers' early out, on both backends
   for (int blend : { 1, 4, 8 })
     for (int lod = 0; lod < 2; ++lod)
       for (int mode = 0; mode < 4; ++mode)
@@ -231,6 +235,7 @@ void sceneRandomTrees()
   // A larger, odd-sized image (partial blocks on both axes) of a deeper tree.
   rbf::Octree deep = rbftest::randomTree(6, 21, 0.45);
   rbf::computeConservativeBounds(deep);
+  rbf::computeTailBounds(deep); // the renderers' early out, on both backends
   for (int blend : { 1, 4, 8 })
   {
     Frame f;
@@ -247,6 +252,7 @@ void sceneClipCropDepthLimit()
 {
   rbf::Octree t = rbftest::randomTree(5, 5, 0.5);
   rbf::computeConservativeBounds(t);
+  rbf::computeTailBounds(t); // the renderers' early out, on both backends
   const double n = t.cubeSide();
   for (int which = 0; which < 3; ++which)
   {
@@ -287,6 +293,7 @@ void cachingAndErrors()
 {
   rbf::Octree t = rbftest::randomTree(5, 8, 0.5);
   rbf::computeConservativeBounds(t);
+  rbf::computeTailBounds(t); // the renderers' early out, on both backends
   Frame f;
   setupRandomScene(f, t, 8, 0, 0, 40, 30);
   renderFrame(f, rbf::Backend::CUDA);

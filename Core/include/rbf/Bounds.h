@@ -30,8 +30,9 @@ void computeConservativeBounds(Octree& tree);
  * for 1-, 4- and 8-sample blending, widened for the evaluator's float rounding. It is the
  * node's own depth term over its cell plus its tail: for a leaf the hull of 0 and of the
  * deeper nodes that leak into it (as for its node bound), for an internal node the hull of
- * 0 and of its children's stored bounds. computeConservativeBounds calls it; a file's
- * reader (the file stores only the node bounds) calls ensureTailBounds before rendering.
+ * 0 and of its children's stored bounds. A renderer's acceleration, not part of the file
+ * or the fit: the mapper calls ensureTailBounds once per input (computeConservativeBounds
+ * clears them). Cost: about a third of computeConservativeBounds.
  */
 void computeTailBounds(Octree& tree);
 

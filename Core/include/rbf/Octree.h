@@ -100,8 +100,8 @@ class Octree
 public:
   OctreeInfo info;
   std::vector<PackedNode> nodes; // breadth-first
-  /// OctreeView::tails (computeTailBounds; computeConservativeBounds and readOctree fill
-  /// it); used by view() only while it has one entry per node.
+  /// OctreeView::tails (computeTailBounds, which renderers call; empty after a fit or a
+  /// read); used by view() only while it has one entry per node.
   std::vector<uint32_t> tails;
   float tailScale = 0.0f;
 
