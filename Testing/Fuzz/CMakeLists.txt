@@ -4,7 +4,7 @@ set(_rbf_corpus "${CMAKE_CURRENT_SOURCE_DIR}/corpus")
 add_executable(fuzzTestFuzzCorpus TestFuzzCorpus.cxx)
 target_link_libraries(fuzzTestFuzzCorpus PRIVATE rbfcore)
 add_test(NAME core.FuzzCorpus COMMAND fuzzTestFuzzCorpus "${_rbf_corpus}")
-set_tests_properties(core.FuzzCorpus PROPERTIES LABELS "core" TIMEOUT 300)
+set_tests_properties(core.FuzzCorpus PROPERTIES LABELS "core" TIMEOUT 1800) # ASan/UBSan in .ci/run
 
 # Writes the hand-made part of the corpus (bad-*, good-*); run by hand after a format change.
 add_executable(fuzzMakeCorpus MakeCorpus.cxx)
