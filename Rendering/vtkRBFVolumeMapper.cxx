@@ -223,8 +223,17 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
     return false;
   }
   // The composite caster's early out for invisible samples (a hyper tree grid or a file
-  // carries only the node bounds).
-  rbf::ensureTailBounds(in.Tree);
+  // carries only the node bounds): about a minute for 16M nodes on two cores, so it shows
+  // progress. Aborted, the octree renders without it (the same image, slower).
+  rbf::BoundsControl bounds;
+  bounds.progress = [self](double f) {
+    self->UpdateProgress(f);
+    return self->GetAbortExecute() != 0;
+  };
+  if (!rbf::ensureTailBounds(in.Tree, bounds))
+  {
+    vtkWarningWithObjectMacro(self, "tail bounds aborted: rendering without the early out");
+  }
   in.Tree.worldBounds(in.Bounds);
   in.CachedInput = obj;
   in.CachedTime = obj->GetMTime();

@@ -6,8 +6,13 @@
 #include "rbf/Evaluate.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace rbf
 {
@@ -561,9 +566,11 @@ void childFrame(const Octree& tree, const Frame& f, int depth, int c, Frame* out
  * visit(path, depth) for every node, children before their parent: path[0..depth] are the
  * frames from the root to the node. Subtrees below depth 2 run in parallel (a visit may
  * write its own node's entries and read its children's), the few nodes above them after.
+ * Progress by finished subtrees, reported from the calling thread; false once it asked to
+ * stop (then not every node was visited).
  */
 template <typename Visit>
-void visitPostOrder(const Octree& tree, const Visit& visit)
+bool visitPostOrder(const Octree& tree, const Visit& visit, const BoundsControl& control)
 {
   const int levels = tree.view().levels;
   // Path frames down to a split depth (serial), then one task per subtree there.
@@ -616,9 +623,15 @@ void visitPostOrder(const Octree& tree, const Visit& visit)
   }
 
   const long long taskCount = static_cast<long long>(tasks.size());
+  std::atomic<long long> finished(0);
+  std::atomic<bool> stop(false);
+  if (control.progress && control.progress(0.0))
+    return false;
 #pragma omp parallel for schedule(dynamic, 1)
   for (long long ti = 0; ti < taskCount; ++ti)
   {
+    if (stop.load(std::memory_order_relaxed))
+      continue;
     std::vector<Frame> path = tasks[static_cast<size_t>(ti)];
     path.reserve(static_cast<size_t>(levels) + 1);
     const int base = static_cast<int>(path.size()) - 1;
@@ -643,27 +656,39 @@ void visitPostOrder(const Octree& tree, const Visit& visit)
       path.push_back(ch);
       ++depth;
     }
+    const long long done = finished.fetch_add(1) + 1;
+#ifdef _OPENMP
+    const bool caller = omp_get_thread_num() == 0;
+#else
+    const bool caller = true;
+#endif
+    if (caller && control.progress &&
+      control.progress(0.99 * static_cast<double>(done) / static_cast<double>(taskCount)))
+      stop.store(true);
   }
+  if (stop.load())
+    return false;
   // Above the split, deepest first (children have larger indices than their parents).
   std::sort(above.begin(), above.end(),
     [](const std::vector<Frame>& a, const std::vector<Frame>& b) { return a.size() > b.size(); });
   for (const std::vector<Frame>& p : above)
     visit(p.data(), static_cast<int>(p.size()) - 1);
+  return true;
 }
 
 } // namespace
 
-void computeConservativeBounds(Octree& tree)
+bool computeConservativeBounds(Octree& tree, const BoundsControl& control)
 {
   const size_t count = tree.nodes.size();
   if (count == 0)
-    return;
+    return true;
   std::vector<Interval> bound(count, Empty);
   std::vector<double> magnitude(count, 0.0);
   // Cells whose bound is wider than 2 % of the data range are refined (virtual sub-cells).
   const double range = tree.info.valueMax - tree.info.valueMin;
   const Bounder bounder(tree, range > 0.0 && std::isfinite(range) ? 0.02 * range : 1e300);
-  visitPostOrder(tree, [&](const Frame* path, int depth) {
+  if (!visitPostOrder(tree, [&](const Frame* path, int depth) {
     const uint32_t node = path[depth].node;
     const PackedNode& n = tree.nodes[node];
     double mag = 0.0;
@@ -679,7 +704,8 @@ void computeConservativeBounds(Octree& tree)
     }
     bound[node] = b;
     magnitude[node] = mag;
-  });
+  }, control))
+    return false;
 
   double lo = 1e300, hi = -1e300, magAll = 0.0;
   for (size_t i = 0; i < count; ++i)
@@ -707,21 +733,24 @@ void computeConservativeBounds(Octree& tree)
   // New node bounds make any tail bounds stale (they share the margin's scale).
   tree.tails.clear();
   tree.tailScale = 0.0f;
+  if (control.progress)
+    control.progress(1.0);
+  return true;
 }
 
-void computeTailBounds(Octree& tree)
+bool computeTailBounds(Octree& tree, const BoundsControl& control)
 {
   const size_t count = tree.nodes.size();
   tree.tails.clear();
   tree.tailScale = 0.0f;
   if (count == 0)
-    return;
+    return true;
   // No refinement: a node's own term over its cell is one depthTerm (the mean-value forms
   // already tighten it where the cell is small against the slots' Gaussians).
   const Bounder bounder(tree, 1e300);
   std::vector<Interval> own(count, Empty), tail(count, Empty);
   std::vector<double> magnitude(count, 0.0);
-  visitPostOrder(tree, [&](const Frame* path, int depth) {
+  if (!visitPostOrder(tree, [&](const Frame* path, int depth) {
     const uint32_t node = path[depth].node;
     const PackedNode& n = tree.nodes[node];
     double mag = 0.0;
@@ -739,7 +768,8 @@ void computeTailBounds(Octree& tree)
       }
     tail[node] = t;
     magnitude[node] = mag;
-  });
+  }, control))
+    return false;
   double magAll = 0.0, extent = 0.0;
   for (size_t i = 0; i < count; ++i)
   {
@@ -755,7 +785,7 @@ void computeTailBounds(Octree& tree)
       tree.info.valueMax - tree.info.valueMin, 1e-30 });
   const double scale = (extent + 4.0 * margin) / 32000.0;
   if (!(scale > 0.0) || !std::isfinite(scale))
-    return; // no tails: the renderer evaluates every sample in full
+    return true; // no tails: the renderer evaluates every sample in full
   tree.tails.resize(count);
   const float fscale = static_cast<float>(scale);
   const double dscale = static_cast<double>(fscale);
@@ -770,6 +800,9 @@ void computeTailBounds(Octree& tree)
     tree.tails[i] = qlo | (qhi << 16);
   }
   tree.tailScale = fscale;
+  if (control.progress)
+    control.progress(1.0);
+  return true;
 }
 
 } // namespace rbf

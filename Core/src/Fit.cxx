@@ -159,6 +159,9 @@ inline double axisCount(int j, int s, int n)
   return hi > lo ? static_cast<double>(hi - lo) : 0.0;
 }
 
+/// Progress: the fit passes end here, the bounds pass takes the rest.
+constexpr double FitPassesEnd = 0.95;
+
 bool aborted(const Setup& S)
 {
   return S.control && S.control->abort && S.control->abort->load(std::memory_order_relaxed);
@@ -1484,7 +1487,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     {
       auto rule = [tau](const NodeError& e, int) { return std::sqrt(e.sse / e.count) > tau; };
       auto never = [](const NodeError&) { return false; };
-      if (!fitPass(S, rule, best, recon, 0.05, 1.0, 0, &perr, nullptr, nullptr, never))
+      if (!fitPass(S, rule, best, recon, 0.05, FitPassesEnd, 0, &perr, nullptr, nullptr, never))
         return fail(perr.empty() ? "aborted" : perr);
       rep.nodeThreshold = params.threshold;
     }
@@ -1498,7 +1501,8 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
       {
         auto rule = [t](const NodeError& e, int) { return e.maxAbs > t; };
         PassResult pr;
-        double lo = 0.05 + 0.95 * pass / 8.0, hi = 0.05 + 0.95 * (pass + 1) / 8.0;
+        double lo = 0.05 + (FitPassesEnd - 0.05) * pass / 8.0,
+               hi = 0.05 + (FitPassesEnd - 0.05) * (pass + 1) / 8.0;
         auto never = [](const NodeError&) { return false; };
         if (!fitPass(S, rule, pr, recon, lo, hi, 0, &perr, nullptr, nullptr, never))
           return fail(perr.empty() ? "aborted" : perr);
@@ -1543,7 +1547,8 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
       {
         auto rule = [lam](const NodeError& e, int) { return e.sse > lam; };
         PassResult pr;
-        double plo = 0.05 + 0.95 * pass / maxPasses, phi = 0.05 + 0.95 * (pass + 1) / maxPasses;
+        double plo = 0.05 + (FitPassesEnd - 0.05) * pass / maxPasses,
+               phi = 0.05 + (FitPassesEnd - 0.05) * (pass + 1) / maxPasses;
         // Once lambda is bracketed, every later lambda lies inside the bracket: decisions
         // of nodes whose SSE is outside it are the same in all later fits, so a fit can
         // resume from the deepest level above which no decision depended on lambda.
@@ -1646,7 +1651,15 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   const double rms = std::sqrt(best.sse / static_cast<double>(S.count));
   out.info.results.rmsPercent = range > 0 ? 100.0 * rms / range : 0.0;
   out.info.results.maxPercent = range > 0 ? 100.0 * best.maxAbs / range : 0.0;
-  computeConservativeBounds(out);
+  // The bounds pass takes seconds on large fits: it reports as "bounds" and can be aborted.
+  BoundsControl bounds;
+  bounds.progress = [&control](double f) {
+    if (control.progress)
+      control.progress(FitPassesEnd + (1.0 - FitPassesEnd) * f, "bounds");
+    return control.abort && control.abort->load(std::memory_order_relaxed);
+  };
+  if (!computeConservativeBounds(out, bounds))
+    return fail("aborted");
   const std::string v = out.validate();
   if (!v.empty())
     return fail("internal error, the fitted octree is invalid: " + v);

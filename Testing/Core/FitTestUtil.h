@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 namespace rbftest
 {
@@ -68,6 +69,39 @@ void independentError(const rbf::Octree& t, const T* v, const int dims[3], int b
         mx = std::max(mx, std::fabs(e));
       }
   rms = std::sqrt(sse / static_cast<double>(i));
+}
+
+/// Two Gaussian blobs (peaks 100 and 60) on an empty n^3 background, x fastest: a small
+/// real fit with empty space around it (what the bounds tests fit).
+inline std::vector<float> twoBlobVolume(int n = 32)
+{
+  std::vector<float> vol(static_cast<size_t>(n) * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+      {
+        auto g = [&](double cx, double cy, double cz, double s) {
+          const double dx = x - cx, dy = y - cy, dz = z - cz;
+          return std::exp(-(dx * dx + dy * dy + dz * dz) / (2 * s * s));
+        };
+        vol[(static_cast<size_t>(z) * n + y) * n + x] =
+          static_cast<float>(100.0 * g(11, 12, 14, 3.5) + 60.0 * g(21, 20, 18, 2.5));
+      }
+  return vol;
+}
+
+/// twoBlobVolume(32) fitted to a per-node error of 1 %; false (and err) if the fit fails.
+inline bool fitTwoBlobs(rbf::Octree& t, std::string* err)
+{
+  const int n = 32;
+  const std::vector<float> vol = twoBlobVolume(n);
+  rbf::FitInput in;
+  in.data = vol.data();
+  in.kind = rbf::ScalarKind::Float32;
+  in.dims[0] = in.dims[1] = in.dims[2] = n;
+  rbf::FitParameters par;
+  par.threshold = 0.01;
+  return rbf::fitOctree(in, par, t, err);
 }
 
 } // namespace rbftest

@@ -4,6 +4,7 @@
 // on random hand-built octrees and on a real fit; and on the fit the bounds are tight enough
 // that most of the truly empty volume can be skipped.
 #include "Check.h"
+#include "FitTestUtil.h"
 #include "HandBuilt.h"
 
 #include "rbf/Bounds.h"
@@ -84,28 +85,9 @@ int main()
 
   // 2. A real fit: two Gaussian blobs on an empty 32^3 background.
   {
-    const int n = 32;
-    std::vector<float> vol(static_cast<size_t>(n) * n * n);
-    for (int z = 0; z < n; ++z)
-      for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x)
-        {
-          auto g = [&](double cx, double cy, double cz, double s) {
-            const double dx = x - cx, dy = y - cy, dz = z - cz;
-            return std::exp(-(dx * dx + dy * dy + dz * dz) / (2 * s * s));
-          };
-          vol[(static_cast<size_t>(z) * n + y) * n + x] =
-            static_cast<float>(100.0 * g(11, 12, 14, 3.5) + 60.0 * g(21, 20, 18, 2.5));
-        }
-    rbf::FitInput in;
-    in.data = vol.data();
-    in.kind = rbf::ScalarKind::Float32;
-    in.dims[0] = in.dims[1] = in.dims[2] = n;
-    rbf::FitParameters par;
-    par.threshold = 0.01;
     rbf::Octree t;
     std::string err;
-    RBF_CHECK(rbf::fitOctree(in, par, t, &err));
+    RBF_CHECK(rbftest::fitTwoBlobs(t, &err));
     long checked = 0;
     const long bad = violations(t, 7, &checked);
     std::printf("fit (%zu nodes): %ld of %ld evaluations outside their nodes' bounds\n",

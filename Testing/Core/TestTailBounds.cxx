@@ -10,12 +10,14 @@
 //  3. it pays: on the fit, most points whose value is invisible are decided before the
 //     last depth.
 #include "Check.h"
+#include "FitTestUtil.h"
 #include "HandBuilt.h"
 
 #include "rbf/Bounds.h"
 #include "rbf/Evaluate.h"
 #include "rbf/Fit.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -170,28 +172,9 @@ int main()
   }
 
   // A real fit: two Gaussian blobs on an empty 32^3 background.
-  const int n = 32;
-  std::vector<float> vol(static_cast<size_t>(n) * n * n);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x)
-      {
-        auto g = [&](double cx, double cy, double cz, double s) {
-          const double dx = x - cx, dy = y - cy, dz = z - cz;
-          return std::exp(-(dx * dx + dy * dy + dz * dz) / (2 * s * s));
-        };
-        vol[(static_cast<size_t>(z) * n + y) * n + x] =
-          static_cast<float>(100.0 * g(11, 12, 14, 3.5) + 60.0 * g(21, 20, 18, 2.5));
-      }
-  rbf::FitInput in;
-  in.data = vol.data();
-  in.kind = rbf::ScalarKind::Float32;
-  in.dims[0] = in.dims[1] = in.dims[2] = n;
-  rbf::FitParameters par;
-  par.threshold = 0.01;
   rbf::Octree t;
   std::string err;
-  RBF_CHECK(rbf::fitOctree(in, par, t, &err));
+  RBF_CHECK(rbftest::fitTwoBlobs(t, &err));
   rbf::ensureTailBounds(t);
   RBF_CHECK(t.tails.size() == t.nodes.size());
   const std::vector<rbf::Vec3> pts = samplePoints(t, 11, 3000);
@@ -234,6 +217,53 @@ int main()
       early, invisible);
     RBF_CHECK(invisible > 100);
     RBF_CHECK(early > invisible / 2);
+  }
+
+  // 4. Progress and abort of both bounds passes: fractions rise from 0 to 1 on the calling
+  //    thread; a pass told to stop returns false and leaves the octree as it was.
+  {
+    const std::vector<uint32_t> tails = t.tails;
+    const std::vector<rbf::PackedNode> nodes = t.nodes;
+    for (int pass = 0; pass < 2; ++pass)
+    {
+      std::vector<double> seen;
+      rbf::BoundsControl c;
+      c.progress = [&](double f) {
+        seen.push_back(f);
+        return false;
+      };
+      const bool ok = pass == 0 ? rbf::computeConservativeBounds(t, c) : rbf::computeTailBounds(t, c);
+      RBF_CHECK(ok);
+      RBF_CHECK(seen.size() >= 3 && seen.front() == 0.0 && seen.back() == 1.0);
+      RBF_CHECK(std::is_sorted(seen.begin(), seen.end()));
+      std::printf("pass %d: %zu progress calls\n", pass, seen.size());
+    }
+    // The same bounds as without a control (one computation, any thread count).
+    RBF_CHECK(t.tails == tails);
+    RBF_CHECK(std::memcmp(t.nodes.data(), nodes.data(), nodes.size() * sizeof(rbf::PackedNode)) == 0);
+
+    for (int stopAt = 1; stopAt <= 3; ++stopAt)
+    {
+      rbf::Octree a = t;
+      for (rbf::PackedNode& n : a.nodes)
+        n.vmin = n.vmax = 7; // marks: an aborted pass writes none of them
+      int calls = 0;
+      rbf::BoundsControl c;
+      c.progress = [&](double) { return ++calls >= stopAt; };
+      RBF_CHECK(!rbf::computeConservativeBounds(a, c));
+      bool untouched = true;
+      for (const rbf::PackedNode& n : a.nodes)
+        untouched = untouched && n.vmin == 7 && n.vmax == 7;
+      RBF_CHECK(untouched);
+      RBF_CHECK(a.tails == t.tails);
+      calls = 0;
+      RBF_CHECK(!rbf::computeTailBounds(a, c));
+      RBF_CHECK(a.tails.empty() && a.tailScale == 0.0f);
+      RBF_CHECK(!rbf::ensureTailBounds(a, c));
+      calls = 0;
+      rbf::BoundsControl none;
+      RBF_CHECK(rbf::ensureTailBounds(a, none) && a.tails.size() == a.nodes.size());
+    }
   }
   return RBF_TEST_RESULT();
 }

@@ -3,8 +3,21 @@
 
 #include "rbf/Octree.h"
 
+#include <functional>
+
 namespace rbf
 {
+
+/**
+ * Progress and abort of the bounds passes (seconds for a fit of a few hundred thousand
+ * nodes, about a minute for 16M on two cores): progress is called from the calling thread
+ * with the fraction done in [0, 1]; when it returns true the pass stops, leaves the octree
+ * as it was and returns false.
+ */
+struct BoundsControl
+{
+  std::function<bool(double fraction)> progress;
+};
 
 /**
  * Fill every node's vmin/vmax (and info.boundLo/boundHi) with conservative bounds of the
@@ -22,7 +35,7 @@ namespace rbf
  * internal node's cell is covered by its children's), and for a leaf the hulls of the
  * deeper nodes whose blending support leaks into C. Docs/Reconstruction.md derives it.
  */
-void computeConservativeBounds(Octree& tree);
+bool computeConservativeBounds(Octree& tree, const BoundsControl& control = BoundsControl());
 
 /**
  * Fill tree.tails: per node at depth d, a conservative bound of what depth d and the depths
@@ -34,13 +47,14 @@ void computeConservativeBounds(Octree& tree);
  * or the fit: the mapper calls ensureTailBounds once per input (computeConservativeBounds
  * clears them). Cost: about a third of computeConservativeBounds.
  */
-void computeTailBounds(Octree& tree);
+bool computeTailBounds(Octree& tree, const BoundsControl& control = BoundsControl());
 
 /// computeTailBounds unless the tree already has one tail per node.
-inline void ensureTailBounds(Octree& tree)
+inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = BoundsControl())
 {
   if (tree.tails.size() != tree.nodes.size())
-    computeTailBounds(tree);
+    return computeTailBounds(tree, control);
+  return true;
 }
 
 } // namespace rbf
