@@ -8,7 +8,7 @@
 //                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
-//                 [--no-tails]
+//                 [--no-tails] [--mip]
 //
 // The synthesised octree is NOT a fit: it is a full tree to depth 7 refined twice more in a
 // band around a wrinkled interface (a Richtmyer-Meshkov-like mixing layer), each node's
@@ -225,7 +225,7 @@ struct Scene
   bool head = false;
 };
 
-void setupFrame(rbf::RenderParams& p, const Scene& s, int size, int blend, int lod)
+void setupFrame(rbf::RenderParams& p, const Scene& s, int size, int blend, int lod, bool mip)
 {
   rbf::setDefaultParams(p);
   rbf::setOctree(p, s.tree);
@@ -281,6 +281,8 @@ void setupFrame(rbf::RenderParams& p, const Scene& s, int size, int blend, int l
     up[2] = 1;
   }
   rbf::correctOpacity(p.tf, step, minSpacing);
+  if (mip)
+    p.blendMode = rbf::BlendMode::MaximumIntensity; // the colour table's grey at the maximum
   rbf::updateVisibleInterval(p);
   double dl = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
   // Far enough that the bounding sphere fills about 80% of the 30 degree view.
@@ -355,6 +357,7 @@ int main(int argc, char** argv)
   int reps = 10;
   bool useCuda = true;
   bool useTails = true;
+  bool mip = false;
   for (int i = 1; i < argc; ++i)
   {
     std::string a = argv[i];
@@ -383,6 +386,8 @@ int main(int argc, char** argv)
       need(1), synthNodes = std::strtoull(argv[++i], nullptr, 10);
     else if (a == "--no-tails")
       useTails = false; // every sample evaluated in full (the tail bounds' early out off)
+    else if (a == "--mip")
+      mip = true; // maximum intensity projection instead of the shaded composite
     else if (a == "--no-cuda")
       useCuda = false; // a dry run of the scenes and the CPU backend (machines without a GPU)
     else if (a == "--synth-cache")
@@ -548,7 +553,7 @@ int main(int argc, char** argv)
         for (int blend : blends)
         {
           std::unique_ptr<rbf::RenderParams> p(new rbf::RenderParams);
-          setupFrame(*p, s, size, blend, lod);
+          setupFrame(*p, s, size, blend, lod, mip);
           if (!samples)
             samples = latticeSamples(*p);
           std::vector<uint8_t> img(4 * size_t(size) * size), cpuImg(img.size());

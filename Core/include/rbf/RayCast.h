@@ -624,8 +624,11 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
     if (!p.cropping || cropVisible(p, u))
     {
       int level = sampleLevel(p, t, s.t0, depthMax);
-      float v = ev.value(p.tree, u, level, nullptr);
-      if (Max ? v > best : v < best)
+      // Once there is an extremum, a sample known not to beat it stops early (the tail
+      // bounds; with skipping only, as for the composite).
+      TailCull cull{ Max ? best : -3.0e38f, Max ? 3.0e38f : best, false };
+      float v = ev.value(p.tree, u, level, nullptr, p.skipEmpty && any ? &cull : nullptr);
+      if (!cull.culled && (Max ? v > best : v < best))
       {
         best = v;
         depth = t;
