@@ -661,6 +661,20 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
   skip.n = nIso;
   bool havePrev = false;
   float vPrev = 0.0f, tPrev = 0.0f, noSkipUntil = -1.0f;
+  // Once the previous sample lies below (above) every iso value, a sample known to stay below
+  // (above) them all crosses none: its evaluation may stop early (the tail bounds, with
+  // skipping). Such a sample's value is then unknown; should the next sample cross, it is
+  // evaluated again in full (same bits), so the crossings are exactly those without it.
+  float isoLo = 3.0e38f, isoHi = -3.0e38f;
+  for (int i = 0; i < nIso; ++i)
+  {
+    isoLo = p.isoValues[i] < isoLo ? p.isoValues[i] : isoLo;
+    isoHi = p.isoValues[i] > isoHi ? p.isoValues[i] : isoHi;
+  }
+  int prevSide = 0; // -1: below every iso value, 1: above every one, 0: neither
+  bool prevKnown = true;
+  Vec3 uPrev = s.start;
+  int levelPrev = 0;
   int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
   k = nextMember(p, k, s.jit, s.t0);
   while (nIso > 0)
@@ -678,8 +692,12 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
       k = next;
       continue;
     }
-    float v = ev.value(p.tree, u, level, nullptr);
-    if (havePrev)
+    TailCull cull{ prevSide < 0 ? isoLo : -3.0e38f, prevSide > 0 ? isoHi : 3.0e38f, false };
+    const bool mayCull = p.skipEmpty && havePrev && prevSide != 0;
+    float v = ev.value(p.tree, u, level, nullptr, mayCull ? &cull : nullptr);
+    if (!cull.culled && havePrev && !prevKnown)
+      vPrev = ev.value(p.tree, uPrev, levelPrev, nullptr);
+    if (havePrev && !cull.culled)
     {
       // Crossings inside (tPrev, t], nearest first (iso values sorted by crossing distance).
       float done = -1.0f;
@@ -730,8 +748,15 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
         break;
     }
     havePrev = true;
-    vPrev = v;
+    prevKnown = !cull.culled;
+    if (prevKnown) // a culled sample stays on its predecessor's side
+    {
+      vPrev = v;
+      prevSide = v < isoLo ? -1 : (v > isoHi ? 1 : 0);
+    }
     tPrev = t;
+    uPrev = u;
+    levelPrev = level;
     if (p.skipEmpty)
     {
       int cell[3], deepest = 0;
