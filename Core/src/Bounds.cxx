@@ -632,11 +632,25 @@ bool visitPostOrder(const Octree& tree, const Visit& visit, const BoundsControl&
   {
     if (stop.load(std::memory_order_relaxed))
       continue;
+#ifdef _OPENMP
+    const bool caller = omp_get_thread_num() == 0;
+#else
+    const bool caller = true;
+#endif
+    // Only the calling thread reports; it polls inside its subtrees too (a subtree below
+    // depth 2 of a 16M-node octree is 250K nodes), the others stop at the flag.
+    auto poll = [&]() {
+      if (caller && control.progress &&
+        control.progress(0.98 * static_cast<double>(finished.load()) / static_cast<double>(taskCount)))
+        stop.store(true);
+      return stop.load(std::memory_order_relaxed);
+    };
     std::vector<Frame> path = tasks[static_cast<size_t>(ti)];
     path.reserve(static_cast<size_t>(levels) + 1);
     const int base = static_cast<int>(path.size()) - 1;
     std::vector<int> next(static_cast<size_t>(levels) + 1, 0);
     int depth = base;
+    unsigned visits = 0;
     while (depth >= base)
     {
       const Frame& f = path[static_cast<size_t>(depth)];
@@ -648,6 +662,8 @@ bool visitPostOrder(const Octree& tree, const Visit& visit, const BoundsControl&
         c = 0;
         path.pop_back();
         --depth;
+        if ((++visits & 8191u) == 0 && poll())
+          break;
         continue;
       }
       Frame ch;
@@ -656,17 +672,12 @@ bool visitPostOrder(const Octree& tree, const Visit& visit, const BoundsControl&
       path.push_back(ch);
       ++depth;
     }
-    const long long done = finished.fetch_add(1) + 1;
-#ifdef _OPENMP
-    const bool caller = omp_get_thread_num() == 0;
-#else
-    const bool caller = true;
-#endif
-    if (caller && control.progress &&
-      control.progress(0.99 * static_cast<double>(done) / static_cast<double>(taskCount)))
-      stop.store(true);
+    finished.fetch_add(1);
+    poll();
   }
-  if (stop.load())
+  // Once more after the subtrees, on the calling thread whatever the schedule gave it: a stop
+  // asked for at any call before the last (1.0, which only reports completion) is honoured.
+  if (stop.load() || (control.progress && control.progress(0.99)))
     return false;
   // Above the split, deepest first (children have larger indices than their parents).
   std::sort(above.begin(), above.end(),

@@ -242,25 +242,24 @@ int main()
     RBF_CHECK(t.tails == tails);
     RBF_CHECK(std::memcmp(t.nodes.data(), nodes.data(), nodes.size() * sizeof(rbf::PackedNode)) == 0);
 
-    for (int stopAt = 1; stopAt <= 3; ++stopAt)
+    // Stop at the first call (before any work) and at the first one after some work (how
+    // many calls the subtrees make depends on the schedule; one always follows them).
+    for (int when = 0; when < 2; ++when)
     {
       rbf::Octree a = t;
       for (rbf::PackedNode& n : a.nodes)
         n.vmin = n.vmax = 7; // marks: an aborted pass writes none of them
-      int calls = 0;
       rbf::BoundsControl c;
-      c.progress = [&](double) { return ++calls >= stopAt; };
+      c.progress = [when](double f) { return when == 0 ? true : f > 0.0; };
       RBF_CHECK(!rbf::computeConservativeBounds(a, c));
       bool untouched = true;
       for (const rbf::PackedNode& n : a.nodes)
         untouched = untouched && n.vmin == 7 && n.vmax == 7;
       RBF_CHECK(untouched);
       RBF_CHECK(a.tails == t.tails);
-      calls = 0;
       RBF_CHECK(!rbf::computeTailBounds(a, c));
       RBF_CHECK(a.tails.empty() && a.tailScale == 0.0f);
       RBF_CHECK(!rbf::ensureTailBounds(a, c));
-      calls = 0;
       rbf::BoundsControl none;
       RBF_CHECK(rbf::ensureTailBounds(a, none) && a.tails.size() == a.nodes.size());
     }

@@ -11,8 +11,9 @@ namespace rbf
 /**
  * Progress and abort of the bounds passes (seconds for a fit of a few hundred thousand
  * nodes, about a minute for 16M on two cores): progress is called from the calling thread
- * with the fraction done in [0, 1]; when it returns true the pass stops, leaves the octree
- * as it was and returns false.
+ * with the fraction done, first with 0, rising, last with 1 once the pass is complete; when
+ * a call before that last one returns true, the pass stops, leaves the octree as it was and
+ * returns false.
  */
 struct BoundsControl
 {
