@@ -8,7 +8,7 @@
 //                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
-//                 [--no-tails] [--mip]
+//                 [--no-tails] [--no-grid] [--mip]
 //
 // The synthesised octree is NOT a fit: it is a full tree to depth 7 refined twice more in a
 // band around a wrinkled interface (a Richtmyer-Meshkov-like mixing layer), each node's
@@ -357,6 +357,7 @@ int main(int argc, char** argv)
   int reps = 10;
   bool useCuda = true;
   bool useTails = true;
+  bool useGrid = true;
   bool mip = false;
   for (int i = 1; i < argc; ++i)
   {
@@ -386,6 +387,8 @@ int main(int argc, char** argv)
       need(1), synthNodes = std::strtoull(argv[++i], nullptr, 10);
     else if (a == "--no-tails")
       useTails = false; // every sample evaluated in full (the tail bounds' early out off)
+    else if (a == "--no-grid")
+      useGrid = false; // empty-space skipping by node bounds only (no rbf::computeSkipGrid)
     else if (a == "--mip")
       mip = true; // maximum intensity projection instead of the shaded composite
     else if (a == "--no-cuda")
@@ -532,6 +535,16 @@ int main(int argc, char** argv)
     else
       s->tree.tails.clear();
     std::printf("%s: tail bounds %s (%.0f ms)\n", s->name.c_str(), useTails ? "on" : "off", msSince(tt));
+    tt = Clock::now();
+    if (useGrid)
+      rbf::ensureSkipGrid(s->tree);
+    else
+    {
+      s->tree.skipGrid.clear();
+      s->tree.skipGridDepth = -1;
+    }
+    std::printf("%s: skip grid %s, depth %d (%.0f ms)\n", s->name.c_str(), useGrid ? "on" : "off",
+      s->tree.skipGridDepth, msSince(tt));
     std::vector<uint64_t> per = s->tree.nodesPerLevel();
     std::printf("%s: %zu nodes (%.0f MiB), per level:", s->name.c_str(), s->tree.nodes.size(),
       s->tree.nodes.size() * 32.0 / 1048576);

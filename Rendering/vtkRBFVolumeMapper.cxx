@@ -222,17 +222,26 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
     *err = "the octree is empty";
     return false;
   }
-  // The composite caster's early out for invisible samples (a hyper tree grid or a file
-  // carries only the node bounds): about a minute for 16M nodes on two cores, so it shows
-  // progress. Aborted, the octree renders without it (the same image, slower).
+  // The casters' early out for invisible samples and the fine empty-space grid (a hyper
+  // tree grid or a file carries only the node bounds): about a minute for 16M nodes on two
+  // cores, so they show progress (tails 0-60 %, grid 60-100 %). Aborted, the octree renders
+  // without them (the same image, slower).
   rbf::BoundsControl bounds;
-  bounds.progress = [self](double f) {
-    self->UpdateProgress(f);
+  double base = 0.0, span = 0.6;
+  bounds.progress = [self, &base, &span](double f) {
+    self->UpdateProgress(base + span * f);
     return self->GetAbortExecute() != 0;
   };
   if (!rbf::ensureTailBounds(in.Tree, bounds))
   {
     vtkWarningWithObjectMacro(self, "tail bounds aborted: rendering without the early out");
+  }
+  base = 0.6;
+  span = 0.4;
+  if (!self->GetAbortExecute() && !rbf::ensureSkipGrid(in.Tree, bounds))
+  {
+    vtkWarningWithObjectMacro(
+      self, "skip grid aborted: empty-space skipping by the octree's node bounds only");
   }
   in.Tree.worldBounds(in.Bounds);
   in.CachedInput = obj;
@@ -259,7 +268,8 @@ vtkIdType vtkRBFVolumeMapper::GetVolumeMemorySize()
 {
   const rbf::Octree& t = this->Internal->Tree;
   return static_cast<vtkIdType>(
-    t.nodes.size() * sizeof(rbf::PackedNode) + t.tails.size() * sizeof(uint32_t));
+    (t.nodes.size() * sizeof(rbf::PackedNode) + t.tails.size() * sizeof(uint32_t) +
+      t.skipGrid.size() * sizeof(uint32_t)));
 }
 
 //------------------------------------------------------------------------------

@@ -102,11 +102,15 @@ void CudaOctreeBuffer::release()
     cudaFree(this->Terms);
   if (this->Tails)
     cudaFree(this->Tails);
+  if (this->SkipGrid)
+    cudaFree(this->SkipGrid);
   this->Nodes = nullptr;
   this->Terms = nullptr;
   this->Tails = nullptr;
+  this->SkipGrid = nullptr;
   this->TermBytes = 0;
   this->TailBytes = 0;
+  this->SkipGridBytes = 0;
   this->Bytes = 0;
   this->View = OctreeView{};
   this->Version = 0;
@@ -166,8 +170,11 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
   this->View.terms = nullptr;
   this->View.tails = nullptr;
   this->View.tailScale = 0.0f;
+  this->View.skipGrid = nullptr;
+  this->View.skipGridDepth = -1;
   this->uploadTerms(host);
   this->uploadTails(host);
+  this->uploadSkipGrid(host);
   this->Version = version;
   this->Held = true;
   ++this->Uploads;
@@ -237,6 +244,21 @@ void CudaOctreeBuffer::uploadTails(const OctreeView& host)
   this->TailBytes = bytes;
   this->View.tails = static_cast<const uint32_t*>(this->Tails);
   this->View.tailScale = host.tailScale;
+}
+
+void CudaOctreeBuffer::uploadSkipGrid(const OctreeView& host)
+{
+  // The host's skip grid, when it has one (RBF_CUDA_SKIPGRID=0: node bounds only).
+  if (host.nodeCount == 0 || !host.skipGrid || host.skipGridDepth < 1 ||
+    host.skipGridDepth > 10 || disabledByEnv("RBF_CUDA_SKIPGRID"))
+    return;
+  const std::size_t bytes = (std::size_t(1) << (3 * host.skipGridDepth)) * sizeof(uint32_t);
+  this->SkipGrid = uploadOptional(host.skipGrid, bytes);
+  if (!this->SkipGrid)
+    return;
+  this->SkipGridBytes = bytes;
+  this->View.skipGrid = static_cast<const uint32_t*>(this->SkipGrid);
+  this->View.skipGridDepth = host.skipGridDepth;
 }
 
 namespace

@@ -177,6 +177,18 @@ public:
     return all;
   }
 
+  /// Every truncation L >= depth of F over a virtual sub-box of the leaf path[depth] (all
+  /// blend modes); leaks from leafLeaks.
+  Interval leafBoxBound(const Frame* path, int depth, const Box& box,
+    const std::vector<LeakNode>& leaks, double* magnitude) const
+  {
+    return boxBound(path, depth, box, leaks, magnitude);
+  }
+  void leafLeaks(const Frame* path, int depth, std::vector<LeakNode>* out) const
+  {
+    collectLeaks(path[depth], depth, out);
+  }
+
 private:
   void leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const;
   Interval refine(const Frame* path, int depth, const Box& box, const std::vector<LeakNode>& leaks,
@@ -741,9 +753,11 @@ bool computeConservativeBounds(Octree& tree, const BoundsControl& control)
     tree.nodes[i].vmin = quantizeLower(bound[i].lo - margin, lo, hi);
     tree.nodes[i].vmax = quantizeUpper(bound[i].hi + margin, lo, hi);
   }
-  // New node bounds make any tail bounds stale (they share the margin's scale).
+  // New node bounds make any tail bounds and skip grid stale (they share the margin's scale).
   tree.tails.clear();
   tree.tailScale = 0.0f;
+  tree.skipGrid.clear();
+  tree.skipGridDepth = -1;
   if (control.progress)
     control.progress(1.0);
   return true;
@@ -811,6 +825,102 @@ bool computeTailBounds(Octree& tree, const BoundsControl& control)
     tree.tails[i] = qlo | (qhi << 16);
   }
   tree.tailScale = fscale;
+  if (control.progress)
+    control.progress(1.0);
+  return true;
+}
+
+bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
+{
+  tree.skipGrid.clear();
+  tree.skipGridDepth = -1;
+  const size_t count = tree.nodes.size();
+  const int maxDepth = std::min(8, static_cast<int>(tree.info.log2N) - 1);
+  if (count == 0 || depth < 1 || depth > maxDepth || !(tree.info.boundHi > tree.info.boundLo))
+    return true; // no grid: skipping by node bounds only
+  const int g = depth;
+  const size_t res = size_t(1) << g;
+  // Cells under a node of depth g take its stored codes; cells inside a shallower leaf get an
+  // interval here, quantised once the rounding margin (from every box's magnitude) is known.
+  std::vector<uint32_t> grid(res * res * res, 0u);
+  std::vector<float> boxLo(grid.size(), 0.0f), boxHi(grid.size(), 0.0f);
+  std::vector<uint32_t> owner(grid.size(), NoNode); // the leaf of a cell bounded here
+  std::vector<double> magnitude(count, 0.0);
+  const double range = tree.info.valueMax - tree.info.valueMin;
+  const double refineWidth = range > 0.0 && std::isfinite(range) ? 0.02 * range : 1e300;
+  const double qLo = tree.info.boundLo, qHi = tree.info.boundHi;
+  const double qScale = (qHi - qLo) / 65535.0;
+  const Bounder bounder(tree, refineWidth);
+  auto cellIndex = [&](size_t x, size_t y, size_t z) { return (z * res + y) * res + x; };
+  if (!visitPostOrder(tree, [&](const Frame* path, int d) {
+    const uint32_t node = path[d].node;
+    const PackedNode& n = tree.nodes[node];
+    if (d == g)
+    {
+      grid[cellIndex(path[d].cell[0], path[d].cell[1], path[d].cell[2])] =
+        static_cast<uint32_t>(n.vmin) | (static_cast<uint32_t>(n.vmax) << 16);
+      return;
+    }
+    if (d > g || n.firstChild != 0)
+      return;
+    // A leaf shallower than the grid: bound its cell piecewise, intersected with its own
+    // (stored, outward-rounded) bound, which holds for the same truncations.
+    std::vector<LeakNode> leaks;
+    bounder.leafLeaks(path, d, &leaks);
+    const Interval own{ qLo + n.vmin * qScale, qLo + n.vmax * qScale };
+    double mag = 0.0;
+    std::vector<Box> work(1, Box{ d, { path[d].cell[0], path[d].cell[1], path[d].cell[2] } });
+    while (!work.empty())
+    {
+      const Box box = work.back();
+      work.pop_back();
+      Interval b = bounder.leafBoxBound(path, d, box, leaks, &mag);
+      b.intersect(own);
+      if (b.empty())
+        b = own; // rounding of two rigorous bounds that barely meet
+      if (box.vd < g && b.width() > refineWidth)
+      {
+        for (int c = 0; c < 8; ++c)
+          work.push_back(Box{ box.vd + 1,
+            { 2 * box.cell[0] + (c & 1), 2 * box.cell[1] + ((c >> 1) & 1),
+              2 * box.cell[2] + ((c >> 2) & 1) } });
+        continue;
+      }
+      const size_t span = size_t(1) << (g - box.vd);
+      for (size_t z = 0; z < span; ++z)
+        for (size_t y = 0; y < span; ++y)
+          for (size_t x = 0; x < span; ++x)
+          {
+            const size_t i = cellIndex(box.cell[0] * span + x, box.cell[1] * span + y,
+              box.cell[2] * span + z);
+            boxLo[i] = static_cast<float>(b.lo);
+            boxHi[i] = static_cast<float>(b.hi);
+            owner[i] = node;
+          }
+    }
+    magnitude[node] = mag;
+  }, control))
+    return false;
+  double magAll = 0.0;
+  for (size_t i = 0; i < count; ++i)
+    magAll = std::max(magAll, magnitude[i]);
+  // The node bounds' float-rounding margin, plus the float storage of the box intervals.
+  const double margin = 1e-4 * std::max({ magAll, std::fabs(qLo), std::fabs(qHi), 1e-30 });
+  for (size_t i = 0; i < grid.size(); ++i)
+  {
+    if (owner[i] == NoNode)
+      continue;
+    const double lo = static_cast<double>(boxLo[i]), hi = static_cast<double>(boxHi[i]);
+    const double slack = margin + 1e-6 * std::max(std::fabs(lo), std::fabs(hi));
+    // Never wider than the leaf's own codes (both bounds hold: so does their intersection).
+    const PackedNode& n = tree.nodes[owner[i]];
+    const uint16_t cl = std::max(quantizeLower(lo - slack, qLo, qHi), n.vmin);
+    const uint16_t ch = std::min(quantizeUpper(hi + slack, qLo, qHi), n.vmax);
+    grid[i] = cl <= ch ? static_cast<uint32_t>(cl) | (static_cast<uint32_t>(ch) << 16)
+                       : static_cast<uint32_t>(n.vmin) | (static_cast<uint32_t>(n.vmax) << 16);
+  }
+  tree.skipGrid.swap(grid);
+  tree.skipGridDepth = g;
   if (control.progress)
     control.progress(1.0);
   return true;

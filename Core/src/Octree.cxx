@@ -54,6 +54,11 @@ OctreeView Octree::view() const
   const bool tailed = !tails.empty() && tails.size() == nodes.size();
   v.tails = tailed ? tails.data() : nullptr;
   v.tailScale = tailed ? tailScale : 0.0f;
+  const bool gridded = skipGridDepth >= 0 && skipGridDepth < 11 &&
+    skipGrid.size() == (size_t(1) << (3 * skipGridDepth));
+  v.skipGrid = gridded ? skipGrid.data() : nullptr;
+  v.skipGridDepth = gridded ? skipGridDepth : -1;
+  v.skipGridPad = 0;
   return v;
 }
 
@@ -189,6 +194,12 @@ void Octree::truncateLevels(int maxLevels)
   // A kept node's tail bounds every truncation of the deeper depths, the new leaves' (0) too.
   if (tails.size() > keep)
     tails.resize(keep);
+  // The skip grid bounds every truncation at its depth or deeper.
+  if (skipGridDepth > maxLevels - 1)
+  {
+    skipGrid.clear();
+    skipGridDepth = -1;
+  }
 }
 
 } // namespace rbf

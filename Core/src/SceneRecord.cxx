@@ -62,6 +62,8 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   q.tree.nodes = nullptr;
   q.tree.terms = nullptr; // a replay computes terms from the nodes (the same function)
   q.tree.tails = nullptr;
+  q.tree.skipGrid = nullptr; // not recorded (the same image without it)
+  q.tree.skipGridDepth = -1;
   q.depthLimit = nullptr;
   q.rgbaOut = nullptr;
   q.rgba8Out = nullptr;
@@ -118,14 +120,15 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   if (std::memcmp(h.magic, Magic, 8) != 0 || h.version != Version)
     return fail(err, path + ": not a version-1 scene record");
   // Earlier layouts differ only in OctreeView's length: session 2's records end the view
-  // before its terms pointer (24 bytes), session 3's and 4's before its tails (32 bytes);
-  // the rest of RenderParams follows unchanged.
+  // before its terms pointer (24 bytes), session 3's and 4's before its tails (32 bytes),
+  // sessions 5 and 6's before its skip grid (48 bytes); the rest of RenderParams follows
+  // unchanged.
   constexpr size_t ViewNow = offsetof(RenderParams, width);
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
-      ViewNow == 48,
+      offsetof(OctreeView, skipGrid) == 48 && ViewNow == 64,
     "RenderParams layout");
   size_t viewBytes = 0;
-  for (size_t v : { ViewNow, size_t(32), size_t(24) })
+  for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
     if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v))
       viewBytes = v;
   if (viewBytes == 0)
@@ -152,6 +155,8 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   }
   rec.params.tree.terms = nullptr;
   rec.params.tree.tails = nullptr;
+  rec.params.tree.skipGrid = nullptr; // not recorded: a replay skips by node bounds
+  rec.params.tree.skipGridDepth = -1;
   rec.nodes.resize(h.nodeCount);
   f.read(reinterpret_cast<char*>(rec.nodes.data()),
     static_cast<std::streamsize>(sizeof(PackedNode) * h.nodeCount));

@@ -225,11 +225,13 @@ void testSkipAndTerminationInvariance()
         rbf::computeConservativeBounds(t);
         rbf::Octree untailed = t;
         rbf::computeTailBounds(t);
-        Frame ref, fast, bare;
-        for (Frame* f : { &ref, &fast, &bare })
+        rbf::Octree gridded = t;
+        RBF_CHECK(rbf::ensureSkipGrid(gridded) && gridded.view().skipGrid != nullptr);
+        Frame ref, fast, bare, grid;
+        for (Frame* f : { &ref, &fast, &bare, &grid })
         {
           rbf::setDefaultParams(*f->p);
-          rbf::setOctree(*f->p, f == &bare ? untailed : t);
+          rbf::setOctree(*f->p, f == &bare ? untailed : (f == &grid ? gridded : t));
           f->p->blend = blend;
           f->p->blendMode = static_cast<rbf::BlendMode>(mode);
           f->p->shade = 1;
@@ -256,11 +258,16 @@ void testSkipAndTerminationInvariance()
         ref.p->earlyTermination = 2.0f; // off
         fast.p->skipEmpty = 1;
         bare.p->skipEmpty = 1; // skipping without the tail bounds' early out
+        grid.p->skipEmpty = 1; // and with the skip grid too
         renderFrame(ref);
         renderFrame(fast);
         renderFrame(bare);
-        // The early out only drops samples of zero opacity: the same image, bit for bit.
+        renderFrame(grid);
+        // The early out and the grid only drop samples of zero opacity (composite), that
+        // cannot beat the extremum (MIP/MinIP) or that lie between two samples with no
+        // crossing (isosurface): the same image, bit for bit.
         RBF_CHECK(fast.rgba == bare.rgba && fast.depth == bare.depth);
+        RBF_CHECK(grid.rgba == fast.rgba && grid.depth == fast.depth);
         double d = maxDiff(ref.rgba, fast.rgba);
         double covered = 0;
         for (size_t i = 3; i < ref.rgba.size(); i += 4)

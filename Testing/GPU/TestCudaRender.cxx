@@ -117,6 +117,7 @@ void sceneMIPGaussian()
   rbf::Octree t = rbftest::singleRoot(w0, w1, 0.5f, 0.5f, 0.5f, sx, sy, sz, 5);
   rbf::computeConservativeBounds(t);
   rbf::computeTailBounds(t); // the renderers' early out, on both backends
+  rbf::ensureSkipGrid(t); // and the fine empty-space grid
   for (int skip = 0; skip < 2; ++skip)
   {
     Frame f;
@@ -149,6 +150,7 @@ void sceneCompositeConstant()
   rbf::Octree t = rbftest::singleRoot(0.5f, 0.0f, 0.5f, 0.5f, 0.5f, 1, 1, 1, 4);
   rbf::computeConservativeBounds(t);
   rbf::computeTailBounds(t); // the renderers' early out, on both backends
+  rbf::ensureSkipGrid(t); // and the fine empty-space grid
   Frame f;
   rbf::setDefaultParams(*f.p);
   rbf::setOctree(*f.p, t);
@@ -168,6 +170,7 @@ void sceneIsoBall()
   rbf::Octree t = rbftest::singleRoot(0.0f, 1.0f, 0.5f, 0.5f, 0.5f, 0.2f, 0.2f, 0.2f, 5);
   rbf::computeConservativeBounds(t);
   rbf::computeTailBounds(t); // the renderers' early out, on both backends
+  rbf::ensureSkipGrid(t); // and the fine empty-space grid
   for (int skip = 0; skip < 2; ++skip)
   {
     Frame f;
@@ -216,6 +219,7 @@ void sceneRandomTrees()
   rbf::Octree t = rbftest::randomTree(5, 12, 0.6);
   rbf::computeConservativeBounds(t);
   rbf::computeTailBounds(t); // the renderers' early out, on both backends
+  rbf::ensureSkipGrid(t); // and the fine empty-space grid
   for (int blend : { 1, 4, 8 })
     for (int lod = 0; lod < 2; ++lod)
       for (int mode = 0; mode < 4; ++mode)
@@ -236,6 +240,7 @@ void sceneRandomTrees()
   rbf::Octree deep = rbftest::randomTree(6, 21, 0.45);
   rbf::computeConservativeBounds(deep);
   rbf::computeTailBounds(deep); // the renderers' early out, on both backends
+  rbf::ensureSkipGrid(deep); // and the fine empty-space grid
   for (int blend : { 1, 4, 8 })
   {
     Frame f;
@@ -253,6 +258,7 @@ void sceneClipCropDepthLimit()
   rbf::Octree t = rbftest::randomTree(5, 5, 0.5);
   rbf::computeConservativeBounds(t);
   rbf::computeTailBounds(t); // the renderers' early out, on both backends
+  rbf::ensureSkipGrid(t); // and the fine empty-space grid
   const double n = t.cubeSide();
   for (int which = 0; which < 3; ++which)
   {
@@ -294,6 +300,7 @@ void cachingAndErrors()
   rbf::Octree t = rbftest::randomTree(5, 8, 0.5);
   rbf::computeConservativeBounds(t);
   rbf::computeTailBounds(t); // the renderers' early out, on both backends
+  rbf::ensureSkipGrid(t); // and the fine empty-space grid
   Frame f;
   setupRandomScene(f, t, 8, 0, 0, 40, 30);
   renderFrame(f, rbf::Backend::CUDA);

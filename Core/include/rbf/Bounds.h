@@ -58,4 +58,35 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
   return true;
 }
 
+/**
+ * Fill tree.skipGrid (OctreeView::skipGrid): conservative bounds of F over every cell of
+ * depth `depth` (1..min(8, log2N - 1); 8^depth cells of 4 bytes), for 1-, 4- and 8-sample
+ * blending and F truncated at `depth` or deeper. Under an octree node of that depth the
+ * cell's bound is the node's; inside a shallower leaf the leaf's cell is split into
+ * virtual sub-cells where its bound is still wide (over 2 % of the data range) and each
+ * part is bounded on its own (the node bounds' machinery), down to the grid's cells. A
+ * renderer's acceleration, not part of the file: the mapper calls ensureSkipGrid once per
+ * input after the node bounds (computeConservativeBounds clears it). Progress and stop as
+ * for the other passes; stopped, the tree has no grid.
+ */
+bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl());
+
+/// The grid depth renderers use: 7 (128^3 cells, 8 MiB), at most log2N - 1, 0 = none.
+inline int defaultSkipGridDepth(const Octree& tree)
+{
+  const int d = static_cast<int>(tree.info.log2N) - 1;
+  return d < 7 ? d : 7;
+}
+
+/// computeSkipGrid at defaultSkipGridDepth unless the tree already has that grid.
+inline bool ensureSkipGrid(Octree& tree, const BoundsControl& control = BoundsControl())
+{
+  const int d = defaultSkipGridDepth(tree);
+  if (d < 1)
+    return true;
+  if (tree.skipGridDepth == d && tree.skipGrid.size() == (size_t(1) << (3 * d)))
+    return true;
+  return computeSkipGrid(tree, d, control);
+}
+
 } // namespace rbf

@@ -69,13 +69,19 @@ public:
   /// Bytes of the tail bounds beside the nodes (deviceView().tails; the host view's, when
   /// it has them, unless RBF_CUDA_TAILS=0), 0 when there are none.
   std::size_t tailBytes() const { return this->TailBytes; }
+  /// Bytes of the skip grid beside the nodes (deviceView().skipGrid; the host view's, when
+  /// it has one, unless RBF_CUDA_SKIPGRID=0), 0 when there is none.
+  std::size_t skipGridBytes() const { return this->SkipGridBytes; }
 
 private:
   void uploadTerms(const OctreeView& host);
   void uploadTails(const OctreeView& host);
+  void uploadSkipGrid(const OctreeView& host);
   void* Nodes = nullptr;
   void* Terms = nullptr;
   void* Tails = nullptr;
+  void* SkipGrid = nullptr;
+  std::size_t SkipGridBytes = 0;
   std::size_t TermBytes = 0;
   std::size_t TailBytes = 0;
   std::size_t Bytes = 0;

@@ -42,6 +42,15 @@ struct OctreeView
   /// is returned.
   const uint32_t* tails;
   float tailScale;
+  /// Optional: a dense grid of conservative bounds of F, one cell per cell of depth
+  /// skipGridDepth (x fastest), as node vmin/vmax codes (vmin | vmax << 16, dequantised with
+  /// boundLo/boundScale), valid for F truncated at skipGridDepth or deeper. Finer than the
+  /// node bounds where the octree stops early: a leaf's cell straddling air and a surface
+  /// is bounded piecewise (computeSkipGrid), so empty-space skipping jumps over the air next
+  /// to the surface. Null: skipping by node bounds only. Never changes the image.
+  const uint32_t* skipGrid;
+  int32_t skipGridDepth;
+  int32_t skipGridPad;
 };
 
 /// How the fitter chose widths; stored in the file for provenance.
@@ -104,6 +113,10 @@ public:
   /// read); used by view() only while it has one entry per node.
   std::vector<uint32_t> tails;
   float tailScale = 0.0f;
+  /// OctreeView::skipGrid (computeSkipGrid, which renderers call; empty after a fit or a
+  /// read, cleared with the node bounds); used by view() only while it has 8^depth cells.
+  std::vector<uint32_t> skipGrid;
+  int32_t skipGridDepth = -1;
 
   int levels() const;                         // number of depths present
   std::vector<uint64_t> nodesPerLevel() const; // size levels()

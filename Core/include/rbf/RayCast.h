@@ -307,6 +307,45 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
   return -1;
 }
 
+/**
+ * The skip grid's cell at u (depth tree.skipGridDepth; OctreeView::skipGrid) and whether
+ * its bound makes it skippable by pred. Holds for samples whose level is at least the
+ * grid's depth, as the node bounds do for theirs.
+ */
+template <typename Pred>
+RBF_HOSTDEV RBF_INLINE bool gridSkippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred)
+{
+  const int res = 1 << tree.skipGridDepth;
+  const float pu[3] = { clamp01(u.x), clamp01(u.y), clamp01(u.z) };
+  for (int a = 0; a < 3; ++a)
+  {
+    const int c = static_cast<int>(floorf(pu[a] * static_cast<float>(res)));
+    cell[a] = c < 0 ? 0 : (c > res - 1 ? res - 1 : c);
+  }
+  const uint32_t q =
+    tree.skipGrid[(static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
+  const float lo = tree.boundLo + static_cast<float>(q & 0xFFFFu) * tree.boundScale;
+  const float hi = tree.boundLo + static_cast<float>(q >> 16) * tree.boundScale;
+  return pred(lo, hi);
+}
+
+/// Distance to the exit of u's skip-grid cell when the grid lets the ray jump it: the
+/// sample's level and the exit's reach the grid's depth (levels only fall along the ray, so
+/// every skipped sample's does) and the cell's bound satisfies pred; else -1.
+template <typename Pred>
+RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, float t,
+  float tEntry, int depthMax, Pred pred)
+{
+  if (!p.tree.skipGrid)
+    return -1.0f;
+  const int g = p.tree.skipGridDepth;
+  int cell[3];
+  if (sampleLevel(p, t, tEntry, depthMax) < g || !gridSkippable(p.tree, u, cell, pred))
+    return -1.0f;
+  const float te = t + cellExit(u, dir, cell, g);
+  return sampleLevel(p, te, tEntry, depthMax) >= g ? te : -1.0f;
+}
+
 /// Which per-ray evaluator castRay uses: the plain evaluator at every sample, or through a
 /// SlotCache (node indices only, or node indices and NodeTerm constants). All three give
 /// the same image bit for bit; they differ in speed and per-ray memory.
@@ -508,6 +547,20 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
     if (t > s.t1)
       break;
     Vec3 u = s.start + t * s.dir;
+    if (p.skipEmpty)
+    {
+      // The skip grid first (one load): finer than the node cells where the octree stops
+      // early, e.g. the air next to a surface inside a coarse leaf.
+      const float tg = gridJump(p, u, s.dir, t, s.t0, depthMax, skip);
+      if (tg >= 0.0f)
+      {
+        int kn = static_cast<int>(floorf((tg - 1e-4f * step) / step - s.jit)) + 1;
+        kn = kn > k + 1 ? kn : k + 1;
+        k = nextMember(p, kn, s.jit, s.t0);
+        lastContributed = false;
+        continue;
+      }
+    }
     if (p.skipEmpty && t >= noSkipUntil)
     {
       int cell[3], deepest = 0;
@@ -611,9 +664,24 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
       }
       if (d >= 0 && sampleLevel(p, t + cellExit(u, s.dir, cell, d), s.t0, depthMax) < d)
         d = -1;
-      if (d >= 0)
+      float te = d >= 0 ? t + cellExit(u, s.dir, cell, d) : -1.0f;
+      if (te < 0.0f)
       {
-        float te = t + cellExit(u, s.dir, cell, d);
+        if (Max)
+        {
+          MaxSkip m;
+          m.cur = best;
+          te = gridJump(p, u, s.dir, t, s.t0, depthMax, m);
+        }
+        else
+        {
+          MinSkip m;
+          m.cur = best;
+          te = gridJump(p, u, s.dir, t, s.t0, depthMax, m);
+        }
+      }
+      if (te >= 0.0f)
+      {
         int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
         kn = kn > k + 1 ? kn : k + 1;
         k = nextMember(p, kn, s.jit, s.t0);
@@ -765,11 +833,11 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
         noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
       if (d >= 0 && sampleLevel(p, t + cellExit(u, s.dir, cell, d), s.t0, depthMax) < d)
         d = -1;
-      if (d >= 0)
+      float te = d >= 0 ? t + cellExit(u, s.dir, cell, d) : gridJump(p, u, s.dir, t, s.t0, depthMax, skip);
+      if (te >= 0.0f)
       {
         // No crossing inside the cell: resume at the last lattice sample inside it, so the
         // crossing test at the cell exit sees the same pair of samples as without skipping.
-        float te = t + cellExit(u, s.dir, cell, d);
         int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
         int last = k, c = next;
         while (c < kn)

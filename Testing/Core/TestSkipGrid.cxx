@@ -1,0 +1,222 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// rbf::computeSkipGrid (OctreeView::skipGrid, the ray casters' fine empty-space bounds):
+//  1. conservative: at random points (a third on cell faces), for 1-, 4- and 8-sample
+//     blending and every truncation at the grid's depth or deeper, F evaluated by the
+//     shared evaluator lies in the bound of the point's grid cell, dequantised as the ray
+//     caster does (random hand-built octrees, sparse and dense, every grid depth, and a
+//     real fit);
+//  2. finer than the node bounds: on the fit, cells inside shallow leaves get bounds
+//     strictly inside their leaf's, and more cells miss a visible range than leaves do;
+//  3. bookkeeping: new node bounds and a truncation above the grid's depth drop it, bad
+//     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid.
+#include "Check.h"
+#include "FitTestUtil.h"
+#include "HandBuilt.h"
+
+#include "rbf/Bounds.h"
+#include "rbf/Evaluate.h"
+#include "rbf/RayCast.h"
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+namespace
+{
+
+struct AlwaysSkip
+{
+  bool operator()(float, float) const { return true; }
+};
+
+/// The cell bound the ray caster reads at u (gridSkippable's lookup and dequantisation).
+void gridBound(const rbf::OctreeView& v, rbf::Vec3 u, float* lo, float* hi, int cell[3])
+{
+  RBF_CHECK(rbf::detail::gridSkippable(v, u, cell, AlwaysSkip()));
+  const int res = 1 << v.skipGridDepth;
+  const uint32_t q = v.skipGrid[(static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
+  *lo = v.boundLo + static_cast<float>(q & 0xFFFFu) * v.boundScale;
+  *hi = v.boundLo + static_cast<float>(q >> 16) * v.boundScale;
+}
+
+std::vector<rbf::Vec3> samplePoints(const rbf::Octree& t, unsigned seed, int count)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> U(0.0f, 1.0f);
+  std::vector<rbf::Vec3> pts;
+  const float n = static_cast<float>(t.cubeSide());
+  for (int i = 0; i < count; ++i)
+  {
+    rbf::Vec3 p = rbf::make_vec3(U(rng), U(rng), U(rng));
+    if (i % 3 == 0)
+      p.y = std::floor(p.y * n) / n;
+    pts.push_back(p);
+  }
+  return pts;
+}
+
+long violations(const rbf::Octree& t, const std::vector<rbf::Vec3>& pts, long* checked)
+{
+  const rbf::OctreeView v = t.view();
+  RBF_CHECK(v.skipGrid != nullptr);
+  if (!v.skipGrid)
+    return 1;
+  long bad = 0;
+  for (const rbf::Vec3& u : pts)
+  {
+    float lo, hi;
+    int cell[3];
+    gridBound(v, u, &lo, &hi, cell);
+    for (int b : { 1, 4, 8 })
+      for (int L = v.skipGridDepth; L <= v.levels; ++L)
+      {
+        const float f = rbf::evaluate(v, u, L, b, nullptr);
+        ++*checked;
+        if (!(f >= lo && f <= hi))
+        {
+          if (bad < 5)
+            std::printf("  u (%.6f %.6f %.6f) cell (%d %d %d) blend %d L %d: F %.9g outside "
+                        "[%.9g, %.9g]\n",
+              u.x, u.y, u.z, cell[0], cell[1], cell[2], b, L, f, lo, hi);
+          ++bad;
+        }
+      }
+  }
+  return bad;
+}
+
+} // namespace
+
+int main()
+{
+  // 1 on random octrees, every grid depth the cube allows.
+  {
+    long bad = 0, checked = 0;
+    for (unsigned seed = 1; seed <= 3; ++seed)
+      for (double p : { 0.3, 0.8 })
+      {
+        rbf::Octree t = rbftest::randomTree(5, seed, p);
+        rbf::computeConservativeBounds(t);
+        RBF_CHECK(t.skipGrid.empty()); // a renderer's structure: not made with the node bounds
+        for (int g = 1; g <= static_cast<int>(t.info.log2N) - 1; ++g)
+        {
+          RBF_CHECK(rbf::computeSkipGrid(t, g));
+          RBF_CHECK(t.skipGridDepth == g && t.skipGrid.size() == (size_t(1) << (3 * g)));
+          bad += violations(t, samplePoints(t, seed * 7 + g, 300), &checked);
+        }
+      }
+    std::printf("random trees: %ld of %ld values outside their grid cell's bound\n", bad, checked);
+    RBF_CHECK(bad == 0);
+    RBF_CHECK(checked > 10000);
+  }
+
+  // 1 + 2 on a real fit: two Gaussian blobs on an empty 32^3 background.
+  rbf::Octree t;
+  std::string err;
+  RBF_CHECK(rbftest::fitTwoBlobs(t, &err));
+  RBF_CHECK(rbf::ensureSkipGrid(t));
+  const int g = t.skipGridDepth;
+  RBF_CHECK(g == rbf::defaultSkipGridDepth(t) && g >= 2);
+  {
+    long checked = 0;
+    const long bad = violations(t, samplePoints(t, 5, 4000), &checked);
+    std::printf("fit (%zu nodes, %d levels, grid depth %d): %ld of %ld values outside their "
+                "grid cell's bound\n",
+      t.nodes.size(), t.view().levels, g, bad, checked);
+    RBF_CHECK(bad == 0);
+  }
+  {
+    // Per grid cell: its bound against the bound of the node holding it (the deepest node on
+    // the cell centre's path down to the grid's depth), and who misses a visible range
+    // starting at 5 % of the data range.
+    const rbf::OctreeView v = t.view();
+    const float visLo =
+      static_cast<float>(t.info.valueMin + 0.05 * (t.info.valueMax - t.info.valueMin));
+    const int res = 1 << g;
+    long inLeaves = 0, tighter = 0, gridMisses = 0, nodeMisses = 0, wider = 0;
+    for (int z = 0; z < res; ++z)
+      for (int y = 0; y < res; ++y)
+        for (int x = 0; x < res; ++x)
+        {
+          const rbf::Vec3 c = rbf::make_vec3((x + 0.5f) / res, (y + 0.5f) / res, (z + 0.5f) / res);
+          float lo, hi, nlo, nhi;
+          int cell[3];
+          gridBound(v, c, &lo, &hi, cell);
+          RBF_CHECK(cell[0] == x && cell[1] == y && cell[2] == z);
+          const rbf::CellHit h = rbf::locate(v, c, g);
+          rbf::nodeBounds(v, h.node, &nlo, &nhi);
+          wider += lo < nlo || hi > nhi;
+          gridMisses += hi < visLo;
+          nodeMisses += nhi < visLo;
+          if (h.depth < g)
+          {
+            ++inLeaves;
+            tighter += lo > nlo || hi < nhi;
+          }
+        }
+    std::printf("fit grid: %ld cells inside shallower leaves, %ld of them tighter than the leaf; "
+                "invisible below 5 %%: %ld cells by the grid, %ld by node bounds; %ld wider\n",
+      inLeaves, tighter, gridMisses, nodeMisses, wider);
+    RBF_CHECK(wider == 0); // intersected with the node's bound
+    RBF_CHECK(inLeaves > 0 && tighter > 0);
+    RBF_CHECK(gridMisses > nodeMisses);
+  }
+
+  // 3. Bookkeeping.
+  {
+    rbf::Octree a = t;
+    const std::vector<uint32_t> grid = a.skipGrid;
+    RBF_CHECK(rbf::ensureSkipGrid(a) && a.skipGrid == grid); // already there: kept
+    RBF_CHECK(a.view().skipGrid == a.skipGrid.data() && a.view().skipGridDepth == g);
+    a.truncateLevels(g + 1); // keeps depth g: the grid bounds that truncation too
+    RBF_CHECK(a.skipGridDepth == g && a.view().skipGrid != nullptr);
+    a.truncateLevels(g); // depth g gone
+    RBF_CHECK(a.skipGrid.empty() && a.view().skipGrid == nullptr && a.view().skipGridDepth == -1);
+
+    rbf::Octree b = t;
+    rbf::computeConservativeBounds(b); // new quantisation: the grid is stale
+    RBF_CHECK(b.skipGrid.empty() && b.view().skipGrid == nullptr);
+    RBF_CHECK(rbf::computeSkipGrid(b, 0) && b.skipGrid.empty());
+    RBF_CHECK(rbf::computeSkipGrid(b, static_cast<int>(b.info.log2N)) && b.skipGrid.empty());
+    RBF_CHECK(rbf::computeSkipGrid(b, -3) && b.skipGrid.empty());
+    // A wrongly sized grid is not used.
+    b.skipGrid.assign(7, 0u);
+    b.skipGridDepth = 2;
+    RBF_CHECK(b.view().skipGrid == nullptr);
+
+    rbf::Octree c = t;
+    c.skipGrid.clear();
+    c.skipGridDepth = -1;
+    rbf::BoundsControl stop;
+    int calls = 0;
+    double last = -1;
+    bool monotone = true;
+    stop.progress = [&](double f) {
+      monotone = monotone && f >= last;
+      last = f;
+      ++calls;
+      return true;
+    };
+    RBF_CHECK(!rbf::computeSkipGrid(c, g, stop));
+    RBF_CHECK(calls == 1 && c.skipGrid.empty() && c.skipGridDepth == -1);
+    calls = 0;
+    last = -1;
+    stop.progress = [&](double f) {
+      monotone = monotone && f >= last;
+      last = f;
+      ++calls;
+      return false;
+    };
+    RBF_CHECK(rbf::computeSkipGrid(c, g, stop) && c.skipGrid == t.skipGrid);
+    RBF_CHECK(monotone && calls >= 2 && last == 1.0);
+  }
+
+  if (rbftest::failures())
+  {
+    std::fprintf(stderr, "%d check(s) failed\n", rbftest::failures());
+    return 1;
+  }
+  std::printf("all skip grid checks passed\n");
+  return 0;
+}
