@@ -5,7 +5,10 @@
 // --frames renders after one warm-up), the ratio, and the memory each holds for the volume.
 //
 //   RenderBenchmark [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]
-//                   [--quick]
+//                   [--quick] [--grid-ab]
+//
+// --grid-ab: also time each RBF row with the skip grid off (UseSkipGrid 0: empty-space
+//      skipping by node bounds only), the same mapper and octree, right after it.
 //
 // unc: the UNC CT head (ct_head_unc.vti, 256x256x113 uint16) with its slices linearly
 //      interpolated to 256^3 as in the paper; rm: the Richtmyer-Meshkov field
@@ -197,6 +200,7 @@ int main(int argc, char* argv[])
   std::string data = RBF_BENCH_DATA_DIR, cache = "/tmp", which = "unc,rm";
   int size = 512, frames = 3;
   bool quick = false;
+  bool gridAB = false;
   for (int i = 1; i < argc; ++i)
   {
     std::string a = argv[i];
@@ -212,10 +216,12 @@ int main(int argc, char* argv[])
       which = argv[++i];
     else if (a == "--quick")
       quick = true;
+    else if (a == "--grid-ab")
+      gridAB = true;
     else
     {
       std::fprintf(stderr,
-        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick]\n",
+        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick] [--grid-ab]\n",
         argv[0]);
       return 2;
     }
@@ -233,8 +239,9 @@ int main(int argc, char* argv[])
               "# vtkFixedPointVolumeRayCastMapper: vtkSMPTools backend %s, %d threads.\n",
     size, size, frames, omp_get_max_threads(), vtkSMPTools::GetBackend(),
     vtkSMPTools::GetEstimatedNumberOfThreads());
-  std::printf("| data | style | blend | LOD | sample dist | RBF ms | VTK fixed-point ms | ratio | RBF volume MB | raw volume MB |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| data | style | blend | LOD | sample dist | RBF ms |%s VTK fixed-point ms | ratio | RBF volume MB | raw volume MB |\n",
+    gridAB ? " RBF ms, no skip grid |" : "");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|%s\n", gridAB ? "---|" : "");
   int ran = 0;
   for (auto& ds : sets)
   {
@@ -335,9 +342,19 @@ int main(int argc, char* argv[])
       vol->SetMapper(m);
       ren->AddVolume(vol);
       double ms = medianFrameMs(win, frames);
+      std::string noGrid;
+      if (gridAB)
+      {
+        // The same mapper and octree, empty-space skipping by node bounds only.
+        m->SetUseSkipGrid(0);
+        char buf[64];
+        std::snprintf(buf, sizeof buf, " %.0f |", medianFrameMs(win, frames));
+        noGrid = buf;
+        m->SetUseSkipGrid(1);
+      }
       ren->RemoveAllViewProps();
-      std::printf("| %s | %s | %d | %s | %.2f | %.0f | %.0f | %.2f | %.1f | %.1f |\n", ds.label.c_str(),
-        c.style, c.blend, c.lod ? "on" : "off", sd, ms, vtkMs, ms / vtkMs,
+      std::printf("| %s | %s | %d | %s | %.2f | %.0f |%s %.0f | %.2f | %.1f | %.1f |\n", ds.label.c_str(),
+        c.style, c.blend, c.lod ? "on" : "off", sd, ms, noGrid.c_str(), vtkMs, ms / vtkMs,
         m->GetVolumeMemorySize() / (1024.0 * 1024.0), rawMB);
       std::fflush(stdout);
       ++ran;

@@ -103,6 +103,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , UseJittering(0)
   , EarlyTerminationThreshold(0.998)
   , EmptySpaceSkipping(1)
+  , UseSkipGrid(1)
   , LastRenderTime(0.0)
   , ImageDisplayHelper(nullptr)
   , Internal(new Internals)
@@ -294,6 +295,11 @@ static bool buildParams(vtkRBFVolumeMapper* self, const rbf::Octree& tree, const
 {
   rbf::setDefaultParams(p);
   rbf::setOctree(p, tree);
+  if (!self->GetUseSkipGrid())
+  {
+    p.tree.skipGrid = nullptr;
+    p.tree.skipGridDepth = -1;
+  }
 
   // Rays through the frustum corners, mapped to data coordinates.
   const double ndc[6][3] = { { -1, -1, -1 }, { 1, -1, -1 }, { -1, 1, -1 }, { -1, -1, 1 },
@@ -847,6 +853,7 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "UseJittering: " << (this->UseJittering ? "On" : "Off") << "\n";
   os << indent << "EarlyTerminationThreshold: " << this->EarlyTerminationThreshold << "\n";
   os << indent << "EmptySpaceSkipping: " << (this->EmptySpaceSkipping ? "On" : "Off") << "\n";
+  os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
   os << indent << "LastRenderTime: " << this->LastRenderTime << "\n";
   os << indent << "VolumeMemorySize: " << this->Internal->Tree.nodes.size() * sizeof(rbf::PackedNode)
      << "\n";

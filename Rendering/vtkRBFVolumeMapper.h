@@ -180,6 +180,19 @@ public:
   vtkBooleanMacro(EmptySpaceSkipping, vtkTypeBool);
   ///@}
 
+  ///@{
+  /**
+   * Skip empty space with the skip grid too: a 128^3 grid of conservative bounds of the
+   * reconstructed function (rbf::computeSkipGrid, 8 MiB, made with the octree's tail bounds
+   * once per input), finer than the node cells where the octree stops early, e.g. the air
+   * next to a surface inside a coarse leaf. Never changes the image; off only to measure
+   * it (the grid is made either way). Initial value is 1 (on).
+   */
+  vtkSetClampMacro(UseSkipGrid, vtkTypeBool, 0, 1);
+  vtkGetMacro(UseSkipGrid, vtkTypeBool);
+  vtkBooleanMacro(UseSkipGrid, vtkTypeBool);
+  ///@}
+
   /**
    * Render the volume as seen from ren's active camera (and lit by its first light, or a
    * headlight) into image, width x height pixels, without OpenGL and without a render
@@ -227,6 +240,7 @@ protected:
   vtkTypeBool UseJittering;
   double EarlyTerminationThreshold;
   vtkTypeBool EmptySpaceSkipping;
+  vtkTypeBool UseSkipGrid;
   double LastRenderTime;
 
   vtkRayCastImageDisplayHelper* ImageDisplayHelper;

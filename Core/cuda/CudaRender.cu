@@ -216,6 +216,11 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   const std::size_t pixels = static_cast<std::size_t>(p.width) * p.height;
   RenderParams d = p;
   d.tree = nodes.deviceView();
+  if (!p.tree.skipGrid) // this frame skips by node bounds only
+  {
+    d.tree.skipGrid = nullptr;
+    d.tree.skipGridDepth = -1;
+  }
   d.depthLimit = nullptr;
   d.rgbaOut = nullptr;
   d.rgba8Out = nullptr;
