@@ -58,8 +58,10 @@ int main(int, char*[])
         vtkNew<vtkVolume> vol;
         vol->SetProperty(prop);
         vtkNew<vtkRenderer> ren;
-        vtkNew<vtkImageData> img[2];
-        for (int fast = 0; fast < 2; ++fast)
+        // 0: no skipping, no early termination; 1: both, with the skip grid; 2: both, node
+        // bounds only.
+        vtkNew<vtkImageData> img[3];
+        for (int fast = 0; fast < 3; ++fast)
         {
           vtkNew<vtkRBFVolumeMapper> m;
           m->SetInputDataObject(htg);
@@ -68,7 +70,8 @@ int main(int, char*[])
           m->SetLOD(lod);
           m->SetLODDistance(25);
           m->SetUseJittering(1);
-          m->SetEmptySpaceSkipping(fast);
+          m->SetEmptySpaceSkipping(fast != 0);
+          m->SetUseSkipGrid(fast != 2);
           m->SetEarlyTerminationThreshold(fast ? 0.998 : 2.0);
           vol->SetMapper(m);
           if (fast == 0)
@@ -84,6 +87,8 @@ int main(int, char*[])
             return 1;
         }
         rbfrender::ImageDiff d = rbfrender::compare(img[0], img[1]);
+        // The grid only adds jumps over samples that contribute nothing: the same bytes.
+        const rbfrender::ImageDiff g = rbfrender::compare(img[1], img[2]);
         rbfrender::ImageDiff content;
         {
           vtkNew<vtkImageData> black;
@@ -93,9 +98,10 @@ int main(int, char*[])
             a->SetValue(i, 0);
           content = rbfrender::compare(img[0], black);
         }
-        std::printf("mode %d blend %d lod %d: max channel difference %.0f/255 (image RMS %.3f)\n",
-          mode, blend, lod, d.maxDiff * 255, content.rmse);
-        if (!(d.maxDiff <= 1.0 / 255.0 + 1e-9) || !(content.rmse > 0.05))
+        std::printf("mode %d blend %d lod %d: max channel difference %.0f/255 (image RMS %.3f), "
+                    "skip grid on vs off %.0f/255\n",
+          mode, blend, lod, d.maxDiff * 255, content.rmse, g.maxDiff * 255);
+        if (!(d.maxDiff <= 1.0 / 255.0 + 1e-9) || !(content.rmse > 0.05) || !(g.maxDiff == 0.0))
           status = 1;
       }
   return status;
