@@ -252,7 +252,7 @@ void CudaOctreeBuffer::uploadSkipGrid(const OctreeView& host)
   if (host.nodeCount == 0 || !host.skipGrid || host.skipGridDepth < 1 ||
     host.skipGridDepth > 10 || disabledByEnv("RBF_CUDA_SKIPGRID"))
     return;
-  const std::size_t bytes = (std::size_t(1) << (3 * host.skipGridDepth)) * sizeof(uint32_t);
+  const std::size_t bytes = skipGridOffset(host.skipGridDepth + 1) * sizeof(uint32_t);
   this->SkipGrid = uploadOptional(host.skipGrid, bytes);
   if (!this->SkipGrid)
     return;

@@ -839,10 +839,10 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
   if (count == 0 || depth < 1 || depth > maxDepth || !(tree.info.boundHi > tree.info.boundLo))
     return true; // no grid: skipping by node bounds only
   const int g = depth;
-  const size_t res = size_t(1) << g;
-  // Cells under a node of depth g take its stored codes; cells inside a shallower leaf get an
-  // interval here, quantised once the rounding margin (from every box's magnitude) is known.
-  std::vector<uint32_t> grid(res * res * res, 0u);
+  // Cells of grid d under a node of depth d take its stored codes; cells inside a shallower
+  // leaf get an interval here, quantised once the rounding margin (from every box's
+  // magnitude) is known.
+  std::vector<uint32_t> grid(skipGridOffset(g + 1), 0u);
   std::vector<float> boxLo(grid.size(), 0.0f), boxHi(grid.size(), 0.0f);
   std::vector<uint32_t> owner(grid.size(), NoNode); // the leaf of a cell bounded here
   std::vector<double> magnitude(count, 0.0);
@@ -851,17 +851,17 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
   const double qLo = tree.info.boundLo, qHi = tree.info.boundHi;
   const double qScale = (qHi - qLo) / 65535.0;
   const Bounder bounder(tree, refineWidth);
-  auto cellIndex = [&](size_t x, size_t y, size_t z) { return (z * res + y) * res + x; };
+  auto cellIndex = [&](int d, size_t x, size_t y, size_t z) {
+    const size_t r = size_t(1) << d;
+    return skipGridOffset(d) + (z * r + y) * r + x;
+  };
   if (!visitPostOrder(tree, [&](const Frame* path, int d) {
     const uint32_t node = path[d].node;
     const PackedNode& n = tree.nodes[node];
-    if (d == g)
-    {
-      grid[cellIndex(path[d].cell[0], path[d].cell[1], path[d].cell[2])] =
+    if (d >= 1 && d <= g)
+      grid[cellIndex(d, path[d].cell[0], path[d].cell[1], path[d].cell[2])] =
         static_cast<uint32_t>(n.vmin) | (static_cast<uint32_t>(n.vmax) << 16);
-      return;
-    }
-    if (d > g || n.firstChild != 0)
+    if (d >= g || n.firstChild != 0)
       return;
     // A leaf shallower than the grid: bound its cell piecewise, intersected with its own
     // (stored, outward-rounded) bound, which holds for the same truncations.
@@ -874,29 +874,35 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
     {
       const Box box = work.back();
       work.pop_back();
-      Interval b = bounder.leafBoxBound(path, d, box, leaks, &mag);
+      Interval b = box.vd == d ? own : bounder.leafBoxBound(path, d, box, leaks, &mag);
       b.intersect(own);
       if (b.empty())
         b = own; // rounding of two rigorous bounds that barely meet
-      if (box.vd < g && b.width() > refineWidth)
+      // A box bounds F truncated at d or deeper over itself: the grid of its own depth (the
+      // leaf's cell itself is the leaf's code, above), and every finer grid under it once
+      // it is narrow.
+      const bool split = box.vd < g && b.width() > refineWidth;
+      for (int gd = box.vd > d ? box.vd : d + 1; gd <= (split ? box.vd : g); ++gd)
       {
+        if (gd < 1)
+          continue;
+        const size_t span = size_t(1) << (gd - box.vd);
+        for (size_t z = 0; z < span; ++z)
+          for (size_t y = 0; y < span; ++y)
+            for (size_t x = 0; x < span; ++x)
+            {
+              const size_t i = cellIndex(gd, box.cell[0] * span + x, box.cell[1] * span + y,
+                box.cell[2] * span + z);
+              boxLo[i] = static_cast<float>(b.lo);
+              boxHi[i] = static_cast<float>(b.hi);
+              owner[i] = node;
+            }
+      }
+      if (split)
         for (int c = 0; c < 8; ++c)
           work.push_back(Box{ box.vd + 1,
             { 2 * box.cell[0] + (c & 1), 2 * box.cell[1] + ((c >> 1) & 1),
               2 * box.cell[2] + ((c >> 2) & 1) } });
-        continue;
-      }
-      const size_t span = size_t(1) << (g - box.vd);
-      for (size_t z = 0; z < span; ++z)
-        for (size_t y = 0; y < span; ++y)
-          for (size_t x = 0; x < span; ++x)
-          {
-            const size_t i = cellIndex(box.cell[0] * span + x, box.cell[1] * span + y,
-              box.cell[2] * span + z);
-            boxLo[i] = static_cast<float>(b.lo);
-            boxHi[i] = static_cast<float>(b.hi);
-            owner[i] = node;
-          }
     }
     magnitude[node] = mag;
   }, control))

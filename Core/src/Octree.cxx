@@ -55,7 +55,7 @@ OctreeView Octree::view() const
   v.tails = tailed ? tails.data() : nullptr;
   v.tailScale = tailed ? tailScale : 0.0f;
   const bool gridded = skipGridDepth >= 0 && skipGridDepth < 11 &&
-    skipGrid.size() == (size_t(1) << (3 * skipGridDepth));
+    skipGridDepth >= 1 && skipGrid.size() == skipGridOffset(skipGridDepth + 1);
   v.skipGrid = gridded ? skipGrid.data() : nullptr;
   v.skipGridDepth = gridded ? skipGridDepth : -1;
   v.skipGridPad = 0;
@@ -194,11 +194,17 @@ void Octree::truncateLevels(int maxLevels)
   // A kept node's tail bounds every truncation of the deeper depths, the new leaves' (0) too.
   if (tails.size() > keep)
     tails.resize(keep);
-  // The skip grid bounds every truncation at its depth or deeper.
+  // Grid d bounds every truncation at depth d or deeper: keep those at most maxLevels - 1.
   if (skipGridDepth > maxLevels - 1)
   {
-    skipGrid.clear();
-    skipGridDepth = -1;
+    skipGridDepth = maxLevels - 1;
+    if (skipGridDepth >= 1)
+      skipGrid.resize(skipGridOffset(skipGridDepth + 1));
+    else
+    {
+      skipGrid.clear();
+      skipGridDepth = -1;
+    }
   }
 }
 

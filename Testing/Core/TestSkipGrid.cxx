@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // rbf::computeSkipGrid (OctreeView::skipGrid, the ray casters' fine empty-space bounds):
-//  1. conservative: at random points (a third on cell faces), for 1-, 4- and 8-sample
-//     blending and every truncation at the grid's depth or deeper, F evaluated by the
-//     shared evaluator lies in the bound of the point's grid cell, dequantised as the ray
-//     caster does (random hand-built octrees, sparse and dense, every grid depth, and a
-//     real fit);
+//  1. conservative: at random points (a third on cell faces), for every grid depth d of the
+//     pyramid, 1-, 4- and 8-sample blending and every truncation at d or deeper, F evaluated
+//     by the shared evaluator lies in the bound of the point's cell of grid d, dequantised
+//     as the ray caster does (random hand-built octrees, sparse and dense, every finest
+//     depth, and a real fit);
 //  2. finer than the node bounds: on the fit, cells inside shallow leaves get bounds
 //     strictly inside their leaf's, and more cells miss a visible range than leaves do;
-//  3. bookkeeping: new node bounds and a truncation above the grid's depth drop it, bad
+//  3. bookkeeping: new node bounds drop the grids, a truncation the finer ones, bad
 //     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid.
 #include "Check.h"
 #include "FitTestUtil.h"
@@ -17,6 +17,7 @@
 #include "rbf/Evaluate.h"
 #include "rbf/RayCast.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -31,11 +32,12 @@ struct AlwaysSkip
 };
 
 /// The cell bound the ray caster reads at u (gridSkippable's lookup and dequantisation).
-void gridBound(const rbf::OctreeView& v, rbf::Vec3 u, float* lo, float* hi, int cell[3])
+void gridBound(const rbf::OctreeView& v, int d, rbf::Vec3 u, float* lo, float* hi, int cell[3])
 {
-  RBF_CHECK(rbf::detail::gridSkippable(v, u, cell, AlwaysSkip()));
-  const int res = 1 << v.skipGridDepth;
-  const uint32_t q = v.skipGrid[(static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
+  RBF_CHECK(rbf::detail::gridSkippable(v, d, u, cell, AlwaysSkip()));
+  const int res = 1 << d;
+  const uint32_t q = v.skipGrid[rbf::skipGridOffset(d) +
+    (static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
   *lo = v.boundLo + static_cast<float>(q & 0xFFFFu) * v.boundScale;
   *hi = v.boundLo + static_cast<float>(q >> 16) * v.boundScale;
 }
@@ -64,25 +66,26 @@ long violations(const rbf::Octree& t, const std::vector<rbf::Vec3>& pts, long* c
     return 1;
   long bad = 0;
   for (const rbf::Vec3& u : pts)
-  {
+    for (int d = 1; d <= v.skipGridDepth; ++d)
+    {
     float lo, hi;
     int cell[3];
-    gridBound(v, u, &lo, &hi, cell);
+    gridBound(v, d, u, &lo, &hi, cell);
     for (int b : { 1, 4, 8 })
-      for (int L = v.skipGridDepth; L <= v.levels; ++L)
+      for (int L = d; L <= v.levels; ++L)
       {
         const float f = rbf::evaluate(v, u, L, b, nullptr);
         ++*checked;
         if (!(f >= lo && f <= hi))
         {
           if (bad < 5)
-            std::printf("  u (%.6f %.6f %.6f) cell (%d %d %d) blend %d L %d: F %.9g outside "
-                        "[%.9g, %.9g]\n",
-              u.x, u.y, u.z, cell[0], cell[1], cell[2], b, L, f, lo, hi);
+            std::printf("  u (%.6f %.6f %.6f) grid %d cell (%d %d %d) blend %d L %d: F %.9g "
+                        "outside [%.9g, %.9g]\n",
+              u.x, u.y, u.z, d, cell[0], cell[1], cell[2], b, L, f, lo, hi);
           ++bad;
         }
       }
-  }
+    }
   return bad;
 }
 
@@ -102,7 +105,7 @@ int main()
         for (int g = 1; g <= static_cast<int>(t.info.log2N) - 1; ++g)
         {
           RBF_CHECK(rbf::computeSkipGrid(t, g));
-          RBF_CHECK(t.skipGridDepth == g && t.skipGrid.size() == (size_t(1) << (3 * g)));
+          RBF_CHECK(t.skipGridDepth == g && t.skipGrid.size() == rbf::skipGridOffset(g + 1));
           bad += violations(t, samplePoints(t, seed * 7 + g, 300), &checked);
         }
       }
@@ -142,7 +145,7 @@ int main()
           const rbf::Vec3 c = rbf::make_vec3((x + 0.5f) / res, (y + 0.5f) / res, (z + 0.5f) / res);
           float lo, hi, nlo, nhi;
           int cell[3];
-          gridBound(v, c, &lo, &hi, cell);
+          gridBound(v, g, c, &lo, &hi, cell);
           RBF_CHECK(cell[0] == x && cell[1] == y && cell[2] == z);
           const rbf::CellHit h = rbf::locate(v, c, g);
           rbf::nodeBounds(v, h.node, &nlo, &nhi);
@@ -169,9 +172,12 @@ int main()
     const std::vector<uint32_t> grid = a.skipGrid;
     RBF_CHECK(rbf::ensureSkipGrid(a) && a.skipGrid == grid); // already there: kept
     RBF_CHECK(a.view().skipGrid == a.skipGrid.data() && a.view().skipGridDepth == g);
-    a.truncateLevels(g + 1); // keeps depth g: the grid bounds that truncation too
+    a.truncateLevels(g + 1); // keeps depth g: the grids bound that truncation too
     RBF_CHECK(a.skipGridDepth == g && a.view().skipGrid != nullptr);
-    a.truncateLevels(g); // depth g gone
+    a.truncateLevels(g); // depth g gone: the grids of depths < g stay
+    RBF_CHECK(a.skipGridDepth == g - 1 && a.skipGrid.size() == rbf::skipGridOffset(g));
+    RBF_CHECK(std::equal(a.skipGrid.begin(), a.skipGrid.end(), grid.begin()));
+    a.truncateLevels(1); // root only: no grid
     RBF_CHECK(a.skipGrid.empty() && a.view().skipGrid == nullptr && a.view().skipGridDepth == -1);
 
     rbf::Octree b = t;

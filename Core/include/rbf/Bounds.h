@@ -59,12 +59,13 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
 }
 
 /**
- * Fill tree.skipGrid (OctreeView::skipGrid): conservative bounds of F over every cell of
- * depth `depth` (1..min(8, log2N - 1); 8^depth cells of 4 bytes), for 1-, 4- and 8-sample
- * blending and F truncated at `depth` or deeper. Under an octree node of that depth the
- * cell's bound is the node's; inside a shallower leaf the leaf's cell is split into
- * virtual sub-cells where its bound is still wide (over 2 % of the data range) and each
- * part is bounded on its own (the node bounds' machinery), down to the grid's cells. A
+ * Fill tree.skipGrid (OctreeView::skipGrid): for every depth d = 1..`depth` (`depth` in
+ * 1..min(8, log2N - 1); 8/7 x 8^depth cells of 4 bytes in all), conservative bounds of F
+ * over every cell of depth d, for 1-, 4- and 8-sample blending and F truncated at d or
+ * deeper. Under an octree node of depth d the cell's bound is the node's; inside a
+ * shallower leaf the leaf's cell is split into virtual sub-cells where its bound is still
+ * wide (over 2 % of the data range) and each part is bounded on its own (the node bounds'
+ * machinery) and intersected with the leaf's bound, down to the finest grid's cells. A
  * renderer's acceleration, not part of the file: the mapper calls ensureSkipGrid once per
  * input after the node bounds (computeConservativeBounds clears it). Progress and stop as
  * for the other passes; stopped, the tree has no grid.
@@ -84,7 +85,7 @@ inline bool ensureSkipGrid(Octree& tree, const BoundsControl& control = BoundsCo
   const int d = defaultSkipGridDepth(tree);
   if (d < 1)
     return true;
-  if (tree.skipGridDepth == d && tree.skipGrid.size() == (size_t(1) << (3 * d)))
+  if (tree.skipGridDepth == d && tree.skipGrid.size() == skipGridOffset(d + 1))
     return true;
   return computeSkipGrid(tree, d, control);
 }

@@ -42,16 +42,25 @@ struct OctreeView
   /// is returned.
   const uint32_t* tails;
   float tailScale;
-  /// Optional: a dense grid of conservative bounds of F, one cell per cell of depth
-  /// skipGridDepth (x fastest), as node vmin/vmax codes (vmin | vmax << 16, dequantised with
-  /// boundLo/boundScale), valid for F truncated at skipGridDepth or deeper. Finer than the
-  /// node bounds where the octree stops early: a leaf's cell straddling air and a surface
-  /// is bounded piecewise (computeSkipGrid), so empty-space skipping jumps over the air next
-  /// to the surface. Null: skipping by node bounds only. Never changes the image.
+  /// Optional: dense grids of conservative bounds of F, one per depth d = 1..skipGridDepth
+  /// (a pyramid, depth 1 first: grid d starts at skipGridOffset(d)), one cell per cell of
+  /// depth d (x fastest), as node vmin/vmax codes (vmin | vmax << 16, dequantised with
+  /// boundLo/boundScale); grid d holds for F truncated at depth d or deeper, so a sample
+  /// whose level of detail is L reads grid min(L, skipGridDepth). Finer than the node
+  /// bounds where the octree stops early: a leaf's cell straddling air and a surface is
+  /// bounded piecewise (computeSkipGrid), so empty-space skipping jumps over the air next to
+  /// the surface. Null: skipping by node bounds only. Never changes the image.
   const uint32_t* skipGrid;
   int32_t skipGridDepth;
   int32_t skipGridPad;
 };
+
+/// Cells of the skip grids of depths 1..d-1, i.e. where grid d starts (OctreeView::skipGrid):
+/// 8 + 64 + ... + 8^(d-1) = (8^d - 8) / 7.
+RBF_HOSTDEV RBF_INLINE size_t skipGridOffset(int d)
+{
+  return ((static_cast<size_t>(1) << (3 * d)) - 8) / 7;
+}
 
 /// How the fitter chose widths; stored in the file for provenance.
 enum class WidthMethod : uint32_t
@@ -114,7 +123,8 @@ public:
   std::vector<uint32_t> tails;
   float tailScale = 0.0f;
   /// OctreeView::skipGrid (computeSkipGrid, which renderers call; empty after a fit or a
-  /// read, cleared with the node bounds); used by view() only while it has 8^depth cells.
+  /// read, cleared with the node bounds); used by view() only while it has
+  /// skipGridOffset(skipGridDepth + 1) cells.
   std::vector<uint32_t> skipGrid;
   int32_t skipGridDepth = -1;
 

@@ -308,39 +308,42 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
 }
 
 /**
- * The skip grid's cell at u (depth tree.skipGridDepth; OctreeView::skipGrid) and whether
- * its bound makes it skippable by pred. Holds for samples whose level is at least the
- * grid's depth, as the node bounds do for theirs.
+ * The cell at u of the skip grid of depth d (1..tree.skipGridDepth; OctreeView::skipGrid)
+ * and whether its bound makes it skippable by pred. Holds for samples whose level is at
+ * least d, as the node bounds do for theirs.
  */
 template <typename Pred>
-RBF_HOSTDEV RBF_INLINE bool gridSkippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred)
+RBF_HOSTDEV RBF_INLINE bool gridSkippable(
+  const OctreeView& tree, int d, Vec3 u, int cell[3], Pred pred)
 {
-  const int res = 1 << tree.skipGridDepth;
+  const int res = 1 << d;
   const float pu[3] = { clamp01(u.x), clamp01(u.y), clamp01(u.z) };
   for (int a = 0; a < 3; ++a)
   {
     const int c = static_cast<int>(floorf(pu[a] * static_cast<float>(res)));
     cell[a] = c < 0 ? 0 : (c > res - 1 ? res - 1 : c);
   }
-  const uint32_t q =
-    tree.skipGrid[(static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
+  const uint32_t q = tree.skipGrid[skipGridOffset(d) +
+    (static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
   const float lo = tree.boundLo + static_cast<float>(q & 0xFFFFu) * tree.boundScale;
   const float hi = tree.boundLo + static_cast<float>(q >> 16) * tree.boundScale;
   return pred(lo, hi);
 }
 
-/// Distance to the exit of u's skip-grid cell when the grid lets the ray jump it: the
-/// sample's level and the exit's reach the grid's depth (levels only fall along the ray, so
-/// every skipped sample's does) and the cell's bound satisfies pred; else -1.
+/// Distance to the exit of u's cell in the skip grid of depth d = min(the sample's level,
+/// the finest grid's depth) when that grid lets the ray jump it: the exit's level reaches d
+/// too (levels only fall along the ray, so every skipped sample's does) and the cell's
+/// bound satisfies pred; else -1.
 template <typename Pred>
 RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, float t,
   float tEntry, int depthMax, Pred pred)
 {
   if (!p.tree.skipGrid)
     return -1.0f;
-  const int g = p.tree.skipGridDepth;
+  const int level = sampleLevel(p, t, tEntry, depthMax);
+  const int g = level < p.tree.skipGridDepth ? level : p.tree.skipGridDepth;
   int cell[3];
-  if (sampleLevel(p, t, tEntry, depthMax) < g || !gridSkippable(p.tree, u, cell, pred))
+  if (g < 1 || !gridSkippable(p.tree, g, u, cell, pred))
     return -1.0f;
   const float te = t + cellExit(u, dir, cell, g);
   return sampleLevel(p, te, tEntry, depthMax) >= g ? te : -1.0f;
