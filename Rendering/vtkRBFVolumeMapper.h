@@ -182,8 +182,9 @@ public:
 
   ///@{
   /**
-   * Skip empty space with the skip grid too: a 128^3 grid of conservative bounds of the
-   * reconstructed function (rbf::computeSkipGrid, 8 MiB, made with the octree's tail bounds
+   * Skip empty space with the skip grid too: 128^3 (and coarser, for reduced levels of
+   * detail) conservative bounds of the reconstructed function (rbf::computeSkipGrid,
+   * 9.1 MiB, made with the octree's tail bounds
    * once per input), finer than the node cells where the octree stops early, e.g. the air
    * next to a surface inside a coarse leaf. Never changes the image; off only to measure
    * it (the grid is made either way). Initial value is 1 (on).

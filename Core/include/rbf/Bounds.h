@@ -72,7 +72,8 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
  */
 bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl());
 
-/// The grid depth renderers use: 7 (128^3 cells, 8 MiB), at most log2N - 1, 0 = none.
+/// The finest grid depth renderers use: 7 (128^3 cells; 9.1 MiB with the coarser grids), at
+/// most log2N - 1, 0 = none.
 inline int defaultSkipGridDepth(const Octree& tree)
 {
   const int d = static_cast<int>(tree.info.log2N) - 1;
