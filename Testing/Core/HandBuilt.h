@@ -170,4 +170,25 @@ inline double referenceValue(const rbf::Octree& t, const double u0[3], int maxLe
   return value;
 }
 
+/// Uniform random points of octree space, every third moved onto a face of the finest
+/// cells along faceAxis (where a sample's cells change).
+inline std::vector<rbf::Vec3> samplePoints(const rbf::Octree& t, unsigned seed, int count, int faceAxis)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> U(0.0f, 1.0f);
+  std::vector<rbf::Vec3> pts;
+  const float n = static_cast<float>(t.cubeSide());
+  for (int i = 0; i < count; ++i)
+  {
+    rbf::Vec3 p = rbf::make_vec3(U(rng), U(rng), U(rng));
+    if (i % 3 == 0)
+    {
+      float& c = faceAxis == 0 ? p.x : (faceAxis == 1 ? p.y : p.z);
+      c = std::floor(c * n) / n;
+    }
+    pts.push_back(p);
+  }
+  return pts;
+}
+
 } // namespace rbftest

@@ -42,22 +42,6 @@ void gridBound(const rbf::OctreeView& v, int d, rbf::Vec3 u, float* lo, float* h
   *hi = v.boundLo + static_cast<float>(q >> 16) * v.boundScale;
 }
 
-std::vector<rbf::Vec3> samplePoints(const rbf::Octree& t, unsigned seed, int count)
-{
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> U(0.0f, 1.0f);
-  std::vector<rbf::Vec3> pts;
-  const float n = static_cast<float>(t.cubeSide());
-  for (int i = 0; i < count; ++i)
-  {
-    rbf::Vec3 p = rbf::make_vec3(U(rng), U(rng), U(rng));
-    if (i % 3 == 0)
-      p.y = std::floor(p.y * n) / n;
-    pts.push_back(p);
-  }
-  return pts;
-}
-
 long violations(const rbf::Octree& t, const std::vector<rbf::Vec3>& pts, long* checked)
 {
   const rbf::OctreeView v = t.view();
@@ -106,7 +90,7 @@ int main()
         {
           RBF_CHECK(rbf::computeSkipGrid(t, g));
           RBF_CHECK(t.skipGridDepth == g && t.skipGrid.size() == rbf::skipGridOffset(g + 1));
-          bad += violations(t, samplePoints(t, seed * 7 + g, 300), &checked);
+          bad += violations(t, rbftest::samplePoints(t, seed * 7 + g, 300, 1), &checked);
         }
       }
     std::printf("random trees: %ld of %ld values outside their grid cell's bound\n", bad, checked);
@@ -123,7 +107,7 @@ int main()
   RBF_CHECK(g == rbf::defaultSkipGridDepth(t) && g >= 2);
   {
     long checked = 0;
-    const long bad = violations(t, samplePoints(t, 5, 4000), &checked);
+    const long bad = violations(t, rbftest::samplePoints(t, 5, 4000, 1), &checked);
     std::printf("fit (%zu nodes, %d levels, grid depth %d): %ld of %ld values outside their "
                 "grid cell's bound\n",
       t.nodes.size(), t.view().levels, g, bad, checked);

@@ -34,23 +34,6 @@ void decodeTail(const rbf::OctreeView& v, uint32_t node, float* lo, float* hi)
   *hi = static_cast<float>(static_cast<int>(q >> 16) - 32768) * v.tailScale;
 }
 
-std::vector<rbf::Vec3> samplePoints(const rbf::Octree& t, unsigned seed, int count)
-{
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> U(0.0f, 1.0f);
-  std::vector<rbf::Vec3> pts;
-  const float n = static_cast<float>(t.cubeSide());
-  for (int i = 0; i < count; ++i)
-  {
-    rbf::Vec3 p = rbf::make_vec3(U(rng), U(rng), U(rng));
-    // A third on the faces of finest cells (where a path's cell changes).
-    if (i % 3 == 0)
-      p.x = std::floor(p.x * n) / n;
-    pts.push_back(p);
-  }
-  return pts;
-}
-
 /// Part 1: violations of the tails at the points.
 long tailViolations(const rbf::Octree& t, const std::vector<rbf::Vec3>& pts, long* checked)
 {
@@ -159,7 +142,7 @@ int main()
         RBF_CHECK(t.tails.empty()); // a renderer's structure: not made with the node bounds
         rbf::ensureTailBounds(t);
         RBF_CHECK(t.tails.size() == t.nodes.size());
-        const std::vector<rbf::Vec3> pts = samplePoints(t, seed, 400);
+        const std::vector<rbf::Vec3> pts = rbftest::samplePoints(t, seed, 400, 0);
         bad += tailViolations(t, pts, &checked);
         mism += allCullMismatches(t, pts, &culls, &tried);
       }
@@ -177,7 +160,7 @@ int main()
   RBF_CHECK(rbftest::fitTwoBlobs(t, &err));
   rbf::ensureTailBounds(t);
   RBF_CHECK(t.tails.size() == t.nodes.size());
-  const std::vector<rbf::Vec3> pts = samplePoints(t, 11, 3000);
+  const std::vector<rbf::Vec3> pts = rbftest::samplePoints(t, 11, 3000, 0);
   {
     long checked = 0, culls = 0, tried = 0;
     const long bad = tailViolations(t, pts, &checked);
