@@ -884,8 +884,6 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
       const bool split = box.vd < g && b.width() > refineWidth;
       for (int gd = box.vd > d ? box.vd : d + 1; gd <= (split ? box.vd : g); ++gd)
       {
-        if (gd < 1)
-          continue;
         const size_t span = size_t(1) << (gd - box.vd);
         for (size_t z = 0; z < span; ++z)
           for (size_t y = 0; y < span; ++y)

@@ -26,20 +26,14 @@
 namespace
 {
 
-struct AlwaysSkip
-{
-  bool operator()(float, float) const { return true; }
-};
-
-/// The cell bound the ray caster reads at u (gridSkippable's lookup and dequantisation).
+/// The cell bound the ray caster reads at u: what gridSkippable hands its predicate.
 void gridBound(const rbf::OctreeView& v, int d, rbf::Vec3 u, float* lo, float* hi, int cell[3])
 {
-  RBF_CHECK(rbf::detail::gridSkippable(v, d, u, cell, AlwaysSkip()));
-  const int res = 1 << d;
-  const uint32_t q = v.skipGrid[rbf::skipGridOffset(d) +
-    (static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
-  *lo = v.boundLo + static_cast<float>(q & 0xFFFFu) * v.boundScale;
-  *hi = v.boundLo + static_cast<float>(q >> 16) * v.boundScale;
+  RBF_CHECK(rbf::detail::gridSkippable(v, d, u, cell, [&](float a, float b) {
+    *lo = a;
+    *hi = b;
+    return true;
+  }));
 }
 
 long violations(const rbf::Octree& t, const std::vector<rbf::Vec3>& pts, long* checked)

@@ -349,6 +349,17 @@ RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, f
   return sampleLevel(p, te, tEntry, depthMax) >= g ? te : -1.0f;
 }
 
+/// Where the march resumes after jumping a cell whose exit is at te: the first lattice
+/// member after k from a hair before the exit (a sample that rounds onto the face is still
+/// evaluated).
+RBF_HOSTDEV RBF_INLINE int memberAfterExit(const RenderParams& p, float te, int k, float jit, float tEntry)
+{
+  const float step = p.sampleDistance;
+  int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - jit)) + 1;
+  kn = kn > k + 1 ? kn : k + 1;
+  return nextMember(p, kn, jit, tEntry);
+}
+
 /// Which per-ray evaluator castRay uses: the plain evaluator at every sample, or through a
 /// SlotCache (node indices only, or node indices and NodeTerm constants). All three give
 /// the same image bit for bit; they differ in speed and per-ray memory.
@@ -557,9 +568,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
       const float tg = gridJump(p, u, s.dir, t, s.t0, depthMax, skip);
       if (tg >= 0.0f)
       {
-        int kn = static_cast<int>(floorf((tg - 1e-4f * step) / step - s.jit)) + 1;
-        kn = kn > k + 1 ? kn : k + 1;
-        k = nextMember(p, kn, s.jit, s.t0);
+        k = memberAfterExit(p, tg, k, s.jit, s.t0);
         lastContributed = false;
         continue;
       }
@@ -576,10 +585,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
         // Levels only fall along the ray: if the exit's is still >= d, so is every skipped one.
         if (sampleLevel(p, te, s.t0, depthMax) >= d)
         {
-          // A hair before the exit: a sample that rounds onto the face is still evaluated.
-          int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
-          kn = kn > k + 1 ? kn : k + 1;
-          k = nextMember(p, kn, s.jit, s.t0);
+          k = memberAfterExit(p, te, k, s.jit, s.t0);
           lastContributed = false;
           continue;
         }
@@ -685,9 +691,7 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
       }
       if (te >= 0.0f)
       {
-        int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
-        kn = kn > k + 1 ? kn : k + 1;
-        k = nextMember(p, kn, s.jit, s.t0);
+        k = memberAfterExit(p, te, k, s.jit, s.t0);
         continue;
       }
     }
