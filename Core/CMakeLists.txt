@@ -12,6 +12,16 @@ target_include_directories(rbfcore PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbfvolume>)
 target_link_libraries(rbfcore PUBLIC OpenMP::OpenMP_CXX)
+# A second copy of the CPU ray caster for CPUs with AVX2, picked at run time (RenderCPU.cxx):
+# -fno-weak keeps its template instances out of the baseline copy's way (RenderCPUAVX2.cxx);
+# without FMA (-mno-fma, contraction off) it computes the baseline's bits.
+option(RBF_CPU_AVX2 "Build the AVX2 copy of the CPU ray caster (x86-64, GCC)" ON)
+if(RBF_CPU_AVX2 AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND
+    CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/RenderCPUAVX2.cxx" PROPERTIES
+    COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off;-fno-weak"
+    COMPILE_DEFINITIONS RBF_BUILD_AVX2_TILES=1)
+endif()
 if(TARGET glm::glm)
   target_link_libraries(rbfcore PRIVATE glm::glm)
 endif()

@@ -4,8 +4,12 @@
 
 #include "rbf/Octree.h"
 
+#include "RenderTiles.h"
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <sstream>
 
 #include <omp.h>
@@ -214,8 +218,32 @@ __attribute__((weak)) bool cudaDeviceUsable() { return false; }
 
 namespace
 {
+// Which copy of the ray caster runs (RenderTiles.h): the AVX2 one where the CPU has AVX2
+// and the build has it, else the baseline one. RBF_CPU_SIMD=sse2 forces the baseline copy
+// (core.TestRayCast compares the two: the same bits).
+bool cpuHasAVX2()
+{
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") != 0;
+#else
+  return false;
+#endif
+}
+
+detail::TileFunction tileFunction(const RenderParams& p)
+{
+  static const bool avx2 = [] {
+    const char* e = std::getenv("RBF_CPU_SIMD");
+    return !(e && std::strcmp(e, "sse2") == 0) && cpuHasAVX2();
+  }();
+  detail::TileFunction f = avx2 ? detail::tileFunctionAVX2(p) : nullptr;
+  return f ? f : detail::tileFunctionHere(p);
+}
+
 bool renderCPU(const RenderParams& p, RenderProgress progress, void* user)
 {
+  const detail::TileFunction cast = tileFunction(p);
   constexpr int Tile = 16;
   const int tx = (p.width + Tile - 1) / Tile, ty = (p.height + Tile - 1) / Tile;
   // Bands of tile rows let the caller see progress and abort between them.
@@ -229,9 +257,7 @@ bool renderCPU(const RenderParams& p, RenderProgress progress, void* user)
     {
       const int x0 = (i % tx) * Tile, y0 = (band + i / tx) * Tile;
       const int x1 = std::min(x0 + Tile, p.width), y1 = std::min(y0 + Tile, p.height);
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x)
-          castRay(p, x, y);
+      cast(p, x0, y0, x1, y1);
     }
     if (progress && progress(double(band + rows) / double(ty), user))
       return false;

@@ -51,6 +51,21 @@ void renderFrame(Frame& f, rbf::Backend b = rbf::Backend::CPU)
   RBF_CHECK(ok);
 }
 
+// The frame traced here, by this test's own copy of the kernel (compiled for the baseline
+// x86-64, with the per-ray evaluator Mode), not by the library's render(): what the
+// library's AVX2 copy of the ray caster must reproduce bit for bit.
+template <int Mode>
+void traceHere(Frame& f)
+{
+  f.rgba.assign(4 * size_t(f.p->width) * f.p->height, -7.0f);
+  f.depth.assign(size_t(f.p->width) * f.p->height, -7.0f);
+  f.p->rgbaOut = f.rgba.data();
+  f.p->depthOut = f.depth.data();
+  for (int y = 0; y < f.p->height; ++y)
+    for (int x = 0; x < f.p->width; ++x)
+      rbf::castRay<Mode>(*f.p, x, y);
+}
+
 double maxDiff(const std::vector<float>& a, const std::vector<float>& b)
 {
   double m = 0;
@@ -268,6 +283,16 @@ void testSkipAndTerminationInvariance()
         // crossing (isosurface): the same image, bit for bit.
         RBF_CHECK(fast.rgba == bare.rgba && fast.depth == bare.depth);
         RBF_CHECK(grid.rgba == fast.rgba && grid.depth == fast.depth);
+        // The library's CPU backend (its AVX2 copy where the CPU has AVX2) against this
+        // test's baseline copy of the kernel, with the node-constant cache (the depth-lane
+        // evaluator) and with the plain descent: the same bits.
+        Frame here, plain;
+        here.p.reset(new rbf::RenderParams(*grid.p));
+        plain.p.reset(new rbf::RenderParams(*grid.p));
+        traceHere<rbf::detail::RayCacheTerms>(here);
+        traceHere<rbf::detail::RayCacheNone>(plain);
+        RBF_CHECK(here.rgba == grid.rgba && here.depth == grid.depth);
+        RBF_CHECK(plain.rgba == grid.rgba && plain.depth == grid.depth);
         double d = maxDiff(ref.rgba, fast.rgba);
         double covered = 0;
         for (size_t i = 3; i < ref.rgba.size(); i += 4)

@@ -48,6 +48,22 @@ struct AxisState
   float ds;     // d s / d u (octree units)
 };
 
+/**
+ * The blend weight of the neighbour on one axis at one depth and its derivative, from the
+ * offset dc = c - own - 1/2 of u * res from the own cell's centre (in cells) and whether the
+ * neighbour exists: the one body of this arithmetic (axisState and the depth-lane
+ * evaluation of SlotCache both call it).
+ */
+RBF_HOSTDEV RBF_INLINE void neighbourWeight(float dc, bool exists, float resf, float* s, float* ds)
+{
+  float t = fabsf(dc);
+  t = detail::selectBits(t > 0.5f, 0.5f, t);
+  const float sv = 2.0f * t * t;
+  const float dv = detail::selectBits(dc >= 0.0f, 4.0f, -4.0f) * t * resf;
+  *s = detail::selectBits(exists, sv, 0.0f);
+  *ds = detail::selectBits(exists, dv, 0.0f);
+}
+
 /// u in [0, 1] (clamped by the caller), so u * res >= 0 and truncation is floor.
 RBF_HOSTDEV RBF_INLINE AxisState axisState(float u, int res, bool blend)
 {
@@ -64,15 +80,9 @@ RBF_HOSTDEV RBF_INLINE AxisState axisState(float u, int res, bool blend)
   {
     float d = c - static_cast<float>(o) - 0.5f;
     int n = d >= 0.0f ? o + 1 : o - 1;
-    if (n >= 0 && n < res)
-    {
-      float t = fabsf(d);
-      if (t > 0.5f)
-        t = 0.5f;
-      a.nbr = n;
-      a.s = 2.0f * t * t;
-      a.ds = (d >= 0.0f ? 4.0f : -4.0f) * t * static_cast<float>(res);
-    }
+    const bool exists = n >= 0 && n < res;
+    a.nbr = exists ? n : -1;
+    neighbourWeight(d, exists, static_cast<float>(res), &a.s, &a.ds);
   }
   return a;
 }
@@ -82,7 +92,7 @@ RBF_HOSTDEV RBF_INLINE AxisState axisState(float u, int res, bool blend)
 template <int Blend>
 struct Slots
 {
-  static constexpr int count = Blend == 1 ? 1 : (Blend == 4 ? 4 : 8);
+  enum : int { count = Blend == 1 ? 1 : (Blend == 4 ? 4 : 8) };
   RBF_HOSTDEV static constexpr int bits(int i) { return Blend == 4 ? (i == 3 ? 4 : i) : i; }
   /// Compact index of a slot whose bits are used by this mode.
   RBF_HOSTDEV static constexpr int index(int bits) { return Blend == 4 ? (bits == 4 ? 3 : bits) : bits; }
@@ -97,6 +107,26 @@ struct SlotWeights
   float inv, sgx, sgy, sgz;
 };
 
+/// One slot's partition-of-unity product and its gradient from the per-axis neighbour
+/// weights (s) and derivatives (ds); slot bits as in Slots. The one body of the weights.
+template <bool Grad>
+RBF_HOSTDEV RBF_INLINE void slotProduct(int bits, float sx, float dsx, float sy, float dsy,
+  float sz, float dsz, float* wt, float* wgx, float* wgy, float* wgz)
+{
+  const float fx = (bits & 1) ? sx : 1.0f - sx;
+  const float fy = (bits & 2) ? sy : 1.0f - sy;
+  const float fz = (bits & 4) ? sz : 1.0f - sz;
+  *wt = fx * fy * fz;
+  if (Grad)
+  {
+    const float dfx = (bits & 1) ? dsx : -dsx, dfy = (bits & 2) ? dsy : -dsy,
+                dfz = (bits & 4) ? dsz : -dsz;
+    *wgx = dfx * fy * fz;
+    *wgy = fx * dfy * fz;
+    *wgz = fx * fy * dfz;
+  }
+}
+
 template <int Blend, bool Grad = true>
 RBF_HOSTDEV RBF_INLINE void slotWeights(
   const AxisState& ax, const AxisState& ay, const AxisState& az, SlotWeights<Blend>& w)
@@ -108,19 +138,11 @@ RBF_HOSTDEV RBF_INLINE void slotWeights(
 #endif
   for (int i = 0; i < Slots<Blend>::count; ++i)
   {
-    const int s = Slots<Blend>::bits(i);
-    float fx = (s & 1) ? ax.s : 1.0f - ax.s;
-    float fy = (s & 2) ? ay.s : 1.0f - ay.s;
-    float fz = (s & 4) ? az.s : 1.0f - az.s;
-    w.wt[i] = fx * fy * fz;
+    slotProduct<Grad>(Slots<Blend>::bits(i), ax.s, ax.ds, ay.s, ay.ds, az.s, az.ds, &w.wt[i],
+      &w.wgx[i], &w.wgy[i], &w.wgz[i]);
     sum += w.wt[i];
     if (Grad)
     {
-      float dfx = (s & 1) ? ax.ds : -ax.ds, dfy = (s & 2) ? ay.ds : -ay.ds,
-            dfz = (s & 4) ? az.ds : -az.ds;
-      w.wgx[i] = dfx * fy * fz;
-      w.wgy[i] = fx * dfy * fz;
-      w.wgz[i] = fx * fy * dfz;
       w.sgx += w.wgx[i];
       w.sgy += w.wgy[i];
       w.sgz += w.wgz[i];
@@ -137,28 +159,39 @@ RBF_HOSTDEV RBF_INLINE void slotWeights(
  * as 0.
  */
 template <int Blend, bool Grad>
-RBF_HOSTDEV RBF_INLINE void slotContribution(const SlotWeights<Blend>& w, int i, float mx,
-  float my, float mz, float ix, float iy, float iz, float w0, float w1, float px, float py,
-  float pz, float& tv, float& tgx, float& tgy, float& tgz)
+RBF_HOSTDEV RBF_INLINE void termContribution(float wt, float inv, float wgx, float wgy,
+  float wgz, float sgx, float sgy, float sgz, float mx, float my, float mz, float ix, float iy,
+  float iz, float w0, float w1, float px, float py, float pz, float& tv, float& tgx, float& tgy,
+  float& tgz)
 {
   const float dx = (px - mx) * ix, dy = (py - my) * iy, dz = (pz - mz) * iz;
   const float e = w1 * gaussExp(-0.5f * (dx * dx + dy * dy + dz * dz));
   const float g = w0 + e;
-  const float b = w.wt[i] * w.inv;
+  const float b = wt * inv;
   tv = b * g;
   if (Grad)
   {
-    float bgx = w.wgx[i], bgy = w.wgy[i], bgz = w.wgz[i];
+    float bgx = wgx, bgy = wgy, bgz = wgz;
     if (Blend == 4)
     {
-      bgx = (w.wgx[i] - w.wt[i] * w.inv * w.sgx) * w.inv;
-      bgy = (w.wgy[i] - w.wt[i] * w.inv * w.sgy) * w.inv;
-      bgz = (w.wgz[i] - w.wt[i] * w.inv * w.sgz) * w.inv;
+      bgx = (wgx - wt * inv * sgx) * inv;
+      bgy = (wgy - wt * inv * sgy) * inv;
+      bgz = (wgz - wt * inv * sgz) * inv;
     }
     tgx = b * (-e * dx * ix) + g * bgx;
     tgy = b * (-e * dy * iy) + g * bgy;
     tgz = b * (-e * dz * iz) + g * bgz;
   }
+}
+
+template <int Blend, bool Grad>
+RBF_HOSTDEV RBF_INLINE void slotContribution(const SlotWeights<Blend>& w, int i, float mx,
+  float my, float mz, float ix, float iy, float iz, float w0, float w1, float px, float py,
+  float pz, float& tv, float& tgx, float& tgy, float& tgz)
+{
+  termContribution<Blend, Grad>(w.wt[i], w.inv, Grad ? w.wgx[i] : 0.0f, Grad ? w.wgy[i] : 0.0f,
+    Grad ? w.wgz[i] : 0.0f, w.sgx, w.sgy, w.sgz, mx, my, mz, ix, iy, iz, w0, w1, px, py, pz, tv,
+    tgx, tgy, tgz);
 }
 
 /// One slot's (or a sum of slots') term and gradient.
@@ -397,25 +430,37 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
 template <int Blend, bool Terms>
 struct SlotCache
 {
-  static constexpr int Count = detail::Slots<Blend>::count;
-  static constexpr int MaxDepth = 12;
+  // Enumerators, not static constexpr members: the AVX2 copy of the ray caster is built with
+  // -fno-weak, which GCC cannot honour for inline variables (RenderCPUAVX2.cxx).
+  enum : int
+  {
+    Count = detail::Slots<Blend>::count,
+    MaxDepth = 12
+  };
   int key[3];   // cell at depth `levels` of the last update
   int filled;   // depths [0, filled) hold the slot nodes (and terms) for key
   int empty;    // first depth (< filled) without any slot node, or MaxDepth
   uint32_t node[MaxDepth][Count];
-  /// A depth's node constants by slot, one array per constant (NodeTerm's fields), so the
-  /// slots of a depth are evaluated side by side (SIMD on the CPU); absent slots hold 0.
-  struct DepthTerms
+  /// The node constants (NodeTerm's fields) by slot and depth, slot-major, so the depths of
+  /// a slot are evaluated side by side (SIMD on the CPU: the depths are the lanes); absent
+  /// slots hold 0 and live 0 (else all bits set).
+  enum : int { TermDepths = Terms ? MaxDepth : 1 };
+  struct SlotTerms
   {
-    float mx[Count], my[Count], mz[Count], ix[Count], iy[Count], iz[Count], w0[Count], w1[Count];
+    float mx[Count][TermDepths], my[Count][TermDepths], mz[Count][TermDepths],
+      ix[Count][TermDepths], iy[Count][TermDepths], iz[Count][TermDepths],
+      w0[Count][TermDepths], w1[Count][TermDepths];
+    int32_t live[Count][TermDepths];
   };
-  DepthTerms term[Terms ? MaxDepth : 1];
+  SlotTerms term;
 
   RBF_HOSTDEV void reset()
   {
     filled = 0;
     empty = MaxDepth;
     key[0] = key[1] = key[2] = 0;
+    if (Terms) // lanes never filled are computed (and masked): defined numbers, no subnormals
+      memset(&term, 0, sizeof term);
   }
 
   /**
@@ -494,15 +539,16 @@ struct SlotCache
                       cz = (s & 4) ? nbr[2] : own[2];
             t = slotTerm(tree, nd, cx, cy, cz, cellSize);
           }
-          DepthTerms& dt = term[Terms ? d : 0];
-          dt.mx[i] = t.mx;
-          dt.my[i] = t.my;
-          dt.mz[i] = t.mz;
-          dt.ix[i] = t.ix;
-          dt.iy[i] = t.iy;
-          dt.iz[i] = t.iz;
-          dt.w0[i] = t.w0;
-          dt.w1[i] = t.w1;
+          const int td = Terms ? d : 0;
+          term.mx[i][td] = t.mx;
+          term.my[i][td] = t.my;
+          term.mz[i][td] = t.mz;
+          term.ix[i][td] = t.ix;
+          term.iy[i][td] = t.iy;
+          term.iz[i][td] = t.iz;
+          term.w0[i][td] = t.w0;
+          term.w1[i][td] = t.w1;
+          term.live[i][td] = nd != NoNode ? -1 : 0;
         }
       }
       filled = d + 1;
@@ -548,11 +594,11 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
     RBF_SIMD_LOOP
     for (int d = d0; d < depths; ++d)
     {
-      const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
+      const typename SlotCache<Blend, Terms>::SlotTerms& t = cache.term;
       float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
-      detail::slotContribution<Blend, Grad>(w, 0, t.mx[0], t.my[0], t.mz[0], t.ix[0], t.iy[0],
-        t.iz[0], t.w0[0], t.w1[0], px, py, pz, v, a, b, c);
-      const bool on = cache.node[d][0] != NoNode;
+      detail::slotContribution<Blend, Grad>(w, 0, t.mx[0][d], t.my[0][d], t.mz[0][d],
+        t.ix[0][d], t.iy[0][d], t.iz[0][d], t.w0[0][d], t.w1[0][d], px, py, pz, v, a, b, c);
+      const bool on = t.live[0][d] != 0;
       tv[d] = detail::selectBits(on, v, 0.0f);
       tgx[d] = detail::selectBits(on, a, 0.0f);
       tgy[d] = detail::selectBits(on, b, 0.0f);
@@ -572,6 +618,128 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
       *grad = make_vec3(gx, gy, gz);
     return value;
   }
+  else if constexpr (Terms)
+  {
+    // 4- and 8-sample blending with the node constants cached: the depths side by side
+    // (lanes), one pass per stage over all depths instead of one depth after the other. Every
+    // lane computes what the per-depth loop below computes for its depth (the same shared
+    // functions: neighbourWeight, slotProduct, termContribution, the same order of sums), so
+    // the value and gradient are the plain descent's bit for bit.
+    constexpr int M = SlotCache<Blend, Terms>::MaxDepth;
+    constexpr int C = S::count;
+    const typename SlotCache<Blend, Terms>::SlotTerms& t = cache.term;
+    const int d0 = minLevel < 0 ? 0 : minLevel;
+    // All stages run over the lanes [0, depths rounded up to 4): whole SSE vectors, no
+    // scalar remainder; lanes outside [d0, depths) compute harmless numbers and are masked
+    // to +0 in stage 3.
+    const int lanes = (depths + 3) & ~3;
+    // Stage 1: each axis's neighbour weight at every depth (axisState's arithmetic, in float:
+    // cell indices below 2^12 are exact).
+    float sx[M], dsx[M], sy[M], dsy[M], sz[M], dsz[M];
+    const float pu[3] = { px, py, pz };
+    float* sa[3] = { sx, sy, sz };
+    float* dsa[3] = { dsx, dsy, dsz };
+    for (int a = 0; a < 3; ++a)
+    {
+      float* sOut = sa[a];
+      float* dsOut = dsa[a];
+      const float ua = pu[a];
+      RBF_SIMD_LOOP
+      for (int d = 0; d < lanes; ++d)
+      {
+        const float resf = detail::bitsAsFloat((127 + d) << 23); // 2^d
+        const float c = ua * resf;
+        float of = static_cast<float>(static_cast<int>(c));
+        of = detail::selectBits(of > resf - 1.0f, resf - 1.0f, of);
+        const float dc = c - of - 0.5f;
+        const bool up = dc >= 0.0f; // the neighbour is own + 1 (else own - 1)
+        const bool exists = (up & (of + 1.0f < resf)) | (!up & (of >= 1.0f));
+        detail::neighbourWeight(dc, exists, resf, &sOut[d], &dsOut[d]);
+      }
+    }
+    // Stage 2: the slots' weights (slotWeights' arithmetic and order of sums).
+    float wt[C][M], wgx[C][M], wgy[C][M], wgz[C][M], inv[M], sgx[M], sgy[M], sgz[M];
+    RBF_SIMD_LOOP
+    for (int d = 0; d < lanes; ++d)
+    {
+      float sum = 0.0f, ax = 0.0f, ay = 0.0f, az = 0.0f;
+      for (int i = 0; i < C; ++i)
+      {
+        float a = 0.0f, b = 0.0f, c = 0.0f, w = 0.0f;
+        detail::slotProduct<Grad>(S::bits(i), sx[d], dsx[d], sy[d], dsy[d], sz[d], dsz[d], &w,
+          &a, &b, &c);
+        wt[i][d] = w;
+        wgx[i][d] = a;
+        wgy[i][d] = b;
+        wgz[i][d] = c;
+        sum += w;
+        ax += a;
+        ay += b;
+        az += c;
+      }
+      inv[d] = Blend == 4 ? 1.0f / sum : 1.0f;
+      sgx[d] = ax;
+      sgy[d] = ay;
+      sgz[d] = az;
+    }
+    // Stage 3: every slot's term at every depth, absent slots and those of weight 0 masked
+    // to +0 (the same bits as skipping them); a slot absent at every depth is skipped.
+    float tv[C][M], tgx[C][M], tgy[C][M], tgz[C][M];
+    for (int i = 0; i < C; ++i)
+    {
+      int32_t anyLive = 0;
+      for (int d = d0; d < depths; ++d)
+        anyLive |= t.live[i][d];
+      if (!anyLive)
+      {
+        for (int d = 0; d < lanes; ++d)
+          tv[i][d] = tgx[i][d] = tgy[i][d] = tgz[i][d] = 0.0f;
+        continue;
+      }
+      RBF_SIMD_LOOP
+      for (int d = 0; d < lanes; ++d)
+      {
+        float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
+        detail::termContribution<Blend, Grad>(wt[i][d], inv[d], wgx[i][d], wgy[i][d],
+          wgz[i][d], sgx[d], sgy[d], sgz[d], t.mx[i][d], t.my[i][d], t.mz[i][d], t.ix[i][d],
+          t.iy[i][d], t.iz[i][d], t.w0[i][d], t.w1[i][d], px, py, pz, v, a, b, c);
+        const bool on = (t.live[i][d] != 0) & (wt[i][d] > 0.0f) & (d >= d0) & (d < depths);
+        tv[i][d] = detail::selectBits(on, v, 0.0f);
+        tgx[i][d] = detail::selectBits(on, a, 0.0f);
+        tgy[i][d] = detail::selectBits(on, b, 0.0f);
+        tgz[i][d] = detail::selectBits(on, c, 0.0f);
+      }
+    }
+    // Stage 4: each depth's slots added pairwise (pairwiseSlots' order), then the depths in
+    // order, with the value-only early out between depths as below.
+    float dv[M], dgx[M], dgy[M], dgz[M];
+    RBF_SIMD_LOOP
+    for (int d = 0; d < lanes; ++d)
+    {
+      const detail::SlotSum r = detail::pairwiseSlots<C>(
+        0, [&](int i) { return detail::SlotSum{ tv[i][d], tgx[i][d], tgy[i][d], tgz[i][d] }; });
+      dv[d] = r.v;
+      dgx[d] = r.gx;
+      dgy[d] = r.gy;
+      dgz[d] = r.gz;
+    }
+    for (int d = d0; d < depths; ++d)
+    {
+      if (!Grad && cull && d > 0 && tree.tails && cache.node[d][0] != NoNode &&
+        detail::tailMisses(tree, cache.node[d][0], value, *cull))
+      {
+        cull->culled = true;
+        break;
+      }
+      value += dv[d];
+      if (Grad)
+      {
+        gx += dgx[d];
+        gy += dgy[d];
+        gz += dgz[d];
+      }
+    }
+  }
   else
   {
     for (int d = minLevel < 0 ? 0 : minLevel; d < depths; ++d)
@@ -588,52 +756,12 @@ RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minL
       detail::AxisState az = detail::axisState(pz, res, blend);
       detail::SlotWeights<Blend> w;
       detail::slotWeights<Blend, Grad>(ax, ay, az, w);
-      detail::SlotSum sum;
-      if (Terms)
-      {
-        float tv[S::count], tgx[S::count], tgy[S::count], tgz[S::count];
-        // Every slot at once, absent ones and those of weight 0 masked to +0 afterwards (the
-        // same bits as skipping them): one vector pass of the depth's Gaussians on the CPU.
-        const typename SlotCache<Blend, Terms>::DepthTerms& t = cache.term[Terms ? d : 0];
-        // In groups of four slots (one SSE vector); 8-sample blending skips a group with no
-        // node (the far z side of a coarse depth, or beyond a refinement boundary).
-        constexpr int W = S::count < 4 ? S::count : 4;
-        for (int i0 = 0; i0 < S::count; i0 += W)
-        {
-          bool any = false;
-          for (int j = 0; j < W; ++j)
-            any = any || cache.node[d][i0 + j] != NoNode;
-          if (!any)
-          {
-            for (int j = 0; j < W; ++j)
-              tv[i0 + j] = tgx[i0 + j] = tgy[i0 + j] = tgz[i0 + j] = 0.0f;
-            continue;
-          }
-          RBF_SIMD_LOOP
-          for (int j = 0; j < W; ++j)
-          {
-            const int i = i0 + j;
-            float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
-            detail::slotContribution<Blend, Grad>(w, i, t.mx[i], t.my[i], t.mz[i], t.ix[i],
-              t.iy[i], t.iz[i], t.w0[i], t.w1[i], px, py, pz, v, a, b, c);
-            const bool on = (cache.node[d][i] != NoNode) & (w.wt[i] > 0.0f); // no branch
-            tv[i] = detail::selectBits(on, v, 0.0f);
-            tgx[i] = detail::selectBits(on, a, 0.0f);
-            tgy[i] = detail::selectBits(on, b, 0.0f);
-            tgz[i] = detail::selectBits(on, c, 0.0f);
-          }
-        }
-        sum = detail::pairwiseSlots<S::count>(
-          0, [&](int i) { return detail::SlotSum{ tv[i], tgx[i], tgy[i], tgz[i] }; });
-      }
-      else
-      {
-        const float cellSize = 1.0f / static_cast<float>(res);
-        sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
-          return detail::nodeSlot<Blend, Grad>(
-            tree, cache.node[d][i], i, w, ax, ay, az, cellSize, px, py, pz);
-        });
-      }
+      // Node indices only (the node constants cached are evaluated above, by depth lanes).
+      const float cellSize = 1.0f / static_cast<float>(res);
+      const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
+        return detail::nodeSlot<Blend, Grad>(
+          tree, cache.node[d][i], i, w, ax, ay, az, cellSize, px, py, pz);
+      });
       value += sum.v;
       if (Grad)
       {

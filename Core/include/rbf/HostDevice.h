@@ -11,7 +11,13 @@
 #else
 #define RBF_HOSTDEV
 #define RBF_DEVICE
+// Forced as on the device: GCC left axisState and the slot helpers as calls in the ray
+// casters' inner loops (~6 % of a frame in call overhead alone).
+#if defined(__GNUC__)
+#define RBF_INLINE inline __attribute__((always_inline))
+#else
 #define RBF_INLINE inline
+#endif
 #endif
 
 // A short fixed-count loop whose iterations are independent (a depth's blend slots):

@@ -864,26 +864,6 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
   writePixel(p, idx, cr, cg, cb, ca, depth);
 }
 
-template <int Blend, int Mode>
-RBF_HOSTDEV inline void castRayBlend(const RenderParams& p, int idx, const RaySetup& s)
-{
-  switch (p.blendMode)
-  {
-    case BlendMode::MaximumIntensity:
-      castRayExtremum<Blend, Mode, true>(p, idx, s);
-      break;
-    case BlendMode::MinimumIntensity:
-      castRayExtremum<Blend, Mode, false>(p, idx, s);
-      break;
-    case BlendMode::Isosurface:
-      castRayIso<Blend, Mode>(p, idx, s);
-      break;
-    default:
-      castRayComposite<Blend, Mode>(p, idx, s);
-      break;
-  }
-}
-
 } // namespace detail
 
 /// Per-ray evaluator by default: node indices and constants cached on the CPU (a few KB of
@@ -896,10 +876,10 @@ constexpr int DefaultRayCacheMode = detail::RayCacheNone;
 constexpr int DefaultRayCacheMode = detail::RayCacheTerms;
 #endif
 
-/// Trace the ray of pixel (x, y) and write its outputs. Pixels outside the image are ignored.
-/// Mode (detail::RayCacheMode) changes only the speed, never the image.
-template <int Mode = DefaultRayCacheMode>
-RBF_HOSTDEV inline void castRay(const RenderParams& p, int x, int y)
+/// castRay for one blend (1, 4, 8) and blend mode known at compile time (what a backend
+/// that compiles one copy of the march per frame kind calls; castRay picks it at run time).
+template <int Mode, int Blend, BlendMode BM>
+RBF_HOSTDEV inline void castRayFixed(const RenderParams& p, int x, int y)
 {
   if (x < 0 || y < 0 || x >= p.width || y >= p.height)
     return;
@@ -910,12 +890,66 @@ RBF_HOSTDEV inline void castRay(const RenderParams& p, int x, int y)
     detail::writePixel(p, idx, 0, 0, 0, 0, -1.0f);
     return;
   }
-  if (p.blend == 1)
-    detail::castRayBlend<1, Mode>(p, idx, s);
-  else if (p.blend == 4)
-    detail::castRayBlend<4, Mode>(p, idx, s);
+  if constexpr (BM == BlendMode::MaximumIntensity)
+    detail::castRayExtremum<Blend, Mode, true>(p, idx, s);
+  else if constexpr (BM == BlendMode::MinimumIntensity)
+    detail::castRayExtremum<Blend, Mode, false>(p, idx, s);
+  else if constexpr (BM == BlendMode::Isosurface)
+    detail::castRayIso<Blend, Mode>(p, idx, s);
   else
-    detail::castRayBlend<8, Mode>(p, idx, s);
+    detail::castRayComposite<Blend, Mode>(p, idx, s);
+}
+
+/// The blend mode a frame runs (anything unknown composites, as castRay does).
+RBF_HOSTDEV inline BlendMode effectiveBlendMode(const RenderParams& p)
+{
+  return p.blendMode == BlendMode::MaximumIntensity || p.blendMode == BlendMode::MinimumIntensity ||
+      p.blendMode == BlendMode::Isosurface
+    ? p.blendMode
+    : BlendMode::Composite;
+}
+
+/// The blend a frame runs: 1, 4, or 8 for anything else.
+RBF_HOSTDEV inline int effectiveBlend(const RenderParams& p)
+{
+  return p.blend == 1 || p.blend == 4 ? p.blend : 8;
+}
+
+namespace detail
+{
+template <int Mode, int Blend>
+RBF_HOSTDEV inline void castRayBlendMode(const RenderParams& p, int x, int y)
+{
+  switch (effectiveBlendMode(p))
+  {
+    case BlendMode::MaximumIntensity:
+      castRayFixed<Mode, Blend, BlendMode::MaximumIntensity>(p, x, y);
+      break;
+    case BlendMode::MinimumIntensity:
+      castRayFixed<Mode, Blend, BlendMode::MinimumIntensity>(p, x, y);
+      break;
+    case BlendMode::Isosurface:
+      castRayFixed<Mode, Blend, BlendMode::Isosurface>(p, x, y);
+      break;
+    default:
+      castRayFixed<Mode, Blend, BlendMode::Composite>(p, x, y);
+      break;
+  }
+}
+} // namespace detail
+
+/// Trace the ray of pixel (x, y) and write its outputs. Pixels outside the image are ignored.
+/// Mode (detail::RayCacheMode) changes only the speed, never the image.
+template <int Mode = DefaultRayCacheMode>
+RBF_HOSTDEV inline void castRay(const RenderParams& p, int x, int y)
+{
+  const int blend = effectiveBlend(p);
+  if (blend == 1)
+    detail::castRayBlendMode<Mode, 1>(p, x, y);
+  else if (blend == 4)
+    detail::castRayBlendMode<Mode, 4>(p, x, y);
+  else
+    detail::castRayBlendMode<Mode, 8>(p, x, y);
 }
 
 } // namespace rbf

@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The CPU backend's unit of work: one image tile of castRayFixed, one copy per blend and
+// blend mode. Private to rbfcore: RenderCPU.cxx compiles it for the baseline x86-64 (SSE2)
+// and RenderCPUAVX2.cxx, with -mavx2, for CPUs that have AVX2.
+#pragma once
+
+#include "rbf/RayCast.h"
+
+namespace rbf
+{
+namespace detail
+{
+
+typedef void (*TileFunction)(const RenderParams& p, int x0, int y0, int x1, int y1);
+
+template <int Blend, BlendMode BM>
+void castTile(const RenderParams& p, int x0, int y0, int x1, int y1)
+{
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x)
+      castRayFixed<DefaultRayCacheMode, Blend, BM>(p, x, y);
+}
+
+template <int Blend>
+TileFunction tileForMode(BlendMode bm)
+{
+  switch (bm)
+  {
+    case BlendMode::MaximumIntensity:
+      return &castTile<Blend, BlendMode::MaximumIntensity>;
+    case BlendMode::MinimumIntensity:
+      return &castTile<Blend, BlendMode::MinimumIntensity>;
+    case BlendMode::Isosurface:
+      return &castTile<Blend, BlendMode::Isosurface>;
+    default:
+      return &castTile<Blend, BlendMode::Composite>;
+  }
+}
+
+/// The tile function of a frame's blend and blend mode, from the including translation unit.
+inline TileFunction tileFunctionHere(const RenderParams& p)
+{
+  const BlendMode bm = effectiveBlendMode(p);
+  const int blend = effectiveBlend(p);
+  return blend == 1 ? tileForMode<1>(bm) : (blend == 4 ? tileForMode<4>(bm) : tileForMode<8>(bm));
+}
+
+/// The AVX2 copy (RenderCPUAVX2.cxx), or null where this build has none.
+TileFunction tileFunctionAVX2(const RenderParams& p);
+
+} // namespace detail
+} // namespace rbf
