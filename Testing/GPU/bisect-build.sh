@@ -1,6 +1,6 @@
 #!/bin/bash
 # Builds rbfcore (CUDA, no VTK) and CudaBenchmark of each commit of the 16M-frame bisect
-# (session 6 note) in worktrees under /work/bis, then: pack as in Testing/GPU/session7-go.sh
+# (session 6 note) in worktrees under /work/bis, then: pack as in Testing/GPU/gpu-go.sh
 # expects (bis.tar.xz: b-<commit>/{bin,lib}, common/ with libcudart and libgomp, bis.sh).
 set -x
 cd "$(dirname "$0")/../.."

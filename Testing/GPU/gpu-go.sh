@@ -1,0 +1,33 @@
+#!/bin/bash
+# One device call's worth of GPU work, in parts. Lay out a folder with rbf-gpu.tar.xz
+# (Testing/GPU/pack-gpu-tests.sh BUILD DIR/rbf-gpu.tar.xz [ALT_BUILD], e.g. ALT_BUILD with
+# -DRBF_CUDA_FAST_MATH=ON -DRBF_CUDA_FAST_EXP=ON), head256.rbf (Docs/CUDA.md, "Reproducing")
+# and, for "bis", bis.tar.xz (Testing/GPU/bisect-build.sh); copy this script there as go.sh
+# and run on the GPU machine, e.g.:  bash go.sh quick head synth
+#   quick     the GPU tests (no sanitizer)           sanitize  the GPU tests + compute-sanitizer
+#   alttests  the GPU tests with lib-alt1/            head      UNC head 1024^2: grid on/off, alt1
+#   synth     the ~16M-RBF octree 1024^2: grid on/off, alt1   cpu  CUDA vs the CPU backend
+#   bis       the bisect builds (head frames)
+cd "$(dirname "$0")"
+mkdir -p x && tar xf rbf-gpu.tar.xz -C x
+P=$PWD/x/rbf-gpu
+nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv
+F="blend [0-9] LOD|skip grid|tail bounds|device:|read |synthesised|CPU backend"
+bench() { # bench LIBDIR SECONDS ARGS...
+  local lib=$1 s=$2; shift 2
+  LD_LIBRARY_PATH=$lib:$P/lib timeout "$s" "$P/bin/CudaBenchmark" "$@" 2>&1 | grep -E "$F"
+}
+for part in "$@"; do case $part in
+quick) echo "=== quick tests $(date +%T)"; LD_LIBRARY_PATH=$P/lib timeout 120 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|vs CPU evaluate|ERROR|CHECK" ;;
+sanitize) echo "=== tests + sanitizers $(date +%T)"; LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|vs CPU evaluate|ERROR|CHECK" ;;
+alttests) echo "=== tests with lib-alt1 $(date +%T)"; LD_LIBRARY_PATH=$P/lib-alt1:$P/lib timeout 120 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|vs CPU evaluate|ERROR|CHECK" ;;
+head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
+  for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== head ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 60 $A ${r#*:}; done ;;
+synth) A="--synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
+  for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== synth ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 150 $A ${r#*:}; done ;;
+cpu) echo "=== CUDA vs CPU $(date +%T)"; bench "$P/lib" 240 --head head256.rbf --synth-cache /tmp/synth.rbf --sizes 512,1024 --blends 1,4,8 --lods 0,1 --cpu targets --reps 5 ;;
+bis) mkdir -p y && tar xJf bis.tar.xz -C y && cd y && export LD_LIBRARY_PATH=$PWD/common
+  B="--head ../head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0 --cpu none --reps 5"
+  for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep -E "blend [0-9] LOD"; done; cd .. ;;
+esac; done
+echo "=== end $(date +%T)"
