@@ -55,6 +55,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -226,6 +227,11 @@ int main(int argc, char* argv[])
       return 2;
     }
   }
+
+  // The cache folder is made if missing (what the README's command names); a failure only
+  // costs the cache (a warning when writing it).
+  std::error_code ec;
+  std::filesystem::create_directories(cache, ec);
 
   std::vector<Dataset> sets;
   if (which.find("unc") != std::string::npos)
