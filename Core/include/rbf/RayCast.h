@@ -345,8 +345,26 @@ RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, f
   int cell[3];
   if (g < 1 || !gridSkippable(p.tree, g, u, cell, pred))
     return -1.0f;
-  const float te = t + cellExit(u, dir, cell, g);
-  return sampleLevel(p, te, tEntry, depthMax) >= g ? te : -1.0f;
+  // Climb to the coarsest skippable cell on u's path: air inside a shallow leaf is one
+  // jump, not one per finest cell (every grid holds for levels >= its depth, and a coarser
+  // cell's exit is never nearer).
+  int d = g;
+  while (d > 1)
+  {
+    const int c[3] = { cell[0] >> 1, cell[1] >> 1, cell[2] >> 1 };
+    const int res = 1 << (d - 1);
+    const uint32_t q = p.tree.skipGrid[skipGridOffset(d - 1) +
+      (static_cast<size_t>(c[2]) * res + c[1]) * res + c[0]];
+    if (!pred(p.tree.boundLo + static_cast<float>(q & 0xFFFFu) * p.tree.boundScale,
+          p.tree.boundLo + static_cast<float>(q >> 16) * p.tree.boundScale))
+      break;
+    cell[0] = c[0];
+    cell[1] = c[1];
+    cell[2] = c[2];
+    --d;
+  }
+  const float te = t + cellExit(u, dir, cell, d);
+  return sampleLevel(p, te, tEntry, depthMax) >= d ? te : -1.0f;
 }
 
 /// Where the march resumes after jumping a cell whose exit is at te: the first lattice
