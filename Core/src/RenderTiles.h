@@ -21,28 +21,19 @@ void castTile(const RenderParams& p, int x0, int y0, int x1, int y1)
       castRayFixed<DefaultRayCacheMode, Blend, BM>(p, x, y);
 }
 
-template <int Blend>
-TileFunction tileForMode(BlendMode bm)
+struct TileKind
 {
-  switch (bm)
+  template <int Blend, BlendMode BM>
+  TileFunction run() const
   {
-    case BlendMode::MaximumIntensity:
-      return &castTile<Blend, BlendMode::MaximumIntensity>;
-    case BlendMode::MinimumIntensity:
-      return &castTile<Blend, BlendMode::MinimumIntensity>;
-    case BlendMode::Isosurface:
-      return &castTile<Blend, BlendMode::Isosurface>;
-    default:
-      return &castTile<Blend, BlendMode::Composite>;
+    return &castTile<Blend, BM>;
   }
-}
+};
 
 /// The tile function of a frame's blend and blend mode, from the including translation unit.
 inline TileFunction tileFunctionHere(const RenderParams& p)
 {
-  const BlendMode bm = effectiveBlendMode(p);
-  const int blend = effectiveBlend(p);
-  return blend == 1 ? tileForMode<1>(bm) : (blend == 4 ? tileForMode<4>(bm) : tileForMode<8>(bm));
+  return withFrameKind(p, TileKind{});
 }
 
 /// The AVX2 copy (RenderCPUAVX2.cxx), or null where this build has none.

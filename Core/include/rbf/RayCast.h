@@ -935,39 +935,60 @@ RBF_HOSTDEV inline int effectiveBlend(const RenderParams& p)
 
 namespace detail
 {
-template <int Mode, int Blend>
-RBF_HOSTDEV inline void castRayBlendMode(const RenderParams& p, int x, int y)
+template <int Blend, typename Kind>
+RBF_HOSTDEV inline auto withBlendMode(const RenderParams& p, const Kind& kind)
+  -> decltype(kind.template run<Blend, BlendMode::Composite>())
 {
   switch (effectiveBlendMode(p))
   {
     case BlendMode::MaximumIntensity:
-      castRayFixed<Mode, Blend, BlendMode::MaximumIntensity>(p, x, y);
-      break;
+      return kind.template run<Blend, BlendMode::MaximumIntensity>();
     case BlendMode::MinimumIntensity:
-      castRayFixed<Mode, Blend, BlendMode::MinimumIntensity>(p, x, y);
-      break;
+      return kind.template run<Blend, BlendMode::MinimumIntensity>();
     case BlendMode::Isosurface:
-      castRayFixed<Mode, Blend, BlendMode::Isosurface>(p, x, y);
-      break;
+      return kind.template run<Blend, BlendMode::Isosurface>();
     default:
-      castRayFixed<Mode, Blend, BlendMode::Composite>(p, x, y);
-      break;
+      return kind.template run<Blend, BlendMode::Composite>();
   }
 }
+
+template <int Mode>
+struct CastRayKind
+{
+  const RenderParams& p;
+  int x, y;
+  template <int Blend, BlendMode BM>
+  RBF_HOSTDEV void run() const
+  {
+    castRayFixed<Mode, Blend, BM>(p, x, y);
+  }
+};
 } // namespace detail
+
+/**
+ * The one place a frame's run-time blend and blend mode become compile-time ones: returns
+ * kind.run<Blend, BM>() for effectiveBlend(p) and effectiveBlendMode(p). castRay and the CPU
+ * backend's tile table (Core/src/RenderTiles.h) both go through it, so they cannot disagree
+ * on which copy of the march a frame runs.
+ */
+template <typename Kind>
+RBF_HOSTDEV inline auto withFrameKind(const RenderParams& p, const Kind& kind)
+  -> decltype(kind.template run<1, BlendMode::Composite>())
+{
+  const int blend = effectiveBlend(p);
+  if (blend == 1)
+    return detail::withBlendMode<1>(p, kind);
+  if (blend == 4)
+    return detail::withBlendMode<4>(p, kind);
+  return detail::withBlendMode<8>(p, kind);
+}
 
 /// Trace the ray of pixel (x, y) and write its outputs. Pixels outside the image are ignored.
 /// Mode (detail::RayCacheMode) changes only the speed, never the image.
 template <int Mode = DefaultRayCacheMode>
 RBF_HOSTDEV inline void castRay(const RenderParams& p, int x, int y)
 {
-  const int blend = effectiveBlend(p);
-  if (blend == 1)
-    detail::castRayBlendMode<Mode, 1>(p, x, y);
-  else if (blend == 4)
-    detail::castRayBlendMode<Mode, 4>(p, x, y);
-  else
-    detail::castRayBlendMode<Mode, 8>(p, x, y);
+  withFrameKind(p, detail::CastRayKind<Mode>{ p, x, y });
 }
 
 } // namespace rbf
