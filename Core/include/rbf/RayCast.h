@@ -307,6 +307,19 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
   return -1;
 }
 
+/// Whether cell c of the skip grid of depth d (1..tree.skipGridDepth) is skippable by pred.
+template <typename Pred>
+RBF_HOSTDEV RBF_INLINE bool gridCellSkippable(
+  const OctreeView& tree, int d, const int c[3], Pred pred)
+{
+  const int res = 1 << d;
+  const uint32_t q =
+    tree.skipGrid[skipGridOffset(d) + (static_cast<size_t>(c[2]) * res + c[1]) * res + c[0]];
+  const float lo = tree.boundLo + static_cast<float>(q & 0xFFFFu) * tree.boundScale;
+  const float hi = tree.boundLo + static_cast<float>(q >> 16) * tree.boundScale;
+  return pred(lo, hi);
+}
+
 /**
  * The cell at u of the skip grid of depth d (1..tree.skipGridDepth; OctreeView::skipGrid)
  * and whether its bound makes it skippable by pred. Holds for samples whose level is at
@@ -323,11 +336,7 @@ RBF_HOSTDEV RBF_INLINE bool gridSkippable(
     const int c = static_cast<int>(floorf(pu[a] * static_cast<float>(res)));
     cell[a] = c < 0 ? 0 : (c > res - 1 ? res - 1 : c);
   }
-  const uint32_t q = tree.skipGrid[skipGridOffset(d) +
-    (static_cast<size_t>(cell[2]) * res + cell[1]) * res + cell[0]];
-  const float lo = tree.boundLo + static_cast<float>(q & 0xFFFFu) * tree.boundScale;
-  const float hi = tree.boundLo + static_cast<float>(q >> 16) * tree.boundScale;
-  return pred(lo, hi);
+  return gridCellSkippable(tree, d, cell, pred);
 }
 
 /// Distance to the exit of u's cell in the skip grid of depth d = min(the sample's level,
@@ -352,11 +361,7 @@ RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, f
   while (d > 1)
   {
     const int c[3] = { cell[0] >> 1, cell[1] >> 1, cell[2] >> 1 };
-    const int res = 1 << (d - 1);
-    const uint32_t q = p.tree.skipGrid[skipGridOffset(d - 1) +
-      (static_cast<size_t>(c[2]) * res + c[1]) * res + c[0]];
-    if (!pred(p.tree.boundLo + static_cast<float>(q & 0xFFFFu) * p.tree.boundScale,
-          p.tree.boundLo + static_cast<float>(q >> 16) * p.tree.boundScale))
+    if (!gridCellSkippable(p.tree, d - 1, c, pred))
       break;
     cell[0] = c[0];
     cell[1] = c[1];
