@@ -304,6 +304,42 @@ void testSkipAndTerminationInvariance()
       }
 }
 
+// lastMemberBefore (the isosurface caster's resume point after a skipped cell) against its
+// definition: step through the LOD lattice member by member with nextMember.
+void testLastMemberBefore()
+{
+  std::unique_ptr<rbf::RenderParams> p(new rbf::RenderParams);
+  rbf::setDefaultParams(*p);
+  uint32_t seed = 7;
+  auto rnd = [&seed]() {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<float>(seed >> 8) / 16777216.0f;
+  };
+  int checked = 0, bad = 0;
+  for (int trial = 0; trial < 400; ++trial)
+  {
+    p->lod = trial % 5 != 0;
+    p->lodDistance = 0.5f + 20.0f * rnd();
+    p->lodMaxReduction = trial % 6;
+    p->sampleDistance = 0.05f + 0.5f * rnd();
+    const float jit = rnd(), tEntry = 30.0f * rnd();
+    int k = rbf::detail::nextMember(*p, static_cast<int>(tEntry / p->sampleDistance), jit, tEntry);
+    for (int jump = 0; jump < 20; ++jump)
+    {
+      const int next = rbf::detail::nextMember(*p, k + 1, jit, tEntry);
+      const int kn = k + static_cast<int>(400.0f * rnd() * rnd());
+      int last = k;
+      for (int c = next; c < kn; c = rbf::detail::nextMember(*p, c + 1, jit, tEntry))
+        last = c;
+      bad += rbf::detail::lastMemberBefore(*p, kn, k, next, jit, tEntry) != last;
+      ++checked;
+      k = next;
+    }
+  }
+  std::printf("lastMemberBefore: %d of %d resume points differ from the member walk\n", bad, checked);
+  RBF_CHECK(bad == 0);
+}
+
 void testClipAndCrop()
 {
   rbf::Octree t = rbftest::singleRoot(0.5f, 0.0f, 0.5f, 0.5f, 0.5f, 1, 1, 1, 4);
@@ -393,6 +429,7 @@ int main()
   testCompositeConstant();
   testIsoDepth();
   testSkipAndTerminationInvariance();
+  testLastMemberBefore();
   testClipAndCrop();
   testBadInput();
   return RBF_TEST_RESULT();

@@ -383,6 +383,32 @@ RBF_HOSTDEV RBF_INLINE int memberAfterExit(const RenderParams& p, float te, int 
   return nextMember(p, kn, jit, tEntry);
 }
 
+/**
+ * The last lattice member before kn, walking from member k (whose successor is next); k
+ * when next >= kn. The same member as stepping nextMember from next, without visiting
+ * each: the reduction never falls along the ray (float arithmetic is monotone), so once
+ * the member c and kn - 1 have the same reduction r, every sample between has r and the
+ * members there are the multiples of 2^r. Without LOD that is the first step; a skipped
+ * cell holds many samples, and stepping through them one nextMember (a division) each cost
+ * the isosurface frame with LOD a quarter of its time.
+ */
+RBF_HOSTDEV RBF_INLINE int lastMemberBefore(
+  const RenderParams& p, int kn, int k, int next, float jit, float tEntry)
+{
+  const float step = p.sampleDistance;
+  const int rEnd = lodReduction(p, (static_cast<float>(kn - 1) + jit) * step, tEntry);
+  int last = k, c = next;
+  while (c < kn)
+  {
+    const int r = lodReduction(p, (static_cast<float>(c) + jit) * step, tEntry);
+    if (r == rEnd)
+      return (kn - 1) & ~((1 << r) - 1);
+    last = c;
+    c = nextMember(p, c + 1, jit, tEntry);
+  }
+  return last;
+}
+
 /// Which per-ray evaluator castRay uses: the plain evaluator at every sample, or through a
 /// SlotCache (node indices only, or node indices and NodeTerm constants). All three give
 /// the same image bit for bit; they differ in speed and per-ray memory.
@@ -869,12 +895,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
         // No crossing inside the cell: resume at the last lattice sample inside it, so the
         // crossing test at the cell exit sees the same pair of samples as without skipping.
         int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
-        int last = k, c = next;
-        while (c < kn)
-        {
-          last = c;
-          c = nextMember(p, c + 1, s.jit, s.t0);
-        }
+        const int last = lastMemberBefore(p, kn, k, next, s.jit, s.t0);
         if (last > k)
         {
           k = last;
