@@ -389,8 +389,8 @@ RBF_HOSTDEV RBF_INLINE int memberAfterExit(const RenderParams& p, float te, int 
  * each: the reduction never falls along the ray (float arithmetic is monotone), so once
  * the member c and kn - 1 have the same reduction r, every sample between has r and the
  * members there are the multiples of 2^r. Without LOD that is the first step; a skipped
- * cell holds many samples, and stepping through them one nextMember (a division) each cost
- * the isosurface frame with LOD a quarter of its time.
+ * cell holds many samples, and stepping through them one nextMember (a division) each was
+ * half of the isosurface caster's own time with LOD (R-M iso frame: about 10 %).
  */
 RBF_HOSTDEV RBF_INLINE int lastMemberBefore(
   const RenderParams& p, int kn, int k, int next, float jit, float tEntry)
