@@ -8,6 +8,7 @@
 #   alttests  the GPU tests with lib-alt1/            head      UNC head 1024^2: grid on/off, alt1
 #   synth     the ~16M-RBF octree 1024^2: grid on/off, alt1   cpu  CUDA vs the CPU backend
 #   bis       the bisect builds (head frames)
+#   vars      the per-ray cache variants (RBF_CUDA_KERNEL g4 / g4i / g4t / g3t / g2t), head + synth
 cd "$(dirname "$0")"
 mkdir -p x && tar xf rbf-gpu.tar.xz -C x
 P=$PWD/x/rbf-gpu
@@ -15,6 +16,7 @@ nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv
 F="blend [0-9] LOD|skip grid|tail bounds|device:|read |synthesised|CPU backend"
 bench() { # bench LIBDIR SECONDS ARGS...
   local lib=$1 s=$2; shift 2
+  [ -d "$lib" ] || { echo "(no $lib: skipped)"; return; }
   LD_LIBRARY_PATH=$lib:$P/lib timeout "$s" "$P/bin/CudaBenchmark" "$@" 2>&1 | grep -E "$F"
 }
 for part in "$@"; do case $part in
@@ -26,6 +28,8 @@ head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cp
 synth) A="--synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== synth ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 150 $A ${r#*:}; done ;;
 cpu) echo "=== CUDA vs CPU $(date +%T)"; bench "$P/lib" 240 --head head256.rbf --synth-cache /tmp/synth.rbf --sizes 512,1024 --blends 1,4,8 --lods 0,1 --cpu targets --reps 5 ;;
+vars) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4 --lods 0,1 --cpu none --reps 5"
+  for v in g4 g4i g4t g3t g2t; do echo "=== vars $v $(date +%T)"; RBF_CUDA_KERNEL=$v bench "$P/lib" 150 $A; done ;;
 bis) mkdir -p y && tar xJf bis.tar.xz -C y && cd y && export LD_LIBRARY_PATH=$PWD/common
   B="--head ../head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0 --cpu none --reps 5"
   for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep -E "blend [0-9] LOD"; done; cd .. ;;
