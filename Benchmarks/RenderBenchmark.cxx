@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Paper Tables 3 and 4 on the CPU: vtkRBFVolumeMapper (CPU backend, OpenMP) on the fitted
 // octree against vtkFixedPointVolumeRayCastMapper on the raw volume, in the same run, same
-// window, camera, transfer function and sample distance. Prints ms per frame (median of
-// --frames renders after one warm-up), the ratio, and the memory each holds for the volume.
+// camera, transfer function and sample distance. Each row renders the two mappers in turn
+// (one window each), --frames times after a warm-up; prints each one's median ms per frame,
+// their ratio, and the memory each holds for the volume.
 //
 //   RenderBenchmark [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]
 //                   [--quick] [--grid-ab]
@@ -194,6 +195,30 @@ double medianFrameMs(vtkRenderWindow* win, int frames)
   return t[t.size() / 2];
 }
 
+/// Medians of `frames` frames of two windows rendered in turn (after a warm-up each): the
+/// two mappers see the same machine state, so their ratio is steadier than that of
+/// medians taken minutes apart on a machine whose speed drifts.
+void pairedMedianMs(vtkRenderWindow* a, vtkRenderWindow* b, int frames, double* ma, double* mb)
+{
+  a->Render();
+  b->Render();
+  std::vector<double> ta, tb;
+  for (int i = 0; i < frames; ++i)
+  {
+    double t0 = vtkTimerLog::GetUniversalTime();
+    a->Render();
+    double t1 = vtkTimerLog::GetUniversalTime();
+    b->Render();
+    double t2 = vtkTimerLog::GetUniversalTime();
+    ta.push_back(1000.0 * (t1 - t0));
+    tb.push_back(1000.0 * (t2 - t1));
+  }
+  std::sort(ta.begin(), ta.end());
+  std::sort(tb.begin(), tb.end());
+  *ma = ta[ta.size() / 2];
+  *mb = tb[tb.size() / 2];
+}
+
 } // namespace
 
 int main(int argc, char* argv[])
@@ -241,7 +266,7 @@ int main(int argc, char* argv[])
 
   // The fixed-point mapper threads through vtkSMPTools: ParaView 5.11's VTK on Debian has the
   // Sequential backend (1 thread), Debian's plain VTK 9.1 a threaded one.
-  std::printf("# RenderBenchmark: %dx%d image, median of %d frames, %d OpenMP threads for the RBF mapper;\n"
+  std::printf("# RenderBenchmark: %dx%d image, medians of %d frames (VTK and RBF in turn), %d OpenMP threads for the RBF mapper;\n"
               "# vtkFixedPointVolumeRayCastMapper: vtkSMPTools backend %s, %d threads.\n",
     size, size, frames, omp_get_max_threads(), vtkSMPTools::GetBackend(),
     vtkSMPTools::GetEstimatedNumberOfThreads());
@@ -287,12 +312,19 @@ int main(int argc, char* argv[])
           configs.push_back({ st, 4, false });
     }
 
-    vtkNew<vtkRenderWindow> win;
-    win->SetSize(size, size);
-    win->SetMultiSamples(0);
-    vtkNew<vtkRenderer> ren;
+    // One window per mapper, one camera: each row alternates VTK and RBF frames.
+    vtkNew<vtkRenderWindow> win, fwin;
+    vtkNew<vtkRenderer> ren, fren;
+    for (vtkRenderWindow* w : { win.Get(), fwin.Get() })
+    {
+      w->SetSize(size, size);
+      w->SetMultiSamples(0);
+    }
     ren->SetBackground(0, 0, 0);
+    fren->SetBackground(0, 0, 0);
     win->AddRenderer(ren);
+    fwin->AddRenderer(fren);
+    ren->SetActiveCamera(fren->GetActiveCamera());
     std::string lastStyle;
     double vtkMs = 0;
     for (const Config& c : configs)
@@ -325,15 +357,13 @@ int main(int argc, char* argv[])
         vtkNew<vtkVolume> fvol;
         fvol->SetMapper(fp);
         fvol->SetProperty(fprop);
-        ren->RemoveAllViewProps();
-        ren->AddVolume(fvol);
-        ren->ResetCamera();
-        ren->GetActiveCamera()->Elevation(-90);
-        ren->GetActiveCamera()->OrthogonalizeViewUp();
-        ren->GetActiveCamera()->Azimuth(20);
-        ren->ResetCameraClippingRange();
-        vtkMs = medianFrameMs(win, frames);
-        ren->RemoveAllViewProps();
+        fren->RemoveAllViewProps();
+        fren->AddVolume(fvol);
+        fren->ResetCamera();
+        fren->GetActiveCamera()->Elevation(-90);
+        fren->GetActiveCamera()->OrthogonalizeViewUp();
+        fren->GetActiveCamera()->Azimuth(20);
+        fren->ResetCameraClippingRange();
         lastStyle = c.style;
       }
       vtkNew<vtkRBFVolumeMapper> m;
@@ -347,7 +377,9 @@ int main(int argc, char* argv[])
         m->SetBlendModeToIsoSurface();
       vol->SetMapper(m);
       ren->AddVolume(vol);
-      double ms = medianFrameMs(win, frames);
+      ren->ResetCameraClippingRange();
+      double ms = 0;
+      pairedMedianMs(fwin, win, frames, &vtkMs, &ms);
       std::string noGrid;
       if (gridAB)
       {
