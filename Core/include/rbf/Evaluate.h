@@ -440,6 +440,8 @@ struct SlotCache
   int key[3];   // cell at depth `levels` of the last update
   int filled;   // depths [0, filled) hold the slot nodes (and terms) for key
   int empty;    // first depth (< filled) without any slot node, or MaxDepth
+  int partial;  // == filled: that depth's slots in `keep` still hold for key; else -1
+  unsigned keep;
   uint32_t node[MaxDepth][Count];
   /// The node constants (NodeTerm's fields) by slot and depth, slot-major, so the depths of
   /// a slot are evaluated side by side (SIMD on the CPU: the depths are the lanes); absent
@@ -458,6 +460,8 @@ struct SlotCache
   {
     filled = 0;
     empty = MaxDepth;
+    partial = -1;
+    keep = 0;
     key[0] = key[1] = key[2] = 0;
     if (Terms) // lanes never filled are computed (and masked): defined numbers, no subnormals
       memset(&term, 0, sizeof term);
@@ -487,8 +491,24 @@ struct SlotCache
       const int h = 31 - __builtin_clz(diff);
 #endif
       const int v = L - 1 - h; // depths < v keep their slot nodes
+      // Bit h is depth v's half-cell bit: its own cells stay, and so does every slot that
+      // takes the own cell on each axis whose half flipped (1-sample: the one slot). Where
+      // depth v is pending already (filled == v), the slots kept are those both changes
+      // leave alone.
+      unsigned flipped = 0;
+      for (int a = 0; a < 3; ++a)
+        flipped |= static_cast<unsigned>(((k[a] ^ key[a]) >> h) & 1) << a;
+      unsigned same = 0;
+      for (int i = 0; i < S::count; ++i)
+        same |= (static_cast<unsigned>(S::bits(i)) & flipped) == 0 ? 1u << i : 0u;
       if (v < filled)
+      {
         filled = v;
+        partial = v;
+        keep = same;
+      }
+      else if (v == filled && partial == v)
+        keep &= same;
       if (empty >= filled)
         empty = MaxDepth;
       key[0] = k[0];
@@ -518,8 +538,14 @@ struct SlotCache
 #ifdef __CUDACC__
 #pragma unroll
 #endif
+      const unsigned kept = d == partial ? keep : 0u;
       for (int i = 0; i < S::count; ++i)
       {
+        if ((kept >> i) & 1u)
+        {
+          any = any || node[d][i] != NoNode;
+          continue;
+        }
         const int s = S::bits(i);
         uint32_t nd;
         if (d == 0)
@@ -552,6 +578,8 @@ struct SlotCache
         }
       }
       filled = d + 1;
+      if (d == partial)
+        partial = -1;
       if (!any)
       {
         empty = d;
