@@ -472,7 +472,8 @@ struct SlotCache
    * MaxDepth - 1). Returns how many depths carry nodes: depths [0, n) are evaluated, n <=
    * depthTo + 1.
    */
-  RBF_HOSTDEV int update(const OctreeView& tree, float px, float py, float pz, int depthTo)
+  RBF_HOSTDEV RBF_INLINE int update(
+    const OctreeView& tree, float px, float py, float pz, int depthTo)
   {
     typedef detail::Slots<Blend> S;
     const int L = tree.levels;
@@ -495,12 +496,16 @@ struct SlotCache
       // takes the own cell on each axis whose half flipped (1-sample: the one slot). Where
       // depth v is pending already (filled == v), the slots kept are those both changes
       // leave alone.
-      unsigned flipped = 0;
-      for (int a = 0; a < 3; ++a)
-        flipped |= static_cast<unsigned>(((k[a] ^ key[a]) >> h) & 1) << a;
-      unsigned same = 0;
-      for (int i = 0; i < S::count; ++i)
-        same |= (static_cast<unsigned>(S::bits(i)) & flipped) == 0 ? 1u << i : 0u;
+      unsigned same = 1u; // 1-sample: the own cell's slot
+      if (Blend != 1)
+      {
+        unsigned flipped = 0;
+        for (int a = 0; a < 3; ++a)
+          flipped |= static_cast<unsigned>(((k[a] ^ key[a]) >> h) & 1) << a;
+        same = 0;
+        for (int i = 0; i < S::count; ++i)
+          same |= (static_cast<unsigned>(S::bits(i)) & flipped) == 0 ? 1u << i : 0u;
+      }
       if (v < filled)
       {
         filled = v;
@@ -598,7 +603,7 @@ struct SlotCache
 namespace detail
 {
 template <int Blend, bool Terms, bool Grad>
-RBF_HOSTDEV inline float evaluateCached(const OctreeView& tree, Vec3 u, int minLevel,
+RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int minLevel,
   int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start, TailCull* cull)
 {
   typedef detail::Slots<Blend> S;
