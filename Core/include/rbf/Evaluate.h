@@ -540,10 +540,10 @@ struct SlotCache
         }
       }
       bool any = false;
+      const unsigned kept = d == partial ? keep : 0u;
 #ifdef __CUDACC__
 #pragma unroll
 #endif
-      const unsigned kept = d == partial ? keep : 0u;
       for (int i = 0; i < S::count; ++i)
       {
         if ((kept >> i) & 1u)
