@@ -2,7 +2,9 @@
 # One device call's worth of GPU work, in parts. Lay out a folder with rbf-gpu.tar.xz
 # (Testing/GPU/pack-gpu-tests.sh BUILD DIR/rbf-gpu.tar.xz [ALT_BUILD], e.g. ALT_BUILD with
 # -DRBF_CUDA_FAST_MATH=ON -DRBF_CUDA_FAST_EXP=ON), head256.rbf (Docs/CUDA.md, "Reproducing")
-# and, for "bis", bis.tar.xz (Testing/GPU/bisect-build.sh); copy this script there as go.sh
+# scenes.tar.xz (optional: recorded mapper frames, Docs/SceneReplay.md, replayed by
+# gpuTestCudaReplay: all of them in "quick", the first 12 under the sanitizers), and, for
+# "bis", bis.tar.xz (Testing/GPU/bisect-build.sh); copy this script there as go.sh
 # and run on the GPU machine, e.g.:  bash go.sh quick head synth
 #   quick     the GPU tests (no sanitizer)           sanitize  the GPU tests + compute-sanitizer
 #   alttests  the GPU tests with lib-alt1/            head      UNC head 1024^2: grid on/off, alt1
@@ -12,6 +14,10 @@
 cd "$(dirname "$0")"
 mkdir -p x && tar xf rbf-gpu.tar.xz -C x
 P=$PWD/x/rbf-gpu
+if [ -f scenes.tar.xz ]; then
+  mkdir -p sc && tar xJf scenes.tar.xz -C sc && S=$(ls -d sc/*/ | head -1) && S=$PWD/${S%/}
+  mkdir -p sc12 && ls "$S"/*.rbfscene | head -12 | xargs -r cp -t sc12 && S12=$PWD/sc12
+fi
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv
 F="blend [0-9] LOD|skip grid|tail bounds|device:|read |synthesised|CPU backend"
 bench() { # bench LIBDIR SECONDS ARGS...
@@ -20,9 +26,9 @@ bench() { # bench LIBDIR SECONDS ARGS...
   LD_LIBRARY_PATH=$lib:$P/lib timeout "$s" "$P/bin/CudaBenchmark" "$@" 2>&1 | grep -E "$F"
 }
 for part in "$@"; do case $part in
-quick) echo "=== quick tests $(date +%T)"; LD_LIBRARY_PATH=$P/lib timeout 120 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|vs CPU evaluate|ERROR|CHECK" ;;
-sanitize) echo "=== tests + sanitizers $(date +%T)"; LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|vs CPU evaluate|ERROR|CHECK" ;;
-alttests) echo "=== tests with lib-alt1 $(date +%T)"; LD_LIBRARY_PATH=$P/lib-alt1:$P/lib timeout 120 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|vs CPU evaluate|ERROR|CHECK" ;;
+quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
+sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
+alttests) echo "=== tests with lib-alt1 $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib-alt1:$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
 head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== head ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 60 $A ${r#*:}; done ;;
 synth) A="--synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
