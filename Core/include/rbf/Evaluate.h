@@ -301,7 +301,8 @@ RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, i
  * visible range, so the evaluation stops with culled = true and its value is only a partial
  * sum (use it for nothing). With no tails, or culled false, the value is the evaluator's,
  * bit for bit. Only for full sums (minLevel 0, start 0, or start = the depths below
- * minLevel).
+ * minLevel). Evaluations that compute the depths side by side (the descent cache with node
+ * terms) never stop early: they have every depth's term before the first test could fire.
  */
 struct TailCull
 {
@@ -744,7 +745,10 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       }
     }
     // Stage 4: each depth's slots added pairwise (pairwiseSlots' order), then the depths in
-    // order, with the value-only early out between depths as below.
+    // order. No early out between depths (the tail bounds' test): every depth is evaluated
+    // already, so the test would only cost (7 % of the instructions of the head's 4-sample
+    // frame). The full sum is what a caller would have got wherever the test lets a sample
+    // through, and lies outside the window wherever the test would have stopped it.
     float dv[M], dgx[M], dgy[M], dgz[M];
     RBF_SIMD_LOOP
     for (int d = 0; d < lanes; ++d)
@@ -758,12 +762,6 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
     }
     for (int d = d0; d < depths; ++d)
     {
-      if (!Grad && cull && d > 0 && tree.tails && cache.node[d][0] != NoNode &&
-        detail::tailMisses(tree, cache.node[d][0], value, *cull))
-      {
-        cull->culled = true;
-        break;
-      }
       value += dv[d];
       if (Grad)
       {
