@@ -36,6 +36,7 @@
 #include <unistd.h>
 
 #include "rbf/Bounds.h"
+#include "rbf/Evaluate.h"
 #include "rbf/Render.h"
 #include "rbf/SceneRecord.h"
 #ifdef RBF_HAVE_CUDA
@@ -65,6 +66,7 @@ struct vtkRBFVolumeMapper::Internals
   double InteractiveScale = 1.0;
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
   bool WarnedCudaFallback = false; // Auto fell back to the CPU: say why, once per mapper
+  bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
 };
 
 namespace
@@ -150,6 +152,43 @@ int vtkRBFVolumeMapper::FillInputPortInformation(int port, vtkInformation* info)
 }
 
 //------------------------------------------------------------------------------
+namespace
+{
+// The tail bounds serve the early out of the plain descent (Evaluate.h, TailCull): the CUDA
+// kernel's, and on the CPU only for octrees deeper than the descent cache (the cached
+// evaluation computes all depths side by side and never stops early). Without a frame
+// that may use them they would cost the first frame time and 4 bytes per node for nothing.
+bool tailsWanted(int backend, const rbf::Octree& tree)
+{
+  if (tree.view().levels > rbf::SlotCache<4, true>::MaxDepth)
+  {
+    return true;
+  }
+  return backend != vtkRBFVolumeMapper::BACKEND_CPU && rbf::cudaAvailable();
+}
+
+// Once per input (an abort leaves the octree without them: the same image, slower);
+// progress 0..span.
+void ensureTails(vtkRBFVolumeMapper* self, rbf::Octree& tree, bool& tried, double span)
+{
+  if (tried)
+  {
+    return;
+  }
+  tried = true;
+  rbf::BoundsControl bounds;
+  bounds.progress = [self, span](double f) {
+    self->UpdateProgress(span * f);
+    return self->GetAbortExecute() != 0;
+  };
+  if (!rbf::ensureTailBounds(tree, bounds))
+  {
+    vtkWarningWithObjectMacro(self, "tail bounds aborted: rendering without the early out");
+  }
+}
+}
+
+//------------------------------------------------------------------------------
 // Bring the octree up to date with the input: convert a hyper tree grid, or fit an image.
 bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
 {
@@ -223,22 +262,24 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
     *err = "the octree is empty";
     return false;
   }
-  // The casters' early out for invisible samples and the fine empty-space grid (a hyper
-  // tree grid or a file carries only the node bounds): about a minute for 16M nodes on two
-  // cores, so they show progress (tails 0-60 %, grid 60-100 %). Aborted, the octree renders
-  // without them (the same image, slower).
+  // The fine empty-space grid (a hyper tree grid or a file carries only the node bounds)
+  // and, where a frame may use them, the tail bounds: about a minute for 16M nodes on two
+  // cores, so they show progress (with tails: tails 0-60 %, grid 60-100 %). Aborted, the
+  // octree renders without them (the same image, slower).
+  in.TailsTried = false;
+  const bool tails = tailsWanted(self->GetBackend(), in.Tree);
   rbf::BoundsControl bounds;
-  double base = 0.0, span = 0.6;
+  double base = 0.0, span = tails ? 0.6 : 0.0;
   bounds.progress = [self, &base, &span](double f) {
     self->UpdateProgress(base + span * f);
     return self->GetAbortExecute() != 0;
   };
-  if (!rbf::ensureTailBounds(in.Tree, bounds))
+  if (tails)
   {
-    vtkWarningWithObjectMacro(self, "tail bounds aborted: rendering without the early out");
+    ensureTails(self, in.Tree, in.TailsTried, span);
   }
-  base = 0.6;
-  span = 0.4;
+  base = span;
+  span = 1.0 - base;
   if (!self->GetAbortExecute() && !rbf::ensureSkipGrid(in.Tree, bounds))
   {
     vtkWarningWithObjectMacro(
@@ -693,6 +734,12 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   rbf::RenderParams* pp = new rbf::RenderParams;
   std::unique_ptr<rbf::RenderParams> holder(pp);
   rbf::RenderParams& p = *pp;
+  if (tailsWanted(this->Backend, this->Internal->Tree))
+  {
+    // The backend may have changed since the input did (before buildParams: the frame's
+    // view of the octree points at the tails).
+    ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
+  }
   if (!buildParams(this, in.Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);
@@ -787,6 +834,12 @@ bool vtkRBFVolumeMapper::RenderToImage(
   cameraMatrices(f.Cam, vol, f.Aspect, ndcToWorld, worldToData);
   std::unique_ptr<rbf::RenderParams> holder(new rbf::RenderParams);
   rbf::RenderParams& p = *holder;
+  if (tailsWanted(this->Backend, this->Internal->Tree))
+  {
+    // The backend may have changed since the input did (before buildParams: the frame's
+    // view of the octree points at the tails).
+    ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
+  }
   if (!buildParams(this, this->Internal->Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);

@@ -184,8 +184,7 @@ public:
   /**
    * Skip empty space with the skip grid too: 128^3 (and coarser, for reduced levels of
    * detail) conservative bounds of the reconstructed function (rbf::computeSkipGrid,
-   * 9.1 MiB, made with the octree's tail bounds
-   * once per input), finer than the node cells where the octree stops early, e.g. the air
+   * 9.1 MiB, made once per input), finer than the node cells where the octree stops early, e.g. the air
    * next to a surface inside a coarse leaf. Never changes the image; off only to measure
    * it (the grid is made either way). Initial value is 1 (on).
    */
@@ -208,8 +207,10 @@ public:
   /// Seconds of the last frame's ray casting (without display).
   vtkGetMacro(LastRenderTime, double);
 
-  /// Bytes of the octree node buffer and its tail bounds (the memory the volume takes while
-  /// rendering on the CPU).
+  /// Bytes the mapper keeps for the volume on the host: the 32-byte octree nodes, the skip
+  /// grid and, once a frame may use them, the tail bounds (4 bytes per node; made only for
+  /// the CUDA backend (Auto with a usable device, or CUDA) and for octrees deeper than the
+  /// CPU's descent cache, 12 levels: the CPU's cached evaluation has no use for them).
   vtkIdType GetVolumeMemorySize();
 
   ///@{

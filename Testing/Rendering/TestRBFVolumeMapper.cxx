@@ -6,6 +6,7 @@
 // RMSE printed and bounded; and by image regression against the baseline (-V).
 #include "RenderTestUtil.h"
 
+#include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
 
 #include "vtkActor.h"
@@ -25,6 +26,9 @@
 #include "vtkSphereSource.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
+
+#include "rbf/Bounds.h"
+#include "rbf/Render.h"
 
 #include <cstring>
 #include <map>
@@ -315,6 +319,29 @@ int main(int argc, char* argv[])
   {
     std::fprintf(stderr, "scene too empty for a meaningful comparison\n");
     status = 1;
+  }
+  // What the mapper keeps for the volume: the nodes and the skip grid, and the tail bounds
+  // only where a frame may use them (the CUDA backend; the CPU's cached evaluation never
+  // stops early, and this octree is shallower than its descent cache).
+  {
+    rbf::Octree t;
+    std::string e;
+    if (!vtkRBFOctreeConverter::FromHyperTreeGrid(htg, t, &e) || !rbf::ensureSkipGrid(t))
+    {
+      std::fprintf(stderr, "cannot rebuild the octree: %s\n", e.c_str());
+      status = 1;
+    }
+    const long long nodes = static_cast<long long>(t.nodes.size());
+    const long long expected = nodes * static_cast<long long>(sizeof(rbf::PackedNode)) +
+      (rbf::cudaAvailable() ? 4 * nodes : 0) + 4 * static_cast<long long>(t.skipGrid.size());
+    const long long got = static_cast<long long>(mapper->GetVolumeMemorySize());
+    std::printf("volume memory %lld bytes (%lld nodes, %zu grid cells; expected %lld)\n", got,
+      nodes, t.skipGrid.size(), expected);
+    if (got != expected)
+    {
+      std::fprintf(stderr, "GetVolumeMemorySize %lld, expected %lld\n", got, expected);
+      status = 1;
+    }
   }
   if (s.lod)
   {
