@@ -167,11 +167,12 @@ bool tailsWanted(int backend, const rbf::Octree& tree)
   return backend != vtkRBFVolumeMapper::BACKEND_CPU && rbf::cudaAvailable();
 }
 
-// Once per input (an abort leaves the octree without them: the same image, slower);
-// progress 0..span.
+// Where wanted, once per input (an abort leaves the octree without them: the same image,
+// slower); progress 0..span. Called again before each frame: the backend may have changed
+// since the input did.
 void ensureTails(vtkRBFVolumeMapper* self, rbf::Octree& tree, bool& tried, double span)
 {
-  if (tried)
+  if (tried || !tailsWanted(self->GetBackend(), tree))
   {
     return;
   }
@@ -274,10 +275,7 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
     self->UpdateProgress(base + span * f);
     return self->GetAbortExecute() != 0;
   };
-  if (tails)
-  {
-    ensureTails(self, in.Tree, in.TailsTried, span);
-  }
+  ensureTails(self, in.Tree, in.TailsTried, span);
   base = span;
   span = 1.0 - base;
   if (!self->GetAbortExecute() && !rbf::ensureSkipGrid(in.Tree, bounds))
@@ -734,12 +732,8 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   rbf::RenderParams* pp = new rbf::RenderParams;
   std::unique_ptr<rbf::RenderParams> holder(pp);
   rbf::RenderParams& p = *pp;
-  if (tailsWanted(this->Backend, this->Internal->Tree))
-  {
-    // The backend may have changed since the input did (before buildParams: the frame's
-    // view of the octree points at the tails).
-    ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
-  }
+  // Before buildParams: the frame's view of the octree points at the tails.
+  ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
   if (!buildParams(this, in.Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);
@@ -834,12 +828,8 @@ bool vtkRBFVolumeMapper::RenderToImage(
   cameraMatrices(f.Cam, vol, f.Aspect, ndcToWorld, worldToData);
   std::unique_ptr<rbf::RenderParams> holder(new rbf::RenderParams);
   rbf::RenderParams& p = *holder;
-  if (tailsWanted(this->Backend, this->Internal->Tree))
-  {
-    // The backend may have changed since the input did (before buildParams: the frame's
-    // view of the octree points at the tails).
-    ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
-  }
+  // Before buildParams: the frame's view of the octree points at the tails.
+  ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
   if (!buildParams(this, this->Internal->Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);

@@ -184,9 +184,9 @@ public:
   /**
    * Skip empty space with the skip grid too: 128^3 (and coarser, for reduced levels of
    * detail) conservative bounds of the reconstructed function (rbf::computeSkipGrid,
-   * 9.1 MiB, made once per input), finer than the node cells where the octree stops early, e.g. the air
-   * next to a surface inside a coarse leaf. Never changes the image; off only to measure
-   * it (the grid is made either way). Initial value is 1 (on).
+   * 9.1 MiB, made once per input), finer than the node cells where the octree stops
+   * early, e.g. the air next to a surface inside a coarse leaf. Never changes the image;
+   * off only to measure it (the grid is made either way). Initial value is 1 (on).
    */
   vtkSetClampMacro(UseSkipGrid, vtkTypeBool, 0, 1);
   vtkGetMacro(UseSkipGrid, vtkTypeBool);
