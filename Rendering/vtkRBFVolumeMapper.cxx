@@ -67,6 +67,7 @@ struct vtkRBFVolumeMapper::Internals
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
   bool WarnedCudaFallback = false; // Auto fell back to the CPU: say why, once per mapper
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
+  int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
 };
 
 namespace
@@ -158,9 +159,9 @@ namespace
 // kernel's, and on the CPU only for octrees deeper than the descent cache (the cached
 // evaluation computes all depths side by side and never stops early). Without a frame
 // that may use them they would cost the first frame time and 4 bytes per node for nothing.
-bool tailsWanted(int backend, const rbf::Octree& tree)
+bool tailsWanted(int backend, int levels)
 {
-  if (tree.view().levels > rbf::SlotCache<4, true>::MaxDepth)
+  if (levels > rbf::SlotCache<4, true>::MaxDepth)
   {
     return true;
   }
@@ -170,9 +171,10 @@ bool tailsWanted(int backend, const rbf::Octree& tree)
 // Where wanted, once per input (an abort leaves the octree without them: the same image,
 // slower); progress 0..span. Called again before each frame: the backend may have changed
 // since the input did.
-void ensureTails(vtkRBFVolumeMapper* self, rbf::Octree& tree, bool& tried, double span)
+void ensureTails(
+  vtkRBFVolumeMapper* self, rbf::Octree& tree, int levels, bool& tried, double span)
 {
-  if (tried || !tailsWanted(self->GetBackend(), tree))
+  if (tried || !tailsWanted(self->GetBackend(), levels))
   {
     return;
   }
@@ -268,14 +270,15 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   // cores, so they show progress (with tails: tails 0-60 %, grid 60-100 %). Aborted, the
   // octree renders without them (the same image, slower).
   in.TailsTried = false;
-  const bool tails = tailsWanted(self->GetBackend(), in.Tree);
+  in.Levels = in.Tree.levels();
+  const bool tails = tailsWanted(self->GetBackend(), in.Levels);
   rbf::BoundsControl bounds;
   double base = 0.0, span = tails ? 0.6 : 0.0;
   bounds.progress = [self, &base, &span](double f) {
     self->UpdateProgress(base + span * f);
     return self->GetAbortExecute() != 0;
   };
-  ensureTails(self, in.Tree, in.TailsTried, span);
+  ensureTails(self, in.Tree, in.Levels, in.TailsTried, span);
   base = span;
   span = 1.0 - base;
   if (!self->GetAbortExecute() && !rbf::ensureSkipGrid(in.Tree, bounds))
@@ -733,7 +736,8 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   std::unique_ptr<rbf::RenderParams> holder(pp);
   rbf::RenderParams& p = *pp;
   // Before buildParams: the frame's view of the octree points at the tails.
-  ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
+  ensureTails(
+    this, this->Internal->Tree, this->Internal->Levels, this->Internal->TailsTried, 1.0);
   if (!buildParams(this, in.Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);
@@ -829,7 +833,8 @@ bool vtkRBFVolumeMapper::RenderToImage(
   std::unique_ptr<rbf::RenderParams> holder(new rbf::RenderParams);
   rbf::RenderParams& p = *holder;
   // Before buildParams: the frame's view of the octree points at the tails.
-  ensureTails(this, this->Internal->Tree, this->Internal->TailsTried, 1.0);
+  ensureTails(
+    this, this->Internal->Tree, this->Internal->Levels, this->Internal->TailsTried, 1.0);
   if (!buildParams(this, this->Internal->Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);
