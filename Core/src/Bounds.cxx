@@ -66,29 +66,42 @@ struct NodeOverBox
 NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cellSize,
   const double lo[3], const double hi[3])
 {
-  // Single precision (the exponentials dominate the cost); every rounding here is far below
-  // the relative margin computeConservativeBounds widens all bounds by.
-  float eMin[3], eMax[3], e1[3];
+  // Single precision (the exponentials dominate the cost); every rounding here, the
+  // exponential's 2 ulp included, is far below the relative margin computeConservativeBounds
+  // widens all bounds by. All six exponentials go through one loop of the evaluator's
+  // branch-free exp (a vector pass instead of six libm calls; exp(-0) = 1 exactly). Below
+  // exp(-87) it returns 0: a valid lower bound; the upper ones are raised to 1.7e-38 >
+  // exp(-87).
+  float nearA[3], farA[3], inv[3], arg[6], e[6];
   for (int a = 0; a < 3; ++a)
   {
     const double mu = cellLo[a] + static_cast<double>(dequantizeCentre(n.mu[a])) * cellSize;
-    const double inv = 1.0 / static_cast<double>(n.sigma[a]);
-    const float p = static_cast<float>((lo[a] - mu) * inv), q = static_cast<float>((hi[a] - mu) * inv);
-    const float near = (p <= 0.0f && q >= 0.0f) ? 0.0f : std::min(std::fabs(p), std::fabs(q));
-    const float far = std::max(std::fabs(p), std::fabs(q));
-    // Skip the exponentials whose value is known: 1 at the centre, and past 12 sigma a
-    // bound (0 below, 1e-30 above exp(-72)) is as good as the value.
-    eMax[a] = near == 0.0f ? 1.0f : (near > 12.0f ? 1e-30f : std::exp(-0.5f * near * near));
-    eMin[a] = far > 12.0f ? 0.0f : std::exp(-0.5f * far * far);
+    const double iv = 1.0 / static_cast<double>(n.sigma[a]);
+    const float p = static_cast<float>((lo[a] - mu) * iv), q = static_cast<float>((hi[a] - mu) * iv);
+    nearA[a] = (p <= 0.0f && q >= 0.0f) ? 0.0f : std::min(std::fabs(p), std::fabs(q));
+    farA[a] = std::max(std::fabs(p), std::fabs(q));
+    inv[a] = static_cast<float>(iv);
+    arg[a] = -0.5f * nearA[a] * nearA[a];
+    arg[3 + a] = -0.5f * farA[a] * farA[a];
+  }
+  for (int i = 0; i < 6; ++i)
+    e[i] = detail::expNonPositive(arg[i]);
+  float eMax[3];
+  for (int a = 0; a < 3; ++a)
+    eMax[a] = std::max(e[a], 1.7e-38f);
+  const float* eMin = e + 3;
+  float e1[3];
+  for (int a = 0; a < 3; ++a)
+  {
     // sup of |t| e^{-t^2/2} over |t| in [near, far]: unimodal, peak at |t| = 1.
     float h;
-    if (near >= 1.0f)
-      h = near * eMax[a];
-    else if (far <= 1.0f)
-      h = far * eMin[a];
+    if (nearA[a] >= 1.0f)
+      h = nearA[a] * eMax[a];
+    else if (farA[a] <= 1.0f)
+      h = farA[a] * eMin[a];
     else
       h = 0.60653066f; // e^{-1/2}
-    e1[a] = h * static_cast<float>(inv);
+    e1[a] = h * inv[a];
   }
   NodeOverBox r;
   const double w0 = n.w0, w1 = n.w1, aw = std::fabs(w1);
