@@ -63,56 +63,195 @@ struct NodeOverBox
   double d1[3];
 };
 
+/// One axis of the separable Gaussian over [lo, hi]: the extrema of its factor and the
+/// sup of the factor's derivative.
+struct AxisFactor
+{
+  float eMin, eMax, e1;
+};
+
+// Single precision (the exponentials dominate the cost); every rounding here, the
+// exponential's 2 ulp included, is far below the relative margin computeConservativeBounds
+// widens all bounds by. The exponentials are the evaluator's branch-free exp: exp(-0) = 1
+// exactly; below exp(-87) it returns 0, a valid lower bound, and an upper one is raised to
+// 1.7e-38 > exp(-87). axisFactor is one axis; nodeOverBox takes the three axes' six
+// exponentials in one loop (a vector pass), with the same arithmetic on either side of it.
+
+/// Before the exponentials: the offsets |t| of the interval's nearest and farthest points
+/// from the centre (in widths), the exponents of the factor there and the inverse width.
+struct AxisArgs
+{
+  float near, far, inv, argNear, argFar;
+};
+
+AxisArgs axisArgs(const PackedNode& n, int a, double cellLo, double cellSize, double lo, double hi)
+{
+  const double mu = cellLo + static_cast<double>(dequantizeCentre(n.mu[a])) * cellSize;
+  const double iv = 1.0 / static_cast<double>(n.sigma[a]);
+  const float p = static_cast<float>((lo - mu) * iv), q = static_cast<float>((hi - mu) * iv);
+  AxisArgs r;
+  r.near = (p <= 0.0f && q >= 0.0f) ? 0.0f : std::min(std::fabs(p), std::fabs(q));
+  r.far = std::max(std::fabs(p), std::fabs(q));
+  r.inv = static_cast<float>(iv);
+  r.argNear = -0.5f * r.near * r.near;
+  r.argFar = -0.5f * r.far * r.far;
+  return r;
+}
+
+/// After them: expNear = exp(argNear), expFar = exp(argFar).
+AxisFactor axisFinish(const AxisArgs& x, float expNear, float expFar)
+{
+  AxisFactor f;
+  f.eMax = std::max(expNear, 1.7e-38f);
+  f.eMin = expFar;
+  // sup of |t| e^{-t^2/2} over |t| in [near, far]: unimodal, peak at |t| = 1.
+  float h;
+  if (x.near >= 1.0f)
+    h = x.near * f.eMax;
+  else if (x.far <= 1.0f)
+    h = x.far * f.eMin;
+  else
+    h = 0.60653066f; // e^{-1/2}
+  f.e1 = h * x.inv;
+  return f;
+}
+
+AxisFactor axisFactor(const PackedNode& n, int a, double cellLo, double cellSize, double lo, double hi)
+{
+  const AxisArgs x = axisArgs(n, a, cellLo, cellSize, lo, hi);
+  return axisFinish(x, detail::expNonPositive(x.argNear), detail::expNonPositive(x.argFar));
+}
+
+NodeOverBox combineAxes(const PackedNode& n, const AxisFactor f[3])
+{
+  NodeOverBox r;
+  const double w0 = n.w0, w1 = n.w1, aw = std::fabs(w1);
+  const double phiLo = static_cast<double>(f[0].eMin) * f[1].eMin * f[2].eMin;
+  const double phiHi = static_cast<double>(f[0].eMax) * f[1].eMax * f[2].eMax;
+  r.value =
+    Interval{ w0 + std::min(w1 * phiLo, w1 * phiHi), w0 + std::max(w1 * phiLo, w1 * phiHi) };
+  r.d1[0] = aw * f[0].e1 * f[1].eMax * f[2].eMax;
+  r.d1[1] = aw * f[0].eMax * f[1].e1 * f[2].eMax;
+  r.d1[2] = aw * f[0].eMax * f[1].eMax * f[2].e1;
+  return r;
+}
+
 NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cellSize,
   const double lo[3], const double hi[3])
 {
-  // Single precision (the exponentials dominate the cost); every rounding here, the
-  // exponential's 2 ulp included, is far below the relative margin computeConservativeBounds
-  // widens all bounds by. All six exponentials go through one loop of the evaluator's
-  // branch-free exp (a vector pass instead of six libm calls; exp(-0) = 1 exactly). Below
-  // exp(-87) it returns 0: a valid lower bound; the upper ones are raised to 1.7e-38 >
-  // exp(-87).
-  float nearA[3], farA[3], inv[3], arg[6], e[6];
+  AxisArgs x[3];
+  float arg[6], e[6];
   for (int a = 0; a < 3; ++a)
   {
-    const double mu = cellLo[a] + static_cast<double>(dequantizeCentre(n.mu[a])) * cellSize;
-    const double iv = 1.0 / static_cast<double>(n.sigma[a]);
-    const float p = static_cast<float>((lo[a] - mu) * iv), q = static_cast<float>((hi[a] - mu) * iv);
-    nearA[a] = (p <= 0.0f && q >= 0.0f) ? 0.0f : std::min(std::fabs(p), std::fabs(q));
-    farA[a] = std::max(std::fabs(p), std::fabs(q));
-    inv[a] = static_cast<float>(iv);
-    arg[a] = -0.5f * nearA[a] * nearA[a];
-    arg[3 + a] = -0.5f * farA[a] * farA[a];
+    x[a] = axisArgs(n, a, cellLo[a], cellSize, lo[a], hi[a]);
+    arg[a] = x[a].argNear;
+    arg[3 + a] = x[a].argFar;
   }
   for (int i = 0; i < 6; ++i)
     e[i] = detail::expNonPositive(arg[i]);
-  float eMax[3];
+  AxisFactor f[3];
   for (int a = 0; a < 3; ++a)
-    eMax[a] = std::max(e[a], 1.7e-38f);
-  const float* eMin = e + 3;
-  float e1[3];
+    f[a] = axisFinish(x[a], e[a], e[3 + a]);
+  return combineAxes(n, f);
+}
+
+/**
+ * The axis factors of the nodes met while one leaf's virtual sub-boxes are bounded: boxes of
+ * one depth in a row share their intervals on two axes, so most factors repeat (7x on the
+ * UNC head). Keyed by node, axis, box depth and the box's cell on that axis (what the
+ * interval is made of), valid for one leaf (reset between leaves; the generation stamp
+ * makes that O(1)).
+ */
+class AxisMemo
+{
+public:
+  void reset()
+  {
+    if (++Gen == 0)
+    {
+      for (Entry& e : Table)
+        e.gen = 0;
+      Gen = 1;
+    }
+    Used = 0;
+  }
+  /// The entry of key: found true with its factor, or a fresh one to fill in.
+  AxisFactor* find(uint64_t key, bool* found)
+  {
+    if (2 * (Used + 1) > Table.size())
+      grow();
+    const size_t mask = Table.size() - 1;
+    for (size_t i = hash(key) & mask;; i = (i + 1) & mask)
+    {
+      Entry& e = Table[i];
+      if (e.gen != Gen)
+      {
+        e.gen = Gen;
+        e.key = key;
+        ++Used;
+        *found = false;
+        return &e.f;
+      }
+      if (e.key == key)
+      {
+        *found = true;
+        return &e.f;
+      }
+    }
+  }
+  /// leak: the interval is the box's clipped to a leaking node's support (leakDepths).
+  static uint64_t key(uint32_t node, int axis, int vd, int cell, bool leak)
+  {
+    return (static_cast<uint64_t>(node) << 32) | (static_cast<uint64_t>(axis) << 30) |
+      (static_cast<uint64_t>(leak) << 29) | (static_cast<uint64_t>(vd) << 24) |
+      static_cast<uint64_t>(cell);
+  }
+
+private:
+  struct Entry
+  {
+    uint64_t key;
+    uint32_t gen;
+    AxisFactor f;
+  };
+  static size_t hash(uint64_t k) { return static_cast<size_t>((k * 0x9E3779B97F4A7C15ull) >> 20); }
+  void grow()
+  {
+    std::vector<Entry> old;
+    old.swap(Table);
+    Table.assign(std::max<size_t>(1024, 2 * old.size()), Entry{ 0, 0, {} });
+    const size_t mask = Table.size() - 1;
+    for (const Entry& e : old)
+      if (e.gen == Gen)
+        for (size_t i = hash(e.key) & mask;; i = (i + 1) & mask)
+          if (Table[i].gen != Gen)
+          {
+            Table[i] = e;
+            break;
+          }
+  }
+  std::vector<Entry> Table;
+  uint32_t Gen = 1;
+  size_t Used = 0;
+};
+
+/// nodeOverBox through the memo (if any) of the box (vd, cell) it is bounded on.
+NodeOverBox nodeOverBoxMemo(AxisMemo* memo, uint32_t node, const PackedNode& n,
+  const double cellLo[3], double cellSize, const double lo[3], const double hi[3], int vd,
+  const int cell[3], bool leak)
+{
+  if (!memo)
+    return nodeOverBox(n, cellLo, cellSize, lo, hi);
+  AxisFactor f[3];
   for (int a = 0; a < 3; ++a)
   {
-    // sup of |t| e^{-t^2/2} over |t| in [near, far]: unimodal, peak at |t| = 1.
-    float h;
-    if (nearA[a] >= 1.0f)
-      h = nearA[a] * eMax[a];
-    else if (farA[a] <= 1.0f)
-      h = farA[a] * eMin[a];
-    else
-      h = 0.60653066f; // e^{-1/2}
-    e1[a] = h * inv[a];
+    bool found;
+    AxisFactor* e = memo->find(AxisMemo::key(node, a, vd, cell[a], leak), &found);
+    if (!found)
+      *e = axisFactor(n, a, cellLo[a], cellSize, lo[a], hi[a]);
+    f[a] = *e;
   }
-  NodeOverBox r;
-  const double w0 = n.w0, w1 = n.w1, aw = std::fabs(w1);
-  const double phiLo = static_cast<double>(eMin[0]) * eMin[1] * eMin[2];
-  const double phiHi = static_cast<double>(eMax[0]) * eMax[1] * eMax[2];
-  r.value =
-    Interval{ w0 + std::min(w1 * phiLo, w1 * phiHi), w0 + std::max(w1 * phiLo, w1 * phiHi) };
-  r.d1[0] = aw * e1[0] * eMax[1] * eMax[2];
-  r.d1[1] = aw * eMax[0] * e1[1] * eMax[2];
-  r.d1[2] = aw * eMax[0] * eMax[1] * e1[2];
-  return r;
+  return combineAxes(n, f);
 }
 
 /// A box inside a node's cell: the cell itself (vd == the node's depth) or one of its
@@ -193,9 +332,9 @@ public:
   /// Every truncation L >= depth of F over a virtual sub-box of the leaf path[depth] (all
   /// blend modes); leaks from leafLeaks.
   Interval leafBoxBound(const Frame* path, int depth, const Box& box,
-    const std::vector<LeakNode>& leaks, double* magnitude) const
+    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo) const
   {
-    return boxBound(path, depth, box, leaks, magnitude);
+    return boxBound(path, depth, box, leaks, magnitude, memo);
   }
   void leafLeaks(const Frame* path, int depth, std::vector<LeakNode>* out) const
   {
@@ -203,16 +342,17 @@ public:
   }
 
 private:
-  void leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const;
+  void leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[],
+    AxisMemo* memo = nullptr) const;
   Interval refine(const Frame* path, int depth, const Box& box, const std::vector<LeakNode>& leaks,
     double* magnitude, int* budget) const;
   Interval boxBound(const Frame* path, int depth, const Box& box,
-    const std::vector<LeakNode>& leaks, double* magnitude) const;
-  void depthTerm(const Frame* path, const Box& box, int j, Interval out[3],
-    double* magnitude) const;
+    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo = nullptr) const;
+  void depthTerm(const Frame* path, const Box& box, int j, Interval out[3], double* magnitude,
+    AxisMemo* memo = nullptr) const;
   void collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* out) const;
 
-  void scanSlots(const Frame* path, const Box& box, int j, SlotScan* out) const;
+  void scanSlots(const Frame* path, const Box& box, int j, SlotScan* out, AxisMemo* memo) const;
 
   const Octree& Tree;
   OctreeView View;
@@ -242,7 +382,8 @@ struct SlotScan
   int slots = 0;
 };
 
-void Bounder::scanSlots(const Frame* path, const Box& box, int j, SlotScan* out) const
+void Bounder::scanSlots(
+  const Frame* path, const Box& box, int j, SlotScan* out, AxisMemo* memo) const
 {
   const Frame& at = path[j];
   const double size = 1.0 / static_cast<double>(1 << box.vd);
@@ -286,7 +427,8 @@ void Bounder::scanSlots(const Frame* path, const Box& box, int j, SlotScan* out)
         }
         const double cl[3] = { (at.cell[0] + dx) * cellSize, (at.cell[1] + dy) * cellSize,
           (at.cell[2] + dz) * cellSize };
-        const NodeOverBox g = nodeOverBox(Tree.nodes[m], cl, cellSize, lo, hi);
+        const NodeOverBox g =
+          nodeOverBoxMemo(memo, m, Tree.nodes[m], cl, cellSize, lo, hi, box.vd, box.cell, false);
         hull.include(g.value);
         if (j < box.vd && axes != 0)
         {
@@ -306,7 +448,7 @@ void Bounder::scanSlots(const Frame* path, const Box& box, int j, SlotScan* out)
 }
 
 void Bounder::depthTerm(const Frame* path, const Box& box, int j, Interval out[3],
-  double* magnitude) const
+  double* magnitude, AxisMemo* memo) const
 {
   const Frame& at = path[j];
   const double res = static_cast<double>(1 << j);
@@ -333,7 +475,7 @@ void Bounder::depthTerm(const Frame* path, const Box& box, int j, Interval out[3
   const Vec3 u = make_vec3(
     static_cast<float>(centre[0]), static_cast<float>(centre[1]), static_cast<float>(centre[2]));
   SlotScan sc;
-  scanSlots(path, box, j, &sc);
+  scanSlots(path, box, j, &sc, memo);
   const Interval hull = sc.hull, own = sc.own;
   const double* slope = sc.slope;
   const double* ownSlope = sc.ownSlope;
@@ -458,7 +600,8 @@ void Bounder::collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* o
 
 /// Per depth below a leaf, the hull of 0 and the leaking nodes' g over the box: the box's
 /// own slot is missing there, so each deeper T_j lies in it.
-void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const
+void Bounder::leakDepths(
+  const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[], AxisMemo* memo) const
 {
   const double size = 1.0 / static_cast<double>(1 << box.vd);
   double lo[3], hi[3];
@@ -483,7 +626,8 @@ void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Int
     }
     if (!meets)
       continue;
-    const NodeOverBox g = nodeOverBox(Tree.nodes[m.node], cl, cs, slo, shi);
+    const NodeOverBox g =
+      nodeOverBoxMemo(memo, m.node, Tree.nodes[m.node], cl, cs, slo, shi, box.vd, box.cell, true);
     deeper[m.depth].include(g.value);
     deeper[m.depth].include(0.0);
   }
@@ -495,14 +639,14 @@ void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Int
  * slot is missing there, so each deeper T_j lies in the hull of 0 and their g over the box.
  */
 Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
-  const std::vector<LeakNode>& leaks, double* magnitude) const
+  const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo) const
 {
   Interval sum[3] = { { 0, 0 }, { 0, 0 }, { 0, 0 } };
   double mag = 0.0;
   for (int j = 0; j <= depth; ++j)
   {
     Interval t[3];
-    depthTerm(path, box, j, t, &mag);
+    depthTerm(path, box, j, t, &mag, memo);
     for (int b = 0; b < 3; ++b)
     {
       sum[b].lo += t[b].lo;
@@ -515,7 +659,7 @@ Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
   if (!leaks.empty())
   {
     Interval deeper[MaxLevels];
-    leakDepths(box, leaks, deeper);
+    leakDepths(box, leaks, deeper, memo);
     for (int b = 1; b < 3; ++b)
     {
       Interval s = sum[b];
@@ -880,6 +1024,8 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
     // (stored, outward-rounded) bound, which holds for the same truncations.
     std::vector<LeakNode> leaks;
     bounder.leafLeaks(path, d, &leaks);
+    static thread_local AxisMemo memo;
+    memo.reset();
     const Interval own{ qLo + n.vmin * qScale, qLo + n.vmax * qScale };
     double mag = 0.0;
     std::vector<Box> work(1, Box{ d, { path[d].cell[0], path[d].cell[1], path[d].cell[2] } });
@@ -887,7 +1033,7 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
     {
       const Box box = work.back();
       work.pop_back();
-      Interval b = box.vd == d ? own : bounder.leafBoxBound(path, d, box, leaks, &mag);
+      Interval b = box.vd == d ? own : bounder.leafBoxBound(path, d, box, leaks, &mag, &memo);
       b.intersect(own);
       if (b.empty())
         b = own; // rounding of two rigorous bounds that barely meet
