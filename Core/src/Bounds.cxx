@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #ifdef _OPENMP
@@ -331,10 +332,13 @@ public:
 
   /// Every truncation L >= depth of F over a virtual sub-box of the leaf path[depth] (all
   /// blend modes); leaks from leafLeaks.
+  /// meeting (if non-null) gets the leaks whose support meets the box: all its sub-boxes
+  /// need (the bounds take the hull of what meets, so a subset that holds those is exact).
   Interval leafBoxBound(const Frame* path, int depth, const Box& box,
-    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo) const
+    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo,
+    std::vector<LeakNode>* meeting) const
   {
-    return boxBound(path, depth, box, leaks, magnitude, memo);
+    return boxBound(path, depth, box, leaks, magnitude, memo, meeting);
   }
   void leafLeaks(const Frame* path, int depth, std::vector<LeakNode>* out) const
   {
@@ -343,11 +347,12 @@ public:
 
 private:
   void leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[],
-    AxisMemo* memo = nullptr) const;
+    AxisMemo* memo = nullptr, std::vector<LeakNode>* meeting = nullptr) const;
   Interval refine(const Frame* path, int depth, const Box& box, const std::vector<LeakNode>& leaks,
     double* magnitude, int* budget) const;
   Interval boxBound(const Frame* path, int depth, const Box& box,
-    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo = nullptr) const;
+    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo = nullptr,
+    std::vector<LeakNode>* meeting = nullptr) const;
   void depthTerm(const Frame* path, const Box& box, int j, Interval out[3], double* magnitude,
     AxisMemo* memo = nullptr) const;
   void collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* out) const;
@@ -600,8 +605,8 @@ void Bounder::collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* o
 
 /// Per depth below a leaf, the hull of 0 and the leaking nodes' g over the box: the box's
 /// own slot is missing there, so each deeper T_j lies in it.
-void Bounder::leakDepths(
-  const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[], AxisMemo* memo) const
+void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[],
+  AxisMemo* memo, std::vector<LeakNode>* meeting) const
 {
   const double size = 1.0 / static_cast<double>(1 << box.vd);
   double lo[3], hi[3];
@@ -626,6 +631,8 @@ void Bounder::leakDepths(
     }
     if (!meets)
       continue;
+    if (meeting)
+      meeting->push_back(m);
     const NodeOverBox g =
       nodeOverBoxMemo(memo, m.node, Tree.nodes[m.node], cl, cs, slo, shi, box.vd, box.cell, true);
     deeper[m.depth].include(g.value);
@@ -639,7 +646,8 @@ void Bounder::leakDepths(
  * slot is missing there, so each deeper T_j lies in the hull of 0 and their g over the box.
  */
 Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
-  const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo) const
+  const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo,
+  std::vector<LeakNode>* meeting) const
 {
   Interval sum[3] = { { 0, 0 }, { 0, 0 }, { 0, 0 } };
   double mag = 0.0;
@@ -659,7 +667,7 @@ Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
   if (!leaks.empty())
   {
     Interval deeper[MaxLevels];
-    leakDepths(box, leaks, deeper, memo);
+    leakDepths(box, leaks, deeper, memo, meeting);
     for (int b = 1; b < 3; ++b)
     {
       Interval s = sum[b];
@@ -1022,18 +1030,31 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
       return;
     // A leaf shallower than the grid: bound its cell piecewise, intersected with its own
     // (stored, outward-rounded) bound, which holds for the same truncations.
-    std::vector<LeakNode> leaks;
-    bounder.leafLeaks(path, d, &leaks);
+    auto leaks = std::make_shared<std::vector<LeakNode>>();
+    bounder.leafLeaks(path, d, leaks.get());
     static thread_local AxisMemo memo;
     memo.reset();
     const Interval own{ qLo + n.vmin * qScale, qLo + n.vmax * qScale };
     double mag = 0.0;
-    std::vector<Box> work(1, Box{ d, { path[d].cell[0], path[d].cell[1], path[d].cell[2] } });
+    // Each box carries the leaks that meet its parent (a sub-box meets a subset of them).
+    struct Work
+    {
+      Box box;
+      std::shared_ptr<const std::vector<LeakNode>> leaks;
+    };
+    std::vector<Work> work(
+      1, Work{ Box{ d, { path[d].cell[0], path[d].cell[1], path[d].cell[2] } }, leaks });
     while (!work.empty())
     {
-      const Box box = work.back();
+      const Box box = work.back().box;
+      std::shared_ptr<const std::vector<LeakNode>> boxLeaks = std::move(work.back().leaks);
       work.pop_back();
-      Interval b = box.vd == d ? own : bounder.leafBoxBound(path, d, box, leaks, &mag, &memo);
+      auto meeting = std::make_shared<std::vector<LeakNode>>();
+      Interval b = own;
+      if (box.vd == d)
+        meeting = leaks;
+      else
+        b = bounder.leafBoxBound(path, d, box, *boxLeaks, &mag, &memo, meeting.get());
       b.intersect(own);
       if (b.empty())
         b = own; // rounding of two rigorous bounds that barely meet
@@ -1057,9 +1078,10 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
       }
       if (split)
         for (int c = 0; c < 8; ++c)
-          work.push_back(Box{ box.vd + 1,
-            { 2 * box.cell[0] + (c & 1), 2 * box.cell[1] + ((c >> 1) & 1),
-              2 * box.cell[2] + ((c >> 2) & 1) } });
+          work.push_back(Work{ Box{ box.vd + 1,
+                                 { 2 * box.cell[0] + (c & 1), 2 * box.cell[1] + ((c >> 1) & 1),
+                                   2 * box.cell[2] + ((c >> 2) & 1) } },
+            meeting });
     }
     magnitude[node] = mag;
   }, control))
