@@ -1020,6 +1020,12 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
     const size_t r = size_t(1) << d;
     return skipGridOffset(d) + (z * r + y) * r + x;
   };
+  // One memo per thread, freed with this call (the head's largest table: 32K entries).
+#ifdef _OPENMP
+  std::vector<AxisMemo> memos(static_cast<size_t>(std::max(1, omp_get_max_threads())));
+#else
+  std::vector<AxisMemo> memos(1);
+#endif
   if (!visitPostOrder(tree, [&](const Frame* path, int d) {
     const uint32_t node = path[d].node;
     const PackedNode& n = tree.nodes[node];
@@ -1032,7 +1038,11 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
     // (stored, outward-rounded) bound, which holds for the same truncations.
     auto leaks = std::make_shared<std::vector<LeakNode>>();
     bounder.leafLeaks(path, d, leaks.get());
-    static thread_local AxisMemo memo;
+#ifdef _OPENMP
+    AxisMemo& memo = memos[static_cast<size_t>(omp_get_thread_num())];
+#else
+    AxisMemo& memo = memos[0];
+#endif
     memo.reset();
     const Interval own{ qLo + n.vmin * qScale, qLo + n.vmax * qScale };
     double mag = 0.0;
