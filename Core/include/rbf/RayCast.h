@@ -164,7 +164,8 @@ RBF_HOSTDEV RBF_INLINE float cellExit(Vec3 u, Vec3 d, const int c[3], int depth)
     float da = get(d, a);
     if (da == 0.0f)
       continue;
-    float face = (da > 0.0f ? static_cast<float>(c[a] + 1) : static_cast<float>(c[a])) * size;
+    // mulRn: fused into the subtraction by nvcc, the face would move by an ulp on the GPU.
+    float face = mulRn(da > 0.0f ? static_cast<float>(c[a] + 1) : static_cast<float>(c[a]), size);
     float ta = (face - get(u, a)) / da;
     if (ta < best)
       best = ta;
@@ -191,7 +192,9 @@ RBF_HOSTDEV RBF_INLINE int lodReduction(const RenderParams& p, float t, float tE
 {
   if (!p.lod || !(p.lodDistance > 0.0f))
     return 0;
-  float r = (t - tEntry) / p.lodDistance;
+  // addRn: t is usually a product, which nvcc would fuse with the subtraction; a one-ulp
+  // difference at a whole-number distance flips the reduction and the sample lattice.
+  float r = addRn(t, -tEntry) / p.lodDistance;
   if (!(r > 0.0f))
     return 0;
   int ri = r >= static_cast<float>(p.lodMaxReduction) ? p.lodMaxReduction : static_cast<int>(r);
@@ -378,7 +381,7 @@ RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, f
 RBF_HOSTDEV RBF_INLINE int memberAfterExit(const RenderParams& p, float te, int k, float jit, float tEntry)
 {
   const float step = p.sampleDistance;
-  int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - jit)) + 1;
+  int kn = static_cast<int>(floorf((te - mulRn(1e-4f, step)) / step - jit)) + 1;
   kn = kn > k + 1 ? kn : k + 1;
   return nextMember(p, kn, jit, tEntry);
 }
@@ -627,7 +630,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
       int cell[3], deepest = 0;
       int d = ev.skippable(p.tree, u, cell, skip, sampleLevel(p, t, s.t0, depthMax), &deepest);
       if (d < 0)
-        noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
+        noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - mulRn(1e-4f, step);
       else
       {
         float te = t + cellExit(u, s.dir, cell, d);
@@ -886,7 +889,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
       int cell[3], deepest = 0;
       int d = t >= noSkipUntil ? ev.skippable(p.tree, u, cell, skip, level, &deepest) : -1;
       if (d < 0 && t >= noSkipUntil)
-        noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - 1e-4f * step;
+        noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - mulRn(1e-4f, step);
       if (d >= 0 && sampleLevel(p, t + cellExit(u, s.dir, cell, d), s.t0, depthMax) < d)
         d = -1;
       float te = d >= 0 ? t + cellExit(u, s.dir, cell, d) : gridJump(p, u, s.dir, t, s.t0, depthMax, skip);
@@ -894,7 +897,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
       {
         // No crossing inside the cell: resume at the last lattice sample inside it, so the
         // crossing test at the cell exit sees the same pair of samples as without skipping.
-        int kn = static_cast<int>(floorf((te - 1e-4f * step) / step - s.jit)) + 1;
+        int kn = static_cast<int>(floorf((te - mulRn(1e-4f, step)) / step - s.jit)) + 1;
         const int last = lastMemberBefore(p, kn, k, next, s.jit, s.t0);
         if (last > k)
         {
