@@ -1039,11 +1039,13 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
     auto leaks = std::make_shared<std::vector<LeakNode>>();
     bounder.leafLeaks(path, d, leaks.get());
 #ifdef _OPENMP
-    AxisMemo& memo = memos[static_cast<size_t>(omp_get_thread_num())];
+    AxisMemo* memo = &memos[static_cast<size_t>(omp_get_thread_num())];
 #else
-    AxisMemo& memo = memos[0];
+    AxisMemo* memo = &memos[0];
 #endif
-    memo.reset();
+    memo->reset();
+    if (!control.memoise)
+      memo = nullptr;
     const Interval own{ qLo + n.vmin * qScale, qLo + n.vmax * qScale };
     double mag = 0.0;
     // Each box carries the leaks that meet its parent (a sub-box meets a subset of them).
@@ -1064,7 +1066,7 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
       if (box.vd == d)
         meeting = leaks;
       else
-        b = bounder.leafBoxBound(path, d, box, *boxLeaks, &mag, &memo, meeting.get());
+        b = bounder.leafBoxBound(path, d, box, *boxLeaks, &mag, memo, meeting.get());
       b.intersect(own);
       if (b.empty())
         b = own; // rounding of two rigorous bounds that barely meet

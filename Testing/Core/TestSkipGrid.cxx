@@ -67,6 +67,16 @@ long violations(const rbf::Octree& t, const std::vector<rbf::Vec3>& pts, long* c
   return bad;
 }
 
+/// The grid of depth g made afresh without the axis memo equals t's (made with it).
+bool sameWithoutMemo(const rbf::Octree& t, int g)
+{
+  rbf::Octree c = t;
+  rbf::BoundsControl plain;
+  plain.memoise = false;
+  return rbf::computeSkipGrid(c, g, plain) && c.skipGridDepth == t.skipGridDepth &&
+    c.skipGrid == t.skipGrid;
+}
+
 } // namespace
 
 int main()
@@ -74,6 +84,7 @@ int main()
   // 1 on random octrees, every grid depth the cube allows.
   {
     long bad = 0, checked = 0;
+    int memoSame = 0, memoRuns = 0;
     for (unsigned seed = 1; seed <= 3; ++seed)
       for (double p : { 0.3, 0.8 })
       {
@@ -84,11 +95,16 @@ int main()
         {
           RBF_CHECK(rbf::computeSkipGrid(t, g));
           RBF_CHECK(t.skipGridDepth == g && t.skipGrid.size() == rbf::skipGridOffset(g + 1));
+          memoSame += sameWithoutMemo(t, g);
+          ++memoRuns;
           bad += violations(t, rbftest::samplePoints(t, seed * 7 + g, 300, 1), &checked);
         }
       }
-    std::printf("random trees: %ld of %ld values outside their grid cell's bound\n", bad, checked);
+    std::printf("random trees: %ld of %ld values outside their grid cell's bound; %d of %d "
+                "grids the same without the axis memo\n",
+      bad, checked, memoSame, memoRuns);
     RBF_CHECK(bad == 0);
+    RBF_CHECK(memoSame == memoRuns);
     RBF_CHECK(checked > 10000);
   }
 
@@ -99,6 +115,7 @@ int main()
   RBF_CHECK(rbf::ensureSkipGrid(t));
   const int g = t.skipGridDepth;
   RBF_CHECK(g == rbf::defaultSkipGridDepth(t) && g >= 2);
+  RBF_CHECK(sameWithoutMemo(t, g)); // the fit has shallow leaves: the memo is used
   {
     long checked = 0;
     const long bad = violations(t, rbftest::samplePoints(t, 5, 4000, 1), &checked);

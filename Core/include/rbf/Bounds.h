@@ -18,6 +18,10 @@ namespace rbf
 struct BoundsControl
 {
   std::function<bool(double fraction)> progress;
+  /// computeSkipGrid: reuse the per-axis Gaussian factors that a leaf's sub-boxes share
+  /// (the same grid bit for bit, about 20 % less time). Default true; false computes each
+  /// afresh (what core.TestSkipGrid compares against).
+  bool memoise = true;
 };
 
 /**
