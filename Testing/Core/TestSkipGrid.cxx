@@ -8,7 +8,8 @@
 //  2. finer than the node bounds: on the fit, cells inside shallow leaves get bounds
 //     strictly inside their leaf's, and more cells miss a visible range than leaves do;
 //  3. bookkeeping: new node bounds drop the grids, a truncation the finer ones, bad
-//     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid.
+//     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid;
+//  4. the per-leaf axis memo changes nothing: the grid without it is the same bit for bit.
 #include "Check.h"
 #include "FitTestUtil.h"
 #include "HandBuilt.h"
