@@ -201,6 +201,7 @@ public:
     }
   }
   /// leak: the interval is the box's clipped to a leaking node's support (leakDepths).
+  /// vd < MaxLevels = 24, so a cell index (< 2^vd) fits its 24 bits.
   static uint64_t key(uint32_t node, int axis, int vd, int cell, bool leak)
   {
     return (static_cast<uint64_t>(node) << 32) | (static_cast<uint64_t>(axis) << 30) |
@@ -1061,12 +1062,10 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
       const Box box = work.back().box;
       std::shared_ptr<const std::vector<LeakNode>> boxLeaks = std::move(work.back().leaks);
       work.pop_back();
-      auto meeting = std::make_shared<std::vector<LeakNode>>();
+      std::vector<LeakNode> meeting; // filled for sub-boxes; the leaf's cell passes all on
       Interval b = own;
-      if (box.vd == d)
-        meeting = leaks;
-      else
-        b = bounder.leafBoxBound(path, d, box, *boxLeaks, &mag, memo, meeting.get());
+      if (box.vd != d)
+        b = bounder.leafBoxBound(path, d, box, *boxLeaks, &mag, memo, &meeting);
       b.intersect(own);
       if (b.empty())
         b = own; // rounding of two rigorous bounds that barely meet
@@ -1089,11 +1088,17 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
             }
       }
       if (split)
+      {
+        // Shared by the eight children; made only here (most boxes do not split).
+        const std::shared_ptr<const std::vector<LeakNode>> childLeaks = box.vd == d
+          ? boxLeaks
+          : std::make_shared<const std::vector<LeakNode>>(std::move(meeting));
         for (int c = 0; c < 8; ++c)
           work.push_back(Work{ Box{ box.vd + 1,
                                  { 2 * box.cell[0] + (c & 1), 2 * box.cell[1] + ((c >> 1) & 1),
                                    2 * box.cell[2] + ((c >> 2) & 1) } },
-            meeting });
+            childLeaks });
+      }
     }
     magnitude[node] = mag;
   }, control))
