@@ -21,8 +21,18 @@ enum Flags : uint32_t
   HasRGBA = 2,
   HasRGBA8 = 4,
   HasDepth = 8,
-  HasTails = 16 // the view's tail bounds, after the nodes
+  HasTails = 16,   // the view's tail bounds, after the nodes
+  HasSkipGrid = 32 // the view's skip-grid pyramid, after the tail bounds
 };
+
+// Grids the renderers make stop at depth 8 (computeSkipGrid); OctreeView::skipGrid allows
+// up to 10, whose pyramid is 1.3 G cells: a reader takes no depth beyond it.
+constexpr int MaxGridDepth = 10;
+
+uint64_t gridCells(int depth)
+{
+  return depth >= 1 && depth <= MaxGridDepth ? skipGridOffset(depth + 1) : 0;
+}
 
 struct Header
 {
@@ -58,12 +68,18 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   h.flags = (p.depthLimit ? HasDepthLimit : 0) | (p.rgbaOut ? HasRGBA : 0) |
     (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0) |
     (p.tree.tails && p.tree.nodeCount > 0 ? HasTails : 0);
+  // The grid the frame skipped with, so a replay (the CUDA one above all) runs the same
+  // jumps; without it the image is the same (skipping never changes it), the work is not.
+  const uint64_t grid =
+    p.tree.skipGrid && p.tree.nodeCount > 0 ? gridCells(p.tree.skipGridDepth) : 0;
+  if (grid)
+    h.flags |= HasSkipGrid;
   RenderParams q = p;
   q.tree.nodes = nullptr;
   q.tree.terms = nullptr; // a replay computes terms from the nodes (the same function)
   q.tree.tails = nullptr;
-  q.tree.skipGrid = nullptr; // not recorded (the same image without it)
-  q.tree.skipGridDepth = -1;
+  q.tree.skipGrid = nullptr;
+  q.tree.skipGridDepth = grid ? p.tree.skipGridDepth : -1;
   q.depthLimit = nullptr;
   q.rgbaOut = nullptr;
   q.rgba8Out = nullptr;
@@ -80,6 +96,9 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
     if (h.flags & HasTails)
       f.write(reinterpret_cast<const char*>(p.tree.tails),
         static_cast<std::streamsize>(sizeof(uint32_t) * p.tree.nodeCount));
+    if (grid)
+      f.write(reinterpret_cast<const char*>(p.tree.skipGrid),
+        static_cast<std::streamsize>(sizeof(uint32_t) * grid));
     if (p.depthLimit)
       f.write(reinterpret_cast<const char*>(p.depthLimit),
         static_cast<std::streamsize>(sizeof(float) * pixels));
@@ -138,13 +157,8 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   if (h.width == 0 || h.height == 0 || h.width > 65536 || h.height > 65536)
     return fail(err, path + ": bad image size");
   const uint64_t pixels = uint64_t(h.width) * h.height;
-  const uint64_t need = sizeof(h) + h.paramsSize + uint64_t(h.nodeCount) * sizeof(PackedNode) +
-    ((h.flags & HasTails) ? 4 * uint64_t(h.nodeCount) : 0) +
-    ((h.flags & HasDepthLimit) ? 4 * pixels : 0) + ((h.flags & HasRGBA) ? 16 * pixels : 0) +
-    ((h.flags & HasRGBA8) ? 4 * pixels : 0) + ((h.flags & HasDepth) ? 4 * pixels : 0);
-  if (need != size)
-    return fail(err, path + ": size " + std::to_string(size) + " does not match its header (" +
-        std::to_string(need) + ")");
+  if (size < sizeof(h) + uint64_t(h.paramsSize))
+    return fail(err, path + ": too short for its parameters");
   {
     std::vector<char> raw(h.paramsSize);
     f.read(raw.data(), static_cast<std::streamsize>(raw.size()));
@@ -153,10 +167,22 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     std::memcpy(dst, raw.data(), viewBytes);
     std::memcpy(dst + ViewNow, raw.data() + viewBytes, raw.size() - viewBytes);
   }
+  const uint64_t grid = (h.flags & HasSkipGrid) ? gridCells(rec.params.tree.skipGridDepth) : 0;
+  if ((h.flags & HasSkipGrid) && grid == 0)
+    return fail(err, path + ": bad skip-grid depth " +
+        std::to_string(rec.params.tree.skipGridDepth));
+  const uint64_t need = sizeof(h) + h.paramsSize + uint64_t(h.nodeCount) * sizeof(PackedNode) +
+    ((h.flags & HasTails) ? 4 * uint64_t(h.nodeCount) : 0) + 4 * grid +
+    ((h.flags & HasDepthLimit) ? 4 * pixels : 0) + ((h.flags & HasRGBA) ? 16 * pixels : 0) +
+    ((h.flags & HasRGBA8) ? 4 * pixels : 0) + ((h.flags & HasDepth) ? 4 * pixels : 0);
+  if (need != size)
+    return fail(err, path + ": size " + std::to_string(size) + " does not match its header (" +
+        std::to_string(need) + ")");
   rec.params.tree.terms = nullptr;
   rec.params.tree.tails = nullptr;
-  rec.params.tree.skipGrid = nullptr; // not recorded: a replay skips by node bounds
-  rec.params.tree.skipGridDepth = -1;
+  rec.params.tree.skipGrid = nullptr;
+  if (!grid) // recorded without (or before records kept it): a replay skips by node bounds
+    rec.params.tree.skipGridDepth = -1;
   rec.nodes.resize(h.nodeCount);
   f.read(reinterpret_cast<char*>(rec.nodes.data()),
     static_cast<std::streamsize>(sizeof(PackedNode) * h.nodeCount));
@@ -169,6 +195,10 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   }
   else
     rec.params.tree.tailScale = 0.0f;
+  rec.skipGrid.resize(grid);
+  if (grid)
+    f.read(reinterpret_cast<char*>(rec.skipGrid.data()),
+      static_cast<std::streamsize>(sizeof(uint32_t) * grid));
   auto load = [&](uint32_t flag, auto& v, size_t n) {
     v.clear();
     if (h.flags & flag)
@@ -189,6 +219,7 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     return fail(err, path + ": parameters disagree with the header");
   p.tree.nodes = rec.nodes.empty() ? nullptr : rec.nodes.data();
   p.tree.tails = rec.tails.empty() ? nullptr : rec.tails.data();
+  p.tree.skipGrid = rec.skipGrid.empty() ? nullptr : rec.skipGrid.data();
   p.depthLimit = rec.depthLimit.empty() ? nullptr : rec.depthLimit.data();
   p.rgbaOut = nullptr;
   p.rgba8Out = nullptr;

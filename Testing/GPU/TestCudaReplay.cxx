@@ -84,7 +84,7 @@ int main(int argc, char** argv)
   const bool haveGpu = rbftest::requireGpu();
 
   double worstMax = 0, worstRmse = 0, worstReplay = 0;
-  int scenes = 0;
+  int scenes = 0, gridded = 0; // gridded: recorded with the skip grid the frame used
   for (const std::string& path : files)
   {
     rbf::SceneRecord rec;
@@ -111,9 +111,11 @@ int main(int argc, char** argv)
     RBF_CHECK(replay.max <= 1.0);
     worstReplay = std::max(worstReplay, replay.max);
     ++scenes;
+    gridded += p.tree.skipGrid != nullptr;
     if (!haveGpu)
     {
-      std::printf("%-52s %4dx%-4d CPU replay max %g\n", name.c_str(), p.width, p.height, replay.max);
+      std::printf("%-52s %4dx%-4d grid %2d CPU replay max %g\n", name.c_str(), p.width, p.height,
+        p.tree.skipGrid ? p.tree.skipGridDepth : 0, replay.max);
       continue;
     }
     p.rgba8Out = gpu.data();
@@ -123,8 +125,10 @@ int main(int argc, char** argv)
       std::printf("CUDA failed: %s\n", err.c_str());
     RBF_CHECK(ok && used == rbf::Backend::CUDA);
     const Diff d = compare(gpu, rec.rgba8, dgpu, rec.depth);
-    std::printf("%-52s %4dx%-4d CPU replay max %g | CUDA max %g rmse %.3f depth mismatch %.2f%%\n",
-      name.c_str(), p.width, p.height, replay.max, d.max, d.rmse, 100 * d.depthMismatch);
+    std::printf("%-52s %4dx%-4d grid %2d CPU replay max %g | CUDA max %g rmse %.3f depth "
+                "mismatch %.2f%%\n",
+      name.c_str(), p.width, p.height, p.tree.skipGrid ? p.tree.skipGridDepth : 0, replay.max,
+      d.max, d.rmse, 100 * d.depthMismatch);
     RBF_CHECK(d.max <= 2.0);
     RBF_CHECK(d.rmse <= 0.5);
     RBF_CHECK(d.depthMismatch <= 0.01);
@@ -134,11 +138,13 @@ int main(int argc, char** argv)
   RBF_CHECK(scenes > 0);
   if (!haveGpu)
   {
-    std::printf("%d recorded scenes replayed on the CPU, worst max %g/255\n", scenes, worstReplay);
+    std::printf("%d recorded scenes (%d with their skip grid) replayed on the CPU, worst max "
+                "%g/255\n",
+      scenes, gridded, worstReplay);
     return RBF_TEST_RESULT() == 0 ? rbftest::SkipCode : 1;
   }
-  std::printf("%d recorded scenes: CUDA vs recorded CPU image worst max %g/255, worst RMSE "
-              "%.3f/255; CPU replay worst max %g/255\n",
-    scenes, worstMax, worstRmse, worstReplay);
+  std::printf("%d recorded scenes (%d with their skip grid): CUDA vs recorded CPU image worst "
+              "max %g/255, worst RMSE %.3f/255; CPU replay worst max %g/255\n",
+    scenes, gridded, worstMax, worstRmse, worstReplay);
   return RBF_TEST_RESULT();
 }
