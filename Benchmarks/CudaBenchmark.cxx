@@ -8,7 +8,7 @@
 //                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
-//                 [--no-tails] [--no-grid] [--mip]
+//                 [--no-tails] [--no-grid] [--grid-depth D] [--mip]
 //
 // The synthesised octree is NOT a fit: it is a full tree to depth 7 refined twice more in a
 // band around a wrinkled interface (a Richtmyer-Meshkov-like mixing layer), each node's
@@ -358,6 +358,7 @@ int main(int argc, char** argv)
   bool useCuda = true;
   bool useTails = true;
   bool useGrid = true;
+  int gridDepth = -1; // -1: rbf::defaultSkipGridDepth
   bool mip = false;
   for (int i = 1; i < argc; ++i)
   {
@@ -389,6 +390,8 @@ int main(int argc, char** argv)
       useTails = false; // every sample evaluated in full (the tail bounds' early out off)
     else if (a == "--no-grid")
       useGrid = false; // empty-space skipping by node bounds only (no rbf::computeSkipGrid)
+    else if (a == "--grid-depth" && i + 1 < argc)
+      gridDepth = std::atoi(argv[++i]); // the finest skip grid's depth (1..8)
     else if (a == "--mip")
       mip = true; // maximum intensity projection instead of the shaded composite
     else if (a == "--no-cuda")
@@ -536,7 +539,9 @@ int main(int argc, char** argv)
       s->tree.tails.clear();
     std::printf("%s: tail bounds %s (%.0f ms)\n", s->name.c_str(), useTails ? "on" : "off", msSince(tt));
     tt = Clock::now();
-    if (useGrid)
+    if (useGrid && gridDepth > 0)
+      rbf::computeSkipGrid(s->tree, gridDepth);
+    else if (useGrid)
       rbf::ensureSkipGrid(s->tree);
     else
     {

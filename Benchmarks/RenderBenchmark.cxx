@@ -6,10 +6,13 @@
 // their ratio, and the memory each holds for the volume.
 //
 //   RenderBenchmark [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]
-//                   [--quick] [--grid-ab]
+//                   [--quick] [--grid-ab] [--grid-depth D] [--depth-ab D]
 //
 // --grid-ab: also time each RBF row with the skip grid off (UseSkipGrid 0: empty-space
 //      skipping by node bounds only), the same mapper and octree, right after it.
+// --grid-depth D: the RBF mapper's SkipGridDepth (default 7).
+// --depth-ab D: also time each RBF row with SkipGridDepth D, the same mapper right after
+//      it (the grid is remade in the warm-up frame: not timed), and give its memory.
 //
 // unc: the UNC CT head (ct_head_unc.vti, 256x256x113 uint16) with its slices linearly
 //      interpolated to 256^3 as in the paper; rm: the Richtmyer-Meshkov field
@@ -227,6 +230,7 @@ int main(int argc, char* argv[])
   int size = 512, frames = 3;
   bool quick = false;
   bool gridAB = false;
+  int gridDepth = rbf::preferredSkipGridDepth, depthAB = 0;
   for (int i = 1; i < argc; ++i)
   {
     std::string a = argv[i];
@@ -244,10 +248,15 @@ int main(int argc, char* argv[])
       quick = true;
     else if (a == "--grid-ab")
       gridAB = true;
+    else if (a == "--grid-depth" && i + 1 < argc)
+      gridDepth = std::max(1, std::min(8, std::atoi(argv[++i])));
+    else if (a == "--depth-ab" && i + 1 < argc)
+      depthAB = std::max(1, std::min(8, std::atoi(argv[++i])));
     else
     {
       std::fprintf(stderr,
-        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick] [--grid-ab]\n",
+        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick] [--grid-ab]\n"
+        "       [--grid-depth D] [--depth-ab D]\n",
         argv[0]);
       return 2;
     }
@@ -270,9 +279,14 @@ int main(int argc, char* argv[])
               "# vtkFixedPointVolumeRayCastMapper: vtkSMPTools backend %s, %d threads.\n",
     size, size, frames, omp_get_max_threads(), vtkSMPTools::GetBackend(),
     vtkSMPTools::GetEstimatedNumberOfThreads());
+  std::string abHead = gridAB ? " RBF ms, no skip grid |" : "";
+  if (depthAB)
+    abHead += " RBF ms, grid depth " + std::to_string(depthAB) + " | its MB |";
+  std::printf("# RBF mapper SkipGridDepth %d\n", gridDepth);
   std::printf("| data | style | blend | LOD | sample dist | RBF ms |%s VTK fixed-point ms | ratio | RBF volume MB | raw volume MB |\n",
-    gridAB ? " RBF ms, no skip grid |" : "");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|%s\n", gridAB ? "---|" : "");
+    abHead.c_str());
+  std::printf("|---|---|---|---|---|---|---|---|---|---|%s%s\n", gridAB ? "---|" : "",
+    depthAB ? "---|---|" : "");
   int ran = 0;
   for (auto& ds : sets)
   {
@@ -369,6 +383,7 @@ int main(int argc, char* argv[])
       vtkNew<vtkRBFVolumeMapper> m;
       m->SetInputDataObject(ds.htg);
       m->SetBackendToCPU();
+      m->SetSkipGridDepth(gridDepth);
       m->SetBlend(c.blend);
       m->SetLOD(c.lod ? 1 : 0);
       m->SetAutoAdjustSampleDistances(0);
@@ -380,6 +395,7 @@ int main(int argc, char* argv[])
       ren->ResetCameraClippingRange();
       double ms = 0;
       pairedMedianMs(fwin, win, frames, &vtkMs, &ms);
+      const double rbfMB = m->GetVolumeMemorySize() / (1024.0 * 1024.0); // this row's grid
       std::string noGrid;
       if (gridAB)
       {
@@ -390,10 +406,19 @@ int main(int argc, char* argv[])
         noGrid = buf;
         m->SetUseSkipGrid(1);
       }
+      if (depthAB)
+      {
+        m->SetSkipGridDepth(depthAB);
+        char buf[96];
+        const double abMs = medianFrameMs(win, frames);
+        std::snprintf(buf, sizeof buf, " %.0f | %.1f |", abMs,
+          m->GetVolumeMemorySize() / (1024.0 * 1024.0));
+        noGrid += buf;
+      }
       ren->RemoveAllViewProps();
       std::printf("| %s | %s | %d | %s | %.2f | %.0f |%s %.0f | %.2f | %.1f | %.1f |\n", ds.label.c_str(),
         c.style, c.blend, c.lod ? "on" : "off", sd, ms, noGrid.c_str(), vtkMs, ms / vtkMs,
-        m->GetVolumeMemorySize() / (1024.0 * 1024.0), rawMB);
+        rbfMB, rawMB);
       std::fflush(stdout);
       ++ran;
     }

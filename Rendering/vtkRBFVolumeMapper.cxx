@@ -67,6 +67,7 @@ struct vtkRBFVolumeMapper::Internals
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
   bool WarnedCudaFallback = false; // Auto fell back to the CPU: say why, once per mapper
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
+  int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
 };
 
@@ -107,6 +108,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , EarlyTerminationThreshold(0.998)
   , EmptySpaceSkipping(1)
   , UseSkipGrid(1)
+  , SkipGridDepth(rbf::preferredSkipGridDepth)
   , LastRenderTime(0.0)
   , ImageDisplayHelper(nullptr)
   , Internal(new Internals)
@@ -187,6 +189,29 @@ void ensureTails(
   if (!rbf::ensureTailBounds(tree, bounds))
   {
     vtkWarningWithObjectMacro(self, "tail bounds aborted: rendering without the early out");
+  }
+}
+
+// The skip grid at the mapper's SkipGridDepth, once per input and depth (an abort leaves
+// the octree without it: the same image, slower); progress base..base + span. Called again
+// before each frame: SkipGridDepth may have changed since the input did.
+void ensureGrid(vtkRBFVolumeMapper* self, rbf::Octree& tree, int& tried, double base, double span)
+{
+  const int depth = self->GetSkipGridDepth();
+  if (tried == depth || self->GetAbortExecute())
+  {
+    return;
+  }
+  tried = depth;
+  rbf::BoundsControl bounds;
+  bounds.progress = [self, base, span](double f) {
+    self->UpdateProgress(base + span * f);
+    return self->GetAbortExecute() != 0;
+  };
+  if (!rbf::ensureSkipGrid(tree, depth, bounds))
+  {
+    vtkWarningWithObjectMacro(
+      self, "skip grid aborted: empty-space skipping by the octree's node bounds only");
   }
 }
 }
@@ -270,22 +295,11 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   // cores, so they show progress (with tails: tails 0-60 %, grid 60-100 %). Aborted, the
   // octree renders without them (the same image, slower).
   in.TailsTried = false;
+  in.GridDepthTried = 0;
   in.Levels = in.Tree.levels();
-  const bool tails = tailsWanted(self->GetBackend(), in.Levels);
-  rbf::BoundsControl bounds;
-  double base = 0.0, span = tails ? 0.6 : 0.0;
-  bounds.progress = [self, &base, &span](double f) {
-    self->UpdateProgress(base + span * f);
-    return self->GetAbortExecute() != 0;
-  };
+  const double span = tailsWanted(self->GetBackend(), in.Levels) ? 0.6 : 0.0;
   ensureTails(self, in.Tree, in.Levels, in.TailsTried, span);
-  base = span;
-  span = 1.0 - base;
-  if (!self->GetAbortExecute() && !rbf::ensureSkipGrid(in.Tree, bounds))
-  {
-    vtkWarningWithObjectMacro(
-      self, "skip grid aborted: empty-space skipping by the octree's node bounds only");
-  }
+  ensureGrid(self, in.Tree, in.GridDepthTried, span, 1.0 - span);
   in.Tree.worldBounds(in.Bounds);
   in.CachedInput = obj;
   in.CachedTime = obj->GetMTime();
@@ -738,6 +752,7 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // Before buildParams: the frame's view of the octree points at the tails.
   ensureTails(
     this, this->Internal->Tree, this->Internal->Levels, this->Internal->TailsTried, 1.0);
+  ensureGrid(this, this->Internal->Tree, this->Internal->GridDepthTried, 0.0, 1.0);
   if (!buildParams(this, in.Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);
@@ -835,6 +850,7 @@ bool vtkRBFVolumeMapper::RenderToImage(
   // Before buildParams: the frame's view of the octree points at the tails.
   ensureTails(
     this, this->Internal->Tree, this->Internal->Levels, this->Internal->TailsTried, 1.0);
+  ensureGrid(this, this->Internal->Tree, this->Internal->GridDepthTried, 0.0, 1.0);
   if (!buildParams(this, this->Internal->Tree, f, ndcToWorld, worldToData, p, &err))
   {
     vtkErrorMacro(<< err);
@@ -902,7 +918,7 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "EarlyTerminationThreshold: " << this->EarlyTerminationThreshold << "\n";
   os << indent << "EmptySpaceSkipping: " << (this->EmptySpaceSkipping ? "On" : "Off") << "\n";
   os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
+  os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
   os << indent << "LastRenderTime: " << this->LastRenderTime << "\n";
-  os << indent << "VolumeMemorySize: " << this->Internal->Tree.nodes.size() * sizeof(rbf::PackedNode)
-     << "\n";
+  os << indent << "VolumeMemorySize: " << this->GetVolumeMemorySize() << "\n";
 }

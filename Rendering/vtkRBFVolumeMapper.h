@@ -193,6 +193,19 @@ public:
   vtkBooleanMacro(UseSkipGrid, vtkTypeBool);
   ///@}
 
+  ///@{
+  /**
+   * The skip grid's finest depth, 1..8: 2^depth cells per axis (never finer than 2 samples
+   * of the octree's finest level per cell). Each step down keeps 8x fewer cells, so it is
+   * made about 8x faster and takes 8x less memory (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB), at
+   * some frame time where coarse leaves border visible matter (Docs/Rendering.md, "Skip
+   * grid depth"). Never changes the image. Changing it remakes the grid before the next
+   * frame. Initial value is 7.
+   */
+  vtkSetClampMacro(SkipGridDepth, int, 1, 8);
+  vtkGetMacro(SkipGridDepth, int);
+  ///@}
+
   /**
    * Render the volume as seen from ren's active camera (and lit by its first light, or a
    * headlight) into image, width x height pixels, without OpenGL and without a render
@@ -243,6 +256,7 @@ protected:
   double EarlyTerminationThreshold;
   vtkTypeBool EmptySpaceSkipping;
   vtkTypeBool UseSkipGrid;
+  int SkipGridDepth;
   double LastRenderTime;
 
   vtkRayCastImageDisplayHelper* ImageDisplayHelper;

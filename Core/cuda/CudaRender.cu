@@ -162,7 +162,7 @@ const std::string& probeReason()
   return r;
 }
 
-/// A stand-in for a data version when the caller has none: FNV-1a over the pointer, the
+/// A stand-in for a data version when the caller has none: FNV-1a over the pointers, the
 /// sizes and up to 4096 nodes spread over the buffer (including first and last).
 uint64_t nodeFingerprint(const OctreeView& v)
 {
@@ -179,6 +179,11 @@ uint64_t nodeFingerprint(const OctreeView& v)
   mix(&ptr, sizeof ptr);
   mix(&v.nodeCount, sizeof v.nodeCount);
   mix(&v.levels, sizeof v.levels);
+  // The side buffers ride with the nodes: a remade skip grid (another depth) or tail bounds
+  // that came later must reach the card too.
+  const void* side[2] = { v.skipGrid, v.tails };
+  mix(side, sizeof side);
+  mix(&v.skipGridDepth, sizeof v.skipGridDepth);
   if (v.nodes && v.nodeCount)
   {
     const uint32_t samples = v.nodeCount < 4096u ? v.nodeCount : 4096u;

@@ -304,6 +304,10 @@ void vtkRBFVolumeRepresentation::SetLODMaximumReduction(int levels)
 {
   this->VolumeMapper->SetLODMaximumReduction(levels);
 }
+void vtkRBFVolumeRepresentation::SetSkipGridDepth(int depth)
+{
+  this->VolumeMapper->SetSkipGridDepth(depth);
+}
 void vtkRBFVolumeRepresentation::SetAutoAdjustSampleDistances(bool on)
 {
   this->VolumeMapper->SetAutoAdjustSampleDistances(on);

@@ -96,6 +96,7 @@ public:
   void SetSampleDistance(double distance);
   void SetAutoAdjustSampleDistances(bool on);
   void SetJittering(bool on);
+  void SetSkipGridDepth(int depth);
   ///@}
 
   /**

@@ -198,6 +198,16 @@ def case(name, image, truth=None, rms_target=1.0, min_foreground_psnr=28.0):
             % (name, pf, min_foreground_psnr))
     t.compare_baseline(png, "Pipeline-%s.png" % name, 0.03)
 
+    # A coarser skip grid (less memory) through the wrapped API: the same picture.
+    t.check(mapper.GetSkipGridDepth() == 7, "%s: SkipGridDepth defaults to 7" % name)
+    full = mapper.GetVolumeMemorySize()
+    mapper.SetSkipGridDepth(2)
+    png2 = render(mapper, (lo, hi), name=name + "-grid2")
+    same = np.array_equal(t.read_png(png2), img)
+    t.check(same, "%s: SkipGridDepth 2 renders the same pixels" % name)
+    t.check(mapper.GetVolumeMemorySize() < full, "%s: SkipGridDepth 2 holds less (%d < %d bytes)"
+            % (name, mapper.GetVolumeMemorySize(), full))
+
 
 img, truth = gaussians_image()
 case("gaussians", img, truth, rms_target=1.0)

@@ -4,7 +4,9 @@
 // <= 1/255) for composite with shading, MIP, MinIP and isosurface, 4- and 8-sample blending,
 // with and without LOD, on the fitted synthetic volume. Also checks that the two settings
 // really were different work (skipping makes the frame faster is not tested: timing belongs
-// in benchmarks; instead the images must be non-trivial).
+// in benchmarks; instead the images must be non-trivial). A coarser skip grid
+// (SkipGridDepth 3, set after a frame at the default, so the mapper must remake it) gives
+// the same bytes, and the mapper's volume memory shrinks by exactly the cells it drops.
 #include "RenderTestUtil.h"
 
 #include "vtkRBFVolumeMapper.h"
@@ -59,9 +61,10 @@ int main(int, char*[])
         vol->SetProperty(prop);
         vtkNew<vtkRenderer> ren;
         // 0: no skipping, no early termination; 1: both, with the skip grid; 2: both, node
-        // bounds only.
-        vtkNew<vtkImageData> img[3];
-        for (int fast = 0; fast < 3; ++fast)
+        // bounds only; 3: both, the skip grid remade at depth 3.
+        vtkNew<vtkImageData> img[4];
+        vtkIdType memory[2] = { 0, 0 };
+        for (int fast = 0; fast < 4; ++fast)
         {
           vtkNew<vtkRBFVolumeMapper> m;
           m->SetInputDataObject(htg);
@@ -83,12 +86,25 @@ int main(int, char*[])
             ren->GetActiveCamera()->Zoom(1.5);
             ren->ResetCameraClippingRange(m->GetBounds());
           }
+          if (fast == 3)
+          {
+            if (!m->RenderToImage(ren, vol, 160, 120, img[fast]))
+              return 1;
+            memory[0] = m->GetVolumeMemorySize();
+            m->SetSkipGridDepth(3);
+          }
           if (!m->RenderToImage(ren, vol, 160, 120, img[fast]))
             return 1;
+          if (fast == 3)
+            memory[1] = m->GetVolumeMemorySize();
         }
         rbfrender::ImageDiff d = rbfrender::compare(img[0], img[1]);
         // The grid only adds jumps over samples that contribute nothing: the same bytes.
         const rbfrender::ImageDiff g = rbfrender::compare(img[1], img[2]);
+        const rbfrender::ImageDiff g3 = rbfrender::compare(img[1], img[3]);
+        // The synthetic volume's octree spans 64 samples (log2N 6): the default grid stops at
+        // depth 5, so depth 3 drops depths 4 and 5, 8^4 + 8^5 cells of 4 bytes.
+        const vtkIdType dropped = (4096 + 32768) * 4;
         rbfrender::ImageDiff content;
         {
           vtkNew<vtkImageData> black;
@@ -99,9 +115,11 @@ int main(int, char*[])
           content = rbfrender::compare(img[0], black);
         }
         std::printf("mode %d blend %d lod %d: max channel difference %.0f/255 (image RMS %.3f), "
-                    "skip grid on vs off %.0f/255\n",
-          mode, blend, lod, d.maxDiff * 255, content.rmse, g.maxDiff * 255);
-        if (!(d.maxDiff <= 1.0 / 255.0 + 1e-9) || !(content.rmse > 0.05) || !(g.maxDiff == 0.0))
+                    "skip grid on vs off %.0f/255, depth 3 vs default %.0f/255 (%lld bytes fewer)\n",
+          mode, blend, lod, d.maxDiff * 255, content.rmse, g.maxDiff * 255, g3.maxDiff * 255,
+          static_cast<long long>(memory[0] - memory[1]));
+        if (!(d.maxDiff <= 1.0 / 255.0 + 1e-9) || !(content.rmse > 0.05) || !(g.maxDiff == 0.0) ||
+          !(g3.maxDiff == 0.0) || memory[0] - memory[1] != dropped)
           status = 1;
       }
   return status;

@@ -77,23 +77,45 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
  */
 bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl());
 
-/// The finest grid depth renderers use: 7 (128^3 cells; 9.1 MiB with the coarser grids), at
-/// most log2N - 1, 0 = none.
-inline int defaultSkipGridDepth(const Octree& tree)
+/// The grid depth a renderer gets when it asks for `wanted`: clamped to 1..8 and to
+/// log2N - 1 (the finest cells hold at least 2^3 samples), 0 where the tree is too shallow.
+inline int skipGridDepthFor(const Octree& tree, int wanted)
 {
-  const int d = static_cast<int>(tree.info.log2N) - 1;
-  return d < 7 ? d : 7;
+  const int most = static_cast<int>(tree.info.log2N) - 1;
+  int d = wanted < 1 ? 1 : (wanted > 8 ? 8 : wanted);
+  d = d < most ? d : most;
+  return d < 1 ? 0 : d;
 }
 
-/// computeSkipGrid at defaultSkipGridDepth unless the tree already has that grid.
-inline bool ensureSkipGrid(Octree& tree, const BoundsControl& control = BoundsControl())
+/// The finest grid depth renderers ask for unless told otherwise (vtkRBFVolumeMapper's
+/// SkipGridDepth): 128^3 cells, 9.1 MiB with the coarser grids.
+constexpr int preferredSkipGridDepth = 7;
+
+/// The finest grid depth renderers use by default: preferredSkipGridDepth, at most
+/// log2N - 1, 0 = none.
+inline int defaultSkipGridDepth(const Octree& tree)
 {
-  const int d = defaultSkipGridDepth(tree);
+  return skipGridDepthFor(tree, preferredSkipGridDepth);
+}
+
+/// computeSkipGrid at skipGridDepthFor(tree, depth) unless the tree already has that grid.
+/// The finest depth trades memory and the time to make the grid for frame time: each step
+/// down is 8x fewer cells (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB; Docs/Rendering.md has the
+/// frame times).
+inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl())
+{
+  const int d = skipGridDepthFor(tree, depth);
   if (d < 1)
     return true;
   if (tree.skipGridDepth == d && tree.skipGrid.size() == skipGridOffset(d + 1))
     return true;
   return computeSkipGrid(tree, d, control);
+}
+
+/// computeSkipGrid at defaultSkipGridDepth unless the tree already has that grid.
+inline bool ensureSkipGrid(Octree& tree, const BoundsControl& control = BoundsControl())
+{
+  return ensureSkipGrid(tree, defaultSkipGridDepth(tree), control);
 }
 
 } // namespace rbf
