@@ -11,6 +11,8 @@
 #   synth     the ~16M-RBF octree 1024^2: grid on/off, alt1   cpu  CUDA vs the CPU backend
 #   bis       the bisect builds (head frames)
 #   vars      the per-ray cache variants (RBF_CUDA_KERNEL g4 / g4i / g4t / g3t / g2t), head + synth
+# grep --line-buffered: a call cut off at its time limit still returns what ran (the tee to
+# $OUT gets each line as it comes, not a block held in a pipe).
 cd "$(dirname "$0")"
 mkdir -p x && tar xf rbf-gpu.tar.xz -C x
 P=$PWD/x/rbf-gpu
@@ -23,12 +25,12 @@ F="blend [0-9] LOD|skip grid|tail bounds|device:|read |synthesised|CPU backend"
 bench() { # bench LIBDIR SECONDS ARGS...
   local lib=$1 s=$2; shift 2
   [ -d "$lib" ] || { echo "(no $lib: skipped)"; return; }
-  LD_LIBRARY_PATH=$lib:$P/lib timeout "$s" "$P/bin/CudaBenchmark" "$@" 2>&1 | grep -E "$F"
+  LD_LIBRARY_PATH=$lib:$P/lib timeout "$s" "$P/bin/CudaBenchmark" "$@" 2>&1 | grep --line-buffered -E "$F"
 }
 for part in "$@"; do case $part in
-quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
-sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
-alttests) echo "=== tests with lib-alt1 $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib-alt1:$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
+quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
+sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
+alttests) echo "=== tests with lib-alt1 $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib-alt1:$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
 head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== head ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 60 $A ${r#*:}; done ;;
 synth) A="--synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
@@ -38,6 +40,6 @@ vars) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4
   for v in g4 g4i g4t g3t g2t; do echo "=== vars $v $(date +%T)"; RBF_CUDA_KERNEL=$v bench "$P/lib" 150 $A; done ;;
 bis) mkdir -p y && tar xJf bis.tar.xz -C y && cd y && export LD_LIBRARY_PATH=$PWD/common
   B="--head ../head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0 --cpu none --reps 5"
-  for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep -E "blend [0-9] LOD"; done; cd .. ;;
+  for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep --line-buffered -E "blend [0-9] LOD"; done; cd .. ;;
 esac; done
 echo "=== end $(date +%T)"
