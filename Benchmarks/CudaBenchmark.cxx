@@ -539,8 +539,10 @@ int main(int argc, char** argv)
       s->tree.tails.clear();
     std::printf("%s: tail bounds %s (%.0f ms)\n", s->name.c_str(), useTails ? "on" : "off", msSince(tt));
     tt = Clock::now();
+    // ensureSkipGrid clamps a requested depth to what the tree supports (skipGridDepthFor),
+    // as the mapper's SkipGridDepth does, so an out-of-range --grid-depth gives a grid.
     if (useGrid && gridDepth > 0)
-      rbf::computeSkipGrid(s->tree, gridDepth);
+      rbf::ensureSkipGrid(s->tree, gridDepth);
     else if (useGrid)
       rbf::ensureSkipGrid(s->tree);
     else
