@@ -7,10 +7,13 @@
 # "bis", bis.tar.xz (Testing/GPU/bisect-build.sh); copy this script there as go.sh
 # and run on the GPU machine, e.g.:  bash go.sh quick head synth
 #   quick     the GPU tests (no sanitizer)           sanitize  the GPU tests + compute-sanitizer
-#   alttests  the GPU tests with lib-alt1/            head      UNC head 1024^2: grid on/off, alt1
+#   alttests  the GPU tests with each lib-alt*/           head      UNC head 1024^2: grid on/off, alt1
 #   synth     the ~16M-RBF octree 1024^2: grid on/off, alt1   cpu  CUDA vs the CPU backend
 #   bis       the bisect builds (head frames)
 #   vars      the per-ray cache variants (RBF_CUDA_KERNEL g4 / g4i / g4t / g3t / g2t), head + synth
+#   budget    the register budgets (RBF_CUDA_KERNEL g0 / g5 / g6 / c4 against g4), head + synth
+#   ncu       Nsight Compute on the head's and the synthetic tree's 1024^2 4-sample frame
+#   sass      global load widths of the ray-cast kernel in lib/ and lib-alt1/ (cuobjdump)
 # grep --line-buffered: a call cut off at its time limit still returns what ran (the tee to
 # $OUT gets each line as it comes, not a block held in a pipe).
 cd "$(dirname "$0")"
@@ -30,7 +33,14 @@ bench() { # bench LIBDIR SECONDS ARGS...
 for part in "$@"; do case $part in
 quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
 sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
-alttests) echo "=== tests with lib-alt1 $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib-alt1:$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
+alttests) # not run-gpu-tests.sh: it puts lib/ first on the library path
+  for alt in "$P"/lib-alt*; do [ -d "$alt" ] || continue
+    echo "=== tests with $(basename "$alt") ($(grep "$(basename "$alt"):" "$P/ALTERNATIVES")) $(date +%T)"
+    for t in "$P"/bin/gpuTest*; do
+      RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$alt:$P/lib timeout 120 "$t" 2>&1 | grep --line-buffered -E "scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK|FAIL"
+      echo "exit ${PIPESTATUS[0]} $(basename "$t")"
+    done
+  done ;;
 head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== head ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 60 $A ${r#*:}; done ;;
 synth) A="--synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
@@ -38,6 +48,27 @@ synth) A="--synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cp
 cpu) echo "=== CUDA vs CPU $(date +%T)"; bench "$P/lib" 240 --head head256.rbf --synth-cache /tmp/synth.rbf --sizes 512,1024 --blends 1,4,8 --lods 0,1 --cpu targets --reps 5 ;;
 vars) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4 --lods 0,1 --cpu none --reps 5"
   for v in g4 g4i g4t g3t g2t; do echo "=== vars $v $(date +%T)"; RBF_CUDA_KERNEL=$v bench "$P/lib" 150 $A; done ;;
+budget) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4 --lods 0,1 --cpu none --reps 5"
+  for v in g4 g0 g5 g6 c4; do echo "=== budget $v $(date +%T)"; RBF_CUDA_KERNEL=$v bench "$P/lib" 150 $A; done ;;
+ncu) M=gpu__time_duration.sum,smsp__inst_executed.sum,smsp__thread_inst_executed_per_inst_executed.ratio
+  M=$M,smsp__issue_active.avg.pct_of_peak_sustained_active,sm__warps_active.avg.pct_of_peak_sustained_active
+  M=$M,sm__throughput.avg.pct_of_peak_sustained_elapsed,launch__registers_per_thread,launch__block_size
+  M=$M,l1tex__t_bytes.sum,lts__t_bytes.sum,dram__bytes_read.sum,dram__bytes_write.sum
+  M=$M,l1tex__t_sector_hit_rate.pct,lts__t_sector_hit_rate.pct
+  M=$M,l1tex__t_bytes_pipe_lsu_mem_local_op_ld.sum,l1tex__t_bytes_pipe_lsu_mem_local_op_st.sum
+  for s in "head:--head head256.rbf --no-synth" "synth:--synth-cache /tmp/synth.rbf"; do
+    echo "=== ncu ${s%%:*} $(date +%T)"
+    LD_LIBRARY_PATH=$P/lib timeout 200 ncu --clock-control none --kernel-name regex:forEach2D \
+      --launch-skip 2 --launch-count 1 --metrics $M --section WarpStateStats \
+      "$P/bin/CudaBenchmark" --cpu none --sizes 1024 --blends 4 --lods 0 --reps 1 ${s#*:} 2>&1 |
+      grep --line-buffered -E "forEach2D|__|Stall|stall|Warp Cycles|blend [0-9] LOD|==ERR|==WARN" | cut -c1-150
+  done ;;
+sass) for l in lib lib-alt1; do [ -f "$P/$l/libRBFVolumeCore.so.1" ] || continue; echo "=== sass $l"
+    # LD.E generic, LDG global, LDL/STL local (stack); .128 = 16-byte loads. The default kernel.
+    cuobjdump -sass "$P/$l/libRBFVolumeCore.so.1" 2>&1 | awk '/Function :/ { f = $3 }
+      /(LDG|LD\.E|LDL|STL)/ { match($0, /(LDG|LD|LDL|STL)[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
+      END { for (k in n) print n[k], k }' | grep "RayFunctorILi4ELb0ELi0" | sed -E 's/ _Z.*EvT_ii//' | sort -k2
+  done ;;
 bis) mkdir -p y && tar xJf bis.tar.xz -C y && cd y && export LD_LIBRARY_PATH=$PWD/common
   B="--head ../head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0 --cpu none --reps 5"
   for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep --line-buffered -E "blend [0-9] LOD"; done; cd .. ;;
