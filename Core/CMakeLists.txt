@@ -49,11 +49,13 @@ if(RBF_ENABLE_CUDA)
     target_compile_options(rbfcore PRIVATE
       $<$<COMPILE_LANGUAGE:CUDA>:-diag-suppress=20012 --expt-relaxed-constexpr -lineinfo>)
     target_link_libraries(rbfcore PUBLIC CUDA::cudart)
-    # The ray caster only: approximate exp/divisions/pow on the SFU (measured 18-19 % faster
-    # on the previous kernel, images within 1.3e-3 of the CPU backend's, Docs/CUDA.md). Off
-    # by default until the GPU tests have run with it on the current kernel. The sampler
-    # (CudaDevice.cu) stays IEEE either way: it is the CPU sampler's function on a lattice.
-    option(RBF_CUDA_FAST_MATH "Compile the CUDA ray caster with -use_fast_math" OFF)
+    # The ray caster only: approximate exp/divisions/pow on the SFU for the evaluation and
+    # the shading, while the ray geometry and the lattice decisions stay IEEE (divRn/sqrtRn,
+    # HostDevice.h). Session 19 (H200): 18-27 % faster frames; the GPU tests' 59 scenes
+    # within 2.6e-6 of the CPU backend and the 145 recorded VTK frames within 1/255, as
+    # with OFF (Docs/CUDA.md). The sampler (CudaDevice.cu) stays IEEE either way: it is
+    # the CPU sampler's function on a lattice.
+    option(RBF_CUDA_FAST_MATH "Compile the CUDA ray caster with -use_fast_math" ON)
     if(RBF_CUDA_FAST_MATH)
       set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/cuda/CudaRender.cu"
         PROPERTIES COMPILE_OPTIONS "-use_fast_math")

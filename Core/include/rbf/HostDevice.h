@@ -72,6 +72,26 @@ RBF_HOSTDEV RBF_INLINE float addRn(float a, float b)
   return a + b;
 #endif
 }
+/// Division and square root of the ray geometry and the lattice decisions, IEEE
+/// round-to-nearest on the GPU even when CudaRender.cu is compiled with -use_fast_math
+/// (RBF_CUDA_FAST_MATH), which otherwise makes `/` and sqrtf approximate: an ulp there moves
+/// a ray's entry, a cell exit or a LOD boundary, i.e. adds or drops a sample.
+RBF_HOSTDEV RBF_INLINE float divRn(float a, float b)
+{
+#if defined(__CUDA_ARCH__)
+  return __fdiv_rn(a, b);
+#else
+  return a / b;
+#endif
+}
+RBF_HOSTDEV RBF_INLINE float sqrtRn(float a)
+{
+#if defined(__CUDA_ARCH__)
+  return __fsqrt_rn(a);
+#else
+  return sqrtf(a);
+#endif
+}
 
 RBF_HOSTDEV RBF_INLINE Vec3 operator+(Vec3 a, Vec3 b) { return make_vec3(addRn(a.x, b.x), addRn(a.y, b.y), addRn(a.z, b.z)); }
 RBF_HOSTDEV RBF_INLINE Vec3 operator-(Vec3 a, Vec3 b) { return make_vec3(addRn(a.x, -b.x), addRn(a.y, -b.y), addRn(a.z, -b.z)); }

@@ -121,7 +121,7 @@ RBF_HOSTDEV RBF_INLINE float hashToUnit(uint32_t x, uint32_t y, uint32_t seed)
   return static_cast<float>(h >> 8) * (1.0f / 16777216.0f);
 }
 
-RBF_HOSTDEV RBF_INLINE float vlength(Vec3 v) { return sqrtf(dot(v, v)); }
+RBF_HOSTDEV RBF_INLINE float vlength(Vec3 v) { return sqrtRn(dot(v, v)); }
 
 /// Intersect [*t0, *t1] with the slab lo <= o + t d <= hi on every axis.
 RBF_HOSTDEV RBF_INLINE void clipToBox(Vec3 o, Vec3 d, Vec3 lo, Vec3 hi, float* t0, float* t1)
@@ -139,7 +139,7 @@ RBF_HOSTDEV RBF_INLINE void clipToBox(Vec3 o, Vec3 d, Vec3 lo, Vec3 hi, float* t
       }
       continue;
     }
-    float inv = 1.0f / da;
+    float inv = divRn(1.0f, da);
     float ta = (la - oa) * inv, tb = (ha - oa) * inv;
     if (ta > tb)
     {
@@ -157,7 +157,7 @@ RBF_HOSTDEV RBF_INLINE void clipToBox(Vec3 o, Vec3 d, Vec3 lo, Vec3 hi, float* t
 /// Distance along the ray from u (inside the cell) to the exit of the depth-d cell c.
 RBF_HOSTDEV RBF_INLINE float cellExit(Vec3 u, Vec3 d, const int c[3], int depth)
 {
-  float size = 1.0f / static_cast<float>(1 << depth);
+  float size = divRn(1.0f, static_cast<float>(1 << depth));
   float best = 3.0e38f;
   for (int a = 0; a < 3; ++a)
   {
@@ -166,7 +166,7 @@ RBF_HOSTDEV RBF_INLINE float cellExit(Vec3 u, Vec3 d, const int c[3], int depth)
       continue;
     // mulRn: fused into the subtraction by nvcc, the face would move by an ulp on the GPU.
     float face = mulRn(da > 0.0f ? static_cast<float>(c[a] + 1) : static_cast<float>(c[a]), size);
-    float ta = (face - get(u, a)) / da;
+    float ta = divRn(face - get(u, a), da);
     if (ta < best)
       best = ta;
   }
@@ -194,7 +194,7 @@ RBF_HOSTDEV RBF_INLINE int lodReduction(const RenderParams& p, float t, float tE
     return 0;
   // addRn: t is usually a product, which nvcc would fuse with the subtraction; a one-ulp
   // difference at a whole-number distance flips the reduction and the sample lattice.
-  float r = addRn(t, -tEntry) / p.lodDistance;
+  float r = divRn(addRn(t, -tEntry), p.lodDistance);
   if (!(r > 0.0f))
     return 0;
   int ri = r >= static_cast<float>(p.lodMaxReduction) ? p.lodMaxReduction : static_cast<int>(r);
@@ -381,7 +381,7 @@ RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, f
 RBF_HOSTDEV RBF_INLINE int memberAfterExit(const RenderParams& p, float te, int k, float jit, float tEntry)
 {
   const float step = p.sampleDistance;
-  int kn = static_cast<int>(floorf((te - mulRn(1e-4f, step)) / step - jit)) + 1;
+  int kn = static_cast<int>(floorf(divRn(te - mulRn(1e-4f, step), step) - jit)) + 1;
   kn = kn > k + 1 ? kn : k + 1;
   return nextMember(p, kn, jit, tEntry);
 }
@@ -550,13 +550,14 @@ RBF_HOSTDEV RBF_INLINE bool setupRay(const RenderParams& p, int x, int y, RaySet
   float fx = static_cast<float>(x) + 0.5f, fy = static_cast<float>(y) + 0.5f;
   Vec3 o = p.rayOrigin + fx * p.rayOriginDx + fy * p.rayOriginDy;
   Vec3 d = p.rayDir + fx * p.rayDirDx + fy * p.rayDirDy;
-  Vec3 dw = make_vec3(d.x / p.octreeScale.x, d.y / p.octreeScale.y, d.z / p.octreeScale.z);
+  Vec3 dw = make_vec3(divRn(d.x, p.octreeScale.x), divRn(d.y, p.octreeScale.y),
+    divRn(d.z, p.octreeScale.z));
   float len = vlength(dw);
   if (!(len > 0.0f) || !(p.sampleDistance > 0.0f))
     return false;
   s->start = o;
-  s->dir = d * (1.0f / len);
-  s->viewWorld = dw * (-1.0f / len);
+  s->dir = d * divRn(1.0f, len);
+  s->viewWorld = dw * divRn(-1.0f, len);
   float t0 = 0.0f, t1 = len;
   if (p.depthLimit)
   {
@@ -576,7 +577,7 @@ RBF_HOSTDEV RBF_INLINE bool setupRay(const RenderParams& p, int x, int y, RaySet
         t1 = -1.0f;
       continue;
     }
-    float tc = -f0 / dn;
+    float tc = divRn(-f0, dn);
     if (dn > 0.0f)
       t0 = tc > t0 ? tc : t0;
     else
@@ -601,7 +602,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
   CompositeSkip skip;
   skip.lo = p.visibleLo;
   skip.hi = p.visibleHi;
-  int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
+  int k = static_cast<int>(ceilf(divRn(s.t0, step) - s.jit));
   k = nextMember(p, k, s.jit, s.t0);
   // The skip test depends only on the cells on the sample's path: after a failed test it
   // cannot succeed before the deepest of those cells is left.
@@ -699,7 +700,7 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
   const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
   float best = Max ? -3.0e38f : 3.0e38f, depth = -1.0f;
   bool any = false;
-  int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
+  int k = static_cast<int>(ceilf(divRn(s.t0, step) - s.jit));
   k = nextMember(p, k, s.jit, s.t0);
   while (true)
   {
@@ -802,7 +803,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
   bool prevKnown = true;
   Vec3 uPrev = s.start;
   int levelPrev = 0;
-  int k = static_cast<int>(ceilf(s.t0 / step - s.jit));
+  int k = static_cast<int>(ceilf(divRn(s.t0, step) - s.jit));
   k = nextMember(p, k, s.jit, s.t0);
   while (nIso > 0)
   {
@@ -897,7 +898,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
       {
         // No crossing inside the cell: resume at the last lattice sample inside it, so the
         // crossing test at the cell exit sees the same pair of samples as without skipping.
-        int kn = static_cast<int>(floorf((te - mulRn(1e-4f, step)) / step - s.jit)) + 1;
+        int kn = static_cast<int>(floorf(divRn(te - mulRn(1e-4f, step), step) - s.jit)) + 1;
         const int last = lastMemberBefore(p, kn, k, next, s.jit, s.t0);
         if (last > k)
         {
