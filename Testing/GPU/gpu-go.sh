@@ -14,6 +14,7 @@
 #   budget    the register budgets (RBF_CUDA_KERNEL g0 / g5 / g6 / c4 against g4), head + synth
 #   ncu       Nsight Compute on the head's and the synthetic tree's 1024^2 4-sample frame
 #   sass      global load widths of the ray-cast kernel in lib/ and lib-alt1/ (cuobjdump)
+#   ab        lib/ and every lib-alt*/ alternating, 3 rounds, the 1024^2 4/8-sample frames
 # grep --line-buffered: a call cut off at its time limit still returns what ran (the tee to
 # $OUT gets each line as it comes, not a block held in a pipe).
 cd "$(dirname "$0")"
@@ -69,6 +70,9 @@ sass) for l in lib lib-alt1; do [ -f "$P/$l/libRBFVolumeCore.so.1" ] || continue
       /(LDG|LD\.E|LDL|STL)/ { match($0, /(LDG|LD|LDL|STL)[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
       END { for (k in n) print n[k], k }' | grep "RayFunctorILi4ELb0ELi0" | sed -E 's/ _Z.*EvT_ii//' | sort -k2
   done ;;
+ab) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
+  for round in 1 2 3; do for l in "$P"/lib "$P"/lib-alt*; do [ -d "$l" ] || continue
+    echo "=== ab $(basename "$l") round $round $(date +%T)"; bench "$l" 100 $A; done; done ;;
 bis) mkdir -p y && tar xJf bis.tar.xz -C y && cd y && export LD_LIBRARY_PATH=$PWD/common
   B="--head ../head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0 --cpu none --reps 5"
   for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep --line-buffered -E "blend [0-9] LOD"; done; cd .. ;;
