@@ -34,13 +34,9 @@ bench() { # bench LIBDIR SECONDS ARGS...
 for part in "$@"; do case $part in
 quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
 sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
-alttests) # not run-gpu-tests.sh: it puts lib/ first on the library path
-  for alt in "$P"/lib-alt*; do [ -d "$alt" ] || continue
+alttests) for alt in "$P"/lib-alt*; do [ -d "$alt" ] || continue
     echo "=== tests with $(basename "$alt") ($(grep "$(basename "$alt"):" "$P/ALTERNATIVES")) $(date +%T)"
-    for t in "$P"/bin/gpuTest*; do
-      RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$alt:$P/lib timeout 120 "$t" 2>&1 | grep --line-buffered -E "scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK|FAIL"
-      echo "exit ${PIPESTATUS[0]} $(basename "$t")"
-    done
+    RBF_SCENE_DIR=${S:-} timeout 200 "$P/run-gpu-tests.sh" --lib "$alt" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK"
   done ;;
 head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== head ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 60 $A ${r#*:}; done ;;

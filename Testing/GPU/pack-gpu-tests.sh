@@ -13,6 +13,7 @@
 # On the GPU machine:
 #   tar xf OUT.tar.xz && rbf-gpu/run-gpu-tests.sh            # the tests
 #   rbf-gpu/run-gpu-tests.sh --sanitize                      # + compute-sanitizer memcheck/racecheck
+#   rbf-gpu/run-gpu-tests.sh --lib rbf-gpu/lib-alt1          # the tests with an ALT_BUILD library
 #   rbf-gpu/run.sh CudaBenchmark [args]                       # any packed program
 #
 # Left out on purpose: the C library and loader (the target's newer glibc serves), libcuda

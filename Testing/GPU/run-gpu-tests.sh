@@ -1,11 +1,20 @@
 #!/usr/bin/env bash
 # Run every packed GPU test (see pack-gpu-tests.sh); with --sanitize also under
-# compute-sanitizer's memcheck and racecheck. Exit status: 0 when every test passed or
-# skipped and every sanitizer run was clean.
+# compute-sanitizer's memcheck and racecheck; with --lib DIR the tests load DIR's libraries
+# before the packed lib/ (e.g. an alternative build, lib-alt1/). Exit status: 0 when every
+# test passed or skipped and every sanitizer run was clean.
 HERE=$(cd "$(dirname "$0")" && pwd)
-export LD_LIBRARY_PATH="$HERE/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 sanitize=0
-[ "${1:-}" = "--sanitize" ] && sanitize=1
+first=
+while [ $# -gt 0 ]; do
+  case $1 in
+    --sanitize) sanitize=1 ;;
+    --lib) [ -d "${2:-}" ] || { echo "$0: --lib needs a folder" >&2; exit 2; }; first=$(cd "$2" && pwd); shift ;;
+    *) echo "usage: $0 [--sanitize] [--lib DIR]" >&2; exit 2 ;;
+  esac
+  shift
+done
+export LD_LIBRARY_PATH="${first:+$first:}$HERE/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 fail=0
 summary=()
 for t in "$HERE"/bin/gpuTest*; do
