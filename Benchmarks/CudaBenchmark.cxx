@@ -631,9 +631,22 @@ int main(int argc, char** argv)
             std::string path = imageDir + "/" + (s.head ? "head" : "synth") + "-" + std::to_string(size) + ".ppm";
             writePPM(path, useCuda ? img : cpuImg, size, size);
           }
-          std::printf("  %s %d^2 blend %d LOD %d: CUDA %.3f ms (frame %.3f ms)%s\n", s.name.c_str(), size,
-            blend, lod, row.cudaKernel, row.cudaFrame,
-            row.cpu >= 0 ? (", CPU " + std::to_string(row.cpu) + " ms").c_str() : "");
+          // FNV-1a of the CUDA image and depth: two runs (e.g. RBF_CUDA_WAVEFRONT=0 and the
+          // default) that print the same hash made the same bytes.
+          uint64_t hash = 1469598103934665603ull;
+          auto mix = [&hash](const void* data, size_t n) {
+            const unsigned char* c = static_cast<const unsigned char*>(data);
+            for (size_t i = 0; i < n; ++i)
+              hash = (hash ^ c[i]) * 1099511628211ull;
+          };
+          mix(img.data(), img.size());
+          mix(depth.data(), depth.size() * sizeof(float));
+          std::printf("  %s %d^2 blend %d LOD %d: CUDA %.3f ms (frame %.3f ms)%s, %s, image %016llx\n",
+            s.name.c_str(), size, blend, lod, row.cudaKernel, row.cudaFrame,
+            row.cpu >= 0 ? (", CPU " + std::to_string(row.cpu) + " ms").c_str() : "",
+            st.wavefrontSamples > 0 ? ("wavefront " + std::to_string(st.wavefrontSamples)).c_str()
+                                    : "per pixel",
+            static_cast<unsigned long long>(hash));
           std::fflush(stdout);
           rows.push_back(row);
         }

@@ -58,6 +58,7 @@ if(RBF_ENABLE_CUDA)
     option(RBF_CUDA_FAST_MATH "Compile the CUDA ray caster with -use_fast_math" ON)
     if(RBF_CUDA_FAST_MATH)
       set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/cuda/CudaRender.cu"
+        "${CMAKE_CURRENT_SOURCE_DIR}/cuda/CudaWavefront.cu"
         PROPERTIES COMPILE_OPTIONS "-use_fast_math")
     endif()
   endif()

@@ -7,6 +7,8 @@
 #include "rbf/CudaRender.h"
 #include "rbf/Render.h"
 
+#include "CudaWavefront.h"
+
 #include <cuda_runtime.h>
 
 #include <chrono>
@@ -57,16 +59,18 @@ struct Variant
   int minBlocks;
   bool constant;
   int cache;
+  bool chosen; // RBF_CUDA_KERNEL named it (measurements): no wavefront then
 };
 
 Variant kernelVariant()
 {
   static const Variant v = [] {
-    Variant r{ 4, false, detail::RayCacheNone }; // the measured best on an H100 (Docs/CUDA.md)
+    Variant r{ 4, false, detail::RayCacheNone, false }; // the measured best (Docs/CUDA.md)
     const char* e = std::getenv("RBF_CUDA_KERNEL");
     if (e && (e[0] == 'g' || e[0] == 'c') && e[1] >= '0' && e[1] <= '9' &&
       (!e[2] || ((e[2] == 'n' || e[2] == 'i' || e[2] == 't') && !e[3])))
     {
+      r.chosen = true;
       r.constant = e[0] == 'c';
       r.minBlocks = e[1] - '0';
       r.cache = e[2] == 'i' ? detail::RayCacheNodes
@@ -98,6 +102,7 @@ double msSince(Clock::time_point t0)
 struct FrameBuffers
 {
   cudadetail::DeviceBuffer params, depthLimit, rgba, rgba8, depth;
+  cudadetail::WavefrontBuffers wavefront;
   cudaEvent_t start = nullptr, stop = nullptr;
   bool events(std::string* err)
   {
@@ -120,6 +125,7 @@ struct FrameBuffers
     rgba.release();
     rgba8.release();
     depth.release();
+    wavefront.release();
     if (start)
       cudaEventDestroy(start);
     if (stop)
@@ -280,7 +286,12 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   bool launched;
   const int w = p.width, h = p.height;
   CudaKernelStats* ks = &st.kernel;
-  if (variant.constant)
+  // Composite frames as a wavefront of rounds (CudaWavefront.cu), the same image.
+  const int wavefront = variant.chosen ? 0 : cudadetail::wavefrontSamples(d);
+  st.wavefrontSamples = wavefront;
+  if (wavefront > 0)
+    launched = cudadetail::renderWavefront(d, dp, wavefront, fb.wavefront, ks, err);
+  else if (variant.constant)
   {
     if (variant.minBlocks == 5)
       launched = launchRays<RayFunctor<5, true>>(dp, w, h, ks, err);

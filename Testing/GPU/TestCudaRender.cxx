@@ -14,6 +14,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,6 +69,43 @@ struct Compare
 
 int scenes = 0;
 double worstMax = 0, worstRmse = 0;
+int wavefrontScenes = 0;
+
+/// Composite frames go to the CUDA wavefront (Core/cuda/CudaWavefront.cu) unless
+/// RBF_CUDA_WAVEFRONT=0: f (just rendered by default) must be the per-pixel kernel's frame
+/// bit for bit, RGBA, RGBA8 and depth.
+void checkWavefront(Frame& f, const char* name)
+{
+  const char* env = std::getenv("RBF_CUDA_WAVEFRONT");
+  if (env && std::strcmp(env, "0") == 0)
+    return; // the whole run is per pixel
+  const int samples = rbf::cudaLastRenderStats().wavefrontSamples;
+  RBF_CHECK(samples > 0);
+  const std::string saved = env ? env : "";
+  std::vector<float> rgba = f.rgba, depth = f.depth;
+  std::vector<uint8_t> rgba8 = f.rgba8;
+  setenv("RBF_CUDA_WAVEFRONT", "0", 1);
+  const bool ok = renderFrame(f, rbf::Backend::CUDA);
+  RBF_CHECK(rbf::cudaLastRenderStats().wavefrontSamples == 0);
+  if (env)
+    setenv("RBF_CUDA_WAVEFRONT", saved.c_str(), 1);
+  else
+    unsetenv("RBF_CUDA_WAVEFRONT");
+  if (!ok)
+    return;
+  const bool same = std::memcmp(rgba.data(), f.rgba.data(), rgba.size() * sizeof(float)) == 0 &&
+    std::memcmp(depth.data(), f.depth.data(), depth.size() * sizeof(float)) == 0 &&
+    rgba8 == f.rgba8;
+  if (!same)
+    std::printf("%s: the wavefront (%d samples a round) differs from the per-pixel kernel\n",
+      name, samples);
+  RBF_CHECK(same);
+  wavefrontScenes += same;
+  // Leave the wavefront's frame in f for the CPU comparison.
+  f.rgba = rgba;
+  f.depth = depth;
+  f.rgba8 = rgba8;
+}
 
 /// Render f on the CPU and on CUDA and check the image criteria; returns the CUDA frame.
 Compare compareBackends(Frame& f, const char* name)
@@ -79,6 +118,8 @@ Compare compareBackends(Frame& f, const char* name)
   std::vector<uint8_t> rgba8Cpu = cpu.rgba8;
   if (!renderFrame(f, rbf::Backend::CUDA))
     return c;
+  if (rbf::effectiveBlendMode(*f.p) == rbf::BlendMode::Composite)
+    checkWavefront(f, name);
   double sum2 = 0;
   for (size_t i = 0; i < rgbaCpu.size(); ++i)
   {
@@ -381,5 +422,6 @@ int main()
   cachingAndErrors();
   std::printf("%d scenes: worst max channel difference %.2e (limit %.2e), worst RMSE %.2e (limit %.2e)\n",
     scenes, worstMax, 2.0 / 255, worstRmse, 0.5 / 255);
+  std::printf("wavefront: %d composite scenes the per-pixel kernel's bit for bit\n", wavefrontScenes);
   return RBF_TEST_RESULT();
 }

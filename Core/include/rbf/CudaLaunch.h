@@ -152,6 +152,89 @@ CudaKernelStats statsFor()
   return st;
 }
 
+/// The 1D counterparts (the wavefront's per-ray and per-sample passes, CudaWavefront.cu):
+/// f(i) for 0 <= i < n, with the same optional register budget.
+template <typename F>
+__global__ void forEach1D(F f, int n)
+{
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n)
+    f(i);
+}
+
+template <typename F, int MinBlocks>
+__global__ void __launch_bounds__(256, MinBlocks) forEach1DBounded(F f, int n)
+{
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n)
+    f(i);
+}
+
+template <typename F>
+auto kernelFor1D()
+{
+  if constexpr (MinBlocksOf<F>::value > 0)
+    return forEach1DBounded<F, MinBlocksOf<F>::value>;
+  else
+    return forEach1D<F>;
+}
+
+template <typename F>
+const LaunchShape& shapeFor1D()
+{
+  static const LaunchShape shape = [] {
+    LaunchShape s;
+    s.status =
+      cudaOccupancyMaxPotentialBlockSize(&s.minGridSize, &s.blockSize, kernelFor1D<F>(), 0, 0);
+    if (s.status == cudaSuccess)
+    {
+      s.blockSize = (s.blockSize / 32) * 32;
+      if (s.blockSize < 32)
+        s.blockSize = 32;
+    }
+    return s;
+  }();
+  return shape;
+}
+
+template <typename F>
+bool parallelFor1D(const F& f, int n, cudaStream_t stream, std::string* err)
+{
+  if (n <= 0)
+    return true;
+  const LaunchShape& s = shapeFor1D<F>();
+  if (s.status != cudaSuccess)
+    return ok(s.status, "cudaOccupancyMaxPotentialBlockSize", err);
+  const unsigned blocks = static_cast<unsigned>((n + s.blockSize - 1) / s.blockSize);
+  kernelFor1D<F>()<<<blocks, s.blockSize, 0, stream>>>(f, n);
+  return ok(cudaGetLastError(), "kernel launch", err);
+}
+
+template <typename F>
+CudaKernelStats statsFor1D()
+{
+  CudaKernelStats st;
+  const LaunchShape& s = shapeFor1D<F>();
+  st.blockSize = s.blockSize;
+  st.minGridSize = s.minGridSize;
+  cudaFuncAttributes attr;
+  if (cudaFuncGetAttributes(&attr, kernelFor1D<F>()) == cudaSuccess)
+  {
+    st.registers = attr.numRegs;
+    st.localBytes = static_cast<int>(attr.localSizeBytes);
+  }
+  else
+    cudaGetLastError();
+  int blocks = 0;
+  if (s.blockSize > 0 &&
+    cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernelFor1D<F>(), s.blockSize, 0) ==
+      cudaSuccess)
+    st.activeBlocksPerSM = blocks;
+  else
+    cudaGetLastError();
+  return st;
+}
+
 /// A device allocation that grows on demand and is freed by its destructor.
 struct DeviceBuffer
 {

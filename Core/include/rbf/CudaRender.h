@@ -21,7 +21,9 @@ struct CudaRenderStats
   double kernelMs = 0;        // device events around the ray-cast launch
   double downloadMs = 0;      // host clock: outputs back to the host
   double totalMs = 0;         // host clock, the whole call
-  CudaKernelStats kernel;
+  CudaKernelStats kernel;     // the per-pixel kernel, or the wavefront's shading pass
+  int wavefrontSamples = 0;   // > 0: a composite frame rendered as a wavefront of rounds of
+                              // this many samples per ray (CudaWavefront.cu); 0: per pixel
 };
 
 /**

@@ -591,28 +591,52 @@ RBF_HOSTDEV RBF_INLINE bool setupRay(const RenderParams& p, int x, int y, RaySet
   return true;
 }
 
-template <int Blend, int Mode>
-RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const RaySetup& s)
+/// Where a composite march stands between two visited samples: all a ray caster that stops
+/// the march and resumes it later (the CUDA wavefront, Core/cuda/CudaWavefront.cu) keeps.
+struct CompositeMarch
 {
-  RayEval<Blend, Mode> ev;
-  ev.reset();
+  int k;             // the next lattice index the march considers
+  float noSkipUntil; // the node skip test cannot succeed before this t (see the march)
+  bool jumped;       // an empty-space jump since the last visited sample
+};
+
+RBF_HOSTDEV RBF_INLINE CompositeMarch compositeMarchStart(const RenderParams& p, const RaySetup& s)
+{
+  CompositeMarch m;
+  const int k = static_cast<int>(ceilf(divRn(s.t0, p.sampleDistance) - s.jit));
+  m.k = nextMember(p, k, s.jit, s.t0);
+  m.noSkipUntil = -1.0f;
+  m.jumped = false;
+  return m;
+}
+
+/**
+ * The composite march of one ray from m.k on: empty-space skipping (skip grid, node bounds)
+ * and cropping decide which lattice samples are visited, and each one is handed to
+ * visit(u, t, k, next, level, afterJump), which returns false to stop the march (then m.k =
+ * next: a later call resumes with the following sample). k..next-1 are the base steps the
+ * sample stands for (LOD's integer step ratio); afterJump: an empty-space jump came since the
+ * previous visited sample. Returns true when the ray's end was reached. Which samples are
+ * visited depends on positions and bounds only, never on what visit computed.
+ */
+template <int Blend, int Mode, typename Visit>
+RBF_HOSTDEV RBF_INLINE bool marchComposite(
+  const RenderParams& p, const RaySetup& s, RayEval<Blend, Mode>& ev, CompositeMarch& m, Visit&& visit)
+{
   const float step = p.sampleDistance;
   const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
-  float cr = 0.0f, cg = 0.0f, cb = 0.0f, ca = 0.0f, depth = -1.0f;
   CompositeSkip skip;
   skip.lo = p.visibleLo;
   skip.hi = p.visibleHi;
-  int k = static_cast<int>(ceilf(divRn(s.t0, step) - s.jit));
-  k = nextMember(p, k, s.jit, s.t0);
-  // The skip test depends only on the cells on the sample's path: after a failed test it
-  // cannot succeed before the deepest of those cells is left.
-  float noSkipUntil = -1.0f;
-  bool lastContributed = false;
+  int k = m.k;
   while (true)
   {
     float t = (static_cast<float>(k) + s.jit) * step;
     if (t > s.t1)
-      break;
+    {
+      m.k = k;
+      return true;
+    }
     Vec3 u = s.start + t * s.dir;
     if (p.skipEmpty)
     {
@@ -622,16 +646,18 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
       if (tg >= 0.0f)
       {
         k = memberAfterExit(p, tg, k, s.jit, s.t0);
-        lastContributed = false;
+        m.jumped = true;
         continue;
       }
     }
-    if (p.skipEmpty && t >= noSkipUntil)
+    // The skip test depends only on the cells on the sample's path: after a failed test it
+    // cannot succeed before the deepest of those cells is left.
+    if (p.skipEmpty && t >= m.noSkipUntil)
     {
       int cell[3], deepest = 0;
       int d = ev.skippable(p.tree, u, cell, skip, sampleLevel(p, t, s.t0, depthMax), &deepest);
       if (d < 0)
-        noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - mulRn(1e-4f, step);
+        m.noSkipUntil = t + cellExit(u, s.dir, cell, deepest) - mulRn(1e-4f, step);
       else
       {
         float te = t + cellExit(u, s.dir, cell, d);
@@ -639,7 +665,7 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
         if (sampleLevel(p, te, s.t0, depthMax) >= d)
         {
           k = memberAfterExit(p, te, k, s.jit, s.t0);
-          lastContributed = false;
+          m.jumped = true;
           continue;
         }
       }
@@ -647,48 +673,95 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
     int next = nextMember(p, k + 1, s.jit, s.t0);
     if (!p.cropping || cropVisible(p, u))
     {
-      int level = sampleLevel(p, t, s.t0, depthMax);
-      // The gradient only where the sample contributes: after a transparent sample the
-      // value alone (most unskipped samples are still transparent), after a contributing one
-      // value and gradient in one pass (the next one likely contributes too). The value is
-      // the same bits either way.
-      Vec3 g;
-      const bool withGrad = p.shade && lastContributed;
-      // A value-only evaluation may stop once the sample is known to be invisible (the
-      // tail bounds; with skipping only, so that skipping off evaluates everything).
-      TailCull cull{ p.visibleLo, p.visibleHi, false };
-      float v = ev.value(p.tree, u, level, withGrad ? &g : nullptr,
-        p.skipEmpty && !withGrad ? &cull : nullptr);
-      float a = cull.culled ? 0.0f : lookupOpacity(p.tf, v);
-      lastContributed = a > 0.0f;
-      if (a > 0.0f)
+      const bool afterJump = m.jumped;
+      m.jumped = false;
+      if (!visit(u, t, k, next, sampleLevel(p, t, s.t0, depthMax), afterJump))
       {
-        float r, gg, b;
-        lookupColor(p.tf, v, &r, &gg, &b);
-        if (p.shade)
-        {
-          if (!withGrad)
-            ev.value(p.tree, u, level, &g);
-          shadeColor(p, g, s.viewWorld, &r, &gg, &b);
-        }
-        if (depth < 0.0f)
-          depth = t;
-        // The integer step ratio: one sample composited once per base step it stands for.
-        for (int i = k; i < next; ++i)
-        {
-          float w = (1.0f - ca) * a;
-          cr += w * r;
-          cg += w * gg;
-          cb += w * b;
-          ca += w;
-        }
-        if (ca >= p.earlyTermination)
-          break;
+        m.k = next;
+        return false;
       }
     }
     k = next;
   }
-  writePixel(p, idx, cr, cg, cb, ca, depth);
+}
+
+/**
+ * Opacity of the composite sample at u (0: transparent) and, where it is not 0, its colour,
+ * shaded with the analytic gradient when the property shades. withGrad: evaluate value and
+ * gradient in one pass (worth it where the sample likely contributes); else the value alone,
+ * which may stop early on the tail bounds, and the gradient only if the sample is visible.
+ * The value is the same bits either way.
+ */
+template <int Blend, int Mode>
+RBF_HOSTDEV RBF_INLINE float shadeCompositeSample(const RenderParams& p, RayEval<Blend, Mode>& ev,
+  Vec3 u, int level, Vec3 view, bool withGrad, float* r, float* g, float* b)
+{
+  Vec3 grad;
+  withGrad = withGrad && p.shade;
+  // A value-only evaluation may stop once the sample is known to be invisible (the tail
+  // bounds; with skipping only, so that skipping off evaluates everything).
+  TailCull cull{ p.visibleLo, p.visibleHi, false };
+  float v = ev.value(p.tree, u, level, withGrad ? &grad : nullptr,
+    p.skipEmpty && !withGrad ? &cull : nullptr);
+  float a = cull.culled ? 0.0f : lookupOpacity(p.tf, v);
+  if (a > 0.0f)
+  {
+    lookupColor(p.tf, v, r, g, b);
+    if (p.shade)
+    {
+      if (!withGrad)
+        ev.value(p.tree, u, level, &grad);
+      shadeColor(p, grad, view, r, g, b);
+    }
+  }
+  return a;
+}
+
+/// A ray's front-to-back composite so far (premultiplied colour, opacity, depth of the first
+/// contributing sample or -1).
+struct CompositeAccum
+{
+  float r, g, b, a, depth;
+};
+
+/// Composite a visible sample (opacity a > 0) at t standing for base steps k..next-1, once
+/// per base step (the paper's integer step ratio); true once the ray may stop.
+RBF_HOSTDEV RBF_INLINE bool compositeSample(const RenderParams& p, CompositeAccum& c, float r,
+  float g, float b, float a, int k, int next, float t)
+{
+  if (c.depth < 0.0f)
+    c.depth = t;
+  for (int i = k; i < next; ++i)
+  {
+    float w = (1.0f - c.a) * a;
+    c.r += w * r;
+    c.g += w * g;
+    c.b += w * b;
+    c.a += w;
+  }
+  return c.a >= p.earlyTermination;
+}
+
+template <int Blend, int Mode>
+RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const RaySetup& s)
+{
+  RayEval<Blend, Mode> ev;
+  ev.reset();
+  CompositeMarch m = compositeMarchStart(p, s);
+  CompositeAccum c{ 0.0f, 0.0f, 0.0f, 0.0f, -1.0f };
+  // The gradient only where the sample likely contributes: after a transparent sample the
+  // value alone (most unskipped samples are still transparent), after a contributing one
+  // value and gradient in one pass (the next one likely contributes too).
+  bool lastContributed = false;
+  marchComposite(p, s, ev, m, [&](Vec3 u, float t, int k, int next, int level, bool afterJump) {
+    if (afterJump)
+      lastContributed = false;
+    float r = 0.0f, g = 0.0f, b = 0.0f;
+    const float a = shadeCompositeSample(p, ev, u, level, s.viewWorld, lastContributed, &r, &g, &b);
+    lastContributed = a > 0.0f;
+    return !(a > 0.0f && compositeSample(p, c, r, g, b, a, k, next, t));
+  });
+  writePixel(p, idx, c.r, c.g, c.b, c.a, c.depth);
 }
 
 template <int Blend, int Mode, bool Max>
