@@ -287,10 +287,18 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   const int w = p.width, h = p.height;
   CudaKernelStats* ks = &st.kernel;
   // Composite frames as a wavefront of rounds (CudaWavefront.cu), the same image.
-  const int wavefront = variant.chosen ? 0 : cudadetail::wavefrontSamples(d);
+  int wavefront = variant.chosen ? 0 : cudadetail::wavefrontSamples(d);
+  bool noMemory = false;
+  if (wavefront > 0 &&
+    !cudadetail::renderWavefront(d, dp, wavefront, fb.wavefront, ks, err, &noMemory))
+  {
+    if (!noMemory)
+      return false;
+    wavefront = 0; // its buffers did not fit beside the octree: the per-pixel kernel
+  }
   st.wavefrontSamples = wavefront;
   if (wavefront > 0)
-    launched = cudadetail::renderWavefront(d, dp, wavefront, fb.wavefront, ks, err);
+    launched = true;
   else if (variant.constant)
   {
     if (variant.minBlocks == 5)

@@ -182,7 +182,7 @@ constexpr std::size_t SampleBudget = std::size_t(2) << 30;
 
 template <int Blend>
 bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, WavefrontBuffers& b,
-  CudaKernelStats* ks, std::string* err)
+  CudaKernelStats* ks, std::string* err, bool* noMemory)
 {
   const int w = d.width, h = d.height;
   const std::size_t pixels = static_cast<std::size_t>(w) * h;
@@ -201,6 +201,8 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
             slots, 0),
         "cub::DeviceSelect (size)", err))
     return false;
+  if (noMemory)
+    *noMemory = false;
   if (!b.rays.reserve(pixels * sizeof(WfRay), "cudaMalloc(wavefront rays)", err) ||
     !b.listA.reserve(padded * sizeof(int), "cudaMalloc(wavefront list)", err) ||
     !b.listB.reserve(padded * sizeof(int), "cudaMalloc(wavefront list)", err) ||
@@ -211,7 +213,12 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
     !b.samplesOut.reserve(pixels * n * sizeof(float4), "cudaMalloc(wavefront samples)", err) ||
     !b.selected.reserve(sizeof(int), "cudaMalloc(wavefront count)", err) ||
     !b.scratch.reserve(scratchBytes, "cudaMalloc(wavefront scratch)", err))
+  {
+    if (noMemory)
+      *noMemory = true;
+    b.release();
     return false;
+  }
   int* active = static_cast<int*>(b.listA.ptr);
   int* spare = static_cast<int*>(b.listB.ptr);
   int* flags = static_cast<int*>(b.flags.ptr);
@@ -277,7 +284,7 @@ int wavefrontSamples(const RenderParams& p)
 }
 
 bool renderWavefront(const RenderParams& d, const RenderParams* dp, int n, WavefrontBuffers& b,
-  CudaKernelStats* ks, std::string* err)
+  CudaKernelStats* ks, std::string* err, bool* noMemory)
 {
   if (n <= 0 || d.width <= 0 || d.height <= 0)
   {
@@ -287,10 +294,10 @@ bool renderWavefront(const RenderParams& d, const RenderParams* dp, int n, Wavef
   }
   const int blend = effectiveBlend(d);
   if (blend == 1)
-    return renderBlend<1>(d, dp, n, b, ks, err);
+    return renderBlend<1>(d, dp, n, b, ks, err, noMemory);
   if (blend == 4)
-    return renderBlend<4>(d, dp, n, b, ks, err);
-  return renderBlend<8>(d, dp, n, b, ks, err);
+    return renderBlend<4>(d, dp, n, b, ks, err, noMemory);
+  return renderBlend<8>(d, dp, n, b, ks, err, noMemory);
 }
 
 } // namespace cudadetail

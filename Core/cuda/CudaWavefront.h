@@ -47,9 +47,11 @@ int wavefrontSamples(const RenderParams& p);
  * n samples per ray and round. The image is castRay's: the rays visit the same samples, shade
  * them with the same function and composite them in the same order; only the samples after
  * early termination of a round's last batch are shaded and dropped. ks: the shading pass.
+ * *noMemory (if given) is set when the sample buffers could not be allocated: nothing was
+ * launched, the buffers are released and the caller may use the per-pixel kernel instead.
  */
 bool renderWavefront(const RenderParams& d, const RenderParams* dp, int n, WavefrontBuffers& b,
-  CudaKernelStats* ks, std::string* err);
+  CudaKernelStats* ks, std::string* err, bool* noMemory = nullptr);
 
 } // namespace cudadetail
 } // namespace rbf
