@@ -8,7 +8,10 @@
 //                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
-//                 [--no-tails] [--no-grid] [--grid-depth D] [--mip]
+//                 [--no-tails] [--no-grid] [--grid-depth D] [--mip] [--census]
+//
+// --census: for each 4-sample frame, what the composite march does (counted on the CPU with
+// castRay's march): samples visited, visible, evaluated twice, and their spread over the rays.
 //
 // The synthesised octree is NOT a fit: it is a full tree to depth 7 refined twice more in a
 // band around a wrinkled interface (a Richtmyer-Meshkov-like mixing layer), each node's
@@ -317,6 +320,56 @@ uint64_t latticeSamples(const rbf::RenderParams& p)
   return total;
 }
 
+/// What the composite march of a frame does, counted on the CPU with castRay's own march and
+/// sample shading (--census): samples visited (neither skipped nor cropped), visible ones,
+/// visible ones right after a transparent one (their gradient is a second evaluation), and
+/// how the visited samples spread over the rays (what a wavefront round of n samples sees).
+void census(const rbf::RenderParams& p, const char* name)
+{
+  uint64_t rays = 0, visited = 0, visible = 0, second = 0, terminated = 0;
+  std::vector<uint64_t> perRay;
+  perRay.reserve(size_t(p.width) * p.height);
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x)
+    {
+      rbf::detail::RaySetup s;
+      if (p.tree.nodeCount == 0 || !rbf::detail::setupRay(p, x, y, &s))
+        continue;
+      ++rays;
+      rbf::detail::RayEval<4, rbf::detail::RayCacheTerms> ev;
+      ev.reset();
+      rbf::detail::CompositeMarch m = rbf::detail::compositeMarchStart(p, s);
+      rbf::detail::CompositeAccum c{ 0, 0, 0, 0, -1 };
+      bool last = false;
+      uint64_t n = 0;
+      const bool ended =
+        rbf::detail::marchComposite(p, s, ev, m, [&](rbf::Vec3 u, float t, int k, int next, int level, bool jump) {
+          if (jump)
+            last = false;
+          ++n;
+          float r = 0, g = 0, b = 0;
+          const float a = rbf::detail::shadeCompositeSample(p, ev, u, level, s.viewWorld, last, &r, &g, &b);
+          if (a > 0 && !last && p.shade)
+            ++second;
+          last = a > 0;
+          visible += a > 0;
+          return !(a > 0 && rbf::detail::compositeSample(p, c, r, g, b, a, k, next, t));
+        });
+      terminated += !ended;
+      visited += n;
+      perRay.push_back(n);
+    }
+  std::sort(perRay.begin(), perRay.end());
+  auto q = [&](double f) { return perRay.empty() ? 0 : perRay[size_t(f * (perRay.size() - 1))]; };
+  std::printf("  census %s %dx%d blend %d LOD %d: %llu rays in the box, %llu visited samples "
+              "(%.1f a ray; median %llu, 90%% %llu, max %llu), %llu visible, %llu of them after a "
+              "transparent one, %llu rays stopped early\n",
+    name, p.width, p.height, p.blend, p.lod, (unsigned long long)rays, (unsigned long long)visited,
+    rays ? double(visited) / rays : 0.0, (unsigned long long)q(0.5), (unsigned long long)q(0.9),
+    (unsigned long long)q(1.0), (unsigned long long)visible, (unsigned long long)second,
+    (unsigned long long)terminated);
+}
+
 bool writePPM(const std::string& path, const std::vector<uint8_t>& rgba, int w, int h)
 {
   std::ofstream f(path, std::ios::binary);
@@ -348,6 +401,7 @@ struct Row
 int main(int argc, char** argv)
 {
   std::string headPath, savePath, imageDir, csvPath, cpuMode = "all";
+  bool doCensus = false;
   std::string rawPath, rawKind, synthCache;
   int rawDims[3] = { 0, 0, 0 };
   double rawSpacing[3] = { 1, 1, 1 };
@@ -414,6 +468,8 @@ int main(int argc, char** argv)
       need(1), imageDir = argv[++i];
     else if (a == "--csv")
       need(1), csvPath = argv[++i];
+    else if (a == "--census")
+      doCensus = true;
     else
     {
       std::fprintf(stderr, "unknown argument %s (see the comment at the top of CudaBenchmark.cxx)\n", a.c_str());
@@ -576,6 +632,8 @@ int main(int argc, char** argv)
           setupFrame(*p, s, size, blend, lod, mip);
           if (!samples)
             samples = latticeSamples(*p);
+          if (doCensus && blend == 4)
+            census(*p, s.name.c_str());
           std::vector<uint8_t> img(4 * size_t(size) * size), cpuImg(img.size());
           std::vector<float> depth(size_t(size) * size);
           p->rgba8Out = img.data();
