@@ -118,6 +118,7 @@ struct ShadeSamples
   const int* counts;
   float4* shaded;
   int n;
+  bool hint;
   __device__ void operator()(int i) const
   {
     const int slot = i / n;
@@ -125,11 +126,25 @@ struct ShadeSamples
       return;
     const RenderParams& q = *p;
     const float4 in = samples[i];
+    const Vec3 u = make_vec3(in.x, in.y, in.z);
+    const int level = __float_as_int(in.w);
     const Vec3 view = rays[active[slot]].s.viewWorld;
+    // Value and gradient in one pass where the sample is likely visible: its skip-grid cell's
+    // bound of F lies inside the visible range (the per-pixel kernel asks whether the ray's
+    // previous sample was visible, which a sample shaded on its own cannot know). Only the
+    // speed depends on it.
+    bool withGrad = false;
+    const int gd = level < q.tree.skipGridDepth ? level : q.tree.skipGridDepth;
+    if (hint && q.shade && q.tree.skipGrid && gd >= 1)
+    {
+      int cell[3];
+      const float lo = q.visibleLo, hi = q.visibleHi;
+      withGrad = detail::gridSkippable(
+        q.tree, gd, u, cell, [lo, hi](float a, float b) { return a >= lo && b <= hi; });
+    }
     detail::RayEval<Blend, detail::RayCacheNone> ev;
     float r = 0.0f, g = 0.0f, b = 0.0f;
-    const float a = detail::shadeCompositeSample(
-      q, ev, make_vec3(in.x, in.y, in.z), __float_as_int(in.w), view, false, &r, &g, &b);
+    const float a = detail::shadeCompositeSample(q, ev, u, level, view, withGrad, &r, &g, &b);
     shaded[i] = make_float4(r, g, b, a);
   }
 };
@@ -236,6 +251,8 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
             b.scratch.ptr, scratchBytes, spare, flags, active, selected, slots, 0),
         "cub::DeviceSelect", err))
     return false;
+  const char* hintEnv = std::getenv("RBF_CUDA_WAVEFRONT_HINT");
+  const bool hint = !(hintEnv && hintEnv[0] == '0');
   int count = 0;
   if (!ok(cudaMemcpy(&count, selected, sizeof(int), cudaMemcpyDeviceToHost), "wavefront count",
         err))
@@ -243,7 +260,7 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
   while (count > 0)
   {
     MarchRays<Blend> march{ dp, active, rays, samples, steps, counts, n };
-    ShadeSamples<Blend> shade{ dp, active, rays, samples, counts, shaded, n };
+    ShadeSamples<Blend> shade{ dp, active, rays, samples, counts, shaded, n, hint };
     CompositeRays comp{ dp, active, rays, steps, shaded, counts, flags, n };
     if (!parallelFor1D(march, count, 0, err) || !parallelFor1D(shade, count * n, 0, err) ||
       !parallelFor1D(comp, count, 0, err))
