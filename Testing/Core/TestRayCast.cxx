@@ -66,6 +66,64 @@ void traceHere(Frame& f)
       rbf::castRay<Mode>(*f.p, x, y);
 }
 
+// A composite frame as the CUDA wavefront renders it (Core/cuda/CudaWavefront.cu), here on
+// one thread: every ray's march stops after n visited samples and resumes in the next round,
+// the samples are shaded on their own (value first, gradient where visible: no hint from the
+// previous sample) and composited afterwards in order. Must be castRay's frame bit for bit.
+template <int Blend>
+void traceInRounds(Frame& f, int n)
+{
+  const rbf::RenderParams& p = *f.p;
+  f.rgba.assign(4 * size_t(p.width) * p.height, -7.0f);
+  f.depth.assign(size_t(p.width) * p.height, -7.0f);
+  f.p->rgbaOut = f.rgba.data();
+  f.p->depthOut = f.depth.data();
+  struct Sample
+  {
+    rbf::Vec3 u;
+    int level, k, next;
+    float r, g, b, a;
+  };
+  std::vector<Sample> batch;
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x)
+    {
+      const int idx = y * p.width + x;
+      rbf::detail::RaySetup s;
+      if (p.tree.nodeCount == 0 || !rbf::detail::setupRay(p, x, y, &s))
+      {
+        rbf::detail::writePixel(p, idx, 0, 0, 0, 0, -1.0f);
+        continue;
+      }
+      rbf::detail::CompositeMarch m = rbf::detail::compositeMarchStart(p, s);
+      rbf::detail::CompositeAccum c{ 0, 0, 0, 0, -1 };
+      bool done = false;
+      while (!done)
+      {
+        batch.clear();
+        rbf::detail::RayEval<Blend, rbf::detail::RayCacheNone> ev;
+        const bool ended = rbf::detail::marchComposite(
+          p, s, ev, m, [&](rbf::Vec3 u, float, int k, int next, int level, bool) {
+            batch.push_back(Sample{ u, level, k, next, 0, 0, 0, 0 });
+            return static_cast<int>(batch.size()) < n;
+          });
+        for (Sample& q : batch)
+          q.a = rbf::detail::shadeCompositeSample(p, ev, q.u, q.level, s.viewWorld, false, &q.r,
+            &q.g, &q.b);
+        for (const Sample& q : batch)
+          if (q.a > 0.0f &&
+            rbf::detail::compositeSample(p, c, q.r, q.g, q.b, q.a, q.k, q.next,
+              (static_cast<float>(q.k) + s.jit) * p.sampleDistance))
+          {
+            done = true;
+            break;
+          }
+        done = done || ended;
+      }
+      rbf::detail::writePixel(p, idx, c.r, c.g, c.b, c.a, c.depth);
+    }
+}
+
 double maxDiff(const std::vector<float>& a, const std::vector<float>& b)
 {
   double m = 0;
@@ -293,6 +351,19 @@ void testSkipAndTerminationInvariance()
         traceHere<rbf::detail::RayCacheNone>(plain);
         RBF_CHECK(here.rgba == grid.rgba && here.depth == grid.depth);
         RBF_CHECK(plain.rgba == grid.rgba && plain.depth == grid.depth);
+        if (mode == 0)
+          for (int n : { 1, 3, 32 })
+          {
+            Frame rounds;
+            rounds.p.reset(new rbf::RenderParams(*grid.p));
+            if (blend == 1)
+              traceInRounds<1>(rounds, n);
+            else if (blend == 4)
+              traceInRounds<4>(rounds, n);
+            else
+              traceInRounds<8>(rounds, n);
+            RBF_CHECK(rounds.rgba == grid.rgba && rounds.depth == grid.depth);
+          }
         double d = maxDiff(ref.rgba, fast.rgba);
         double covered = 0;
         for (size_t i = 3; i < ref.rgba.size(); i += 4)
