@@ -192,6 +192,8 @@ struct CompositeRays
   }
 };
 
+// Off until the wavefront has run on a card (session 20 got none; Docs/CUDA.md): then 32.
+constexpr int DefaultWavefrontSamples = 0;
 constexpr std::size_t SampleBytes = sizeof(float4) + sizeof(int2) + sizeof(float4);
 constexpr std::size_t SampleBudget = std::size_t(2) << 30;
 
@@ -284,7 +286,7 @@ int wavefrontSamples(const RenderParams& p)
 {
   if (effectiveBlendMode(p) != BlendMode::Composite)
     return 0;
-  int n = 32;
+  int n = DefaultWavefrontSamples;
   if (const char* e = std::getenv("RBF_CUDA_WAVEFRONT"))
   {
     char* end = nullptr;

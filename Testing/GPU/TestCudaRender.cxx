@@ -71,27 +71,33 @@ int scenes = 0;
 double worstMax = 0, worstRmse = 0;
 int wavefrontScenes = 0;
 
-/// Composite frames go to the CUDA wavefront (Core/cuda/CudaWavefront.cu) unless
-/// RBF_CUDA_WAVEFRONT=0: f (just rendered by default) must be the per-pixel kernel's frame
-/// bit for bit, RGBA, RGBA8 and depth.
+/// Composite frames as the CUDA wavefront renders them (Core/cuda/CudaWavefront.cu,
+/// RBF_CUDA_WAVEFRONT=N; 32 unless the run sets N) must be the per-pixel kernel's frames
+/// (RBF_CUDA_WAVEFRONT=0) bit for bit, RGBA, RGBA8 and depth. f holds the frame rendered
+/// under the run's own setting; it is left holding the wavefront's.
 void checkWavefront(Frame& f, const char* name)
 {
   const char* env = std::getenv("RBF_CUDA_WAVEFRONT");
-  if (env && std::strcmp(env, "0") == 0)
-    return; // the whole run is per pixel
-  const int samples = rbf::cudaLastRenderStats().wavefrontSamples;
-  RBF_CHECK(samples > 0);
   const std::string saved = env ? env : "";
+  const std::string n = env && std::atoi(env) > 0 ? saved : std::string("32");
+  auto renderWith = [&](const std::string& value, int* samples) {
+    setenv("RBF_CUDA_WAVEFRONT", value.c_str(), 1);
+    const bool ok = renderFrame(f, rbf::Backend::CUDA);
+    *samples = rbf::cudaLastRenderStats().wavefrontSamples;
+    return ok;
+  };
+  int perPixelSamples = -1, samples = -1;
+  const bool ok0 = renderWith("0", &perPixelSamples);
   std::vector<float> rgba = f.rgba, depth = f.depth;
   std::vector<uint8_t> rgba8 = f.rgba8;
-  setenv("RBF_CUDA_WAVEFRONT", "0", 1);
-  const bool ok = renderFrame(f, rbf::Backend::CUDA);
-  RBF_CHECK(rbf::cudaLastRenderStats().wavefrontSamples == 0);
+  const bool ok1 = renderWith(n, &samples);
   if (env)
     setenv("RBF_CUDA_WAVEFRONT", saved.c_str(), 1);
   else
     unsetenv("RBF_CUDA_WAVEFRONT");
-  if (!ok)
+  RBF_CHECK(perPixelSamples == 0);
+  RBF_CHECK(samples == std::atoi(n.c_str()));
+  if (!ok0 || !ok1)
     return;
   const bool same = std::memcmp(rgba.data(), f.rgba.data(), rgba.size() * sizeof(float)) == 0 &&
     std::memcmp(depth.data(), f.depth.data(), depth.size() * sizeof(float)) == 0 &&
@@ -101,10 +107,6 @@ void checkWavefront(Frame& f, const char* name)
       name, samples);
   RBF_CHECK(same);
   wavefrontScenes += same;
-  // Leave the wavefront's frame in f for the CPU comparison.
-  f.rgba = rgba;
-  f.depth = depth;
-  f.rgba8 = rgba8;
 }
 
 /// Render f on the CPU and on CUDA and check the image criteria; returns the CUDA frame.
