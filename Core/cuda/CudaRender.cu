@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The CUDA backend of rbf::render: one thread per pixel runs rbf::castRay (RayCast.h), the
 // same function body as the CPU backend; with RBF_CUDA_WAVEFRONT=N composite frames run the
-// same march, shading and compositing functions as a wavefront instead (CudaWavefront.cu). The node buffer stays on the device between frames;
-// parameters (camera, transfer function) go up every frame, the outputs come back.
+// same march, shading and compositing functions as a wavefront instead (CudaWavefront.cu).
+// The node buffer stays on the device between frames; parameters (camera, transfer
+// function) go up every frame, the outputs come back.
 #include "rbf/CudaDevice.h"
 #include "rbf/CudaLaunch.h"
 #include "rbf/CudaRender.h"

@@ -87,22 +87,51 @@ struct LaunchShape
   cudaError_t status = cudaSuccess;
 };
 
+/// The occupancy calculator's block size for kernel, in whole warps (whole rows of the 8-wide
+/// tile for the 2D kernels).
+template <typename Kernel>
+LaunchShape computeShape(Kernel kernel)
+{
+  LaunchShape s;
+  s.status = cudaOccupancyMaxPotentialBlockSize(&s.minGridSize, &s.blockSize, kernel, 0, 0);
+  if (s.status == cudaSuccess)
+  {
+    s.blockSize = (s.blockSize / 32) * 32;
+    if (s.blockSize < 32)
+      s.blockSize = 32;
+  }
+  return s;
+}
+
+/// Registers, stack and resident blocks of kernel launched with shape s.
+template <typename Kernel>
+CudaKernelStats kernelStats(Kernel kernel, const LaunchShape& s)
+{
+  CudaKernelStats st;
+  st.blockSize = s.blockSize;
+  st.minGridSize = s.minGridSize;
+  cudaFuncAttributes attr;
+  if (cudaFuncGetAttributes(&attr, kernel) == cudaSuccess)
+  {
+    st.registers = attr.numRegs;
+    st.localBytes = static_cast<int>(attr.localSizeBytes);
+  }
+  else
+    cudaGetLastError();
+  int blocks = 0;
+  if (s.blockSize > 0 &&
+    cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernel, s.blockSize, 0) == cudaSuccess)
+    st.activeBlocksPerSM = blocks;
+  else
+    cudaGetLastError();
+  return st;
+}
+
 template <typename F>
 const LaunchShape& shapeFor()
 {
   // Function-local static: computed once per functor type, thread-safe initialisation.
-  static const LaunchShape shape = [] {
-    LaunchShape s;
-    s.status = cudaOccupancyMaxPotentialBlockSize(&s.minGridSize, &s.blockSize, kernelFor<F>(), 0, 0);
-    if (s.status == cudaSuccess)
-    {
-      // Whole rows of the 8-wide tile and at least one warp.
-      s.blockSize = (s.blockSize / 32) * 32;
-      if (s.blockSize < 32)
-        s.blockSize = 32;
-    }
-    return s;
-  }();
+  static const LaunchShape shape = computeShape(kernelFor<F>());
   return shape;
 }
 
@@ -131,25 +160,7 @@ bool parallelFor2D(const F& f, int width, int height, cudaStream_t stream, std::
 template <typename F>
 CudaKernelStats statsFor()
 {
-  CudaKernelStats st;
-  const LaunchShape& s = shapeFor<F>();
-  st.blockSize = s.blockSize;
-  st.minGridSize = s.minGridSize;
-  cudaFuncAttributes attr;
-  if (cudaFuncGetAttributes(&attr, kernelFor<F>()) == cudaSuccess)
-  {
-    st.registers = attr.numRegs;
-    st.localBytes = static_cast<int>(attr.localSizeBytes);
-  }
-  else
-    cudaGetLastError();
-  int blocks = 0;
-  if (s.blockSize > 0 &&
-    cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernelFor<F>(), s.blockSize, 0) == cudaSuccess)
-    st.activeBlocksPerSM = blocks;
-  else
-    cudaGetLastError();
-  return st;
+  return kernelStats(kernelFor<F>(), shapeFor<F>());
 }
 
 /// The 1D counterparts (the wavefront's per-ray and per-sample passes, CudaWavefront.cu):
@@ -182,18 +193,7 @@ auto kernelFor1D()
 template <typename F>
 const LaunchShape& shapeFor1D()
 {
-  static const LaunchShape shape = [] {
-    LaunchShape s;
-    s.status =
-      cudaOccupancyMaxPotentialBlockSize(&s.minGridSize, &s.blockSize, kernelFor1D<F>(), 0, 0);
-    if (s.status == cudaSuccess)
-    {
-      s.blockSize = (s.blockSize / 32) * 32;
-      if (s.blockSize < 32)
-        s.blockSize = 32;
-    }
-    return s;
-  }();
+  static const LaunchShape shape = computeShape(kernelFor1D<F>());
   return shape;
 }
 
@@ -213,26 +213,7 @@ bool parallelFor1D(const F& f, int n, cudaStream_t stream, std::string* err)
 template <typename F>
 CudaKernelStats statsFor1D()
 {
-  CudaKernelStats st;
-  const LaunchShape& s = shapeFor1D<F>();
-  st.blockSize = s.blockSize;
-  st.minGridSize = s.minGridSize;
-  cudaFuncAttributes attr;
-  if (cudaFuncGetAttributes(&attr, kernelFor1D<F>()) == cudaSuccess)
-  {
-    st.registers = attr.numRegs;
-    st.localBytes = static_cast<int>(attr.localSizeBytes);
-  }
-  else
-    cudaGetLastError();
-  int blocks = 0;
-  if (s.blockSize > 0 &&
-    cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks, kernelFor1D<F>(), s.blockSize, 0) ==
-      cudaSuccess)
-    st.activeBlocksPerSM = blocks;
-  else
-    cudaGetLastError();
-  return st;
+  return kernelStats(kernelFor1D<F>(), shapeFor1D<F>());
 }
 
 /// A device allocation that grows on demand and is freed by its destructor.
