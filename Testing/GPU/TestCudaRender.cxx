@@ -424,6 +424,7 @@ int main()
   cachingAndErrors();
   std::printf("%d scenes: worst max channel difference %.2e (limit %.2e), worst RMSE %.2e (limit %.2e)\n",
     scenes, worstMax, 2.0 / 255, worstRmse, 0.5 / 255);
-  std::printf("wavefront: %d composite scenes the per-pixel kernel's bit for bit\n", wavefrontScenes);
+  std::printf(
+    "wavefront: %d composite scenes the per-pixel kernel's bit for bit\n", wavefrontScenes);
   return RBF_TEST_RESULT();
 }

@@ -620,8 +620,8 @@ RBF_HOSTDEV RBF_INLINE CompositeMarch compositeMarchStart(const RenderParams& p,
  * visited depends on positions and bounds only, never on what visit computed.
  */
 template <int Blend, int Mode, typename Visit>
-RBF_HOSTDEV RBF_INLINE bool marchComposite(
-  const RenderParams& p, const RaySetup& s, RayEval<Blend, Mode>& ev, CompositeMarch& m, Visit&& visit)
+RBF_HOSTDEV RBF_INLINE bool marchComposite(const RenderParams& p, const RaySetup& s,
+  RayEval<Blend, Mode>& ev, CompositeMarch& m, Visit&& visit)
 {
   const float step = p.sampleDistance;
   const int depthMax = p.maxLevel < p.tree.levels - 1 ? p.maxLevel : p.tree.levels - 1;
