@@ -280,6 +280,31 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
   return true;
 }
 
+/// withFrameKind's view of a wavefront frame: the blend becomes renderBlend's template
+/// argument there, as it becomes castRay's and the CPU tile table's; only composite frames
+/// have a wavefront (wavefrontSamples gives 0 for the others, so this error means a caller bug).
+struct WavefrontKind
+{
+  const RenderParams& d;
+  const RenderParams* dp;
+  int n;
+  WavefrontBuffers& b;
+  CudaKernelStats* ks;
+  std::string* err;
+  bool* noMemory;
+  template <int Blend, BlendMode BM>
+  bool run() const
+  {
+    if (BM != BlendMode::Composite)
+    {
+      if (err)
+        *err = "wavefront: only composite frames";
+      return false;
+    }
+    return renderBlend<Blend>(d, dp, n, b, ks, err, noMemory);
+  }
+};
+
 } // namespace
 
 int wavefrontSamples(const RenderParams& p)
@@ -311,12 +336,7 @@ bool renderWavefront(const RenderParams& d, const RenderParams* dp, int n, Wavef
       *err = "wavefront: nothing to render";
     return false;
   }
-  const int blend = effectiveBlend(d);
-  if (blend == 1)
-    return renderBlend<1>(d, dp, n, b, ks, err, noMemory);
-  if (blend == 4)
-    return renderBlend<4>(d, dp, n, b, ks, err, noMemory);
-  return renderBlend<8>(d, dp, n, b, ks, err, noMemory);
+  return withFrameKind(d, WavefrontKind{ d, dp, n, b, ks, err, noMemory });
 }
 
 } // namespace cudadetail

@@ -20,6 +20,15 @@
 #endif
 #endif
 
+// Before a host/device function template that calls its argument's member (withFrameKind):
+// instantiated with a host-only member (the CPU tile table, the CUDA wavefront's host loop) it
+// is host code, and nvcc's check of host calls from __host__ __device__ code does not apply.
+#if defined(__CUDACC__)
+#define RBF_HOSTDEV_TEMPLATE_CALLS_ANY _Pragma("nv_exec_check_disable")
+#else
+#define RBF_HOSTDEV_TEMPLATE_CALLS_ANY
+#endif
+
 // A short fixed-count loop whose iterations are independent (a depth's blend slots):
 // vectorised on the host (OpenMP SIMD; selects in it by bit masks, detail::selectBits),
 // unrolled on the device.

@@ -1038,6 +1038,7 @@ RBF_HOSTDEV inline int effectiveBlend(const RenderParams& p)
 
 namespace detail
 {
+RBF_HOSTDEV_TEMPLATE_CALLS_ANY
 template <int Blend, typename Kind>
 RBF_HOSTDEV inline auto withBlendMode(const RenderParams& p, const Kind& kind)
   -> decltype(kind.template run<Blend, BlendMode::Composite>())
@@ -1074,6 +1075,7 @@ struct CastRayKind
  * backend's tile table (Core/src/RenderTiles.h) both go through it, so they cannot disagree
  * on which copy of the march a frame runs.
  */
+RBF_HOSTDEV_TEMPLATE_CALLS_ANY
 template <typename Kind>
 RBF_HOSTDEV inline auto withFrameKind(const RenderParams& p, const Kind& kind)
   -> decltype(kind.template run<1, BlendMode::Composite>())
