@@ -340,18 +340,16 @@ void census(const rbf::RenderParams& p, const char* name)
       ev.reset();
       rbf::detail::CompositeMarch m = rbf::detail::compositeMarchStart(p, s);
       rbf::detail::CompositeAccum c{ 0, 0, 0, 0, -1 };
-      bool last = false;
+      rbf::detail::CompositeGradientGuess guess;
       uint64_t n = 0;
-      const bool ended =
-        rbf::detail::marchComposite(p, s, ev, m, [&](rbf::Vec3 u, float t, int k, int next, int level, bool jump) {
-          if (jump)
-            last = false;
+      const bool ended = rbf::detail::marchComposite(
+        p, s, ev, m, [&](rbf::Vec3 u, float t, int k, int next, int level, bool jump) {
           ++n;
           float r = 0, g = 0, b = 0;
-          const float a = rbf::detail::shadeCompositeSample(p, ev, u, level, s.viewWorld, last, &r, &g, &b);
-          if (a > 0 && !last && p.shade)
-            ++second;
-          last = a > 0;
+          bool withGradient = false;
+          const float a =
+            guess.shade(p, ev, u, level, s.viewWorld, jump, &r, &g, &b, &withGradient);
+          second += a > 0 && !withGradient && p.shade;
           visible += a > 0;
           return !(a > 0 && rbf::detail::compositeSample(p, c, r, g, b, a, k, next, t));
         });

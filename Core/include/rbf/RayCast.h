@@ -742,6 +742,31 @@ RBF_HOSTDEV RBF_INLINE bool compositeSample(const RenderParams& p, CompositeAccu
   return c.a >= p.earlyTermination;
 }
 
+/**
+ * The per-ray gradient guess of castRayComposite: the gradient only where the sample likely
+ * contributes. After a transparent sample the value alone (most unskipped samples are still
+ * transparent), after a contributing one value and gradient in one pass (the next one likely
+ * contributes too); a jump over skipped cells starts over. `shade` returns the opacity and,
+ * where asked, whether the gradient came with the value (CudaBenchmark --census counts the
+ * second evaluations with it).
+ */
+struct CompositeGradientGuess
+{
+  bool lastContributed = false;
+  template <typename Eval>
+  RBF_HOSTDEV RBF_INLINE float shade(const RenderParams& p, Eval& ev, Vec3 u, int level,
+    const Vec3& view, bool afterJump, float* r, float* g, float* b, bool* withGradient = nullptr)
+  {
+    if (afterJump)
+      lastContributed = false;
+    if (withGradient)
+      *withGradient = lastContributed;
+    const float a = shadeCompositeSample(p, ev, u, level, view, lastContributed, r, g, b);
+    lastContributed = a > 0.0f;
+    return a;
+  }
+};
+
 template <int Blend, int Mode>
 RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const RaySetup& s)
 {
@@ -749,16 +774,10 @@ RBF_HOSTDEV inline void castRayComposite(const RenderParams& p, int idx, const R
   ev.reset();
   CompositeMarch m = compositeMarchStart(p, s);
   CompositeAccum c{ 0.0f, 0.0f, 0.0f, 0.0f, -1.0f };
-  // The gradient only where the sample likely contributes: after a transparent sample the
-  // value alone (most unskipped samples are still transparent), after a contributing one
-  // value and gradient in one pass (the next one likely contributes too).
-  bool lastContributed = false;
+  CompositeGradientGuess guess;
   marchComposite(p, s, ev, m, [&](Vec3 u, float t, int k, int next, int level, bool afterJump) {
-    if (afterJump)
-      lastContributed = false;
     float r = 0.0f, g = 0.0f, b = 0.0f;
-    const float a = shadeCompositeSample(p, ev, u, level, s.viewWorld, lastContributed, &r, &g, &b);
-    lastContributed = a > 0.0f;
+    const float a = guess.shade(p, ev, u, level, s.viewWorld, afterJump, &r, &g, &b);
     return !(a > 0.0f && compositeSample(p, c, r, g, b, a, k, next, t));
   });
   writePixel(p, idx, c.r, c.g, c.b, c.a, c.depth);
