@@ -15,6 +15,10 @@
 #   ncu       Nsight Compute on the head's and the synthetic tree's 1024^2 4-sample frame
 #   sass      global load widths of the ray-cast kernel in lib/ and lib-alt1/ (cuobjdump)
 #   ab        lib/ and every lib-alt*/ alternating, 3 rounds, the 1024^2 4/8-sample frames
+#   wfhead    the composite wavefront against the per-pixel kernel (RBF_CUDA_WAVEFRONT 0 / 32,
+#             32 without the skip-grid gradient hint), alternating, 2 rounds; head 1024^2
+#   wfsynth   the same on the ~16M-RBF octree       wfn  wavefront rounds of 8 / 16 / 64 / 128
+#             samples, head 1024^2 (each frame line carries an image hash: it must not change)
 # grep --line-buffered: a call cut off at its time limit still returns what ran (the tee to
 # $OUT gets each line as it comes, not a block held in a pipe).
 cd "$(dirname "$0")"
@@ -25,15 +29,15 @@ if [ -f scenes.tar.xz ]; then
   mkdir -p sc12 && ls "$S"/*.rbfscene | head -12 | xargs -r cp -t sc12 && S12=$PWD/sc12
 fi
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv
-F="blend [0-9] LOD|skip grid|tail bounds|device:|read |synthesised|CPU backend"
+F="blend [0-9] LOD|skip grid|tail bounds|device:|read |synthesised|CPU backend|error|failed"
 bench() { # bench LIBDIR SECONDS ARGS...
   local lib=$1 s=$2; shift 2
   [ -d "$lib" ] || { echo "(no $lib: skipped)"; return; }
   LD_LIBRARY_PATH=$lib:$P/lib timeout "$s" "$P/bin/CudaBenchmark" "$@" 2>&1 | grep --line-buffered -E "$F"
 }
 for part in "$@"; do case $part in
-quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
-sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK" ;;
+quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|wavefront|differs|ERROR|CHECK" ;;
+sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|wavefront|differs|ERROR|CHECK" ;;
 alttests) for alt in "$P"/lib-alt*; do [ -d "$alt" ] || continue
     echo "=== tests with $(basename "$alt") ($(grep "$(basename "$alt"):" "$P/ALTERNATIVES")) $(date +%T)"
     RBF_SCENE_DIR=${S:-} timeout 200 "$P/run-gpu-tests.sh" --lib "$alt" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK"
@@ -69,6 +73,16 @@ sass) for l in lib lib-alt1; do [ -f "$P/$l/libRBFVolumeCore.so.1" ] || continue
 ab) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for round in 1 2 3; do for l in "$P"/lib "$P"/lib-alt*; do [ -d "$l" ] || continue
     echo "=== ab $(basename "$l") round $round $(date +%T)"; bench "$l" 100 $A; done; done ;;
+wfhead|wfsynth) [ $part = wfhead ] && A="--head head256.rbf --no-synth" || A="--synth-cache /tmp/synth.rbf"
+  for r in 1 2; do for v in 0:1 32:1 32:0; do
+    echo "=== $part wavefront ${v%:*} hint ${v#*:} round $r $(date +%T)"
+    RBF_CUDA_WAVEFRONT=${v%:*} RBF_CUDA_WAVEFRONT_HINT=${v#*:} bench "$P/lib" 150 $A --sizes 1024 \
+      --blends 4,8 --lods 0,1 --cpu none --reps 5
+  done; done ;;
+wfn) for n in 8 16 64 128; do echo "=== wavefront $n $(date +%T)"
+    RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 90 --head head256.rbf --no-synth --sizes 1024 --blends 4,8 \
+      --lods 0,1 --cpu none --reps 5
+  done ;;
 bis) mkdir -p y && tar xJf bis.tar.xz -C y && cd y && export LD_LIBRARY_PATH=$PWD/common
   B="--head ../head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0 --cpu none --reps 5"
   for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep --line-buffered -E "blend [0-9] LOD"; done; cd .. ;;
