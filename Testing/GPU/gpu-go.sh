@@ -30,17 +30,18 @@ if [ -f scenes.tar.xz ]; then
 fi
 nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv
 F="blend [0-9] LOD|skip grid|tail bounds|device:|read |synthesised|CPU backend|error|failed"
+T="PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|wavefront|differs|ERROR|CHECK"
 bench() { # bench LIBDIR SECONDS ARGS...
   local lib=$1 s=$2; shift 2
   [ -d "$lib" ] || { echo "(no $lib: skipped)"; return; }
   LD_LIBRARY_PATH=$lib:$P/lib timeout "$s" "$P/bin/CudaBenchmark" "$@" 2>&1 | grep --line-buffered -E "$F"
 }
 for part in "$@"; do case $part in
-quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|wavefront|differs|ERROR|CHECK" ;;
-sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|CLEAN|DIRTY|scenes:|recorded scenes|vs CPU evaluate|wavefront|differs|ERROR|CHECK" ;;
+quick) echo "=== quick tests $(date +%T)"; RBF_SCENE_DIR=${S:-} LD_LIBRARY_PATH=$P/lib timeout 200 "$P/run-gpu-tests.sh" 2>&1 | grep --line-buffered -E "$T" ;;
+sanitize) echo "=== tests + sanitizers $(date +%T)"; RBF_SCENE_DIR=${S12:-} LD_LIBRARY_PATH=$P/lib timeout 280 "$P/run-gpu-tests.sh" --sanitize 2>&1 | grep --line-buffered -E "$T" ;;
 alttests) for alt in "$P"/lib-alt*; do [ -d "$alt" ] || continue
     echo "=== tests with $(basename "$alt") ($(grep "$(basename "$alt"):" "$P/ALTERNATIVES")) $(date +%T)"
-    RBF_SCENE_DIR=${S:-} timeout 200 "$P/run-gpu-tests.sh" --lib "$alt" 2>&1 | grep --line-buffered -E "PASS|SKIP|FAIL|scenes:|recorded scenes|vs CPU evaluate|ERROR|CHECK"
+    RBF_SCENE_DIR=${S:-} timeout 200 "$P/run-gpu-tests.sh" --lib "$alt" 2>&1 | grep --line-buffered -E "$T"
   done ;;
 head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== head ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 60 $A ${r#*:}; done ;;
