@@ -470,6 +470,32 @@ static bool buildParams(vtkRBFVolumeMapper* self, const rbf::Octree& tree, const
       (p.blendMode == rbf::BlendMode::Composite || p.blendMode == rbf::BlendMode::Isosurface)
     ? 1
     : 0;
+  // Gradient opacity as VTK's ray casters apply it: composite only, when the property has a
+  // function (an empty one counts as none) that is not disabled. Its abscissa is VTK's
+  // gradient magnitude, scalar units per average voxel spacing; sampled over [0, its last
+  // point] and clamped beyond. A function that is 1 everywhere (VTK's default) costs nothing.
+  if (p.blendMode == rbf::BlendMode::Composite && prop->HasGradientOpacity(0) &&
+    !prop->GetDisableGradientOpacity(0))
+  {
+    vtkPiecewiseFunction* go = prop->GetGradientOpacity(0);
+    if (go && go->GetSize() > 0)
+    {
+      double range[2];
+      go->GetRange(range);
+      const double gmax = range[1] > 0.0 ? range[1] : 1.0;
+      go->GetTable(0.0, gmax, rbf::GradientTableSize, p.gradientOpacityTable);
+      bool allOne = true;
+      for (float& e : p.gradientOpacityTable)
+      {
+        e = std::isfinite(e) ? std::min(1.0f, std::max(0.0f, e)) : 0.0f;
+        allOne = allOne && e == 1.0f;
+      }
+      const double* sp = tree.info.spacing;
+      const double avgSpacing = (std::fabs(sp[0]) + std::fabs(sp[1]) + std::fabs(sp[2])) / 3.0;
+      p.gradientOpacity = allOne ? 0 : 1;
+      p.gradientScale = static_cast<float>(avgSpacing * (rbf::GradientTableSize - 1) / gmax);
+    }
+  }
   p.ambient = static_cast<float>(prop->GetAmbient());
   p.diffuse = static_cast<float>(prop->GetDiffuse());
   p.specular = static_cast<float>(prop->GetSpecular());

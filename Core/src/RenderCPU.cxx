@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <sstream>
 
 #include <omp.h>
@@ -59,6 +60,10 @@ void setDefaultParams(RenderParams& p)
   p.sampleDistance = 1.0f;
   p.tf.rangeLo = 0.0f;
   p.tf.rangeHi = 1.0f;
+  p.gradientOpacity = 0;
+  p.gradientScale = 0.0f;
+  for (float& e : p.gradientOpacityTable)
+    e = 1.0f;
 }
 
 void setOctree(RenderParams& p, const Octree& tree)
@@ -185,6 +190,12 @@ std::string validateParams(const RenderParams& p)
     s << "iso value count " << p.isoCount << " is not in 0.." << MaxIsoValues;
   else if (p.lod && p.lodDistance > 0.0f && (p.lodMaxReduction < 0 || p.lodMaxReduction > 20))
     s << "LOD max reduction must be in 0..20";
+  else if (p.gradientOpacity && !(p.gradientScale >= 0.0f && std::isfinite(p.gradientScale)))
+    s << "gradient-opacity scale must be finite and >= 0";
+  else if (p.gradientOpacity &&
+    !std::all_of(std::begin(p.gradientOpacityTable), std::end(p.gradientOpacityTable),
+      [](float e) { return e >= 0.0f && e <= 1.0f; }))
+    s << "gradient-opacity table entries must be in [0, 1]";
   else
   {
     // The sample index is an int: bound the steps per ray.

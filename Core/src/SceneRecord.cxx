@@ -146,10 +146,13 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
       offsetof(OctreeView, skipGrid) == 48 && ViewNow == 64,
     "RenderParams layout");
+  // Records made before gradient opacity end RenderParams before it (it loads as off).
+  constexpr size_t GradientBytes = sizeof(RenderParams) - offsetof(RenderParams, gradientOpacity);
   size_t viewBytes = 0;
-  for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
-    if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v))
-      viewBytes = v;
+  for (size_t tail : { size_t(0), GradientBytes })
+    for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
+      if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
+        viewBytes = v;
   if (viewBytes == 0)
     return fail(err, path + ": recorded with another RenderParams layout (" +
         std::to_string(h.paramsSize) + " bytes, this build has " +
@@ -163,7 +166,7 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     std::vector<char> raw(h.paramsSize);
     f.read(raw.data(), static_cast<std::streamsize>(raw.size()));
     char* dst = reinterpret_cast<char*>(&rec.params);
-    std::memset(dst, 0, ViewNow);
+    std::memset(dst, 0, sizeof(RenderParams));
     std::memcpy(dst, raw.data(), viewBytes);
     std::memcpy(dst + ViewNow, raw.data() + viewBytes, raw.size() - viewBytes);
   }

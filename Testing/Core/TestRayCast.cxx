@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The ray-cast kernel against analytic truths: MIP of one Gaussian (closed-form maximum along
 // each ray), composite of a constant field (Beer-Lambert opacity of the chord length),
-// isosurface depth of a Gaussian ball (closed-form radius), clipping/cropping geometry, and
+// isosurface depth of a Gaussian ball (closed-form radius), gradient opacity of a Gaussian
+// (float64 compositing of its analytic gradient), clipping/cropping geometry, and
 // the promises that empty-space skipping and early termination never change the image
 // (random octrees with conservative bounds, with and without LOD).
 #include "Check.h"
@@ -233,6 +234,87 @@ void testCompositeConstant()
   RBF_CHECK(hit > 100);
 }
 
+void setGradientRamp(rbf::RenderParams& p, double gmax)
+{
+  // Opacity factor min(1, |grad| / gmax) (|grad| in data units: spacing 1 here).
+  p.gradientOpacity = 1;
+  p.gradientScale = static_cast<float>((rbf::GradientTableSize - 1) / gmax);
+  for (int i = 0; i < rbf::GradientTableSize; ++i)
+    p.gradientOpacityTable[i] = static_cast<float>(i) / (rbf::GradientTableSize - 1);
+}
+
+void testGradientOpacity()
+{
+  // F = w1 exp(-rho^2 / (2 s^2)) (octree units, centred), |grad F| = F rho / s^2 / n per data
+  // unit; opacity a per unit of every value times min(1, |grad F| / gmax): each pixel's
+  // alpha and (grey identity ramp) premultiplied colour composited in float64 along the ray.
+  const float w1 = 1.0f, s = 0.12f;
+  const double a = 0.08, step = 0.05, gmax = 0.1;
+  rbf::Octree t = rbftest::singleRoot(0.0f, w1, 0.5f, 0.5f, 0.5f, s, s, s, 5);
+  rbf::computeConservativeBounds(t);
+  const double n = t.cubeSide();
+  const int W = 31;
+  Frame f, plain, one, zero;
+  for (Frame* g : { &f, &plain, &one, &zero })
+  {
+    rbf::setDefaultParams(*g->p);
+    rbf::setOctree(*g->p, t);
+    g->p->sampleDistance = float(step);
+    g->p->earlyTermination = 2.0f;
+    grayRamp(*g->p, 0.0, 1.0, a);
+    rbf::correctOpacity(g->p->tf, step, 1.0);
+    rbf::updateVisibleInterval(*g->p);
+    topParallel(*g->p, t, W, W);
+  }
+  setGradientRamp(*f.p, gmax);
+  // A table of ones is the image without gradient opacity; a table of zeros is empty.
+  setGradientRamp(*one.p, gmax);
+  setGradientRamp(*zero.p, gmax);
+  for (int i = 0; i < rbf::GradientTableSize; ++i)
+  {
+    one.p->gradientOpacityTable[i] = 1.0f;
+    zero.p->gradientOpacityTable[i] = 0.0f;
+  }
+  renderFrame(f);
+  renderFrame(plain);
+  renderFrame(one);
+  renderFrame(zero);
+  RBF_CHECK(one.rgba == plain.rgba && one.depth == plain.depth);
+  double zeroMax = 0;
+  for (float v : zero.rgba)
+    zeroMax = std::max(zeroMax, double(std::fabs(v)));
+  RBF_CHECK(zeroMax == 0.0);
+
+  const double as = 1 - std::pow(1 - a, step);
+  double worstA = 0, worstC = 0, maxAlpha = 0, plainDiff = 0;
+  for (int y = 0; y < W; ++y)
+    for (int x = 0; x < W; ++x)
+    {
+      double wx = (x + 0.5) / W * (n - 1), wy = (y + 0.5) / W * (n - 1);
+      double ux = (wx + 0.5) / n - 0.5, uy = (wy + 0.5) / n - 0.5;
+      double T = 1, C = 0;
+      for (double z = 0.5 * step; z < n - 1; z += step)
+      {
+        double uz = (z + 0.5) / n - 0.5, rho2 = ux * ux + uy * uy + uz * uz;
+        double v = w1 * std::exp(-0.5 * rho2 / (double(s) * s));
+        double grad = v * std::sqrt(rho2) / (double(s) * s) / n;
+        double al = as * std::min(1.0, grad / gmax);
+        C += T * al * v;
+        T *= 1 - al;
+      }
+      const float* px = &f.rgba[4 * (y * W + x)];
+      worstA = std::max(worstA, std::fabs(px[3] - (1 - T)));
+      worstC = std::max(worstC, std::fabs(px[0] - C));
+      maxAlpha = std::max(maxAlpha, 1 - T);
+      plainDiff = std::max(plainDiff, double(std::fabs(plain.rgba[4 * (y * W + x) + 3] - px[3])));
+    }
+  std::printf("gradient opacity of a Gaussian: max |alpha - float64| %.2e, |colour - float64| "
+              "%.2e (alpha up to %.3f; %.3f below the image without it)\n",
+    worstA, worstC, maxAlpha, plainDiff);
+  RBF_CHECK(worstA < 1e-4 && worstC < 1e-4);
+  RBF_CHECK(maxAlpha > 0.3 && plainDiff > 0.1);
+}
+
 void testIsoDepth()
 {
   // F = w1 exp(-r^2 / (2 s^2)), isotropic, centred: the iso value c is crossed at radius
@@ -292,8 +374,10 @@ void testSkipAndTerminationInvariance()
 {
   for (int blend : { 1, 4, 8 })
     for (int lod = 0; lod < 2; ++lod)
-      for (int mode = 0; mode < 4; ++mode)
+      for (int mode = 0; mode < 5; ++mode)
       {
+        // mode 4: composite with gradient opacity
+        const int bm = mode == 4 ? 0 : mode;
         rbf::Octree t = rbftest::randomTree(5, 12, 0.6);
         rbf::computeConservativeBounds(t);
         rbf::Octree untailed = t;
@@ -306,7 +390,9 @@ void testSkipAndTerminationInvariance()
           rbf::setDefaultParams(*f->p);
           rbf::setOctree(*f->p, f == &bare ? untailed : (f == &grid ? gridded : t));
           f->p->blend = blend;
-          f->p->blendMode = static_cast<rbf::BlendMode>(mode);
+          f->p->blendMode = static_cast<rbf::BlendMode>(bm);
+          if (mode == 4)
+            setGradientRamp(*f->p, 0.3);
           f->p->shade = 1;
           f->p->sampleDistance = 0.2f;
           f->p->lod = lod;
@@ -320,7 +406,7 @@ void testSkipAndTerminationInvariance()
           rbf::fillTransferTable(f->p->tf, -2, 2,
             { { -2, 0, 0, 1 }, { 0, 0, 1, 0 }, { 2, 1, 0, 0 } },
             { { -2, 0 }, { 0.05, 0 }, { 0.3, 0.9 }, { 0.6, 0 }, { 2, 0 } });
-          if (mode != 0)
+          if (bm != 0)
             rbf::fillTransferTable(f->p->tf, -2, 2, { { -2, 1, 1, 1 } }, { { -2, 0.6 } });
           rbf::correctOpacity(f->p->tf, 0.2, 1.0);
           rbf::updateVisibleInterval(*f->p);
@@ -351,7 +437,7 @@ void testSkipAndTerminationInvariance()
         traceHere<rbf::detail::RayCacheNone>(plain);
         RBF_CHECK(here.rgba == grid.rgba && here.depth == grid.depth);
         RBF_CHECK(plain.rgba == grid.rgba && plain.depth == grid.depth);
-        if (mode == 0)
+        if (bm == 0)
           for (int n : { 1, 3, 32 })
           {
             Frame rounds;
@@ -498,6 +584,7 @@ int main()
 {
   testMIPGaussian();
   testCompositeConstant();
+  testGradientOpacity();
   testIsoDepth();
   testSkipAndTerminationInvariance();
   testLastMemberBefore();

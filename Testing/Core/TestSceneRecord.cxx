@@ -155,6 +155,28 @@ void testRoundTrip(const std::string& dir)
       writeAll(bad, b);
       RBF_CHECK(refused(bad, ("grid depth " + std::to_string(depth)).c_str()));
     }
+    // A record made before gradient opacity (RenderParams ends before it): read with it off,
+    // everything else as written; its replay is the same image.
+    {
+      const size_t cut = headerSize + offsetof(rbf::RenderParams, gradientOpacity);
+      const uint32_t oldSize = static_cast<uint32_t>(offsetof(rbf::RenderParams, gradientOpacity));
+      std::vector<char> b(bytes.begin(), bytes.begin() + cut);
+      b.insert(b.end(), bytes.begin() + headerSize + sizeof(rbf::RenderParams), bytes.end());
+      std::memcpy(&b[12], &oldSize, sizeof oldSize);
+      const std::string old = dir + "/old.rbfscene";
+      writeAll(old, b);
+      rbf::SceneRecord ro;
+      RBF_CHECK(rbf::readSceneRecord(old, ro, &err));
+      RBF_CHECK(ro.params.gradientOpacity == 0 && ro.params.blend == g.p->blend &&
+        ro.skipGrid == gridded.skipGrid && ro.rgba8 == g.rgba8);
+      Frame ra;
+      *ra.p = ro.params;
+      renderFrame(ra);
+      RBF_CHECK(ra.rgba8 == g.rgba8 && ra.depth == g.depth);
+      std::printf("a record without gradient opacity (%u-byte parameters) replays: %s\n",
+        oldSize, ra.rgba8 == g.rgba8 && ra.depth == g.depth ? "identical" : "DIFFERENT");
+      std::remove(old.c_str());
+    }
     RBF_CHECK(refused(dir + "/missing.rbfscene", "missing"));
     RBF_CHECK(!rbf::writeSceneRecord(dir + "/no/such/dir.rbfscene", *g.p, &err) && !err.empty());
   }

@@ -279,6 +279,20 @@ void sceneRandomTrees()
           Compare c = compareBackends(f, name);
           RBF_CHECK(c.covered > 50);
         }
+  // Gradient opacity (composite; the factor min(1, |grad| / 0.3) from the same table).
+  for (int blend : { 1, 4, 8 })
+  {
+    Frame f;
+    setupRandomScene(f, t, blend, 0, 0, 48, 40);
+    f.p->gradientOpacity = 1;
+    f.p->gradientScale = (rbf::GradientTableSize - 1) / 0.3f;
+    for (int i = 0; i < rbf::GradientTableSize; ++i)
+      f.p->gradientOpacityTable[i] = static_cast<float>(i) / (rbf::GradientTableSize - 1);
+    char name[128];
+    std::snprintf(name, sizeof name, "random tree, composite, gradient opacity, blend %d", blend);
+    Compare c = compareBackends(f, name);
+    RBF_CHECK(c.covered > 50);
+  }
   // A larger, odd-sized image (partial blocks on both axes) of a deeper tree.
   rbf::Octree deep = rbftest::randomTree(6, 21, 0.45);
   rbf::computeConservativeBounds(deep);

@@ -2,7 +2,8 @@
 // The independent oracle: the bundled CT (Data/headsq.vti) rendered by VTK's own
 // vtkFixedPointVolumeRayCastMapper from the raw samples, and by vtkRBFVolumeMapper from its
 // fit with 8-sample blending; same window, camera, transfer function and sample distance.
-// The PSNR of ours against VTK's must be at least 30 dB (printed).
+// The PSNR of ours against VTK's must be at least 30 dB (printed); again with a gradient
+// opacity function on the property.
 #include "ExpatWorkaround.h"
 #include "RenderTestUtil.h"
 
@@ -114,5 +115,40 @@ int main(int argc, char* argv[])
   std::printf("headsq, 8-sample blending: PSNR %.2f dB against vtkFixedPointVolumeRayCastMapper "
               "(RMSE %.4f, max %.3f), %.1f ms\n",
     d.psnr(), d.rmse, d.maxDiff, 1000 * mapper->GetLastRenderTime());
-  return d.psnr() >= 30.0 ? 0 : 1;
+
+  // Gradient opacity (VTK's convention: magnitude in scalar units per average voxel spacing;
+  // the fixed-point mapper clamps it at a quarter of the range, above this ramp's end). Ours
+  // must match VTK's image with it, and match it better than our image without it does.
+  vtkNew<vtkPiecewiseFunction> gradOpacity;
+  gradOpacity->AddPoint(0, 0);
+  gradOpacity->AddPoint(60, 0.05);
+  gradOpacity->AddPoint(400, 1);
+  prop->SetGradientOpacity(gradOpacity);
+  ren->RemoveVolume(vol);
+  ren->AddVolume(ovol);
+  win->Render();
+  auto refGO = rbfrender::capture(win);
+  ren->RemoveVolume(ovol);
+  ren->AddVolume(vol);
+  win->Render();
+  auto imgGO = rbfrender::capture(win);
+  for (int w = 0; w < 2; ++w)
+  {
+    vtkNew<vtkPNGWriter> png;
+    png->SetInputData(w == 0 ? imgGO : refGO);
+    png->SetFileName((tmp + (w == 0 ? "/Oracle-rbf-go.png" : "/Oracle-vtk-go.png")).c_str());
+    png->Write();
+  }
+  rbfrender::ImageDiff dg = rbfrender::compare(imgGO, refGO);
+  rbfrender::ImageDiff without = rbfrender::compare(img, refGO);
+  rbfrender::ImageDiff change = rbfrender::compare(refGO, ref);
+  std::printf("with gradient opacity: PSNR %.2f dB against vtkFixedPointVolumeRayCastMapper "
+              "(RMSE %.4f, max %.3f); our image without it %.2f dB; VTK's images with and "
+              "without it %.2f dB apart\n",
+    dg.psnr(), dg.rmse, dg.maxDiff, without.psnr(), change.psnr());
+  const bool plainOk = d.psnr() >= 30.0;
+  const bool goOk = dg.psnr() >= 30.0 && dg.psnr() >= without.psnr() + 6.0 && change.psnr() < 25.0;
+  if (!goOk)
+    std::fprintf(stderr, "gradient opacity does not match VTK's\n");
+  return plainOk && goOk ? 0 : 1;
 }

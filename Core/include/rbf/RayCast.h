@@ -22,6 +22,8 @@ enum class BlendMode : int32_t
 
 constexpr int MaxClipPlanes = 6;
 constexpr int MaxIsoValues = 8;
+/// Entries of the gradient-opacity table (RenderParams::gradientOpacityTable).
+constexpr int GradientTableSize = 256;
 
 /**
  * Everything one frame needs. Layout rule: fields are only ever appended (the CUDA
@@ -105,6 +107,16 @@ struct RenderParams
   float* rgbaOut;
   uint8_t* rgba8Out;
   float* depthOut;
+
+  /// Gradient opacity (vtkVolumeProperty's; composite only, as in VTK's ray casters): a
+  /// sample's opacity is multiplied by gradientOpacityTable, linear between entries and
+  /// clamped at its ends, at entry |grad s| * gradientScale, grad s the analytic gradient in
+  /// data coordinates. The mapper sets gradientScale so that the table's abscissa is VTK's
+  /// gradient magnitude (scalar units per average voxel spacing). Entries in [0, 1]; 0 = off.
+  /// Last in the struct: scene records made before it load with it off.
+  int32_t gradientOpacity;
+  float gradientScale;
+  float gradientOpacityTable[GradientTableSize];
 };
 
 namespace detail
@@ -268,6 +280,24 @@ RBF_HOSTDEV RBF_INLINE void shadeColor(const RenderParams& p, Vec3 gradOct, Vec3
   *r = *r > 1.0f ? 1.0f : *r;
   *g = *g > 1.0f ? 1.0f : *g;
   *b = *b > 1.0f ? 1.0f : *b;
+}
+
+/// The gradient-opacity factor of a sample whose octree-space gradient is gradOct.
+RBF_HOSTDEV RBF_INLINE float gradientOpacityFactor(const RenderParams& p, Vec3 gradOct)
+{
+  Vec3 n = make_vec3(gradOct.x * p.octreeScale.x, gradOct.y * p.octreeScale.y,
+    gradOct.z * p.octreeScale.z);
+  float x = vlength(n) * p.gradientScale;
+  if (!(x > 0.0f)) // also catches NaN
+    x = 0.0f;
+  if (x > static_cast<float>(GradientTableSize - 1))
+    x = static_cast<float>(GradientTableSize - 1);
+  int i = static_cast<int>(x);
+  if (i > GradientTableSize - 2)
+    i = GradientTableSize - 2;
+  const float f = x - static_cast<float>(i);
+  const float* e = p.gradientOpacityTable + i;
+  return e[0] + f * (e[1] - e[0]);
 }
 
 /// Shallowest node on the path to u, at most maxLevel deep, whose bounds make it skippable by
@@ -697,22 +727,28 @@ RBF_HOSTDEV RBF_INLINE float shadeCompositeSample(const RenderParams& p, RayEval
   Vec3 u, int level, Vec3 view, bool withGrad, float* r, float* g, float* b)
 {
   Vec3 grad;
-  withGrad = withGrad && p.shade;
+  const bool needGrad = p.shade || p.gradientOpacity;
+  withGrad = withGrad && needGrad;
   // A value-only evaluation may stop once the sample is known to be invisible (the tail
-  // bounds; with skipping only, so that skipping off evaluates everything).
+  // bounds; with skipping only, so that skipping off evaluates everything). Gradient
+  // opacity only lowers the opacity (its table is in [0, 1]): the scalar test stays exact.
   TailCull cull{ p.visibleLo, p.visibleHi, false };
   float v = ev.value(p.tree, u, level, withGrad ? &grad : nullptr,
     p.skipEmpty && !withGrad ? &cull : nullptr);
   float a = cull.culled ? 0.0f : lookupOpacity(p.tf, v);
   if (a > 0.0f)
   {
+    if (needGrad && !withGrad)
+      ev.value(p.tree, u, level, &grad);
+    if (p.gradientOpacity)
+    {
+      a *= gradientOpacityFactor(p, grad);
+      if (!(a > 0.0f))
+        return 0.0f;
+    }
     lookupColor(p.tf, v, r, g, b);
     if (p.shade)
-    {
-      if (!withGrad)
-        ev.value(p.tree, u, level, &grad);
       shadeColor(p, grad, view, r, g, b);
-    }
   }
   return a;
 }
