@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The CUDA backend of rbf::render: one thread per pixel runs rbf::castRay (RayCast.h), the
-// same function body as the CPU backend; with RBF_CUDA_WAVEFRONT=N composite frames run the
-// same march, shading and compositing functions as a wavefront instead (CudaWavefront.cu).
+// same function body as the CPU backend; composite frames run the same march, shading and
+// compositing functions as a wavefront instead (CudaWavefront.cu; RBF_CUDA_WAVEFRONT=0: not).
 // The node buffer stays on the device between frames; parameters (camera, transfer
 // function) go up every frame, the outputs come back.
 #include "rbf/CudaDevice.h"
@@ -288,7 +288,8 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   bool launched;
   const int w = p.width, h = p.height;
   CudaKernelStats* ks = &st.kernel;
-  // Composite frames as a wavefront of rounds (CudaWavefront.cu), the same image.
+  // Composite frames as a wavefront of rounds (CudaWavefront.cu): the same samples, shaded and
+  // composited by the same functions (within float rounding: nvcc may contract differently).
   int wavefront = variant.chosen ? 0 : cudadetail::wavefrontSamples(d);
   bool noMemory = false;
   if (wavefront > 0 &&

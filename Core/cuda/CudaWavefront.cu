@@ -192,8 +192,11 @@ struct CompositeRays
   }
 };
 
-// Off until the wavefront has run on a card (session 20 got none; Docs/CUDA.md): then 32.
-constexpr int DefaultWavefrontSamples = 0;
+// On by default since session 22 (Docs/CUDA.md): on an H100 at 1024^2 the wavefront of 32
+// samples a round took the head's 4-/8-sample frame from 26.2 / 48.9 to 19.6 / 28.5 ms and
+// the ~16M-RBF octree's from 47.8 / 83.2 to 28.0 / 36.8 ms, within 2.6e-6 of the CPU on
+// every test scene. RBF_CUDA_WAVEFRONT=0 turns it off, =N sets the round.
+constexpr int DefaultWavefrontSamples = 32;
 constexpr std::size_t SampleBytes = sizeof(float4) + sizeof(int2) + sizeof(float4);
 constexpr std::size_t SampleBudget = std::size_t(2) << 30;
 

@@ -36,10 +36,10 @@ struct WavefrontBuffers
 
 /**
  * Samples per ray and round the wavefront takes for frame p, or 0 when p goes to the per-pixel
- * kernel: other blend modes than composite, RBF_CUDA_WAVEFRONT unset or 0, or an image so
- * large that even 4 samples per ray would need more than 2 GiB of sample buffers.
- * RBF_CUDA_WAVEFRONT=N (1..256) turns it on with N samples per round (32: one warp shades
- * one ray's 32 samples). Off by default until it has run on a card (Docs/CUDA.md).
+ * kernel: other blend modes than composite, RBF_CUDA_WAVEFRONT=0, or an image so large that
+ * even 4 samples per ray would need more than 2 GiB of sample buffers (the round is halved
+ * from N until its buffers fit). RBF_CUDA_WAVEFRONT=N (1..256) sets N; unset, 32 (one warp
+ * shades one ray's 32 samples), on by default since it ran on a card in session 22.
  */
 int wavefrontSamples(const RenderParams& p);
 
