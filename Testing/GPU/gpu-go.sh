@@ -81,7 +81,7 @@ wfhead|wfsynth) [ $part = wfhead ] && A="--head head256.rbf --no-synth" || A="--
     RBF_CUDA_WAVEFRONT=${v%:*} RBF_CUDA_WAVEFRONT_HINT=${v#*:} bench "$P/lib" 150 $A --sizes 1024 \
       --blends 4,8 --lods 0,1 --cpu none --reps 5
   done; done ;;
-wf16) for r in 1 2; do for n in 0 16 32; do for d in head synth; do
+wf16) for r in $(seq ${ROUNDS:-2}); do for n in 0 16 32; do for d in head synth; do
     [ $d = head ] && A="--head head256.rbf --no-synth" || A="--synth-cache /tmp/synth.rbf"
     echo "=== wf16 $d wavefront $n round $r $(date +%T)"
     RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 150 $A --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5
