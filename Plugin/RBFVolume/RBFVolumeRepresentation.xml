@@ -53,6 +53,22 @@
         </ProxyGroupDomain>
         <Documentation>Opacity transfer function (the opacity editor's).</Documentation>
       </ProxyProperty>
+      <ProxyProperty command="SetGradientOpacityFunction" name="GradientOpacityFunction">
+        <ProxyGroupDomain name="groups">
+          <Group name="piecewise_functions" />
+        </ProxyGroupDomain>
+        <Documentation>
+          Gradient opacity: with UseGradientOpacity on, each composite sample's opacity is
+          multiplied by this function of the reconstruction's gradient magnitude (scalar
+          units per average voxel spacing, as in VTK's ray casters). From Python, e.g.
+          rep.GradientOpacityFunction = CreatePiecewiseFunction(Points=[0, 0, 0.5, 0, 400, 1, 0.5, 0]).
+        </Documentation>
+      </ProxyProperty>
+      <IntVectorProperty command="SetUseGradientOpacity" default_values="0"
+                         name="UseGradientOpacity" number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>Apply GradientOpacityFunction (composite blend mode only).</Documentation>
+      </IntVectorProperty>
       <DoubleVectorProperty command="SetScalarOpacityUnitDistance" default_values="1"
                             name="ScalarOpacityUnitDistance" number_of_elements="1">
         <DoubleRangeDomain name="range" min="0" />
@@ -239,6 +255,8 @@
           <PropertyGroup label="RBF Volume Rendering">
             <Property name="ScalarOpacityFunction" />
             <Property name="ScalarOpacityUnitDistance" />
+            <Property name="UseGradientOpacity" />
+            <Property name="GradientOpacityFunction" />
             <Property name="Shade" />
             <Property name="BlendMode" />
             <Property name="IsosurfaceValues" />

@@ -12,6 +12,7 @@
 #include "vtkMath.h"
 #include "vtkObjectFactory.h"
 #include "vtkOutlineSource.h"
+#include "vtkPiecewiseFunction.h"
 #include "vtkPVRenderView.h"
 #include "vtkPolyDataMapper.h"
 #include "vtkProperty.h"
@@ -66,6 +67,7 @@ vtkRBFVolumeRepresentation::vtkRBFVolumeRepresentation()
 {
   this->Volume->SetMapper(this->VolumeMapper);
   this->Volume->SetProperty(this->Property);
+  this->Property->SetDisableGradientOpacity(1); // UseGradientOpacity's default
   this->OutlineActor->SetMapper(this->OutlineMapper);
   this->OutlineActor->GetProperty()->SetRepresentationToWireframe();
   this->OutlineActor->GetProperty()->SetAmbient(1.0);
@@ -262,6 +264,15 @@ void vtkRBFVolumeRepresentation::SetShade(bool v)
 {
   this->Property->SetShade(v);
 }
+void vtkRBFVolumeRepresentation::SetGradientOpacityFunction(vtkPiecewiseFunction* f)
+{
+  this->Property->SetGradientOpacity(f);
+}
+void vtkRBFVolumeRepresentation::SetUseGradientOpacity(bool v)
+{
+  this->UseGradientOpacity = v;
+  this->Property->SetDisableGradientOpacity(v ? 0 : 1);
+}
 void vtkRBFVolumeRepresentation::SetIsosurfaceValue(int i, double value)
 {
   this->Property->GetIsoSurfaceValues()->SetValue(i, value);
@@ -339,6 +350,7 @@ void vtkRBFVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "Cache: " << this->Cache.GetPointer() << "\n";
   os << indent << "HaveOctree: " << this->HaveOctree << "\n";
+  os << indent << "UseGradientOpacity: " << this->UseGradientOpacity << "\n";
   os << indent << "VolumeMapper:\n";
   this->VolumeMapper->PrintSelf(os, indent.GetNextIndent());
 }

@@ -31,6 +31,7 @@
 
 class vtkActor;
 class vtkHyperTreeGrid;
+class vtkPiecewiseFunction;
 class vtkVolume;
 class vtkPolyDataMapper;
 class vtkRBFVolumeMapper;
@@ -68,6 +69,16 @@ public:
   void SetSpecular(double);
   void SetSpecularPower(double);
   void SetShade(bool);
+  ///@}
+
+  ///@{
+  /**
+   * Gradient opacity (vtkVolumeProperty::SetGradientOpacity): with UseGradientOpacity on, a
+   * composite sample's opacity is multiplied by this function of the gradient magnitude
+   * (scalar units per average voxel spacing, VTK's convention). Default: no function, off.
+   */
+  void SetGradientOpacityFunction(vtkPiecewiseFunction*);
+  void SetUseGradientOpacity(bool);
   ///@}
 
   ///@{
@@ -125,6 +136,7 @@ protected:
   vtkNew<vtkVolume> Volume;
   vtkNew<vtkActor> OutlineActor;
   bool HaveOctree = false;
+  bool UseGradientOpacity = false;
 
   void UpdatePropVisibility();
 

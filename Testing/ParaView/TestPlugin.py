@@ -177,6 +177,23 @@ def scene(name, image_source, array, fit_properties):
     SaveScreenshot(mip_png, view, ImageResolution=[W, H])
     t.check(t.rmse(t.read_png(mip_png), img) > 0.01, "%s: the MIP blend mode changes the image" % name)
     rep.BlendMode = "Composite"
+    # Gradient opacity reaches the mapper: a function that thins out low-gradient samples
+    # changes the picture while UseGradientOpacity is on, and nothing while it is off.
+    g = 0.25 * (hi - lo)
+    rep.GradientOpacityFunction = CreatePiecewiseFunction(Points=[0, 0, 0.5, 0, g, 1, 0.5, 0])
+    Render(view)
+    go_off_png = os.path.join(out, "%s-%s-go-off.png" % (name, tag))
+    SaveScreenshot(go_off_png, view, ImageResolution=[W, H])
+    e_off = t.rmse(t.read_png(go_off_png), img)
+    t.check(e_off < 1e-6, "%s: a gradient opacity function that is not in use changes nothing "
+            "(RMSE %.2e)" % (name, e_off))
+    rep.UseGradientOpacity = 1
+    Render(view)
+    go_png = os.path.join(out, "%s-%s-go.png" % (name, tag))
+    SaveScreenshot(go_png, view, ImageResolution=[W, H])
+    e_go = t.rmse(t.read_png(go_png), img)
+    t.check(e_go > 0.005, "%s: UseGradientOpacity changes the image (RMSE %.4f)" % (name, e_go))
+    rep.UseGradientOpacity = 0
     # The mapper's own properties reach it: the root level alone is a blob, not the volume.
     rep.RBFMaximumLevel = 0
     Render(view)
