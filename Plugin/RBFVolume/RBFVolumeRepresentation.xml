@@ -61,7 +61,8 @@
           Gradient opacity: with UseGradientOpacity on, each composite sample's opacity is
           multiplied by this function of the reconstruction's gradient magnitude (scalar
           units per average voxel spacing, as in VTK's ray casters). From Python, e.g.
-          rep.GradientOpacityFunction = CreatePiecewiseFunction(Points=[0, 0, 0.5, 0, 400, 1, 0.5, 0]).
+          rep.GradientOpacityFunction = CreatePiecewiseFunction(
+            Points=[0, 0, 0.5, 0, 400, 1, 0.5, 0]).
         </Documentation>
       </ProxyProperty>
       <IntVectorProperty command="SetUseGradientOpacity" default_values="0"

@@ -74,8 +74,8 @@ double wavefrontWorst = 0;
 
 /// Composite frames as the CUDA wavefront renders them (Core/cuda/CudaWavefront.cu,
 /// RBF_CUDA_WAVEFRONT=N; 32 unless the run sets N) must be the per-pixel kernel's frames
-/// (RBF_CUDA_WAVEFRONT=0) within float rounding, RGBA, RGBA8 and depth. f holds the frame rendered
-/// under the run's own setting; it is left holding the wavefront's.
+/// (RBF_CUDA_WAVEFRONT=0) within float rounding, RGBA, RGBA8 and depth. f holds the frame
+/// rendered under the run's own setting; it is left holding the wavefront's.
 void checkWavefront(Frame& f, const char* name)
 {
   const char* env = std::getenv("RBF_CUDA_WAVEFRONT");

@@ -19,7 +19,8 @@
 #             32 without the skip-grid gradient hint), alternating, 2 rounds; head 1024^2
 #   wfsynth   the same on the ~16M-RBF octree       wfn  wavefront rounds of 8 / 16 / 64 / 128
 #             samples, head 1024^2 (each frame line carries an image hash: it must not change)
-#   wf16      per pixel / wavefront 16 / 32 on the head and the ~16M-RBF octree, alternating, 2 rounds
+#   wf16      per pixel / wavefront 16 / 32 on the head and the ~16M-RBF octree, alternating,
+#             ROUNDS rounds (2)
 # grep --line-buffered: a call cut off at its time limit still returns what ran (the tee to
 # $OUT gets each line as it comes, not a block held in a pipe).
 cd "$(dirname "$0")"
@@ -84,7 +85,8 @@ wfhead|wfsynth) [ $part = wfhead ] && A="--head head256.rbf --no-synth" || A="--
 wf16) for r in $(seq ${ROUNDS:-2}); do for n in 0 16 32; do for d in head synth; do
     [ $d = head ] && A="--head head256.rbf --no-synth" || A="--synth-cache /tmp/synth.rbf"
     echo "=== wf16 $d wavefront $n round $r $(date +%T)"
-    RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 150 $A --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5
+    RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 150 $A --sizes 1024 --blends 4,8 --lods 0,1 --cpu none \
+      --reps 5
   done; done; done ;;
 wfn) for n in 8 16 64 128; do echo "=== wavefront $n $(date +%T)"
     RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 90 --head head256.rbf --no-synth --sizes 1024 --blends 4,8 \
