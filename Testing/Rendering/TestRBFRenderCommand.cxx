@@ -1,14 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // `rbf render` end to end: a fitted synthetic volume written as .rbf, rendered with every
-// preset and with a ParaView colour-map JSON, checked by reading the PNG back (size, not
-// blank, colour map changes the colours); bad input gives a non-zero exit with a message and
-// leaves no output file.
+// preset, with a ParaView colour-map JSON and with a gradient opacity, checked by reading the
+// PNG back (size, not blank, colour map changes the colours); bad input gives a non-zero exit
+// with a message and leaves no output file.
 #include "RenderTestUtil.h"
 
 #include "rbf/FileFormat.h"
 
 #include "vtkPNGReader.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sys/stat.h>
@@ -110,11 +111,29 @@ int main(int argc, char* argv[])
     // Pure red: the red channel carries all of the mean.
     check(rc == 0 && mean > 1.0 && red > 2.9 * mean, "--colormap (all red)");
   }
+  // Gradient opacity: a factor that reaches 1 only far above the volume's gradients (range
+  // 0..1000) thins every sample out; a factor of 1 everywhere is the plain image.
+  {
+    int w, h;
+    double red = 0;
+    const std::string base = tool + " render synthetic.rbf --size 96 64 --azimuth 30 --elevation "
+                                    "20 --backend cpu --preset ct-skin ";
+    int rc1 = run(base + "-o go-one.png --gradient-opacity 0:1,10:1");
+    int rc2 = run(base + "-o go-low.png --gradient-opacity 0:0,100000:1");
+    double one = rc1 == 0 ? meanOf("go-one.png", &w, &h, &red) : -1;
+    double low = rc2 == 0 ? meanOf("go-low.png", &w, &h, &red) : -1;
+    std::printf("--gradient-opacity: mean %.2f with a factor of 1, %.2f thinned (plain %.2f)\n",
+      one, low, means[0]);
+    check(rc1 == 0 && std::fabs(one - means[0]) < 1e-9, "--gradient-opacity 0:1,10:1 = plain");
+    check(rc2 == 0 && low >= 0 && low < 0.5 * means[0], "--gradient-opacity thins the image");
+  }
   // Bad input: non-zero exit, nothing written.
   const char* bad[] = { "render synthetic.rbf -o bad.png --blend 3", "render synthetic.rbf -o bad.png --size 0 10",
     "render synthetic.rbf -o bad.png --preset nope", "render missing.rbf -o bad.png",
     "render synthetic.rbf -o bad.png --colormap missing.json", "render synthetic.rbf -o bad.png --azimuth x",
-    "render synthetic.rbf", "render map.json -o bad.png", "render synthetic.rbf -o bad.png --backend gpu" };
+    "render synthetic.rbf", "render map.json -o bad.png", "render synthetic.rbf -o bad.png --backend gpu",
+    "render synthetic.rbf -o bad.png --gradient-opacity 0:2", "render synthetic.rbf -o bad.png --gradient-opacity x",
+    "render synthetic.rbf -o bad.png --gradient-opacity 0:0,", "render synthetic.rbf -o bad.png --gradient-opacity -1:0" };
   for (const char* b : bad)
   {
     std::remove("bad.png");

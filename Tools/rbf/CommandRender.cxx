@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <utility>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -55,6 +56,9 @@ void usage()
     "  --colormap FILE.json  ParaView colour map (File > Export of the colour map editor):\n"
     "                        RGBPoints and, if present, Points (opacity), rescaled to the data range\n"
     "  --iso VALUE           iso value for --preset iso (default: middle of the range)\n"
+    "  --gradient-opacity M:A[,M:A...]  opacity factor A (0..1) by gradient magnitude M\n"
+    "                        (scalar units per average voxel spacing, VTK's unit), piecewise\n"
+    "                        linear; composite presets only (default: none)\n"
     "  --blend 1|4|8         samples blended per level (default 4)\n"
     "  --sample-distance S   world units between samples (default: half the smallest spacing)\n"
     "  --lod                 view-dependent level of detail\n"
@@ -72,6 +76,36 @@ bool parseNumber(const char* s, double* v)
     return false;
   *v = d;
   return true;
+}
+
+/// "M:A,M:A,..." (gradient magnitude >= 0, opacity in [0, 1]) into points, or false with a
+/// message.
+bool parseGradientOpacity(const std::string& text, std::vector<std::pair<double, double>>* pts,
+  std::string* err)
+{
+  pts->clear();
+  std::size_t pos = 0;
+  while (pos <= text.size())
+  {
+    const std::size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string item = text.substr(pos, comma - pos);
+    const std::size_t colon = item.find(':');
+    double m, a;
+    if (colon == std::string::npos || !parseNumber(item.substr(0, colon).c_str(), &m) ||
+      !parseNumber(item.substr(colon + 1).c_str(), &a))
+    {
+      *err = "--gradient-opacity: '" + item + "' is not MAGNITUDE:OPACITY";
+      return false;
+    }
+    if (m < 0 || a < 0 || a > 1)
+    {
+      *err = "--gradient-opacity: '" + item + "': magnitude must be >= 0, opacity in 0..1";
+      return false;
+    }
+    pts->emplace_back(m, a);
+    pos = comma + 1;
+  }
+  return !pts->empty();
 }
 
 /// Numbers of the JSON array following "key": in text, or false when the key is absent or
@@ -204,6 +238,7 @@ void onProgress(vtkObject* caller, unsigned long, void*, void*)
 int renderMain(int argc, char** argv)
 {
   std::string in, out, preset = "ct-skin", colormap, backend = "auto";
+  std::vector<std::pair<double, double>> gradientOpacity;
   int width = 512, height = 512, blend = 4;
   double azimuth = 0, elevation = 0, zoom = 1, sampleDistance = -1, iso = NAN;
   bool lod = false, parallel = false;
@@ -296,6 +331,17 @@ int renderMain(int argc, char** argv)
         return 2;
       preset = argv[++i];
     }
+    else if (a == "--gradient-opacity")
+    {
+      std::string perr;
+      if (!need(1))
+        return 2;
+      if (!parseGradientOpacity(argv[++i], &gradientOpacity, &perr))
+      {
+        std::fprintf(stderr, "rbf render: %s\n", perr.c_str());
+        return 2;
+      }
+    }
     else if (a == "--colormap")
     {
       if (!need(1))
@@ -385,6 +431,13 @@ int renderMain(int argc, char** argv)
   double minSpacing = std::min(std::fabs(tree.info.spacing[0]),
     std::min(std::fabs(tree.info.spacing[1]), std::fabs(tree.info.spacing[2])));
   prop->SetScalarOpacityUnitDistance(minSpacing > 0 ? minSpacing : 1.0);
+  if (!gradientOpacity.empty())
+  {
+    vtkNew<vtkPiecewiseFunction> gtf;
+    for (const auto& g : gradientOpacity)
+      gtf->AddPoint(g.first, g.second);
+    prop->SetGradientOpacity(gtf);
+  }
 
   vtkNew<vtkRBFVolumeMapper> mapper;
   mapper->SetInputDataObject(htg);
