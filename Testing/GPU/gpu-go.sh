@@ -19,6 +19,7 @@
 #             32 without the skip-grid gradient hint), alternating, 2 rounds; head 1024^2
 #   wfsynth   the same on the ~16M-RBF octree       wfn  wavefront rounds of 8 / 16 / 64 / 128
 #             samples, head 1024^2 (each frame line carries an image hash: it must not change)
+#   ncuwf     Nsight Compute summary per wavefront kernel (march, shade, composite), head 1024^2
 #   wf16      per pixel / wavefront 16 / 32 on the head and the ~16M-RBF octree, alternating,
 #             ROUNDS rounds (2)
 # grep --line-buffered: a call cut off at its time limit still returns what ran (the tee to
@@ -88,6 +89,16 @@ wf16) for r in $(seq ${ROUNDS:-2}); do for n in 0 16 32; do for d in head synth;
     RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 150 $A --sizes 1024 --blends 4,8 --lods 0,1 --cpu none \
       --reps 5
   done; done; done ;;
+ncuwf) M=gpu__time_duration.sum,smsp__thread_inst_executed_per_inst_executed.ratio
+  M=$M,sm__warps_active.avg.pct_of_peak_sustained_active,smsp__issue_active.avg.pct_of_peak_sustained_active
+  M=$M,launch__registers_per_thread,dram__bytes_read.sum,dram__bytes_write.sum
+  M=$M,l1tex__t_bytes_pipe_lsu_mem_local_op_ld.sum,l1tex__t_bytes_pipe_lsu_mem_local_op_st.sum
+  echo "=== ncu wavefront head $(date +%T)"
+  LD_LIBRARY_PATH=$P/lib timeout 200 ncu --clock-control none --kernel-name regex:forEach1D \
+    --launch-count 400 --metrics $M --print-summary per-kernel \
+    "$P/bin/CudaBenchmark" --cpu none --sizes 1024 --blends 4 --lods 0 --reps 1 --head head256.rbf \
+    --no-synth 2>&1 | grep --line-buffered -E "forEach1D|__|blend [0-9] LOD|==ERR|==WARN" |
+    sed -e 's/rbf::cudadetail:://g' | cut -c1-160 ;;
 wfn) for n in 8 16 64 128; do echo "=== wavefront $n $(date +%T)"
     RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 90 --head head256.rbf --no-synth --sizes 1024 --blends 4,8 \
       --lods 0,1 --cpu none --reps 5
