@@ -98,19 +98,26 @@ int main(int argc, char* argv[])
   ren->GetActiveCamera()->OrthogonalizeViewUp();
   ren->GetActiveCamera()->Zoom(1.4);
   ren->ResetCameraClippingRange();
-  win->Render();
-  auto ref = rbfrender::capture(win);
   ren->RemoveVolume(ovol);
-  ren->AddVolume(vol);
-  win->Render();
-  auto img = rbfrender::capture(win);
-  for (int w = 0; w < 2; ++w)
-  {
-    vtkNew<vtkPNGWriter> png;
-    png->SetInputData(w == 0 ? img : ref);
-    png->SetFileName((tmp + (w == 0 ? "/Oracle-rbf.png" : "/Oracle-vtk.png")).c_str());
-    png->Write();
-  }
+  // VTK's frame and ours of the current property, each written as Oracle-{vtk,rbf}SUFFIX.png.
+  auto renderBoth = [&](const std::string& suffix, vtkSmartPointer<vtkImageData>* vtkImage,
+                      vtkSmartPointer<vtkImageData>* rbfImage) {
+    for (vtkVolume* v : { ovol.GetPointer(), vol.GetPointer() })
+    {
+      ren->AddVolume(v);
+      win->Render();
+      auto image = rbfrender::capture(win);
+      ren->RemoveVolume(v);
+      vtkNew<vtkPNGWriter> png;
+      png->SetInputData(image);
+      const std::string name = tmp + (v == ovol ? "/Oracle-vtk" : "/Oracle-rbf") + suffix;
+      png->SetFileName((name + ".png").c_str());
+      png->Write();
+      *(v == ovol ? vtkImage : rbfImage) = image;
+    }
+  };
+  vtkSmartPointer<vtkImageData> ref, img;
+  renderBoth("", &ref, &img);
   rbfrender::ImageDiff d = rbfrender::compare(img, ref);
   std::printf("headsq, 8-sample blending: PSNR %.2f dB against vtkFixedPointVolumeRayCastMapper "
               "(RMSE %.4f, max %.3f), %.1f ms\n",
@@ -124,21 +131,8 @@ int main(int argc, char* argv[])
   gradOpacity->AddPoint(60, 0.05);
   gradOpacity->AddPoint(400, 1);
   prop->SetGradientOpacity(gradOpacity);
-  ren->RemoveVolume(vol);
-  ren->AddVolume(ovol);
-  win->Render();
-  auto refGO = rbfrender::capture(win);
-  ren->RemoveVolume(ovol);
-  ren->AddVolume(vol);
-  win->Render();
-  auto imgGO = rbfrender::capture(win);
-  for (int w = 0; w < 2; ++w)
-  {
-    vtkNew<vtkPNGWriter> png;
-    png->SetInputData(w == 0 ? imgGO : refGO);
-    png->SetFileName((tmp + (w == 0 ? "/Oracle-rbf-go.png" : "/Oracle-vtk-go.png")).c_str());
-    png->Write();
-  }
+  vtkSmartPointer<vtkImageData> refGO, imgGO;
+  renderBoth("-go", &refGO, &imgGO);
   rbfrender::ImageDiff dg = rbfrender::compare(imgGO, refGO);
   rbfrender::ImageDiff without = rbfrender::compare(img, refGO);
   rbfrender::ImageDiff change = rbfrender::compare(refGO, ref);
