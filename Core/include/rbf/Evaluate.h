@@ -717,31 +717,33 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       sgz[d] = az;
     }
     // Stage 3: every slot's term at every depth, absent slots and those of weight 0 masked
-    // to +0 (the same bits as skipping them); a slot absent at every depth is skipped.
+    // to +0 (the same bits as skipping them). Four slots per pass: their exponentials are
+    // independent chains of dependent multiplies and adds, and one slot per pass left the
+    // frame waiting on one chain at a time (head 512^2 4-/8-sample frames ~11 % faster,
+    // Docs/Rendering.md "Benchmark history", session 23; skipping slots absent at every
+    // depth, as one slot per pass did, no longer pays).
     float tv[C][M], tgx[C][M], tgy[C][M], tgz[C][M];
-    for (int i = 0; i < C; ++i)
+    const auto slotLane = [&](int i, int d) {
+      float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
+      detail::termContribution<Blend, Grad>(wt[i][d], inv[d], wgx[i][d], wgy[i][d], wgz[i][d],
+        sgx[d], sgy[d], sgz[d], t.mx[i][d], t.my[i][d], t.mz[i][d], t.ix[i][d], t.iy[i][d],
+        t.iz[i][d], t.w0[i][d], t.w1[i][d], px, py, pz, v, a, b, c);
+      const bool on = (t.live[i][d] != 0) & (wt[i][d] > 0.0f) & (d >= d0) & (d < depths);
+      tv[i][d] = detail::selectBits(on, v, 0.0f);
+      tgx[i][d] = detail::selectBits(on, a, 0.0f);
+      tgy[i][d] = detail::selectBits(on, b, 0.0f);
+      tgz[i][d] = detail::selectBits(on, c, 0.0f);
+    };
+    static_assert(C % 4 == 0, "slots are evaluated four at a time");
+    for (int i = 0; i < C; i += 4)
     {
-      int32_t anyLive = 0;
-      for (int d = d0; d < depths; ++d)
-        anyLive |= t.live[i][d];
-      if (!anyLive)
-      {
-        for (int d = 0; d < lanes; ++d)
-          tv[i][d] = tgx[i][d] = tgy[i][d] = tgz[i][d] = 0.0f;
-        continue;
-      }
       RBF_SIMD_LOOP
       for (int d = 0; d < lanes; ++d)
       {
-        float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
-        detail::termContribution<Blend, Grad>(wt[i][d], inv[d], wgx[i][d], wgy[i][d],
-          wgz[i][d], sgx[d], sgy[d], sgz[d], t.mx[i][d], t.my[i][d], t.mz[i][d], t.ix[i][d],
-          t.iy[i][d], t.iz[i][d], t.w0[i][d], t.w1[i][d], px, py, pz, v, a, b, c);
-        const bool on = (t.live[i][d] != 0) & (wt[i][d] > 0.0f) & (d >= d0) & (d < depths);
-        tv[i][d] = detail::selectBits(on, v, 0.0f);
-        tgx[i][d] = detail::selectBits(on, a, 0.0f);
-        tgy[i][d] = detail::selectBits(on, b, 0.0f);
-        tgz[i][d] = detail::selectBits(on, c, 0.0f);
+        slotLane(i, d);
+        slotLane(i + 1, d);
+        slotLane(i + 2, d);
+        slotLane(i + 3, d);
       }
     }
     // Stage 4: each depth's slots added pairwise (pairwiseSlots' order), then the depths in
