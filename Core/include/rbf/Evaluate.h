@@ -456,6 +456,9 @@ struct SlotCache
     int32_t live[Count][TermDepths];
   };
   SlotTerms term;
+  /// Bit d of liveDepths[i]: live[i][d] (with Terms; depths < filled), so a slot's presence
+  /// over a range of depths is one mask test.
+  uint32_t liveDepths[Count];
 
   RBF_HOSTDEV void reset()
   {
@@ -466,6 +469,8 @@ struct SlotCache
     key[0] = key[1] = key[2] = 0;
     if (Terms) // lanes never filled are computed (and masked): defined numbers, no subnormals
       memset(&term, 0, sizeof term);
+    for (int i = 0; i < Count; ++i)
+      liveDepths[i] = 0;
   }
 
   /**
@@ -581,6 +586,7 @@ struct SlotCache
           term.w0[i][td] = t.w0;
           term.w1[i][td] = t.w1;
           term.live[i][td] = nd != NoNode ? -1 : 0;
+          liveDepths[i] = (liveDepths[i] & ~(1u << d)) | (nd != NoNode ? 1u << d : 0u);
         }
       }
       filled = d + 1;
@@ -663,9 +669,11 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
     constexpr int C = S::count;
     const typename SlotCache<Blend, Terms>::SlotTerms& t = cache.term;
     const int d0 = minLevel < 0 ? 0 : minLevel;
-    // All stages run over the lanes [0, depths rounded up to 4): whole SSE vectors, no
-    // scalar remainder; lanes outside [d0, depths) compute harmless numbers and are masked
-    // to +0 in stage 3.
+    // All stages run over the lanes [d0 rounded down to 4, depths rounded up to 4): whole
+    // SSE vectors, no scalar remainder; lanes outside [d0, depths) compute harmless numbers
+    // and are masked to +0 in stage 3. (The fitter's increments ask for one depth: d0 =
+    // depths - 1.)
+    const int lane0 = d0 & ~3;
     const int lanes = (depths + 3) & ~3;
     // Stage 1: each axis's neighbour weight at every depth (axisState's arithmetic, in float:
     // cell indices below 2^12 are exact).
@@ -679,7 +687,7 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       float* dsOut = dsa[a];
       const float ua = pu[a];
       RBF_SIMD_LOOP
-      for (int d = 0; d < lanes; ++d)
+      for (int d = lane0; d < lanes; ++d)
       {
         const float resf = detail::bitsAsFloat((127 + d) << 23); // 2^d
         const float c = ua * resf;
@@ -694,7 +702,7 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
     // Stage 2: the slots' weights (slotWeights' arithmetic and order of sums).
     float wt[C][M], wgx[C][M], wgy[C][M], wgz[C][M], inv[M], sgx[M], sgy[M], sgz[M];
     RBF_SIMD_LOOP
-    for (int d = 0; d < lanes; ++d)
+    for (int d = lane0; d < lanes; ++d)
     {
       float sum = 0.0f, ax = 0.0f, ay = 0.0f, az = 0.0f;
       for (int i = 0; i < C; ++i)
@@ -717,11 +725,12 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       sgz[d] = az;
     }
     // Stage 3: every slot's term at every depth, absent slots and those of weight 0 masked
-    // to +0 (the same bits as skipping them). Four slots per pass: their exponentials are
-    // independent chains of dependent multiplies and adds, and one slot per pass left the
-    // frame waiting on one chain at a time (head 512^2 4-/8-sample frames ~11 % faster,
-    // Docs/Rendering.md "Benchmark history", session 23; skipping slots absent at every
-    // depth, as one slot per pass did, no longer pays).
+    // to +0 (the same bits as skipping them). Four slots per pass where all four are present
+    // at some depth asked for: their exponentials are independent chains of dependent
+    // multiplies and adds, and one slot per pass left the frame waiting on one chain at a
+    // time (head 512^2 4-/8-sample frames ~11 % faster, Docs/Rendering.md "Benchmark
+    // history", session 23). Otherwise one present slot per pass and absent ones skipped
+    // (the fitter's one-depth increments, where neighbours are often absent).
     float tv[C][M], tgx[C][M], tgy[C][M], tgz[C][M];
     const auto slotLane = [&](int i, int d) {
       float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
@@ -737,13 +746,34 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
     static_assert(C % 4 == 0, "slots are evaluated four at a time");
     for (int i = 0; i < C; i += 4)
     {
-      RBF_SIMD_LOOP
-      for (int d = 0; d < lanes; ++d)
+      // Depths [d0, depths) as a mask (depths <= MaxDepth = 12).
+      const uint32_t asked = depths > d0 ? ((1u << depths) - 1u) & ~((1u << d0) - 1u) : 0u;
+      unsigned present = 0;
+      for (int j = 0; j < 4; ++j)
+        present |= (cache.liveDepths[i + j] & asked) ? 1u << j : 0u;
+      if (present == 0xFu)
       {
-        slotLane(i, d);
-        slotLane(i + 1, d);
-        slotLane(i + 2, d);
-        slotLane(i + 3, d);
+        RBF_SIMD_LOOP
+        for (int d = lane0; d < lanes; ++d)
+        {
+          slotLane(i, d);
+          slotLane(i + 1, d);
+          slotLane(i + 2, d);
+          slotLane(i + 3, d);
+        }
+        continue;
+      }
+      for (int j = i; j < i + 4; ++j)
+      {
+        if ((present >> (j - i)) & 1u)
+        {
+          RBF_SIMD_LOOP
+          for (int d = lane0; d < lanes; ++d)
+            slotLane(j, d);
+        }
+        else
+          for (int d = lane0; d < lanes; ++d)
+            tv[j][d] = tgx[j][d] = tgy[j][d] = tgz[j][d] = 0.0f;
       }
     }
     // Stage 4: each depth's slots added pairwise (pairwiseSlots' order), then the depths in
@@ -753,7 +783,7 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
     // through, and lies outside the window wherever the test would have stopped it.
     float dv[M], dgx[M], dgy[M], dgz[M];
     RBF_SIMD_LOOP
-    for (int d = 0; d < lanes; ++d)
+    for (int d = lane0; d < lanes; ++d)
     {
       const detail::SlotSum r = detail::pairwiseSlots<C>(
         0, [&](int i) { return detail::SlotSum{ tv[i][d], tgx[i][d], tgy[i][d], tgz[i][d] }; });
