@@ -744,10 +744,10 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       tgz[i][d] = detail::selectBits(on, c, 0.0f);
     };
     static_assert(C % 4 == 0, "slots are evaluated four at a time");
+    // Depths [d0, depths) as a mask (depths <= MaxDepth = 12).
+    const uint32_t asked = depths > d0 ? ((1u << depths) - 1u) & ~((1u << d0) - 1u) : 0u;
     for (int i = 0; i < C; i += 4)
     {
-      // Depths [d0, depths) as a mask (depths <= MaxDepth = 12).
-      const uint32_t asked = depths > d0 ? ((1u << depths) - 1u) & ~((1u << d0) - 1u) : 0u;
       unsigned present = 0;
       for (int j = 0; j < 4; ++j)
         present |= (cache.liveDepths[i + j] & asked) ? 1u << j : 0u;
