@@ -69,7 +69,7 @@ struct Compare
 
 int scenes = 0;
 double worstMax = 0, worstRmse = 0;
-int wavefrontScenes = 0, wavefrontClose = 0;
+int wavefrontScenes = 0, wavefrontClose = 0, wavefrontSkipped = 0;
 double wavefrontWorst = 0;
 
 /// Composite frames as the CUDA wavefront renders them (Core/cuda/CudaWavefront.cu,
@@ -97,6 +97,14 @@ void checkWavefront(Frame& f, const char* name)
   else
     unsetenv("RBF_CUDA_WAVEFRONT");
   RBF_CHECK(perPixelSamples == 0);
+  // A kernel named by RBF_CUDA_KERNEL (the per-pixel variants, Docs/CUDA.md) turns the
+  // wavefront off: both frames then come from that kernel, and there is nothing to compare.
+  const char* kernel = std::getenv("RBF_CUDA_KERNEL");
+  if (kernel && *kernel && samples == 0)
+  {
+    ++wavefrontSkipped;
+    return;
+  }
   RBF_CHECK(samples == std::atoi(n.c_str()));
   if (!ok0 || !ok1)
     return;
@@ -461,5 +469,9 @@ int main()
   std::printf(
     "wavefront: %d composite scenes within 1e-5 of the per-pixel kernel's (worst %.2e), %d of "
     "them bit for bit\n", wavefrontClose, wavefrontWorst, wavefrontScenes);
+  if (wavefrontSkipped)
+    std::printf("wavefront: %d comparisons not made: RBF_CUDA_KERNEL=%s names a per-pixel kernel "
+                "variant, which turns the wavefront off\n",
+      wavefrontSkipped, std::getenv("RBF_CUDA_KERNEL"));
   return RBF_TEST_RESULT();
 }
