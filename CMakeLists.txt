@@ -93,6 +93,11 @@ if(RBF_BUILD_VTK)
   if(RBF_BUILD_BENCHMARKS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/Benchmarks/CMakeLists.txt")
     add_subdirectory(Benchmarks)
   endif()
+elseif(RBF_ENABLE_CUDA AND RBF_BUILD_BENCHMARKS)
+  # Without VTK only the VTK-free CUDA benchmark (what Testing/GPU/pack-gpu-tests.sh packs
+  # for a GPU machine with no SDK): the other benchmarks read .vti or drive VTK mappers.
+  add_executable(CudaBenchmark Benchmarks/CudaBenchmark.cxx)
+  target_link_libraries(CudaBenchmark PRIVATE rbfcore)
 endif()
 
 if(BUILD_TESTING)
