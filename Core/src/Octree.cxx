@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "rbf/Octree.h"
 
+#include <cfloat>
 #include <cmath>
 #include <sstream>
 
@@ -158,9 +159,10 @@ std::string Octree::validate() const
       return err.str();
     }
     for (int a = 0; a < 3; ++a)
-      if (!std::isfinite(n.sigma[a]) || !(n.sigma[a] > 0.0f))
+      // >= the smallest normal float: its reciprocal (the evaluator's) stays finite.
+      if (!std::isfinite(n.sigma[a]) || !(n.sigma[a] >= FLT_MIN))
       {
-        err << "node " << i << ": width " << a << " is not finite and positive";
+        err << "node " << i << ": width " << a << " is not a finite, positive, normal float";
         return err.str();
       }
     if (n.vmin > n.vmax)

@@ -453,6 +453,10 @@ int main()
     setF32(f, node5 + 20, std::nanf(""));
     reseal(f);
     expectReject(f, "NaN width", "width");
+    Bytes fs = file; // subnormal: its reciprocal, the evaluator's, would be infinite
+    setF32(fs, node5 + 24, 1e-39f);
+    reseal(fs);
+    expectReject(fs, "subnormal width", "width");
     Bytes g = file;
     g[node5 + 19] = 7;
     reseal(g);

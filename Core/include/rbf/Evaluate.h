@@ -670,9 +670,8 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
     const typename SlotCache<Blend, Terms>::SlotTerms& t = cache.term;
     const int d0 = minLevel < 0 ? 0 : minLevel;
     // All stages run over the lanes [d0 rounded down to 4, depths rounded up to 4): whole
-    // SSE vectors, no scalar remainder; lanes outside [d0, depths) compute harmless numbers
-    // and are masked to +0 in stage 3. (The fitter's increments ask for one depth: d0 =
-    // depths - 1.)
+    // SSE vectors, no scalar remainder; lanes outside [d0, depths) compute finite numbers
+    // that no sum reads. (The fitter's increments ask for one depth: d0 = depths - 1.)
     const int lane0 = d0 & ~3;
     const int lanes = (depths + 3) & ~3;
     // Stage 1: each axis's neighbour weight at every depth (axisState's arithmetic, in float:
@@ -724,8 +723,8 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       sgy[d] = ay;
       sgz[d] = az;
     }
-    // Stage 3: every slot's term at every depth, absent slots and those of weight 0 masked
-    // to +0 (the same bits as skipping them). Four slots per pass where all four are present
+    // Stage 3: every slot's term at every depth; absent slots and those of weight 0 give
+    // terms of +-0 (the same sums as skipping them, see slotLane). Four slots per pass where all four are present
     // at some depth asked for: their exponentials are independent chains of dependent
     // multiplies and adds, and one slot per pass left the frame waiting on one chain at a
     // time (head 512^2 4-/8-sample frames ~11 % faster, Docs/Rendering.md "Benchmark
@@ -737,11 +736,16 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       detail::termContribution<Blend, Grad>(wt[i][d], inv[d], wgx[i][d], wgy[i][d], wgz[i][d],
         sgx[d], sgy[d], sgz[d], t.mx[i][d], t.my[i][d], t.mz[i][d], t.ix[i][d], t.iy[i][d],
         t.iz[i][d], t.w0[i][d], t.w1[i][d], px, py, pz, v, a, b, c);
-      const bool on = (t.live[i][d] != 0) & (wt[i][d] > 0.0f) & (d >= d0) & (d < depths);
-      tv[i][d] = detail::selectBits(on, v, 0.0f);
-      tgx[i][d] = detail::selectBits(on, a, 0.0f);
-      tgy[i][d] = detail::selectBits(on, b, 0.0f);
-      tgz[i][d] = detail::selectBits(on, c, 0.0f);
+      // No mask: lanes outside [d0, depths) are never summed, and an absent slot (its
+      // constants zeroed by update) or one of weight 0 gives a term of +0 or -0 (0 x a number
+      // that is finite for valid nodes: finite weights, widths >= FLT_MIN), which leaves the
+      // sums below as skipping it would: x + -0 = x, and +0 + -0 = +0, so only a running
+      // value of -0 could tell, which sums starting from +0 never reach. (The masks cost ~10 %
+      // of this function; the bit-for-bit tests of the cache against the plain descent hold.)
+      tv[i][d] = v;
+      tgx[i][d] = a;
+      tgy[i][d] = b;
+      tgz[i][d] = c;
     };
     static_assert(C % 4 == 0, "slots are evaluated four at a time");
     // Depths [d0, depths) as a mask (depths <= MaxDepth = 12).

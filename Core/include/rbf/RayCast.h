@@ -735,7 +735,9 @@ RBF_HOSTDEV RBF_INLINE float shadeCompositeSample(const RenderParams& p, RayEval
   TailCull cull{ p.visibleLo, p.visibleHi, false };
   float v = ev.value(p.tree, u, level, withGrad ? &grad : nullptr,
     p.skipEmpty && !withGrad ? &cull : nullptr);
-  float a = cull.culled ? 0.0f : lookupOpacity(p.tf, v);
+  // Opacity and colour from one table position (one division).
+  const float pos = cull.culled ? 0.0f : tablePosition(p.tf, v);
+  float a = cull.culled ? 0.0f : opacityAt(p.tf, pos);
   if (a > 0.0f)
   {
     if (needGrad && !withGrad)
@@ -746,7 +748,7 @@ RBF_HOSTDEV RBF_INLINE float shadeCompositeSample(const RenderParams& p, RayEval
       if (!(a > 0.0f))
         return 0.0f;
     }
-    lookupColor(p.tf, v, r, g, b);
+    colorAt(p.tf, pos, r, g, b);
     if (p.shade)
       shadeColor(p, grad, view, r, g, b);
   }

@@ -45,9 +45,9 @@ RBF_HOSTDEV RBF_INLINE float tablePosition(const TransferTable& t, float v)
   return p;
 }
 
-RBF_HOSTDEV RBF_INLINE float lookupOpacity(const TransferTable& t, float v)
+/// Opacity at a table position (tablePosition): what lookupOpacity gives for its scalar.
+RBF_HOSTDEV RBF_INLINE float opacityAt(const TransferTable& t, float p)
 {
-  float p = tablePosition(t, v);
   int i = static_cast<int>(p);
   if (i > TransferTableSize - 2)
     i = TransferTableSize - 2;
@@ -55,9 +55,15 @@ RBF_HOSTDEV RBF_INLINE float lookupOpacity(const TransferTable& t, float v)
   return t.opacity[i] + f * (t.opacity[i + 1] - t.opacity[i]);
 }
 
-RBF_HOSTDEV RBF_INLINE void lookupColor(const TransferTable& t, float v, float* r, float* g, float* b)
+RBF_HOSTDEV RBF_INLINE float lookupOpacity(const TransferTable& t, float v)
 {
-  float p = tablePosition(t, v);
+  return opacityAt(t, tablePosition(t, v));
+}
+
+/// Colour at a table position (tablePosition): what lookupColor gives for its scalar, so a
+/// sample that needs both divides once.
+RBF_HOSTDEV RBF_INLINE void colorAt(const TransferTable& t, float p, float* r, float* g, float* b)
+{
   int i = static_cast<int>(p);
   if (i > TransferTableSize - 2)
     i = TransferTableSize - 2;
@@ -67,6 +73,11 @@ RBF_HOSTDEV RBF_INLINE void lookupColor(const TransferTable& t, float v, float* 
   *r = c0[0] + f * (c1[0] - c0[0]);
   *g = c0[1] + f * (c1[1] - c0[1]);
   *b = c0[2] + f * (c1[2] - c0[2]);
+}
+
+RBF_HOSTDEV RBF_INLINE void lookupColor(const TransferTable& t, float v, float* r, float* g, float* b)
+{
+  colorAt(t, tablePosition(t, v), r, g, b);
 }
 
 // ---- host-side helpers (no VTK; the mapper fills the tables from vtkVolumeProperty) ----
