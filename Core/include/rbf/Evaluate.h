@@ -724,12 +724,12 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
       sgz[d] = az;
     }
     // Stage 3: every slot's term at every depth; absent slots and those of weight 0 give
-    // terms of +-0 (the same sums as skipping them, see slotLane). Four slots per pass where all four are present
-    // at some depth asked for: their exponentials are independent chains of dependent
-    // multiplies and adds, and one slot per pass left the frame waiting on one chain at a
-    // time (head 512^2 4-/8-sample frames ~11 % faster, Docs/Rendering.md "Benchmark
-    // history", session 23). Otherwise one present slot per pass and absent ones skipped
-    // (the fitter's one-depth increments, where neighbours are often absent).
+    // terms of +-0 (the same sums as skipping them, see slotLane). Four slots per pass where
+    // all four are present at some depth asked for: their exponentials are independent
+    // chains of dependent multiplies and adds, and one slot per pass left the frame waiting
+    // on one chain at a time (head 512^2 4-/8-sample frames ~11 % faster, Docs/Rendering.md
+    // "Benchmark history", session 23). Otherwise one present slot per pass and absent ones
+    // skipped (the fitter's one-depth increments, where neighbours are often absent).
     float tv[C][M], tgx[C][M], tgy[C][M], tgz[C][M];
     const auto slotLane = [&](int i, int d) {
       float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
