@@ -631,18 +631,19 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
     float tv[SlotCache<Blend, Terms>::MaxDepth], tgx[SlotCache<Blend, Terms>::MaxDepth],
       tgy[SlotCache<Blend, Terms>::MaxDepth], tgz[SlotCache<Blend, Terms>::MaxDepth];
     const int d0 = minLevel < 0 ? 0 : minLevel;
+    // No mask: with one slot, update stops at the first depth without its node, so every
+    // depth in [d0, depths) is live. Whole SSE vectors as in the blended path below: lanes
+    // outside [d0, depths) hold finite constants (zeroed by reset, or a node's) and are
+    // computed but never summed.
+    const int lane0 = d0 & ~3;
+    const int lanes = (depths + 3) & ~3;
     RBF_SIMD_LOOP
-    for (int d = d0; d < depths; ++d)
+    for (int d = lane0; d < lanes; ++d)
     {
       const typename SlotCache<Blend, Terms>::SlotTerms& t = cache.term;
-      float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
       detail::slotContribution<Blend, Grad>(w, 0, t.mx[0][d], t.my[0][d], t.mz[0][d],
-        t.ix[0][d], t.iy[0][d], t.iz[0][d], t.w0[0][d], t.w1[0][d], px, py, pz, v, a, b, c);
-      const bool on = t.live[0][d] != 0;
-      tv[d] = detail::selectBits(on, v, 0.0f);
-      tgx[d] = detail::selectBits(on, a, 0.0f);
-      tgy[d] = detail::selectBits(on, b, 0.0f);
-      tgz[d] = detail::selectBits(on, c, 0.0f);
+        t.ix[0][d], t.iy[0][d], t.iz[0][d], t.w0[0][d], t.w1[0][d], px, py, pz, tv[d], tgx[d],
+        tgy[d], tgz[d]);
     }
     for (int d = d0; d < depths; ++d)
     {
