@@ -446,18 +446,17 @@ struct SlotCache
   uint32_t node[MaxDepth][Count];
   /// The node constants (NodeTerm's fields) by slot and depth, slot-major, so the depths of
   /// a slot are evaluated side by side (SIMD on the CPU: the depths are the lanes); absent
-  /// slots hold 0 and live 0 (else all bits set).
+  /// slots hold 0, which makes their terms +-0 (see evaluateCached).
   enum : int { TermDepths = Terms ? MaxDepth : 1 };
   struct SlotTerms
   {
     float mx[Count][TermDepths], my[Count][TermDepths], mz[Count][TermDepths],
       ix[Count][TermDepths], iy[Count][TermDepths], iz[Count][TermDepths],
       w0[Count][TermDepths], w1[Count][TermDepths];
-    int32_t live[Count][TermDepths];
   };
   SlotTerms term;
-  /// Bit d of liveDepths[i]: live[i][d] (with Terms; depths < filled), so a slot's presence
-  /// over a range of depths is one mask test.
+  /// Bit d of liveDepths[i]: slot i has a node at depth d (with Terms; depths < filled), so
+  /// a slot's presence over a range of depths is one mask test.
   uint32_t liveDepths[Count];
 
   RBF_HOSTDEV void reset()
@@ -467,7 +466,7 @@ struct SlotCache
     partial = -1;
     keep = 0;
     key[0] = key[1] = key[2] = 0;
-    if (Terms) // lanes never filled are computed (and masked): defined numbers, no subnormals
+    if (Terms) // lanes never filled are computed (never summed): defined numbers, no subnormals
       memset(&term, 0, sizeof term);
     for (int i = 0; i < Count; ++i)
       liveDepths[i] = 0;
@@ -585,7 +584,6 @@ struct SlotCache
           term.iz[i][td] = t.iz;
           term.w0[i][td] = t.w0;
           term.w1[i][td] = t.w1;
-          term.live[i][td] = nd != NoNode ? -1 : 0;
           liveDepths[i] = (liveDepths[i] & ~(1u << d)) | (nd != NoNode ? 1u << d : 0u);
         }
       }
