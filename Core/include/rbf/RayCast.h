@@ -900,8 +900,10 @@ RBF_HOSTDEV inline void castRayExtremum(const RenderParams& p, int idx, const Ra
     writePixel(p, idx, 0, 0, 0, 0, -1.0f);
     return;
   }
-  float a = lookupOpacity(p.tf, best), r, g, b;
-  lookupColor(p.tf, best, &r, &g, &b);
+  // Opacity and colour from one table position (one division, the same values).
+  const float pos = tablePosition(p.tf, best);
+  float a = opacityAt(p.tf, pos), r, g, b;
+  colorAt(p.tf, pos, &r, &g, &b);
   writePixel(p, idx, r * a, g * a, b * a, a, depth);
 }
 
@@ -982,11 +984,12 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
         float tc = tPrev + bestF * (t - tPrev);
         Vec3 uc = s.start + tc * s.dir;
         float iso = p.isoValues[bi];
-        float a = lookupOpacity(p.tf, iso);
+        const float pos = tablePosition(p.tf, iso);
+        float a = opacityAt(p.tf, pos);
         if (a > 0.0f)
         {
           float r, g, b;
-          lookupColor(p.tf, iso, &r, &g, &b);
+          colorAt(p.tf, pos, &r, &g, &b);
           if (p.shade)
           {
             Vec3 grad;
