@@ -45,7 +45,7 @@ RBF_HOSTDEV RBF_INLINE float tablePosition(const TransferTable& t, float v)
   return p;
 }
 
-/// Opacity at a table position (tablePosition): what lookupOpacity gives for its scalar.
+/// Opacity at a table position (tablePosition of the scalar).
 RBF_HOSTDEV RBF_INLINE float opacityAt(const TransferTable& t, float p)
 {
   int i = static_cast<int>(p);
@@ -55,13 +55,8 @@ RBF_HOSTDEV RBF_INLINE float opacityAt(const TransferTable& t, float p)
   return t.opacity[i] + f * (t.opacity[i + 1] - t.opacity[i]);
 }
 
-RBF_HOSTDEV RBF_INLINE float lookupOpacity(const TransferTable& t, float v)
-{
-  return opacityAt(t, tablePosition(t, v));
-}
-
-/// Colour at a table position (tablePosition): what lookupColor gives for its scalar, so a
-/// sample that needs both divides once.
+/// Colour at a table position (tablePosition of the scalar): a sample that needs opacity
+/// and colour computes the position once (one division).
 RBF_HOSTDEV RBF_INLINE void colorAt(const TransferTable& t, float p, float* r, float* g, float* b)
 {
   int i = static_cast<int>(p);
@@ -73,11 +68,6 @@ RBF_HOSTDEV RBF_INLINE void colorAt(const TransferTable& t, float p, float* r, f
   *r = c0[0] + f * (c1[0] - c0[0]);
   *g = c0[1] + f * (c1[1] - c0[1]);
   *b = c0[2] + f * (c1[2] - c0[2]);
-}
-
-RBF_HOSTDEV RBF_INLINE void lookupColor(const TransferTable& t, float v, float* r, float* g, float* b)
-{
-  colorAt(t, tablePosition(t, v), r, g, b);
 }
 
 // ---- host-side helpers (no VTK; the mapper fills the tables from vtkVolumeProperty) ----
