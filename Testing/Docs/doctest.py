@@ -16,6 +16,8 @@ Conventions (Docs/DEVELOPING.md, "Docs that run"):
 - `sh` blocks run with `bash -e -o pipefail`; `python` blocks with PY (Debian's
   /usr/bin/python3) under `xvfb-run -a`, with PYTHONPATH=build/lib/python3.11/site-packages
   and, where the build has it, the expat workaround preloaded (as Docs/Python.md says).
+- Blocks that call pvbatch or pvpython are reported as skipped where ParaView is not
+  installed (the plain VTK 9.1 stage of CI).
 - A block that cannot run in a build tree with only Data/ (it needs ../shared/data, a GPU,
   a long benchmark, or it installs packages) has `<!-- docs-test: skip (reason) -->` as the
   last non-blank line before its fence; it is reported as skipped with the reason.
@@ -113,6 +115,14 @@ def scratch(work, source, build, page):
     return d
 
 
+def needs_missing(b, args):
+    """Why a block cannot run in this build (ParaView blocks in a plain-VTK build), or None."""
+    if re.search(r"\b(pvbatch|pvpython)\b", b.text):
+        if not shutil.which("pvbatch"):
+            return "needs ParaView (pvbatch not found): a plain-VTK build"
+    return None
+
+
 def run_block(b, cwd, args):
     env = dict(os.environ)
     env.pop("LD_PRELOAD", None)  # each command says what it preloads, and where
@@ -150,6 +160,11 @@ def commands(args):
         for b in runnable:
             if b.marker == "skip":
                 print("SKIP %s (%s): %s" % (b.where(), b.lang, b.reason))
+                skipped += 1
+                continue
+            missing = needs_missing(b, args)
+            if missing:
+                print("SKIP %s (%s): %s" % (b.where(), b.lang, missing))
                 skipped += 1
                 continue
             if args.list:
