@@ -18,6 +18,6 @@ if(TARGET rbf)
     COMMAND "${_py}" "${_script}" commands --source "${PROJECT_SOURCE_DIR}"
       --build "${CMAKE_BINARY_DIR}" --work "${CMAKE_CURRENT_BINARY_DIR}/work"
       --python "${_py}" --preload "${RBF_EXPAT_FIX}")
-  set_tests_properties(docs.Commands PROPERTIES LABELS "docs;render" TIMEOUT 2400
+  set_tests_properties(docs.Commands PROPERTIES LABELS "docs" TIMEOUT 2400
     RUN_SERIAL TRUE)
 endif()

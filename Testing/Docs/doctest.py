@@ -15,7 +15,8 @@ Conventions (Docs/DEVELOPING.md, "Docs that run"):
   run in order, each one seeing the files the earlier ones wrote.
 - `sh` blocks run with `bash -e -o pipefail`; `python` blocks with PY (Debian's
   /usr/bin/python3) under `xvfb-run -a`, with PYTHONPATH=build/lib/python3.11/site-packages
-  and, where the build has it, the expat workaround preloaded (as Docs/Python.md says).
+  and the expat workaround preloaded only where the build's rbfvolume package cannot apply
+  it itself (Docs/Python.md).
 - Blocks that call pvbatch or pvpython are reported as skipped where ParaView is not
   installed (the plain VTK 9.1 stage of CI).
 - A block that cannot run in a build tree with only Data/ (it needs ../shared/data, a GPU,
@@ -42,7 +43,7 @@ FORBIDDEN = [
     (re.compile(r"\bsessions?\s+\d+", re.I), "numbered round of work"),
     (re.compile(r"\b(19|20)\d\d-[01]\d-[0-3]\d\b"), "dated entry"),
     (re.compile(r"\b(RBF_CPU_SIMD|RBF_CUDA_KERNEL|RBF_CUDA_WAVEFRONT\w*|RBF_CUDA_TERMS|"
-                r"RBF_FIT_\w+|RBF_RECORD_SCENES)\b"), "removed environment switch"),
+                r"RBF_CUDA_TAILS|RBF_CUDA_SKIPGRID|RBF_FIT_\w+)\b"), "removed environment switch"),
     (re.compile(r"bisect-build\.sh"), "removed script"),
     (re.compile(r"Former README paragraphs|Benchmark history", re.I), "history section"),
     (re.compile(r"(?<![0-9A-Za-z_x/.#-])(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,12}"
@@ -123,6 +124,16 @@ def needs_missing(b, args):
     return None
 
 
+def package_applies_fix(cwd):
+    """Whether the build's rbfvolume package loads the expat workaround itself."""
+    init = os.path.join(cwd, "build/lib/python3.11/site-packages/rbfvolume/__init__.py")
+    try:
+        with open(init, encoding="utf-8") as f:
+            return "EXPAT_FIX_ACTIVE" in f.read()
+    except OSError:
+        return False
+
+
 def run_block(b, cwd, args):
     env = dict(os.environ)
     env.pop("LD_PRELOAD", None)  # each command says what it preloads, and where
@@ -134,7 +145,7 @@ def run_block(b, cwd, args):
             f.write(b.text)
         cmd = ["xvfb-run", "-a", "env",
                "PYTHONPATH=" + os.path.join(cwd, "build/lib/python3.11/site-packages")]
-        if args.preload and os.path.exists(args.preload):
+        if args.preload and os.path.exists(args.preload) and not package_applies_fix(cwd):
             cmd.append("LD_PRELOAD=" + args.preload)
         cmd += [args.python, script]
     t0 = time.time()
