@@ -13,6 +13,7 @@
 #include "vtkRBFOctreeConverter.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
 
+#include "rbf/Blend.h"
 #include "rbf/Evaluate.h"
 #include "rbf/Octree.h"
 
@@ -108,9 +109,25 @@ void setInformation(vtkInformation* outInfo, const Geometry& g)
 
 //------------------------------------------------------------------------------
 vtkRBFOctreeSampler::vtkRBFOctreeSampler()
+  : Blend(rbf::blendToInt(rbf::kDefaultBlend))
 {
   this->SetNumberOfInputPorts(1);
   this->SetNumberOfOutputPorts(1);
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFOctreeSampler::SetBlend(int n)
+{
+  if (!rbf::blendFromInt(n, nullptr))
+  {
+    vtkErrorMacro("Blend must be 1, 4 or 8, not " << n << "; it stays " << this->Blend);
+    return;
+  }
+  if (n != this->Blend)
+  {
+    this->Blend = n;
+    this->Modified();
+  }
 }
 
 //------------------------------------------------------------------------------
@@ -196,11 +213,6 @@ int vtkRBFOctreeSampler::RequestData(
   if (!input)
   {
     vtkErrorMacro("The input is not a vtkHyperTreeGrid.");
-    return 0;
-  }
-  if (this->Blend != 1 && this->Blend != 4 && this->Blend != 8)
-  {
-    vtkErrorMacro("Blend must be 1, 4 or 8 (is " << this->Blend << ").");
     return 0;
   }
   rbf::Octree tree;

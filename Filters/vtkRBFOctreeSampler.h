@@ -37,9 +37,11 @@ public:
 
   ///@{
   /**
-   * Blending across neighbouring cells: 1, 4 or 8 samples (paper 4.3). Default: 8.
+   * Blending across neighbouring cells: 1, 4 or 8 samples (paper 4.3). Any other value is
+   * an error and leaves the setting unchanged. Default: 8 (rbf::kDefaultBlend, as for the
+   * fitter and the mapper).
    */
-  vtkSetMacro(Blend, int);
+  virtual void SetBlend(int);
   vtkGetMacro(Blend, int);
   ///@}
 
@@ -62,7 +64,7 @@ protected:
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
 
   int Dimensions[3] = { 0, 0, 0 };
-  int Blend = 8;
+  int Blend;
   int MaximumLevel = -1;
 
 private:

@@ -142,7 +142,7 @@
                             name="RBFBackendUsed" number_of_elements="1">
         <Documentation>The backend that drew the last frame.</Documentation>
       </StringVectorProperty>
-      <IntVectorProperty command="SetReconstructionBlend" default_values="4"
+      <IntVectorProperty command="SetReconstructionBlend" default_values="8"
                          name="RBFReconstructionBlend" label="Reconstruction Blending"
                          number_of_elements="1">
         <EnumerationDomain name="enum">
@@ -152,7 +152,8 @@
         </EnumerationDomain>
         <Documentation>
           Paper section 4.3: how many neighbouring cells' RBF sums are blended at a point
-          (8 is continuous across faces, edges and corners; 1 is the fastest).
+          (8 is continuous across faces, edges and corners; 1 is the fastest). Default 8, the
+          fitter's: it measures its error with the same reconstruction.
         </Documentation>
       </IntVectorProperty>
       <IntVectorProperty command="SetMaximumLevel" default_values="-1"

@@ -96,7 +96,9 @@ public:
 
   ///@{
   /**
-   * Forwarded to vtkRBFVolumeMapper (see its documentation for meaning and defaults).
+   * Forwarded to vtkRBFVolumeMapper (see its documentation for meaning and defaults;
+   * SetReconstructionBlend is the mapper's SetBlend: 1, 4 or 8, default 8, any other value
+   * an error that leaves it unchanged).
    */
   void SetBackend(int backend);
   void SetReconstructionBlend(int samples);

@@ -260,11 +260,15 @@ int main(int argc, char* argv[])
     vtkNew<vtkRBFOctreeSampler> s;
     s->AddObserver(vtkCommand::ErrorEvent, errors);
     s->SetInputData(htg);
+    // A bad blend is refused when set and the setting stays valid (the typed 1/4/8 setting):
+    // the sampler still samples, with the blend it had.
     s->SetBlend(3);
-    s->Update();
     std::printf("blend 3 -> %s\n", errors->Last.c_str());
-    RBF_CHECK(errors->Count >= 1);
-    RBF_CHECK(s->GetOutput()->GetNumberOfPoints() == 0);
+    RBF_CHECK(errors->Count == 1);
+    RBF_CHECK(s->GetBlend() == 8);
+    s->Update();
+    RBF_CHECK(errors->Count == 1);
+    RBF_CHECK(s->GetOutput()->GetNumberOfPoints() > 0);
     errors->Reset();
     vtkNew<vtkHyperTreeGrid> empty;
     s->SetBlend(8);
