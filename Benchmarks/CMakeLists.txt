@@ -17,9 +17,11 @@ if(RBF_ENABLE_CUDA)
   add_executable(CudaBenchmark CudaBenchmark.cxx)
   target_link_libraries(CudaBenchmark PRIVATE rbfcore)
 endif()
-# FitBenchmark reads .vti with VTK 9.1/9.2 on Debian 12: see Testing/Fitter/ExpatWorkaround.h.
+# FitBenchmark reads .vti with VTK 9.1/9.2 on Debian 12: see Filters/RBFExpatWorkaround.h
+# (a header of the Filters module, whose include directory FitBenchmark only needs).
 set_target_properties(FitBenchmark PROPERTIES ENABLE_EXPORTS ON)
 target_link_libraries(FitBenchmark PRIVATE ${CMAKE_DL_LIBS})
+target_include_directories(FitBenchmark PRIVATE "${CMAKE_SOURCE_DIR}/Filters")
 # FormatBenchmark: .rbf reader/writer, HTG conversion and vtkRBFOctreeSampler throughput.
 target_link_libraries(FormatBenchmark PRIVATE RBFVolume::Filters)
 # RenderBenchmark: vtkRBFVolumeMapper (CPU) vs vtkFixedPointVolumeRayCastMapper, paper Tables

@@ -21,7 +21,7 @@
 //           two hard-edged spheres, quantised to 0..255 (a mix of smooth regions, features
 //           at every scale and discontinuities)
 //   table1  UNC 256^3 with isotropic iterative, anisotropic iterative and MLE widths
-#include "../Testing/Fitter/ExpatWorkaround.h"
+#include "RBFExpatWorkaround.h" // VTK < 9.3 with Debian 12's expat
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
 

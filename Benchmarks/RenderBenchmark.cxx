@@ -22,7 +22,8 @@
 // Caveat (see Docs/Rendering.md): ParaView 5.11's VTK on Debian has vtkSMPTools' Sequential
 // backend, so vtkFixedPointVolumeRayCastMapper runs on ONE thread here while this mapper
 // uses all OpenMP threads.
-#include "../Testing/Fitter/ExpatWorkaround.h"
+#include "RBFImageInput.h"
+#include "RBFExpatWorkaround.h" // VTK < 9.3 with Debian 12's expat
 
 #include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
@@ -133,13 +134,13 @@ bool fitOrLoad(Dataset& ds, const std::string& cache)
   }
   else
   {
-    vtkDataArray* s = ds.raw->GetPointData()->GetScalars();
-    rbf::FitInput in;
-    in.data = s->GetVoidPointer(0);
-    in.kind = s->GetDataType() == VTK_UNSIGNED_CHAR ? rbf::ScalarKind::UInt8 : rbf::ScalarKind::UInt16;
-    ds.raw->GetDimensions(in.dims);
-    ds.raw->GetOrigin(in.origin);
-    ds.raw->GetSpacing(in.spacing);
+    rbfvtk::ImageInput imageInput;
+    if (!imageInput.Set(ds.raw, nullptr, 0, &err))
+    {
+      std::fprintf(stderr, "%s: %s\n", ds.name.c_str(), err.c_str());
+      return false;
+    }
+    const rbf::FitInput& in = imageInput.Get();
     double t0 = vtkTimerLog::GetUniversalTime();
     std::printf("# %s: fitting (default parameters)...\n", ds.name.c_str());
     std::fflush(stdout);

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkRBFOctreeFitter.h"
 
+#include "RBFImageInput.h"
 #include "vtkRBFOctreeConverter.h"
 
+#include "rbf/Blend.h"
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
 
@@ -83,12 +85,18 @@ vtkRBFOctreeFitter::vtkRBFOctreeFitter()
 }
 
 //------------------------------------------------------------------------------
+static_assert(rbf::blendToInt(rbf::kDefaultBlend) == 8, "the header's Blend initialiser");
+
 void vtkRBFOctreeFitter::SetBlend(int n)
 {
-  int v = (n == 1 || n == 4) ? n : 8;
-  if (v != this->Blend)
+  if (!rbf::blendFromInt(n, nullptr))
   {
-    this->Blend = v;
+    vtkErrorMacro("Blend must be 1, 4 or 8, not " << n << "; it stays " << this->Blend);
+    return;
+  }
+  if (n != this->Blend)
+  {
+    this->Blend = n;
     this->Modified();
   }
 }
@@ -175,65 +183,14 @@ int vtkRBFOctreeFitter::RequestData(
       << (array->GetName() ? array->GetName() : "(unnamed)"));
     return 0;
   }
-  if (array->GetNumberOfTuples() != input->GetNumberOfPoints())
+  rbfvtk::ImageInput imageInput;
+  std::string err;
+  if (!imageInput.Set(input, array, this->Component, &err))
   {
-    vtkErrorMacro("array " << (array->GetName() ? array->GetName() : "(unnamed)") << " has "
-                           << array->GetNumberOfTuples() << " tuples for "
-                           << input->GetNumberOfPoints() << " points");
+    vtkErrorMacro(<< err);
     return 0;
   }
-  if (this->Component >= array->GetNumberOfComponents())
-  {
-    vtkErrorMacro("component " << this->Component << " requested, the array has "
-                               << array->GetNumberOfComponents());
-    return 0;
-  }
-
-  if (vtkMatrix3x3* dir = input->GetDirectionMatrix())
-  {
-    bool identity = true;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c)
-        identity = identity && dir->GetElement(r, c) == (r == c ? 1.0 : 0.0);
-    if (!identity)
-      vtkWarningMacro("the image's direction matrix is not the identity: the octree is fitted in "
-                      "index-aligned world space (origin and spacing only)");
-  }
-
-  rbf::FitInput in;
-  in.dims[0] = dims[0];
-  in.dims[1] = dims[1];
-  in.dims[2] = dims[2];
-  double origin[3], spacing[3];
-  int extent[6];
-  input->GetOrigin(origin);
-  input->GetSpacing(spacing);
-  input->GetExtent(extent);
-  for (int a = 0; a < 3; ++a)
-  {
-    // World position of the first sample: the octree's index 0.
-    in.origin[a] = origin[a] + spacing[a] * extent[2 * a];
-    in.spacing[a] = spacing[a];
-  }
-  // Fit the array in place when its memory is a plain array of a known type; otherwise
-  // (bit arrays, implicit or structure-of-arrays layouts) copy the component to doubles.
-  vtkNew<vtkDoubleArray> copy;
-  rbf::ScalarKind kind;
-  if (ScalarKindFor(array->GetDataType(), &kind) && array->HasStandardMemoryLayout())
-  {
-    in.data = array->GetVoidPointer(0);
-    in.kind = kind;
-    in.components = array->GetNumberOfComponents();
-    in.component = this->Component;
-  }
-  else
-  {
-    copy->SetNumberOfTuples(array->GetNumberOfTuples());
-    for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i)
-      copy->SetValue(i, array->GetComponent(i, this->Component));
-    in.data = copy->GetPointer(0);
-    in.kind = rbf::ScalarKind::Float64;
-  }
+  const rbf::FitInput& in = imageInput.Get();
 
   rbf::FitParameters p;
   p.thresholdMode = static_cast<rbf::ThresholdMode>(this->ThresholdMode);
@@ -261,7 +218,6 @@ int vtkRBFOctreeFitter::RequestData(
 
   rbf::Octree tree;
   rbf::FitReport report;
-  std::string err;
   if (!rbf::fitOctree(in, p, tree, &err, control, &report))
   {
     if (abortFlag)

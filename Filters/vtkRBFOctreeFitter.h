@@ -12,8 +12,10 @@
  *
  * Input: point data of a vtkImageData, any VTK scalar type, the array chosen with
  * SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, name) (default:
- * the active scalars) and the tuple Component. NaN/Inf samples, an empty image, cell data
- * or an unreachable max-error bound are errors (no output). UpdateProgress is called per
+ * the active scalars) and the tuple Component, placed at the extent's first index (a
+ * sub-extent fits at its true bounds; rbfvtk::ImageInput, RBFImageInput.h, is the one
+ * conversion). NaN/Inf samples, an empty image, cell data, a direction matrix other than
+ * the identity or an unreachable max-error bound are errors (no output). UpdateProgress is called per
  * level; SetAbortExecute(1) from a progress observer stops the fit with an empty output.
  *
  * The results of the last fit are readable on the filter (GetNumberOfRBFs, ...) and are
@@ -118,7 +120,8 @@ public:
   ///@{
   /**
    * Reconstruction the error is measured with, and that the renderer should use: 1, 4 or
-   * 8 blended samples (paper 4.3). Other values are clamped to 8. Initial value is 8.
+   * 8 blended samples (paper 4.3). Any other value is an error and leaves the setting
+   * unchanged. Initial value is 8 (rbf::kDefaultBlend, as for the sampler and the mapper).
    */
   void SetBlend(int n);
   vtkGetMacro(Blend, int);

@@ -2,25 +2,19 @@
 #include "vtkRBFVolumeMapper.h"
 
 #include "vtkRBFOctreeConverter.h"
-#include "vtkRBFOctreeFitter.h"
 
-#include "vtkCamera.h"
-#include "vtkColorTransferFunction.h"
-#include "vtkContourValues.h"
-#include "vtkDataArray.h"
+#include "Private/MapperParams.h"
+#include "Private/SceneRecording.h"
+
 #include "vtkFloatArray.h"
 #include "vtkHyperTreeGrid.h"
 #include "vtkImageData.h"
 #include "vtkInformation.h"
-#include "vtkLight.h"
-#include "vtkLightCollection.h"
+#include "vtkLogger.h"
 #include "vtkMath.h"
 #include "vtkMatrix4x4.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
-#include "vtkPiecewiseFunction.h"
-#include "vtkPlane.h"
-#include "vtkPlaneCollection.h"
 #include "vtkPointData.h"
 #include "vtkRayCastImageDisplayHelper.h"
 #include "vtkRenderWindow.h"
@@ -30,24 +24,16 @@
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
-#include <atomic>
-#include <cstdlib>
-#include <fstream>
-#include <unistd.h>
-
+#include "rbf/Blend.h"
 #include "rbf/Bounds.h"
 #include "rbf/Evaluate.h"
 #include "rbf/Render.h"
-#include "rbf/SceneRecord.h"
 #ifdef RBF_HAVE_CUDA
 #include "rbf/CudaRender.h"
 #endif
-#if __has_include("rbf/Fit.h")
-#include "rbf/Fit.h"
-#define RBF_MAPPER_HAVE_FIT 1
-#endif
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -65,7 +51,6 @@ struct vtkRBFVolumeMapper::Internals
   std::vector<float> ZBuffer;
   double InteractiveScale = 1.0;
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
-  bool WarnedCudaFallback = false; // Auto fell back to the CPU: say why, once per mapper
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
   int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
@@ -73,15 +58,6 @@ struct vtkRBFVolumeMapper::Internals
 
 namespace
 {
-void transformPoint(vtkMatrix4x4* m, const double in[3], double out[3])
-{
-  double h[4] = { in[0], in[1], in[2], 1.0 }, r[4];
-  m->MultiplyPoint(h, r);
-  double w = r[3] != 0.0 ? r[3] : 1.0;
-  for (int a = 0; a < 3; ++a)
-    out[a] = r[a] / w;
-}
-
 bool progressHook(double f, void* user)
 {
   auto* self = static_cast<vtkRBFVolumeMapper*>(user);
@@ -94,7 +70,7 @@ bool progressHook(double f, void* user)
 vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   : Backend(BACKEND_AUTO)
   , LastUsedBackend(-1)
-  , Blend(4)
+  , Blend(rbf::blendToInt(rbf::kDefaultBlend))
   , MaximumLevel(-1)
   , LOD(0)
   , LODDistance(0.0)
@@ -110,6 +86,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , UseSkipGrid(1)
   , SkipGridDepth(rbf::preferredSkipGridDepth)
   , LastRenderTime(0.0)
+  , SceneRecordDirectory(nullptr)
   , ImageDisplayHelper(nullptr)
   , Internal(new Internals)
 {
@@ -122,6 +99,7 @@ vtkRBFVolumeMapper::~vtkRBFVolumeMapper()
   {
     this->ImageDisplayHelper->Delete();
   }
+  this->SetSceneRecordDirectory(nullptr);
 #ifdef RBF_HAVE_CUDA
   rbf::cudaReleaseRenderCache();
 #endif
@@ -130,9 +108,9 @@ vtkRBFVolumeMapper::~vtkRBFVolumeMapper()
 //------------------------------------------------------------------------------
 void vtkRBFVolumeMapper::SetBlend(int b)
 {
-  if (b != 1 && b != 4 && b != 8)
+  if (!rbf::blendFromInt(b, nullptr))
   {
-    vtkErrorMacro("Blend must be 1, 4 or 8, not " << b);
+    vtkErrorMacro("Blend must be 1, 4 or 8, not " << b << "; it stays " << this->Blend);
     return;
   }
   if (this->Blend != b)
@@ -217,16 +195,17 @@ void ensureGrid(vtkRBFVolumeMapper* self, rbf::Octree& tree, int& tried, double 
 }
 
 //------------------------------------------------------------------------------
-// Bring the octree up to date with the input: convert a hyper tree grid, or fit an image.
+// Bring the octree up to date with the input, a hyper tree grid in vtkRBFOctreeConverter's
+// layout. Images are fitted by vtkRBFOctreeFitter upstream: the fit's parameters and its
+// cost belong in the pipeline, where they are visible and cached.
 bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
 {
-  vtkRBFVolumeMapper* self = this;
   Internals& in = *this->Internal;
-  if (self->GetNumberOfInputConnections(0) > 0 && self->GetInputAlgorithm())
+  if (this->GetNumberOfInputConnections(0) > 0 && this->GetInputAlgorithm())
   {
-    self->GetInputAlgorithm()->Update();
+    this->GetInputAlgorithm()->Update();
   }
-  vtkDataObject* obj = self->GetInputDataObject(0, 0);
+  vtkDataObject* obj = this->GetInputDataObject(0, 0);
   if (!obj)
   {
     *err = "no input";
@@ -239,50 +218,22 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   }
   in.Valid = false;
   in.Tree = rbf::Octree();
-  if (auto* htg = vtkHyperTreeGrid::SafeDownCast(obj))
+  if (vtkImageData::SafeDownCast(obj))
   {
-    if (!vtkRBFOctreeConverter::FromHyperTreeGrid(htg, in.Tree, err))
-    {
-      *err = "input hyper tree grid is not an RBF octree: " + *err;
-      return false;
-    }
-  }
-  else if (auto* img = vtkImageData::SafeDownCast(obj))
-  {
-#ifdef RBF_MAPPER_HAVE_FIT
-    vtkDataArray* s = img->GetPointData()->GetScalars();
-    if (!s)
-    {
-      *err = "input image has no point scalars";
-      return false;
-    }
-    rbf::FitInput fin;
-    fin.data = s->GetVoidPointer(0);
-    fin.components = s->GetNumberOfComponents();
-    fin.component = 0;
-    img->GetDimensions(fin.dims);
-    img->GetOrigin(fin.origin);
-    img->GetSpacing(fin.spacing);
-    if (!vtkRBFOctreeFitter::ScalarKindFor(s->GetDataType(), &fin.kind))
-    {
-      *err = std::string("unsupported scalar type ") + s->GetDataTypeAsString();
-      return false;
-    }
-    rbf::FitControl ctl;
-    ctl.progress = [self](double f, const char*) { self->UpdateProgress(f); };
-    if (!rbf::fitOctree(fin, rbf::FitParameters(), in.Tree, err, ctl))
-    {
-      *err = "fitting the input image failed: " + *err;
-      return false;
-    }
-#else
-    *err = "this build has no fitter: give a vtkHyperTreeGrid RBF octree as input";
+    *err = "the input is a vtkImageData: vtkRBFVolumeMapper renders RBF octrees; fit the image "
+           "with vtkRBFOctreeFitter first (fitter->SetInputData(image); "
+           "mapper->SetInputConnection(fitter->GetOutputPort()))";
     return false;
-#endif
   }
-  else
+  auto* htg = vtkHyperTreeGrid::SafeDownCast(obj);
+  if (!htg)
   {
     *err = std::string("unsupported input type ") + obj->GetClassName();
+    return false;
+  }
+  if (!vtkRBFOctreeConverter::FromHyperTreeGrid(htg, in.Tree, err))
+  {
+    *err = "input hyper tree grid is not an RBF octree: " + *err;
     return false;
   }
   if (in.Tree.nodes.empty())
@@ -297,9 +248,9 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   in.TailsTried = false;
   in.GridDepthTried = 0;
   in.Levels = in.Tree.levels();
-  const double span = tailsWanted(self->GetBackend(), in.Levels) ? 0.6 : 0.0;
-  ensureTails(self, in.Tree, in.Levels, in.TailsTried, span);
-  ensureGrid(self, in.Tree, in.GridDepthTried, span, 1.0 - span);
+  const double span = tailsWanted(this->Backend, in.Levels) ? 0.6 : 0.0;
+  ensureTails(this, in.Tree, in.Levels, in.TailsTried, span);
+  ensureGrid(this, in.Tree, in.GridDepthTried, span, 1.0 - span);
   in.Tree.worldBounds(in.Bounds);
   in.CachedInput = obj;
   in.CachedTime = obj->GetMTime();
@@ -332,504 +283,193 @@ vtkIdType vtkRBFVolumeMapper::GetVolumeMemorySize()
 //------------------------------------------------------------------------------
 namespace
 {
-struct FrameSetup
+rbf::Backend coreBackend(int backend)
 {
-  vtkRenderer* Ren;
-  vtkVolume* Vol;
-  vtkCamera* Cam;
-  int Width, Height;
-  double Aspect;
-  double Scale; // interactive coarsening (1 = full quality)
-};
-}
-
-// Everything but outputs and depth limit. worldToData maps world to the volume's data
-// coordinates (the inverse of the prop matrix); ndcToWorld is the inverse composite
-// projection of the camera.
-static bool buildParams(vtkRBFVolumeMapper* self, const rbf::Octree& tree, const FrameSetup& f,
-  vtkMatrix4x4* ndcToWorld, vtkMatrix4x4* worldToData, rbf::RenderParams& p, std::string* err)
-{
-  rbf::setDefaultParams(p);
-  rbf::setOctree(p, tree);
-  if (!self->GetUseSkipGrid())
+  switch (backend)
   {
-    p.tree.skipGrid = nullptr;
-    p.tree.skipGridDepth = -1;
-  }
-
-  // Rays through the frustum corners, mapped to data coordinates.
-  const double ndc[6][3] = { { -1, -1, -1 }, { 1, -1, -1 }, { -1, 1, -1 }, { -1, -1, 1 },
-    { 1, -1, 1 }, { -1, 1, 1 } };
-  double c[6][3];
-  for (int i = 0; i < 6; ++i)
-  {
-    double w[3];
-    transformPoint(ndcToWorld, ndc[i], w);
-    transformPoint(worldToData, w, c[i]);
-  }
-  rbf::setFrustumCorners(p, tree, c[0], c[1], c[2], c[3], c[4], c[5], f.Width, f.Height);
-
-  vtkVolumeProperty* prop = f.Vol->GetProperty();
-  if (!prop)
-  {
-    *err = "the volume has no property";
-    return false;
-  }
-  // Transfer function tables over the data range (a little beyond: the reconstruction may
-  // overshoot, and the functions clamp there anyway).
-  double lo = tree.info.valueMin, hi = tree.info.valueMax;
-  double pad = 0.02 * (hi - lo);
-  lo -= pad;
-  hi += pad;
-  if (!(hi > lo))
-  {
-    hi = lo + 1.0;
-  }
-  p.tf.rangeLo = static_cast<float>(lo);
-  p.tf.rangeHi = static_cast<float>(hi);
-  const int n = rbf::TransferTableSize;
-  if (prop->GetColorChannels() == 1)
-  {
-    std::vector<float> g(n, 1.0f);
-    if (vtkPiecewiseFunction* gray = prop->GetGrayTransferFunction())
-    {
-      gray->GetTable(lo, hi, n, g.data());
-    }
-    for (int i = 0; i < n; ++i)
-    {
-      p.tf.rgb[3 * i] = p.tf.rgb[3 * i + 1] = p.tf.rgb[3 * i + 2] = g[i];
-    }
-  }
-  else if (vtkColorTransferFunction* rgb = prop->GetRGBTransferFunction())
-  {
-    rgb->GetTable(lo, hi, n, p.tf.rgb);
-  }
-  if (vtkPiecewiseFunction* op = prop->GetScalarOpacity())
-  {
-    op->GetTable(lo, hi, n, p.tf.opacity);
-  }
-  for (int i = 0; i < 3 * n; ++i)
-  {
-    p.tf.rgb[i] = std::min(1.0f, std::max(0.0f, p.tf.rgb[i]));
-  }
-  for (int i = 0; i < n; ++i)
-  {
-    p.tf.opacity[i] = std::min(1.0f, std::max(0.0f, p.tf.opacity[i]));
-  }
-
-  double sd = self->GetSampleDistance();
-  if (!(sd > 0.0))
-  {
-    sd = 0.5 *
-      std::min(std::fabs(tree.info.spacing[0]),
-        std::min(std::fabs(tree.info.spacing[1]), std::fabs(tree.info.spacing[2])));
-  }
-  sd *= f.Scale;
-  p.sampleDistance = static_cast<float>(sd);
-
-  switch (self->GetBlendMode())
-  {
-    case vtkVolumeMapper::COMPOSITE_BLEND:
-      p.blendMode = rbf::BlendMode::Composite;
-      break;
-    case vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND:
-      p.blendMode = rbf::BlendMode::MaximumIntensity;
-      break;
-    case vtkVolumeMapper::MINIMUM_INTENSITY_BLEND:
-      p.blendMode = rbf::BlendMode::MinimumIntensity;
-      break;
-    case vtkVolumeMapper::ISOSURFACE_BLEND:
-    {
-      p.blendMode = rbf::BlendMode::Isosurface;
-      vtkContourValues* iso = prop->GetIsoSurfaceValues();
-      int count = iso ? iso->GetNumberOfContours() : 0;
-      if (count > rbf::MaxIsoValues)
-      {
-        vtkWarningWithObjectMacro(self, "only the first " << rbf::MaxIsoValues << " of " << count
-                                                          << " iso-surface values are rendered");
-        count = rbf::MaxIsoValues;
-      }
-      p.isoCount = count;
-      for (int i = 0; i < count; ++i)
-      {
-        p.isoValues[i] = static_cast<float>(iso->GetValue(i));
-      }
-      break;
-    }
+    case vtkRBFVolumeMapper::BACKEND_CPU:
+      return rbf::Backend::CPU;
+    case vtkRBFVolumeMapper::BACKEND_CUDA:
+      return rbf::Backend::CUDA;
     default:
-      *err = "unsupported blend mode (composite, maximum, minimum and isosurface are)";
-      return false;
-  }
-  if (p.blendMode == rbf::BlendMode::Composite)
-  {
-    rbf::correctOpacity(p.tf, sd, std::max(1e-12, prop->GetScalarOpacityUnitDistance()));
-  }
-  rbf::updateVisibleInterval(p);
-
-  p.shade = prop->GetShade() &&
-      (p.blendMode == rbf::BlendMode::Composite || p.blendMode == rbf::BlendMode::Isosurface)
-    ? 1
-    : 0;
-  // Gradient opacity as VTK's ray casters apply it: composite only, when the property has a
-  // function (an empty one counts as none) that is not disabled. Its abscissa is VTK's
-  // gradient magnitude, scalar units per average voxel spacing; sampled over [0, its last
-  // point] and clamped beyond. A function that is 1 everywhere (VTK's default) costs nothing.
-  if (p.blendMode == rbf::BlendMode::Composite && prop->HasGradientOpacity(0) &&
-    !prop->GetDisableGradientOpacity(0))
-  {
-    vtkPiecewiseFunction* go = prop->GetGradientOpacity(0);
-    if (go && go->GetSize() > 0)
-    {
-      double range[2];
-      go->GetRange(range);
-      const double gmax = range[1] > 0.0 ? range[1] : 1.0;
-      go->GetTable(0.0, gmax, rbf::GradientTableSize, p.gradientOpacityTable);
-      bool allOne = true;
-      for (float& e : p.gradientOpacityTable)
-      {
-        e = std::isfinite(e) ? std::min(1.0f, std::max(0.0f, e)) : 0.0f;
-        allOne = allOne && e == 1.0f;
-      }
-      const double* sp = tree.info.spacing;
-      const double avgSpacing = (std::fabs(sp[0]) + std::fabs(sp[1]) + std::fabs(sp[2])) / 3.0;
-      p.gradientOpacity = allOne ? 0 : 1;
-      p.gradientScale = static_cast<float>(avgSpacing * (rbf::GradientTableSize - 1) / gmax);
-    }
-  }
-  p.ambient = static_cast<float>(prop->GetAmbient());
-  p.diffuse = static_cast<float>(prop->GetDiffuse());
-  p.specular = static_cast<float>(prop->GetSpecular());
-  p.specularPower = static_cast<float>(prop->GetSpecularPower());
-
-  // The first light that is on (a headlight when there is none), in data coordinates.
-  double ldir[3] = { 0, 0, 0 };
-  bool haveLight = false;
-  if (vtkLightCollection* lights = f.Ren ? f.Ren->GetLights() : nullptr)
-  {
-    lights->InitTraversal();
-    for (vtkLight* l = lights->GetNextItem(); l; l = lights->GetNextItem())
-    {
-      if (!l->GetSwitch())
-      {
-        continue;
-      }
-      double lp[3], lf[3];
-      l->GetTransformedPosition(lp);
-      l->GetTransformedFocalPoint(lf);
-      for (int a = 0; a < 3; ++a)
-      {
-        ldir[a] = lp[a] - lf[a];
-      }
-      haveLight = vtkMath::Norm(ldir) > 0.0;
-      break;
-    }
-  }
-  if (!haveLight)
-  {
-    double dop[3];
-    f.Cam->GetDirectionOfProjection(dop);
-    for (int a = 0; a < 3; ++a)
-    {
-      ldir[a] = -dop[a];
-    }
-  }
-  {
-    double o[3] = { 0, 0, 0 }, o2[3], e[3];
-    transformPoint(worldToData, o, o2);
-    transformPoint(worldToData, ldir, e);
-    for (int a = 0; a < 3; ++a)
-    {
-      ldir[a] = e[a] - o2[a];
-    }
-    vtkMath::Normalize(ldir);
-    p.lightDirection = rbf::make_vec3(
-      static_cast<float>(ldir[0]), static_cast<float>(ldir[1]), static_cast<float>(ldir[2]));
-  }
-
-  p.blend = self->GetBlend();
-  int maxLevel = self->GetMaximumLevel() < 0 ? rbf::MaxLevels : self->GetMaximumLevel();
-  if (f.Scale > 1.0)
-  {
-    // Interactive frames also drop a level per doubling of the step.
-    int deepest = std::min(maxLevel, tree.levels() - 1);
-    maxLevel = std::max(0, deepest - static_cast<int>(std::floor(std::log2(f.Scale))));
-  }
-  p.maxLevel = maxLevel;
-  p.earlyTermination = static_cast<float>(self->GetEarlyTerminationThreshold());
-  p.skipEmpty = self->GetEmptySpaceSkipping() ? 1 : 0;
-  p.lod = self->GetLOD() ? 1 : 0;
-  {
-    double b[6];
-    tree.worldBounds(b);
-    double diag = std::sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) +
-      (b[5] - b[4]) * (b[5] - b[4]));
-    double d = self->GetLODDistance() > 0.0 ? self->GetLODDistance() : 0.25 * diag;
-    p.lodDistance = static_cast<float>(d > 0.0 ? d : 1.0);
-  }
-  p.lodMaxReduction = self->GetLODMaximumReduction();
-  p.jitter = self->GetUseJittering() ? 1 : 0;
-  p.jitterSeed = 12345u;
-
-  const double N = static_cast<double>(tree.cubeSide());
-  auto toU = [&](double w, int a) { return ((w - tree.info.origin[a]) / tree.info.spacing[a] + 0.5) / N; };
-  if (self->GetCropping())
-  {
-    p.cropping = 1;
-    p.croppingFlags = static_cast<uint32_t>(self->GetCroppingRegionFlags());
-    const double* cp = self->GetCroppingRegionPlanes();
-    for (int a = 0; a < 3; ++a)
-    {
-      double u0 = toU(cp[2 * a], a), u1 = toU(cp[2 * a + 1], a);
-      p.croppingPlanes[2 * a] = static_cast<float>(std::min(u0, u1));
-      p.croppingPlanes[2 * a + 1] = static_cast<float>(std::max(u0, u1));
-    }
-  }
-  if (vtkPlaneCollection* planes = self->GetClippingPlanes())
-  {
-    int count = planes->GetNumberOfItems();
-    if (count > rbf::MaxClipPlanes)
-    {
-      vtkWarningWithObjectMacro(self, "only the first " << rbf::MaxClipPlanes << " of " << count
-                                                        << " clipping planes are used");
-      count = rbf::MaxClipPlanes;
-    }
-    p.clipCount = count;
-    for (int i = 0; i < count; ++i)
-    {
-      vtkPlane* pl = planes->GetItem(i);
-      double o[3], nrm[3], od[3];
-      pl->GetOrigin(o);
-      pl->GetNormal(nrm);
-      // Keep the side the normal points to: n . (x - o) >= 0 (world), mapped to octree
-      // space through data coordinates (normals transform with the transpose of the
-      // data-to-world matrix).
-      transformPoint(worldToData, o, od);
-      double nd[3];
-      {
-        // n_data = M^T n_world where M = data-to-world; worldToData is M^-1.
-        vtkNew<vtkMatrix4x4> m;
-        vtkMatrix4x4::Invert(worldToData, m);
-        for (int a = 0; a < 3; ++a)
-        {
-          nd[a] = m->GetElement(0, a) * nrm[0] + m->GetElement(1, a) * nrm[1] +
-            m->GetElement(2, a) * nrm[2];
-        }
-      }
-      // x_data = origin + spacing * (u N - 0.5)
-      double d = 0.0;
-      for (int a = 0; a < 3; ++a)
-      {
-        p.clipPlanes[i][a] = static_cast<float>(nd[a] * tree.info.spacing[a] * N);
-        d += nd[a] * (tree.info.origin[a] - 0.5 * tree.info.spacing[a] - od[a]);
-      }
-      p.clipPlanes[i][3] = static_cast<float>(d);
-    }
-  }
-  return true;
-}
-
-//------------------------------------------------------------------------------
-static void cameraMatrices(vtkCamera* cam, vtkVolume* vol, double aspect, vtkMatrix4x4* ndcToWorld,
-  vtkMatrix4x4* worldToData)
-{
-  vtkMatrix4x4::Invert(cam->GetCompositeProjectionTransformMatrix(aspect, -1, 1), ndcToWorld);
-  if (vol && vol->GetMatrix())
-  {
-    vtkMatrix4x4::Invert(vol->GetMatrix(), worldToData);
-  }
-  else
-  {
-    worldToData->Identity();
+      return rbf::Backend::Auto;
   }
 }
 
-//------------------------------------------------------------------------------
-// RBF_RECORD_SCENES=<folder>: every frame is also written there as an rbf::SceneRecord, named
-// after the program and its first argument (a test's scene), so it can be replayed without
-// VTK (Testing/GPU/TestCudaReplay.cxx renders the records with CUDA on a GPU machine).
-static void recordFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p)
+// Auto falling back to the CPU is the normal case on a machine without an NVIDIA driver: it
+// is said once per process in the log, not as a warning (ParaView would pop its Output
+// Messages up for every session). Asking for CUDA explicitly makes a failure an error.
+void noteCudaFallback()
 {
-  const char* dir = std::getenv("RBF_RECORD_SCENES");
-  if (!dir || !*dir)
+#ifdef RBF_HAVE_CUDA
+  static std::atomic<bool> said(false);
+  if (said.exchange(true))
   {
     return;
   }
-  std::string name = "frame";
-  std::ifstream cmd("/proc/self/cmdline", std::ios::binary);
-  std::string arg0, arg1;
-  if (cmd && std::getline(cmd, arg0, '\0'))
+  std::string why = rbf::cudaLastRenderError();
+  if (why.empty())
   {
-    std::getline(cmd, arg1, '\0');
-    name = arg0.substr(arg0.find_last_of('/') + 1);
-    if (!arg1.empty() && arg1[0] != '-' && arg1.find('/') == std::string::npos)
+    why = rbf::cudaUnavailableReason();
+  }
+  vtkLog(INFO,
+    "CUDA backend not usable, rendering on the CPU: "
+      << (why.empty() ? std::string("no usable device") : why));
+#endif
+}
+
+// Render's frames stop at the opaque geometry already in the window's z-buffer: per ray,
+// the data-space distance from the near plane to the depth there. Null where nothing
+// limits any ray.
+float* depthLimitFromZBuffer(vtkRenderer* ren, const rbfmapper::FrameView& v,
+  std::vector<float>& zbuffer, std::vector<float>& limit)
+{
+  int vpW, vpH, vpX, vpY;
+  ren->GetTiledSizeAndOrigin(&vpW, &vpH, &vpX, &vpY);
+  // Filled with "far" first: what the window leaves unread limits nothing.
+  zbuffer.assign(static_cast<size_t>(vpW) * vpH, 1.0f);
+  ren->GetRenderWindow()->GetZbufferData(vpX, vpY, vpX + vpW - 1, vpY + vpH - 1, zbuffer.data());
+  limit.assign(static_cast<size_t>(v.Width) * v.Height, 3.0e38f);
+  bool any = false;
+  for (int y = 0; y < v.Height; ++y)
+  {
+    const int zy = std::min(vpH - 1, static_cast<int>((y + 0.5) * vpH / v.Height));
+    for (int x = 0; x < v.Width; ++x)
     {
-      name += "-" + arg1;
+      const int zx = std::min(vpW - 1, static_cast<int>((x + 0.5) * vpW / v.Width));
+      const float z = zbuffer[static_cast<size_t>(zy) * vpW + zx];
+      if (!(z < 1.0f) || !(z >= 0.0f))
+      {
+        continue;
+      }
+      const double nx = 2.0 * (x + 0.5) / v.Width - 1.0, ny = 2.0 * (y + 0.5) / v.Height - 1.0;
+      double a[3] = { nx, ny, -1.0 }, b[3] = { nx, ny, 2.0 * z - 1.0 }, wa[3], wb[3], da[3],
+                  db[3];
+      rbfmapper::transformPoint(v.NdcToWorld, a, wa);
+      rbfmapper::transformPoint(v.NdcToWorld, b, wb);
+      rbfmapper::transformPoint(v.WorldToData, wa, da);
+      rbfmapper::transformPoint(v.WorldToData, wb, db);
+      limit[static_cast<size_t>(y) * v.Width + x] =
+        static_cast<float>(std::sqrt(vtkMath::Distance2BetweenPoints(da, db)));
+      any = true;
     }
   }
-  static std::atomic<int> counter(0);
-  const std::string path = std::string(dir) + "/" + name + "-" +
-    std::to_string(static_cast<long>(getpid())) + "-" + std::to_string(counter++) + ".rbfscene";
-  std::string err;
-  if (!rbf::writeSceneRecord(path, p, &err))
-  {
-    vtkWarningWithObjectMacro(self, "RBF_RECORD_SCENES: " << err);
-  }
+  return any ? limit.data() : nullptr;
+}
 }
 
 //------------------------------------------------------------------------------
-static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int backend, int* used,
-  double* seconds, bool* warnedFallback)
+double vtkRBFVolumeMapper::UpdateInteractiveScale(vtkRenderer* ren, vtkVolume* vol)
 {
-  rbf::Backend b = backend == vtkRBFVolumeMapper::BACKEND_CPU
-    ? rbf::Backend::CPU
-    : (backend == vtkRBFVolumeMapper::BACKEND_CUDA ? rbf::Backend::CUDA : rbf::Backend::Auto);
-  rbf::Backend u = rbf::Backend::CPU;
-  std::string err;
-  double t0 = vtkTimerLog::GetUniversalTime();
-  bool ok = rbf::render(p, b, &u, &err, &progressHook, self);
-  *seconds = vtkTimerLog::GetUniversalTime() - t0;
-  if (!ok)
+  // Coarsen until the frame fits the time the renderer gives the volume.
+  Internals& in = *this->Internal;
+  vtkRenderWindow* win = ren->GetRenderWindow();
+  const bool interactive = this->AutoAdjustSampleDistances && this->InteractiveUpdateRate > 0.0 &&
+    win->GetDesiredUpdateRate() >= this->InteractiveUpdateRate;
+  if (!interactive)
   {
-    vtkErrorWithObjectMacro(self, "rendering failed: " << err);
-    *used = -1;
+    in.InteractiveScale = 1.0;
+    return 1.0;
+  }
+  double target = vol->GetAllocatedRenderTime();
+  if (!(target > 0.0) || target > 1e6)
+  {
+    target = 1.0 / win->GetDesiredUpdateRate();
+  }
+  if (this->LastRenderTime > 0.0 && target > 0.0)
+  {
+    // Cost grows as scale^3 (rays^2 and samples per ray).
+    in.InteractiveScale *= std::cbrt(this->LastRenderTime / target);
+  }
+  in.InteractiveScale = std::min(this->MaximumInteractiveScale, std::max(1.0, in.InteractiveScale));
+  return in.InteractiveScale;
+}
+
+//------------------------------------------------------------------------------
+bool vtkRBFVolumeMapper::RenderFrame(vtkRenderer* ren, vtkVolume* vol, int width, int height,
+  double aspect, double scale, bool useZBuffer, unsigned char* rgba, float* depth)
+{
+  std::string err;
+  if (!this->UpdateOctree(&err))
+  {
+    vtkErrorMacro(<< err);
     return false;
   }
-  *used = u == rbf::Backend::CUDA ? vtkRBFVolumeMapper::BACKEND_CUDA : vtkRBFVolumeMapper::BACKEND_CPU;
-  recordFrame(self, p);
-#ifdef RBF_HAVE_CUDA
-  if (b == rbf::Backend::Auto && u == rbf::Backend::CPU && warnedFallback && !*warnedFallback)
+  Internals& in = *this->Internal;
+  vtkNew<vtkMatrix4x4> ndcToWorld, worldToData;
+  rbfmapper::FrameView v;
+  v.Renderer = ren;
+  v.Camera = ren->GetActiveCamera();
+  v.Width = width;
+  v.Height = height;
+  v.Scale = scale;
+  v.NdcToWorld = ndcToWorld;
+  v.WorldToData = worldToData;
+  rbfmapper::cameraMatrices(v.Camera, vol->GetMatrix(), aspect, ndcToWorld, worldToData);
+
+  // Before the parameters: the frame's view of the octree points at the tails and the grid.
+  ensureTails(this, in.Tree, in.Levels, in.TailsTried, 1.0);
+  ensureGrid(this, in.Tree, in.GridDepthTried, 0.0, 1.0);
+  std::unique_ptr<rbf::RenderParams> params(new rbf::RenderParams);
+  rbf::RenderParams& p = *params;
+  if (!rbfmapper::buildParams(this, vol->GetProperty(), in.Tree, v, p, &err))
   {
-    std::string why = rbf::cudaLastRenderError();
-    if (why.empty())
-    {
-      why = rbf::cudaUnavailableReason();
-    }
-    vtkWarningWithObjectMacro(self, "CUDA backend not usable, rendering on the CPU: "
-        << (why.empty() ? std::string("no usable device") : why));
-    *warnedFallback = true;
+    vtkErrorMacro(<< err);
+    return false;
   }
-#else
-  (void)warnedFallback;
-#endif
+  p.depthLimit = useZBuffer ? depthLimitFromZBuffer(ren, v, in.ZBuffer, in.DepthLimit) : nullptr;
+  p.rgba8Out = rgba;
+  p.depthOut = depth;
+
+  const rbf::Backend asked = coreBackend(this->Backend);
+  rbf::Backend used = rbf::Backend::CPU;
+  const double t0 = vtkTimerLog::GetUniversalTime();
+  const bool ok = rbf::render(p, asked, &used, &err, &progressHook, this);
+  this->LastRenderTime = vtkTimerLog::GetUniversalTime() - t0;
+  if (!ok)
+  {
+    vtkErrorMacro("rendering failed: " << err);
+    this->LastUsedBackend = -1;
+    return false;
+  }
+  this->LastUsedBackend = used == rbf::Backend::CUDA ? BACKEND_CUDA : BACKEND_CPU;
+  if (asked == rbf::Backend::Auto && used == rbf::Backend::CPU)
+  {
+    noteCudaFallback();
+  }
+  if (this->SceneRecordDirectory && *this->SceneRecordDirectory &&
+    !rbfmapper::recordScene(this->SceneRecordDirectory, p, &err))
+  {
+    vtkWarningMacro("SceneRecordDirectory: " << err);
+  }
   return true;
 }
 
 //------------------------------------------------------------------------------
 void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 {
-  std::string err;
   if (!ren || !vol || !ren->GetRenderWindow())
   {
     vtkErrorMacro("Render needs a renderer in a render window and a volume");
     return;
   }
-  if (!this->UpdateOctree(&err))
-  {
-    vtkErrorMacro(<< err);
-    return;
-  }
-  Internals& in = *this->Internal;
-
   int vpW, vpH, vpX, vpY;
   ren->GetTiledSizeAndOrigin(&vpW, &vpH, &vpX, &vpY);
   if (vpW <= 0 || vpH <= 0)
   {
     return;
   }
-
-  // Interactive LOD: coarsen until the frame fits the time the renderer gives the volume.
-  vtkRenderWindow* win = ren->GetRenderWindow();
-  const bool interactive = this->AutoAdjustSampleDistances &&
-    win->GetDesiredUpdateRate() >= this->InteractiveUpdateRate && this->InteractiveUpdateRate > 0.0;
-  if (interactive)
-  {
-    double target = vol->GetAllocatedRenderTime();
-    if (!(target > 0.0) || target > 1e6)
-    {
-      target = 1.0 / win->GetDesiredUpdateRate();
-    }
-    if (this->LastRenderTime > 0.0 && target > 0.0)
-    {
-      // Cost grows as scale^3 (rays^2 and samples per ray).
-      in.InteractiveScale *= std::cbrt(this->LastRenderTime / target);
-    }
-    in.InteractiveScale = std::min(this->MaximumInteractiveScale, std::max(1.0, in.InteractiveScale));
-  }
-  else
-  {
-    in.InteractiveScale = 1.0;
-  }
-
-  FrameSetup f;
-  f.Ren = ren;
-  f.Vol = vol;
-  f.Cam = ren->GetActiveCamera();
-  double isd = this->ImageSampleDistance * (interactive ? in.InteractiveScale : 1.0);
-  f.Width = std::max(1, static_cast<int>(std::ceil(vpW / isd)));
-  f.Height = std::max(1, static_cast<int>(std::ceil(vpH / isd)));
-  f.Aspect = static_cast<double>(vpW) / static_cast<double>(vpH);
-  f.Scale = interactive ? in.InteractiveScale : 1.0;
-
-  vtkNew<vtkMatrix4x4> ndcToWorld, worldToData;
-  cameraMatrices(f.Cam, vol, f.Aspect, ndcToWorld, worldToData);
-  rbf::RenderParams* pp = new rbf::RenderParams;
-  std::unique_ptr<rbf::RenderParams> holder(pp);
-  rbf::RenderParams& p = *pp;
-  // Before buildParams: the frame's view of the octree points at the tails.
-  ensureTails(
-    this, this->Internal->Tree, this->Internal->Levels, this->Internal->TailsTried, 1.0);
-  ensureGrid(this, this->Internal->Tree, this->Internal->GridDepthTried, 0.0, 1.0);
-  if (!buildParams(this, in.Tree, f, ndcToWorld, worldToData, p, &err))
-  {
-    vtkErrorMacro(<< err);
-    return;
-  }
-
-  // Rays stop at opaque geometry already in the z-buffer.
-  const size_t pixels = static_cast<size_t>(f.Width) * f.Height;
-  // Filled with "far" first: what the window leaves unread limits nothing.
-  in.ZBuffer.assign(static_cast<size_t>(vpW) * vpH, 1.0f);
-  win->GetZbufferData(vpX, vpY, vpX + vpW - 1, vpY + vpH - 1, in.ZBuffer.data());
-  in.DepthLimit.assign(pixels, 3.0e38f);
-  bool anyLimit = false;
-  {
-    for (int y = 0; y < f.Height; ++y)
-    {
-      int zy = std::min(vpH - 1, static_cast<int>((y + 0.5) * vpH / f.Height));
-      for (int x = 0; x < f.Width; ++x)
-      {
-        int zx = std::min(vpW - 1, static_cast<int>((x + 0.5) * vpW / f.Width));
-        float z = in.ZBuffer[static_cast<size_t>(zy) * vpW + zx];
-        if (!(z < 1.0f) || !(z >= 0.0f))
-        {
-          continue;
-        }
-        double nx = 2.0 * (x + 0.5) / f.Width - 1.0, ny = 2.0 * (y + 0.5) / f.Height - 1.0;
-        double a[3] = { nx, ny, -1.0 }, b[3] = { nx, ny, 2.0 * z - 1.0 }, wa[3], wb[3], da[3], db[3];
-        transformPoint(ndcToWorld, a, wa);
-        transformPoint(ndcToWorld, b, wb);
-        transformPoint(worldToData, wa, da);
-        transformPoint(worldToData, wb, db);
-        in.DepthLimit[static_cast<size_t>(y) * f.Width + x] =
-          static_cast<float>(std::sqrt(vtkMath::Distance2BetweenPoints(da, db)));
-        anyLimit = true;
-      }
-    }
-  }
-  p.depthLimit = anyLimit ? in.DepthLimit.data() : nullptr;
-  in.Image.assign(pixels * 4, 0);
-  p.rgba8Out = in.Image.data();
-
-  int used = -1;
-  double seconds = 0.0;
-  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback);
-  this->LastUsedBackend = used;
-  this->LastRenderTime = seconds;
-  if (!ok)
+  const double scale = this->UpdateInteractiveScale(ren, vol);
+  const double isd = this->ImageSampleDistance * scale;
+  const int width = std::max(1, static_cast<int>(std::ceil(vpW / isd)));
+  const int height = std::max(1, static_cast<int>(std::ceil(vpH / isd)));
+  std::vector<uint8_t>& image = this->Internal->Image;
+  image.assign(static_cast<size_t>(width) * height * 4, 0);
+  const double aspect = static_cast<double>(vpW) / static_cast<double>(vpH);
+  if (!this->RenderFrame(ren, vol, width, height, aspect, scale, true, image.data(), nullptr))
   {
     return;
   }
-
   if (!this->ImageDisplayHelper)
   {
     this->ImageDisplayHelper = vtkRayCastImageDisplayHelper::New();
@@ -841,9 +481,9 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
     this->ImageDisplayHelper->PreMultipliedColorsOn();
   }
-  int size[2] = { f.Width, f.Height }, origin[2] = { 0, 0 };
+  int size[2] = { width, height }, origin[2] = { 0, 0 };
   // The rays already stopped at the opaque geometry: draw the image in front of it.
-  this->ImageDisplayHelper->RenderTexture(vol, ren, size, size, size, origin, 1e-6f, in.Image.data());
+  this->ImageDisplayHelper->RenderTexture(vol, ren, size, size, size, origin, 1e-6f, image.data());
 }
 
 //------------------------------------------------------------------------------
@@ -855,54 +495,23 @@ bool vtkRBFVolumeMapper::RenderToImage(
     vtkErrorMacro("RenderToImage needs a renderer, a volume, an image and a size in 1..32768");
     return false;
   }
-  std::string err;
-  if (!this->UpdateOctree(&err))
+  const vtkIdType pixels = static_cast<vtkIdType>(width) * height;
+  vtkNew<vtkUnsignedCharArray> rgba;
+  rgba->SetName("RGBA");
+  rgba->SetNumberOfComponents(4);
+  rgba->SetNumberOfTuples(pixels);
+  vtkNew<vtkFloatArray> depth;
+  depth->SetName("Depth");
+  depth->SetNumberOfTuples(pixels);
+  const double aspect = static_cast<double>(width) / height;
+  if (!this->RenderFrame(
+        ren, vol, width, height, aspect, 1.0, false, rgba->GetPointer(0), depth->GetPointer(0)))
   {
-    vtkErrorMacro(<< err);
-    return false;
-  }
-  FrameSetup f;
-  f.Ren = ren;
-  f.Vol = vol;
-  f.Cam = ren->GetActiveCamera();
-  f.Width = width;
-  f.Height = height;
-  f.Aspect = static_cast<double>(width) / height;
-  f.Scale = 1.0;
-  vtkNew<vtkMatrix4x4> ndcToWorld, worldToData;
-  cameraMatrices(f.Cam, vol, f.Aspect, ndcToWorld, worldToData);
-  std::unique_ptr<rbf::RenderParams> holder(new rbf::RenderParams);
-  rbf::RenderParams& p = *holder;
-  // Before buildParams: the frame's view of the octree points at the tails.
-  ensureTails(
-    this, this->Internal->Tree, this->Internal->Levels, this->Internal->TailsTried, 1.0);
-  ensureGrid(this, this->Internal->Tree, this->Internal->GridDepthTried, 0.0, 1.0);
-  if (!buildParams(this, this->Internal->Tree, f, ndcToWorld, worldToData, p, &err))
-  {
-    vtkErrorMacro(<< err);
     return false;
   }
   image->SetDimensions(width, height, 1);
   image->SetOrigin(0, 0, 0);
   image->SetSpacing(1, 1, 1);
-  vtkNew<vtkUnsignedCharArray> rgba;
-  rgba->SetName("RGBA");
-  rgba->SetNumberOfComponents(4);
-  rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
-  vtkNew<vtkFloatArray> depth;
-  depth->SetName("Depth");
-  depth->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
-  p.rgba8Out = rgba->GetPointer(0);
-  p.depthOut = depth->GetPointer(0);
-  int used = -1;
-  double seconds = 0.0;
-  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback);
-  this->LastUsedBackend = used;
-  this->LastRenderTime = seconds;
-  if (!ok)
-  {
-    return false;
-  }
   image->GetPointData()->SetScalars(rgba);
   image->GetPointData()->AddArray(depth);
   return true;
@@ -945,6 +554,8 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "EmptySpaceSkipping: " << (this->EmptySpaceSkipping ? "On" : "Off") << "\n";
   os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
   os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
+  os << indent << "SceneRecordDirectory: "
+     << (this->SceneRecordDirectory ? this->SceneRecordDirectory : "(none)") << "\n";
   os << indent << "LastRenderTime: " << this->LastRenderTime << "\n";
   os << indent << "VolumeMemorySize: " << this->GetVolumeMemorySize() << "\n";
 }

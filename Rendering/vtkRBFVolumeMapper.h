@@ -3,11 +3,11 @@
  * @class   vtkRBFVolumeMapper
  * @brief   ray casts an RBF octree (Juba & Varshney 2007, section 4) on the CPU or the GPU
  *
- * vtkRBFVolumeMapper renders the reconstructed function of an RBF octree: a vtkHyperTreeGrid
- * produced by vtkRBFOctreeFitter / vtkRBFOctreeReader (converted with
- * vtkRBFOctreeConverter::FromHyperTreeGrid), or a vtkImageData, which it fits with the
- * fitter's default parameters and caches until the input changes, so it is a drop-in for
- * vtkSmartVolumeMapper. Use it with vtkVolume and vtkVolumeProperty as any volume mapper:
+ * vtkRBFVolumeMapper renders the reconstructed function of an RBF octree: the
+ * vtkHyperTreeGrid produced by vtkRBFOctreeFitter or vtkRBFOctreeReader (in the layout of
+ * vtkRBFOctreeConverter). It renders octrees and does not fit: a vtkImageData input is an
+ * error that names the fitter; put vtkRBFOctreeFitter between the image and the mapper.
+ * Use it with vtkVolume and vtkVolumeProperty as any volume mapper:
  *
  * - colour (RGB or gray) and scalar opacity transfer functions, scalar opacity unit distance;
  * - shading from the analytic gradient of the RBF sum with the property's ambient, diffuse,
@@ -21,9 +21,14 @@
  * Both backends run the same kernel (rbf::castRay, Core/include/rbf/RayCast.h); CPU is
  * OpenMP over image tiles, CUDA needs a build with RBF_ENABLE_CUDA and a usable device.
  *
- * The image reaches the render window through vtkRayCastImageDisplayHelper (like
- * vtkFixedPointVolumeRayCastMapper). RenderToImage() produces the same image without
- * OpenGL, for batch use and tests.
+ * Render() and RenderToImage() cast the frame the same way; Render() then hands the image
+ * to the render window through vtkRayCastImageDisplayHelper (like
+ * vtkFixedPointVolumeRayCastMapper), RenderToImage() returns it without OpenGL, for batch
+ * use and tests.
+ *
+ * With BACKEND_AUTO on a machine without a usable CUDA device the CPU renders; that is said
+ * once per process in the log (vtkLogger, INFO), not as a warning. BACKEND_CUDA without a
+ * usable device is an error.
  *
  * @sa vtkGPUVolumeRayCastMapper vtkFixedPointVolumeRayCastMapper
  */
@@ -77,7 +82,9 @@ public:
   ///@{
   /**
    * Number of samples blended per depth of the octree (paper section 4.3): 1 (fastest,
-   * seams at cell faces), 4 or 8 (C1-continuous). Initial value is 4.
+   * seams at cell faces), 4 or 8 (C1-continuous). Any other value is an error and leaves
+   * the setting unchanged. Initial value is 8 (rbf::kDefaultBlend, as for the fitter and
+   * the sampler: the fitter measures its error with this reconstruction).
    */
   virtual void SetBlend(int);
   vtkGetMacro(Blend, int);
@@ -217,6 +224,17 @@ public:
    */
   bool RenderToImage(vtkRenderer* ren, vtkVolume* vol, int width, int height, vtkImageData* image);
 
+  ///@{
+  /**
+   * A folder where every frame is also written as an rbf::SceneRecord (the octree, the
+   * parameters and the image), named <program>[-<first argument>]-<pid>-<n>.rbfscene, so
+   * it can be replayed without VTK (Testing/GPU/TestCudaReplay.cxx replays records with
+   * CUDA; Docs/SceneReplay.md). nullptr or empty records nothing. Initial value is nullptr.
+   */
+  vtkSetStringMacro(SceneRecordDirectory);
+  vtkGetStringMacro(SceneRecordDirectory);
+  ///@}
+
   /// Seconds of the last frame's ray casting (without display).
   vtkGetMacro(LastRenderTime, double);
 
@@ -258,6 +276,7 @@ protected:
   vtkTypeBool UseSkipGrid;
   int SkipGridDepth;
   double LastRenderTime;
+  char* SceneRecordDirectory;
 
   vtkRayCastImageDisplayHelper* ImageDisplayHelper;
 
@@ -268,6 +287,13 @@ private:
   struct Internals;
   std::unique_ptr<Internals> Internal;
   bool UpdateOctree(std::string* err);
+  // The interactive coarsening of this frame (1 = full quality), from the last frame's time.
+  double UpdateInteractiveScale(vtkRenderer* ren, vtkVolume* vol);
+  // The one frame path of Render and RenderToImage: width x height rays of ren's active
+  // camera, into rgba (premultiplied RGBA8) and depth (may be null); with useZBuffer the
+  // rays stop at the window's z-buffer.
+  bool RenderFrame(vtkRenderer* ren, vtkVolume* vol, int width, int height, double aspect,
+    double scale, bool useZBuffer, unsigned char* rgba, float* depth);
 };
 
 #endif

@@ -1,6 +1,7 @@
 # Each area of the project keeps its tests in its own folder with its own CMakeLists.txt.
 # Labels: "core" (no VTK), "vtk", "render" (needs a display: run under xvfb-run),
-# "python", "paraview", "gpu" (skips cleanly without an NVIDIA GPU).
+# "python", "paraview", "gpu" (skips cleanly without an NVIDIA GPU), "tools" (the rbf
+# command, Testing/Tools). Every test has at least one of them.
 set(RBF_TEST_DATA_DIR "${CMAKE_SOURCE_DIR}/Data")
 set(RBF_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
   "Optional folder of large benchmark volumes (tests using it skip when absent)")

@@ -1,5 +1,5 @@
-# VTK-level tests of the fitter (label "vtk"): vtkRBFOctreeFitter and `rbf fit`. They share
-# the core tests' helpers (Check.h, HandBuilt.h) from Testing/Core.
+# VTK-level tests of the fitter (label "vtk"): vtkRBFOctreeFitter (the `rbf fit` tests are in
+# Testing/Tools). They share the core tests' helpers (Check.h, HandBuilt.h) from Testing/Core.
 file(GLOB _rbf_fitter_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/Test*.cxx")
 foreach(_src IN LISTS _rbf_fitter_tests)
   get_filename_component(_name "${_src}" NAME_WE)

@@ -5,7 +5,7 @@ if(NOT TARGET RBFVolume::Rendering)
   return()
 endif()
 set(_rbf_render_libs RBFVolume::Rendering RBFVolume::Filters rbfcore VTK::CommonCore
-  VTK::CommonDataModel VTK::FiltersCore VTK::FiltersSources VTK::IOXML VTK::IOImage VTK::RenderingCore
+  VTK::CommonDataModel VTK::CommonSystem VTK::FiltersCore VTK::FiltersSources VTK::IOXML VTK::IOImage VTK::RenderingCore
   VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::TestingRendering
   VTK::InteractionStyle)
 set(_rbf_baselines "${CMAKE_CURRENT_SOURCE_DIR}/Data/Baseline")
@@ -18,8 +18,9 @@ foreach(_src IN LISTS _rbf_render_tests)
   add_executable(render${_name} "${_src}")
   target_link_libraries(render${_name} PRIVATE ${_rbf_render_libs})
   target_include_directories(render${_name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}"
-    "${CMAKE_CURRENT_SOURCE_DIR}/../Core" "${CMAKE_CURRENT_SOURCE_DIR}/../Fitter")
-  # ExpatWorkaround.h interposes XML_ParserCreate: the executable must export it.
+    "${CMAKE_CURRENT_SOURCE_DIR}/../Core" "${CMAKE_CURRENT_SOURCE_DIR}/../Filters")
+  # RBFExpatWorkaround.h (TestRBFOracle) interposes XML_ParserCreate: the executable must
+  # export it.
   set_target_properties(render${_name} PROPERTIES ENABLE_EXPORTS ON)
   target_link_libraries(render${_name} PRIVATE ${CMAKE_DL_LIBS})
   vtk_module_autoinit(TARGETS render${_name} MODULES VTK::RenderingOpenGL2
@@ -43,10 +44,10 @@ foreach(_t Oracle Invariance)
   endif()
 endforeach()
 
-# The rbf render command end to end (no display needed: it uses RenderToImage).
-if(TARGET renderTestRBFRenderCommand AND TARGET rbf)
-  file(MAKE_DIRECTORY "${_rbf_render_tmp}/command")
-  add_test(NAME render.Command COMMAND renderTestRBFRenderCommand $<TARGET_FILE:rbf>
-    "${_rbf_render_tmp}/command")
-  set_tests_properties(render.Command PROPERTIES LABELS "vtk;render" TIMEOUT 600)
-endif()
+# The blend count's defaults and validation in the fitter, sampler and mapper (no display).
+add_test(NAME render.BlendSetting COMMAND renderTestBlendSetting)
+set_tests_properties(render.BlendSetting PROPERTIES LABELS "vtk;render" TIMEOUT 60)
+# Image input is refused with a message naming the fitter; scene records on request.
+file(MAKE_DIRECTORY "${_rbf_render_tmp}/input")
+add_test(NAME render.MapperInput COMMAND renderTestMapperInput "${_rbf_render_tmp}/input")
+set_tests_properties(render.MapperInput PROPERTIES LABELS "vtk;render" TIMEOUT 300)

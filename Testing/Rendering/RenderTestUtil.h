@@ -5,6 +5,7 @@
 #pragma once
 
 #include "vtkRBFOctreeConverter.h"
+#include "vtkRBFVolumeMapper.h"
 
 #include "rbf/Fit.h"
 
@@ -20,10 +21,25 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 namespace rbfrender
 {
+
+/**
+ * RBF_RECORD_SCENES=<folder> makes the rendering tests record every frame of their mappers
+ * (vtkRBFVolumeMapper::SetSceneRecordDirectory), for gpu.TestCudaReplay on a GPU machine
+ * (Docs/SceneReplay.md). A test harness switch: the mapper itself reads no environment.
+ */
+inline void recordScenesIfAsked(vtkRBFVolumeMapper* mapper)
+{
+  const char* dir = std::getenv("RBF_RECORD_SCENES");
+  if (dir && *dir)
+  {
+    mapper->SetSceneRecordDirectory(dir);
+  }
+}
 
 /**
  * 64 x 64 x 48 samples, spacing (1, 1, 1.5): two Gaussian blobs inside a thin spherical

@@ -67,6 +67,7 @@ int main(int, char*[])
         for (int fast = 0; fast < 4; ++fast)
         {
           vtkNew<vtkRBFVolumeMapper> m;
+          rbfrender::recordScenesIfAsked(m);
           m->SetInputDataObject(htg);
           m->SetBlendMode(mode);
           m->SetBlend(blend);

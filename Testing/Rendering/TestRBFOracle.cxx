@@ -4,7 +4,7 @@
 // fit with 8-sample blending; same window, camera, transfer function and sample distance.
 // The PSNR of ours against VTK's must be at least 30 dB (printed); again with a gradient
 // opacity function on the property.
-#include "ExpatWorkaround.h"
+#include "RBFExpatWorkaround.h"
 #include "RenderTestUtil.h"
 
 #include "vtkRBFVolumeMapper.h"
@@ -83,6 +83,7 @@ int main(int argc, char* argv[])
   ovol->SetProperty(prop);
 
   vtkNew<vtkRBFVolumeMapper> mapper;
+  rbfrender::recordScenesIfAsked(mapper);
   mapper->SetInputDataObject(htg);
   mapper->SetBlend(8);
   mapper->SetAutoAdjustSampleDistances(0);

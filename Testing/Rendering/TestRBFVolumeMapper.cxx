@@ -257,6 +257,7 @@ int main(int argc, char* argv[])
   ovol->SetProperty(prop);
 
   vtkNew<vtkRBFVolumeMapper> mapper;
+  rbfrender::recordScenesIfAsked(mapper);
   mapper->SetInputDataObject(htg);
   mapper->SetBlend(s.blend);
   mapper->SetSampleDistance(sampleDistance);

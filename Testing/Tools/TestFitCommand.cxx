@@ -5,7 +5,7 @@
 // and bad input / bad options fail with a non-zero status and leave no output file.
 // argv[1]: scratch folder, argv[2]: the rbf executable.
 #include "Check.h"
-#include "ExpatWorkaround.h"
+#include "RBFExpatWorkaround.h"
 
 #include "rbf/FileFormat.h"
 

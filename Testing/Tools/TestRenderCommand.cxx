@@ -3,6 +3,7 @@
 // preset, with a ParaView colour-map JSON and with a gradient opacity, checked by reading the
 // PNG back (size, not blank, colour map changes the colours); bad input gives a non-zero exit
 // with a message and leaves no output file.
+#include "RBFImageInput.h"
 #include "RenderTestUtil.h"
 
 #include "rbf/FileFormat.h"
@@ -59,19 +60,21 @@ int main(int argc, char* argv[])
 {
   if (argc < 3)
   {
-    std::fprintf(stderr, "usage: %s path/to/rbf TMPDIR\n", argv[0]);
+    std::fprintf(stderr, "usage: %s TMPDIR path/to/rbf\n", argv[0]);
     return 2;
   }
-  const std::string tool = argv[1], dir = argv[2];
+  const std::string dir = argv[1], tool = argv[2];
   if (chdir(dir.c_str()) != 0)
     return 2;
   auto raw = rbfrender::syntheticVolume();
-  vtkDataArray* s = raw->GetPointData()->GetScalars();
-  rbf::FitInput in;
-  in.data = s->GetVoidPointer(0);
-  raw->GetDimensions(in.dims);
-  raw->GetOrigin(in.origin);
-  raw->GetSpacing(in.spacing);
+  rbfvtk::ImageInput imageInput;
+  std::string inputErr;
+  if (!imageInput.Set(raw, nullptr, 0, &inputErr))
+  {
+    std::fprintf(stderr, "%s\n", inputErr.c_str());
+    return 1;
+  }
+  const rbf::FitInput& in = imageInput.Get();
   rbf::Octree tree;
   std::string err;
   if (!rbf::fitOctree(in, rbf::FitParameters(), tree, &err) || !rbf::writeOctree(tree, "synthetic.rbf", &err))

@@ -10,6 +10,10 @@ if(TARGET RBFVolume::Rendering)
 endif()
 target_link_libraries(rbf PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOImage
   VTK::IOLegacy VTK::ImagingCore)
+# Main.cxx interposes expat's parser creation (Filters/RBFExpatWorkaround.h): the definitions
+# must be in the tool's dynamic symbol table.
+set_target_properties(rbf PROPERTIES ENABLE_EXPORTS ON)
+target_link_libraries(rbf PRIVATE ${CMAKE_DL_LIBS})
 vtk_module_autoinit(TARGETS rbf MODULES VTK::CommonCore VTK::RenderingOpenGL2
   VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
 install(TARGETS rbf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

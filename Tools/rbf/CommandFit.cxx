@@ -4,6 +4,7 @@
 
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
+#include "RBFImageInput.h"
 #include "vtkRBFOctreeFitter.h"
 
 #include <vtkAlgorithm.h>
@@ -31,8 +32,6 @@
 #include <dirent.h>
 #include <string>
 #include <sys/stat.h>
-
-#include "../../Testing/Fitter/ExpatWorkaround.h"
 
 namespace
 {
@@ -447,37 +446,15 @@ int fitMain(int argc, char** argv)
     return 1;
   }
 
-  rbf::FitInput in;
-  int dims[3], ext[6];
-  double origin[3], spacing[3];
-  img->GetDimensions(dims);
-  img->GetExtent(ext);
-  img->GetOrigin(origin);
-  img->GetSpacing(spacing);
-  for (int a = 0; a < 3; ++a)
+  rbfvtk::ImageInput imageInput;
+  std::string inputErr;
+  if (!imageInput.Set(img, array, component, &inputErr))
   {
-    in.dims[a] = dims[a];
-    in.origin[a] = origin[a] + spacing[a] * ext[2 * a];
-    in.spacing[a] = spacing[a];
+    std::fprintf(stderr, "rbf fit: '%s': %s\n", input.c_str(), inputErr.c_str());
+    return 1;
   }
-  vtkNew<vtkDoubleArray> copy;
-  rbf::ScalarKind kind;
-  if (vtkRBFOctreeFitter::ScalarKindFor(array->GetDataType(), &kind) &&
-    array->HasStandardMemoryLayout())
-  {
-    in.data = array->GetVoidPointer(0);
-    in.kind = kind;
-    in.components = array->GetNumberOfComponents();
-    in.component = component;
-  }
-  else
-  {
-    copy->SetNumberOfTuples(array->GetNumberOfTuples());
-    for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i)
-      copy->SetValue(i, array->GetComponent(i, component));
-    in.data = copy->GetPointer(0);
-    in.kind = rbf::ScalarKind::Float64;
-  }
+  const rbf::FitInput& in = imageInput.Get();
+  const int* dims = in.dims;
   const double dataBytes = static_cast<double>(dims[0]) * dims[1] * dims[2] * array->GetDataTypeSize();
 
   std::signal(SIGINT, onSigint);

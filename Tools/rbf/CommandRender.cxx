@@ -8,6 +8,7 @@
 #include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
 
+#include "rbf/Blend.h"
 #include "rbf/FileFormat.h"
 #include "rbf/Render.h"
 #include "rbf/TransferFunction.h"
@@ -59,7 +60,7 @@ void usage()
     "  --gradient-opacity M:A[,M:A...]  opacity factor A (0..1) by gradient magnitude M\n"
     "                        (scalar units per average voxel spacing, VTK's unit), piecewise\n"
     "                        linear; composite presets only (default: none)\n"
-    "  --blend 1|4|8         samples blended per level (default 4)\n"
+    "  --blend 1|4|8         samples blended per level (default 8, the fitter's)\n"
     "  --sample-distance S   world units between samples (default: half the smallest spacing)\n"
     "  --lod                 view-dependent level of detail\n"
     "  --parallel            parallel projection\n"
@@ -235,16 +236,91 @@ void onProgress(vtkObject* caller, unsigned long, void*, void*)
   rbf::tool::progressLine("render", m->GetProgress());
 }
 
-int renderMain(int argc, char** argv)
+struct RenderOptions
 {
   std::string in, out, preset = "ct-skin", colormap, backend = "auto";
   std::vector<std::pair<double, double>> gradientOpacity;
-  int width = 512, height = 512, blend = 4;
+  int width = 512, height = 512, blend = rbf::blendToInt(rbf::kDefaultBlend);
   double azimuth = 0, elevation = 0, zoom = 1, sampleDistance = -1, iso = NAN;
   bool lod = false, parallel = false;
+};
+
+/// An option with one number; 0, or the exit code after a message.
+int numberOption(const std::string& a, double v, RenderOptions& o)
+{
+  if (a == "--azimuth")
+    o.azimuth = v;
+  else if (a == "--elevation")
+    o.elevation = v;
+  else if (a == "--iso")
+    o.iso = v;
+  else if (a == "--zoom")
+  {
+    if (!(v > 0))
+    {
+      std::fprintf(stderr, "rbf render: --zoom must be positive\n");
+      return 2;
+    }
+    o.zoom = v;
+  }
+  else if (a == "--sample-distance")
+  {
+    if (!(v > 0))
+    {
+      std::fprintf(stderr, "rbf render: --sample-distance must be positive\n");
+      return 2;
+    }
+    o.sampleDistance = v;
+  }
+  else // --blend
+  {
+    if (!(v >= 1 && v <= 8) || v != std::floor(v) ||
+      !rbf::blendFromInt(static_cast<int>(v), nullptr))
+    {
+      std::fprintf(stderr, "rbf render: --blend must be 1, 4 or 8\n");
+      return 2;
+    }
+    o.blend = static_cast<int>(v);
+  }
+  return 0;
+}
+
+/// An option with one string value (the value already taken); 0 or the exit code.
+int stringOption(const std::string& a, const char* value, RenderOptions& o)
+{
+  if (a == "-o" || a == "--output")
+    o.out = value;
+  else if (a == "--preset")
+    o.preset = value;
+  else if (a == "--colormap")
+    o.colormap = value;
+  else if (a == "--gradient-opacity")
+  {
+    std::string perr;
+    if (!parseGradientOpacity(value, &o.gradientOpacity, &perr))
+    {
+      std::fprintf(stderr, "rbf render: %s\n", perr.c_str());
+      return 2;
+    }
+  }
+  else // --backend
+  {
+    o.backend = value;
+    if (o.backend != "auto" && o.backend != "cpu" && o.backend != "cuda")
+    {
+      std::fprintf(stderr, "rbf render: --backend must be auto, cpu or cuda\n");
+      return 2;
+    }
+  }
+  return 0;
+}
+
+/// The command line into o: -1 to go on, else the exit code (help, or a bad option).
+int parseOptions(int argc, char** argv, RenderOptions& o)
+{
   for (int i = 1; i < argc; ++i)
   {
-    std::string a = argv[i];
+    const std::string a = argv[i];
     auto need = [&](int n) {
       if (i + n >= argc)
       {
@@ -267,12 +343,6 @@ int renderMain(int argc, char** argv)
       usage();
       return 0;
     }
-    else if (a == "-o" || a == "--output")
-    {
-      if (!need(1))
-        return 2;
-      out = argv[++i];
-    }
     else if (a == "--size")
     {
       if (!need(2) || !num(argv[i + 1], &v) || !num(argv[i + 2], &v2))
@@ -283,118 +353,59 @@ int renderMain(int argc, char** argv)
         std::fprintf(stderr, "rbf render: --size needs two integers in 1..16384\n");
         return 2;
       }
-      width = static_cast<int>(v);
-      height = static_cast<int>(v2);
+      o.width = static_cast<int>(v);
+      o.height = static_cast<int>(v2);
     }
     else if (a == "--azimuth" || a == "--elevation" || a == "--zoom" || a == "--iso" ||
       a == "--sample-distance" || a == "--blend")
     {
       if (!need(1) || !num(argv[++i], &v))
         return 2;
-      if (a == "--azimuth")
-        azimuth = v;
-      else if (a == "--elevation")
-        elevation = v;
-      else if (a == "--zoom")
-      {
-        if (!(v > 0))
-        {
-          std::fprintf(stderr, "rbf render: --zoom must be positive\n");
-          return 2;
-        }
-        zoom = v;
-      }
-      else if (a == "--iso")
-        iso = v;
-      else if (a == "--sample-distance")
-      {
-        if (!(v > 0))
-        {
-          std::fprintf(stderr, "rbf render: --sample-distance must be positive\n");
-          return 2;
-        }
-        sampleDistance = v;
-      }
-      else
-      {
-        if (v != 1 && v != 4 && v != 8)
-        {
-          std::fprintf(stderr, "rbf render: --blend must be 1, 4 or 8\n");
-          return 2;
-        }
-        blend = static_cast<int>(v);
-      }
+      if (int rc = numberOption(a, v, o))
+        return rc;
     }
-    else if (a == "--preset")
+    else if (a == "-o" || a == "--output" || a == "--preset" || a == "--colormap" ||
+      a == "--gradient-opacity" || a == "--backend")
     {
       if (!need(1))
         return 2;
-      preset = argv[++i];
-    }
-    else if (a == "--gradient-opacity")
-    {
-      std::string perr;
-      if (!need(1))
-        return 2;
-      if (!parseGradientOpacity(argv[++i], &gradientOpacity, &perr))
-      {
-        std::fprintf(stderr, "rbf render: %s\n", perr.c_str());
-        return 2;
-      }
-    }
-    else if (a == "--colormap")
-    {
-      if (!need(1))
-        return 2;
-      colormap = argv[++i];
-    }
-    else if (a == "--backend")
-    {
-      if (!need(1))
-        return 2;
-      backend = argv[++i];
-      if (backend != "auto" && backend != "cpu" && backend != "cuda")
-      {
-        std::fprintf(stderr, "rbf render: --backend must be auto, cpu or cuda\n");
-        return 2;
-      }
+      if (int rc = stringOption(a, argv[++i], o))
+        return rc;
     }
     else if (a == "--lod")
-      lod = true;
+      o.lod = true;
     else if (a == "--parallel")
-      parallel = true;
+      o.parallel = true;
     else if (!a.empty() && a[0] == '-')
     {
       std::fprintf(stderr, "rbf render: unknown option %s\n", a.c_str());
       usage();
       return 2;
     }
-    else if (in.empty())
-      in = a;
+    else if (o.in.empty())
+      o.in = a;
     else
     {
       std::fprintf(stderr, "rbf render: more than one input file\n");
       return 2;
     }
   }
-  if (in.empty() || out.empty())
+  if (o.in.empty() || o.out.empty())
   {
     usage();
     return 2;
   }
+  return -1;
+}
 
-  rbf::Octree tree;
-  std::string err;
-  if (!rbf::readOctree(in, tree, 0, &err))
-  {
-    std::fprintf(stderr, "rbf render: %s: %s\n", in.c_str(), err.c_str());
-    return 1;
-  }
+/// The volume property of the preset (and colour map, gradient opacity); 0 or the exit code.
+int makeProperty(const RenderOptions& o, const rbf::Octree& tree, rbf::TransferPreset& tp,
+  vtkVolumeProperty* prop)
+{
   const double lo = tree.info.valueMin, hi = tree.info.valueMax;
-  rbf::TransferPreset tp;
-  if (!rbf::transferPreset(preset, lo, hi, &tp))
+  if (!rbf::transferPreset(o.preset, lo, hi, &tp))
   {
-    std::fprintf(stderr, "rbf render: unknown preset '%s' (known: %s)\n", preset.c_str(),
+    std::fprintf(stderr, "rbf render: unknown preset '%s' (known: %s)\n", o.preset.c_str(),
       rbf::transferPresetNames());
     return 2;
   }
@@ -402,25 +413,18 @@ int renderMain(int argc, char** argv)
   vtkNew<vtkPiecewiseFunction> otf;
   for (const auto& c : tp.color)
     ctf->AddRGBPoint(c.x, c.r, c.g, c.b);
-  for (const auto& o : tp.opacity)
-    otf->AddPoint(o.x, o.a);
-  if (!colormap.empty())
+  for (const auto& op : tp.opacity)
+    otf->AddPoint(op.x, op.a);
+  if (!o.colormap.empty())
   {
     bool haveOpacity = false;
-    if (!readColormap(colormap, lo, hi, ctf, otf, &haveOpacity, &err))
+    std::string err;
+    if (!readColormap(o.colormap, lo, hi, ctf, otf, &haveOpacity, &err))
     {
       std::fprintf(stderr, "rbf render: %s\n", err.c_str());
       return 1;
     }
   }
-
-  vtkNew<vtkHyperTreeGrid> htg;
-  if (!vtkRBFOctreeConverter::ToHyperTreeGrid(tree, htg, &err))
-  {
-    std::fprintf(stderr, "rbf render: %s\n", err.c_str());
-    return 1;
-  }
-  vtkNew<vtkVolumeProperty> prop;
   prop->SetColor(ctf);
   prop->SetScalarOpacity(otf);
   prop->SetShade(tp.shade ? 1 : 0);
@@ -431,36 +435,21 @@ int renderMain(int argc, char** argv)
   double minSpacing = std::min(std::fabs(tree.info.spacing[0]),
     std::min(std::fabs(tree.info.spacing[1]), std::fabs(tree.info.spacing[2])));
   prop->SetScalarOpacityUnitDistance(minSpacing > 0 ? minSpacing : 1.0);
-  if (!gradientOpacity.empty())
+  if (!o.gradientOpacity.empty())
   {
     vtkNew<vtkPiecewiseFunction> gtf;
-    for (const auto& g : gradientOpacity)
+    for (const auto& g : o.gradientOpacity)
       gtf->AddPoint(g.first, g.second);
     prop->SetGradientOpacity(gtf);
   }
-
-  vtkNew<vtkRBFVolumeMapper> mapper;
-  mapper->SetInputDataObject(htg);
-  mapper->SetBlend(blend);
-  mapper->SetSampleDistance(sampleDistance);
-  mapper->SetLOD(lod ? 1 : 0);
-  mapper->SetBackend(backend == "cpu"
-      ? vtkRBFVolumeMapper::BACKEND_CPU
-      : (backend == "cuda" ? vtkRBFVolumeMapper::BACKEND_CUDA : vtkRBFVolumeMapper::BACKEND_AUTO));
   if (tp.isosurface)
-  {
-    mapper->SetBlendModeToIsoSurface();
-    prop->GetIsoSurfaceValues()->SetValue(0, std::isfinite(iso) ? iso : tp.isoValue);
-  }
-  vtkNew<vtkCallbackCommand> progress;
-  progress->SetCallback(onProgress);
-  mapper->AddObserver(vtkCommand::ProgressEvent, progress);
+    prop->GetIsoSurfaceValues()->SetValue(0, std::isfinite(o.iso) ? o.iso : tp.isoValue);
+  return 0;
+}
 
-  vtkNew<vtkVolume> vol;
-  vol->SetMapper(mapper);
-  vol->SetProperty(prop);
-
-  // Camera: the whole volume in view, looking down -z, then the user's orbit.
+/// The whole volume in view, looking down -z, then the user's orbit.
+void setupCamera(const RenderOptions& o, const rbf::Octree& tree, vtkCamera* cam)
+{
   double b[6];
   tree.worldBounds(b);
   double c[3] = { 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5]) };
@@ -468,31 +457,25 @@ int renderMain(int argc, char** argv)
     (b[5] - b[4]) * (b[5] - b[4]));
   if (!(r > 0))
     r = 1;
-  vtkNew<vtkRenderer> ren;
-  vtkCamera* cam = ren->GetActiveCamera();
   const double angle = 30.0;
   double dist = r / std::sin(0.5 * angle * M_PI / 180.0);
   cam->SetFocalPoint(c);
   cam->SetPosition(c[0], c[1], c[2] + dist);
   cam->SetViewUp(0, 1, 0);
   cam->SetViewAngle(angle);
-  cam->SetParallelProjection(parallel ? 1 : 0);
+  cam->SetParallelProjection(o.parallel ? 1 : 0);
   cam->SetParallelScale(r);
-  cam->Azimuth(azimuth);
-  cam->Elevation(elevation);
+  cam->Azimuth(o.azimuth);
+  cam->Elevation(o.elevation);
   cam->OrthogonalizeViewUp();
-  cam->Zoom(zoom);
+  cam->Zoom(o.zoom);
   cam->SetClippingRange(std::max(1e-3 * dist, dist - 1.01 * r), dist + 1.01 * r);
+}
 
-  vtkNew<vtkImageData> img;
-  bool ok = mapper->RenderToImage(ren, vol, width, height, img);
-  rbf::tool::progressDone();
-  if (!ok)
-  {
-    std::fprintf(stderr, "rbf render: rendering failed\n");
-    return 1;
-  }
-  // Premultiplied colour is the image over black: write RGB.
+/// The premultiplied RGBA image (the volume over black) as an RGB PNG, written next to the
+/// target and renamed over it.
+bool writePNG(vtkImageData* img, int width, int height, const std::string& out)
+{
   vtkNew<vtkImageData> rgb;
   rgb->SetDimensions(width, height, 1);
   vtkNew<vtkUnsignedCharArray> px;
@@ -503,8 +486,6 @@ int renderMain(int argc, char** argv)
     for (int k = 0; k < 3; ++k)
       px->SetValue(3 * i + k, src->GetValue(4 * i + k));
   rgb->GetPointData()->SetScalars(px);
-
-  // Atomic: write next to the target, then rename over it.
   std::string tmp = out + ".tmp" + std::to_string(static_cast<long>(getpid()));
   vtkNew<vtkPNGWriter> w;
   w->SetFileName(tmp.c_str());
@@ -513,11 +494,71 @@ int renderMain(int argc, char** argv)
   if (w->GetErrorCode() != 0 || std::rename(tmp.c_str(), out.c_str()) != 0)
   {
     std::remove(tmp.c_str());
-    std::fprintf(stderr, "rbf render: cannot write %s\n", out.c_str());
+    return false;
+  }
+  return true;
+}
+
+int renderMain(int argc, char** argv)
+{
+  RenderOptions o;
+  const int parsed = parseOptions(argc, argv, o);
+  if (parsed >= 0)
+    return parsed;
+
+  rbf::Octree tree;
+  std::string err;
+  if (!rbf::readOctree(o.in, tree, 0, &err))
+  {
+    std::fprintf(stderr, "rbf render: %s: %s\n", o.in.c_str(), err.c_str());
     return 1;
   }
-  std::fprintf(stderr, "rbf render: %s, %dx%d, blend %d, %s backend, %.1f ms\n", out.c_str(),
-    width, height, blend, mapper->GetLastUsedBackend() == vtkRBFVolumeMapper::BACKEND_CUDA ? "CUDA" : "CPU",
+  rbf::TransferPreset tp;
+  vtkNew<vtkVolumeProperty> prop;
+  if (int rc = makeProperty(o, tree, tp, prop))
+    return rc;
+  vtkNew<vtkHyperTreeGrid> htg;
+  if (!vtkRBFOctreeConverter::ToHyperTreeGrid(tree, htg, &err))
+  {
+    std::fprintf(stderr, "rbf render: %s\n", err.c_str());
+    return 1;
+  }
+
+  vtkNew<vtkRBFVolumeMapper> mapper;
+  mapper->SetInputDataObject(htg);
+  mapper->SetBlend(o.blend);
+  mapper->SetSampleDistance(o.sampleDistance);
+  mapper->SetLOD(o.lod ? 1 : 0);
+  mapper->SetBackend(o.backend == "cpu"
+      ? vtkRBFVolumeMapper::BACKEND_CPU
+      : (o.backend == "cuda" ? vtkRBFVolumeMapper::BACKEND_CUDA : vtkRBFVolumeMapper::BACKEND_AUTO));
+  if (tp.isosurface)
+    mapper->SetBlendModeToIsoSurface();
+  vtkNew<vtkCallbackCommand> progress;
+  progress->SetCallback(onProgress);
+  mapper->AddObserver(vtkCommand::ProgressEvent, progress);
+  vtkNew<vtkVolume> vol;
+  vol->SetMapper(mapper);
+  vol->SetProperty(prop);
+  vtkNew<vtkRenderer> ren;
+  setupCamera(o, tree, ren->GetActiveCamera());
+
+  vtkNew<vtkImageData> img;
+  bool ok = mapper->RenderToImage(ren, vol, o.width, o.height, img);
+  rbf::tool::progressDone();
+  if (!ok)
+  {
+    std::fprintf(stderr, "rbf render: rendering failed\n");
+    return 1;
+  }
+  if (!writePNG(img, o.width, o.height, o.out))
+  {
+    std::fprintf(stderr, "rbf render: cannot write %s\n", o.out.c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "rbf render: %s, %dx%d, blend %d, %s backend, %.1f ms\n", o.out.c_str(),
+    o.width, o.height, o.blend,
+    mapper->GetLastUsedBackend() == vtkRBFVolumeMapper::BACKEND_CUDA ? "CUDA" : "CPU",
     1000.0 * mapper->GetLastRenderTime());
   return 0;
 }

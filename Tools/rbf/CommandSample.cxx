@@ -3,6 +3,7 @@
 // evaluate the octree on a grid (vtkRBFOctreeSampler) and write VTK XML image data.
 #include "Command.h"
 
+#include "rbf/Blend.h"
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
 #include "vtkImageData.h"
@@ -77,11 +78,18 @@ bool parseInt(const char* s, long lo, long hi, int& out)
   return true;
 }
 
-int sampleMain(int argc, char** argv)
+struct SampleOptions
 {
   const char* input = nullptr;
   const char* output = nullptr;
-  int dims[3] = { 0, 0, 0 }, blend = 8, maxLevel = -1;
+  int dims[3] = { 0, 0, 0 };
+  int blend = rbf::blendToInt(rbf::kDefaultBlend);
+  int maxLevel = -1;
+};
+
+/// The command line into o: -1 to go on, else the exit code (help, or a bad option).
+int parseOptions(int argc, char** argv, SampleOptions& o)
+{
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
@@ -97,12 +105,12 @@ int sampleMain(int argc, char** argv)
         std::fprintf(stderr, "rbf sample: %s needs a file name\n", a.c_str());
         return 2;
       }
-      output = argv[++i];
+      o.output = argv[++i];
     }
     else if (a == "--dims")
     {
       for (int k = 0; k < 3; ++k)
-        if (i + 1 >= argc || !parseInt(argv[++i], 1, 1 << 16, dims[k]))
+        if (i + 1 >= argc || !parseInt(argv[++i], 1, 1 << 16, o.dims[k]))
         {
           std::fprintf(stderr, "rbf sample: --dims needs three integers in [1, 65536]\n");
           return 2;
@@ -110,7 +118,8 @@ int sampleMain(int argc, char** argv)
     }
     else if (a == "--blend")
     {
-      if (i + 1 >= argc || !parseInt(argv[++i], 1, 8, blend) || (blend != 1 && blend != 4 && blend != 8))
+      if (i + 1 >= argc || !parseInt(argv[++i], 1, 8, o.blend) ||
+        !rbf::blendFromInt(o.blend, nullptr))
       {
         std::fprintf(stderr, "rbf sample: --blend must be 1, 4 or 8\n");
         return 2;
@@ -118,7 +127,7 @@ int sampleMain(int argc, char** argv)
     }
     else if (a == "--max-level")
     {
-      if (i + 1 >= argc || !parseInt(argv[++i], 0, 23, maxLevel))
+      if (i + 1 >= argc || !parseInt(argv[++i], 0, 23, o.maxLevel))
       {
         std::fprintf(stderr, "rbf sample: --max-level must be an integer in [0, 23]\n");
         return 2;
@@ -130,61 +139,41 @@ int sampleMain(int argc, char** argv)
       usage();
       return 2;
     }
-    else if (!input)
-      input = argv[i];
+    else if (!o.input)
+      o.input = argv[i];
     else
     {
       std::fprintf(stderr, "rbf sample: unexpected argument '%s'\n", argv[i]);
       return 2;
     }
   }
-  if (!input || !output)
+  if (!o.input || !o.output)
   {
-    std::fprintf(stderr, "rbf sample: %s\n", !input ? "no input file" : "no output file (-o OUT.vti)");
+    std::fprintf(
+      stderr, "rbf sample: %s\n", !o.input ? "no input file" : "no output file (-o OUT.vti)");
     usage();
     return 2;
   }
-  const std::string out(output);
+  const std::string out(o.output);
   if (out.size() < 4 || out.compare(out.size() - 4, 4, ".vti") != 0)
   {
     std::fprintf(stderr, "rbf sample: the output must be a .vti file (VTK XML image data)\n");
     return 2;
   }
+  return -1;
+}
 
-  vtkNew<Errors> errors;
-  vtkNew<vtkRBFOctreeReader> reader;
-  reader->AddObserver(vtkCommand::ErrorEvent, errors);
-  reader->SetFileName(input);
-  if (maxLevel >= 0)
-    reader->SetMaximumLevel(maxLevel + 1); // levels 0..L: the rest of the file is not read
-  vtkNew<vtkRBFOctreeSampler> sampler;
-  sampler->AddObserver(vtkCommand::ErrorEvent, errors);
-  vtkNew<Progress> progress;
-  sampler->AddObserver(vtkCommand::ProgressEvent, progress);
-  sampler->SetInputConnection(reader->GetOutputPort());
-  if (dims[0] > 0)
-    sampler->SetDimensions(dims);
-  sampler->SetBlend(blend);
-  sampler->SetMaximumLevel(maxLevel);
-  sampler->Update();
-  rbf::tool::progressDone();
-  vtkImageData* img = sampler->GetOutput();
-  if (!errors->Text.empty() || !img || !img->GetPointData()->GetScalars())
-  {
-    std::fprintf(stderr, "rbf sample: %s\n",
-      errors->Text.empty() ? "sampling produced no output" : errors->Text.c_str());
-    return 1;
-  }
-
-  // Atomic output: VTK writes a temporary file in the target's folder, renamed on success.
-  std::string tmpl = out + ".XXXXXX";
+/// Atomic output: VTK writes a temporary file in the target's folder, renamed on success.
+bool writeImage(vtkImageData* img, const char* output, Errors* errors)
+{
+  std::string tmpl = std::string(output) + ".XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
   int fd = mkstemp(name.data());
   if (fd < 0)
   {
     std::fprintf(stderr, "rbf sample: cannot create a file next to %s: %s\n", output, std::strerror(errno));
-    return 1;
+    return false;
   }
   (void)fchmod(fd, 0644); // mkstemp's 0600 would otherwise stay on the renamed result
   close(fd);
@@ -202,21 +191,58 @@ int sampleMain(int argc, char** argv)
   {
     unlink(tmp.c_str());
     std::fprintf(stderr, "rbf sample: cannot write %s: %s\n", output, errors->Text.c_str());
-    return 1;
+    return false;
   }
   if (rename(tmp.c_str(), output) != 0)
   {
     const int e = errno;
     unlink(tmp.c_str());
     std::fprintf(stderr, "rbf sample: cannot write %s: %s\n", output, std::strerror(e));
+    return false;
+  }
+  return true;
+}
+
+int sampleMain(int argc, char** argv)
+{
+  SampleOptions o;
+  const int parsed = parseOptions(argc, argv, o);
+  if (parsed >= 0)
+    return parsed;
+
+  vtkNew<Errors> errors;
+  vtkNew<vtkRBFOctreeReader> reader;
+  reader->AddObserver(vtkCommand::ErrorEvent, errors);
+  reader->SetFileName(o.input);
+  if (o.maxLevel >= 0)
+    reader->SetMaximumLevel(o.maxLevel + 1); // levels 0..L: the rest of the file is not read
+  vtkNew<vtkRBFOctreeSampler> sampler;
+  sampler->AddObserver(vtkCommand::ErrorEvent, errors);
+  vtkNew<Progress> progress;
+  sampler->AddObserver(vtkCommand::ProgressEvent, progress);
+  sampler->SetInputConnection(reader->GetOutputPort());
+  if (o.dims[0] > 0)
+    sampler->SetDimensions(o.dims);
+  sampler->SetBlend(o.blend);
+  sampler->SetMaximumLevel(o.maxLevel);
+  sampler->Update();
+  rbf::tool::progressDone();
+  vtkImageData* img = sampler->GetOutput();
+  if (!errors->Text.empty() || !img || !img->GetPointData()->GetScalars())
+  {
+    std::fprintf(stderr, "rbf sample: %s\n",
+      errors->Text.empty() ? "sampling produced no output" : errors->Text.c_str());
     return 1;
   }
+  if (!writeImage(img, o.output, errors))
+    return 1;
   int d[3];
   img->GetDimensions(d);
   double r[2];
   img->GetPointData()->GetScalars()->GetRange(r);
-  std::printf("wrote %s: %d x %d x %d samples, blend %d, max level %s, range %.6g %.6g\n", output,
-    d[0], d[1], d[2], blend, maxLevel < 0 ? "all" : std::to_string(maxLevel).c_str(), r[0], r[1]);
+  std::printf("wrote %s: %d x %d x %d samples, blend %d, max level %s, range %.6g %.6g\n",
+    o.output, d[0], d[1], d[2], o.blend,
+    o.maxLevel < 0 ? "all" : std::to_string(o.maxLevel).c_str(), r[0], r[1]);
   return 0;
 }
 

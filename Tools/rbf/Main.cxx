@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "Command.h"
 
+// The readers of `rbf fit` work with VTK < 9.3 and Debian 12's expat (exactly one .cxx of the
+// tool includes it; the tool is built with ENABLE_EXPORTS).
+#include "RBFExpatWorkaround.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <cstring>

@@ -1,0 +1,382 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "Private/MapperParams.h"
+
+#include "vtkRBFVolumeMapper.h"
+
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkContourValues.h"
+#include "vtkLight.h"
+#include "vtkLightCollection.h"
+#include "vtkMath.h"
+#include "vtkMatrix4x4.h"
+#include "vtkNew.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPlane.h"
+#include "vtkPlaneCollection.h"
+#include "vtkRenderer.h"
+#include "vtkVolumeProperty.h"
+
+#include "rbf/TransferFunction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace rbfmapper
+{
+
+//------------------------------------------------------------------------------
+void transformPoint(vtkMatrix4x4* m, const double in[3], double out[3])
+{
+  double h[4] = { in[0], in[1], in[2], 1.0 }, r[4];
+  m->MultiplyPoint(h, r);
+  double w = r[3] != 0.0 ? r[3] : 1.0;
+  for (int a = 0; a < 3; ++a)
+  {
+    out[a] = r[a] / w;
+  }
+}
+
+//------------------------------------------------------------------------------
+void cameraMatrices(vtkCamera* cam, vtkMatrix4x4* propMatrix, double aspect,
+  vtkMatrix4x4* ndcToWorld, vtkMatrix4x4* worldToData)
+{
+  vtkMatrix4x4::Invert(cam->GetCompositeProjectionTransformMatrix(aspect, -1, 1), ndcToWorld);
+  if (propMatrix)
+  {
+    vtkMatrix4x4::Invert(propMatrix, worldToData);
+  }
+  else
+  {
+    worldToData->Identity();
+  }
+}
+
+//------------------------------------------------------------------------------
+void setRays(const rbf::Octree& tree, const FrameView& v, rbf::RenderParams& p)
+{
+  const double ndc[6][3] = { { -1, -1, -1 }, { 1, -1, -1 }, { -1, 1, -1 }, { -1, -1, 1 },
+    { 1, -1, 1 }, { -1, 1, 1 } };
+  double c[6][3];
+  for (int i = 0; i < 6; ++i)
+  {
+    double w[3];
+    transformPoint(v.NdcToWorld, ndc[i], w);
+    transformPoint(v.WorldToData, w, c[i]);
+  }
+  rbf::setFrustumCorners(p, tree, c[0], c[1], c[2], c[3], c[4], c[5], v.Width, v.Height);
+}
+
+//------------------------------------------------------------------------------
+void setTransferFunctions(vtkVolumeProperty* prop, const rbf::Octree& tree, rbf::RenderParams& p)
+{
+  // A little beyond the data range: the reconstruction may overshoot, and the functions
+  // clamp there anyway.
+  double lo = tree.info.valueMin, hi = tree.info.valueMax;
+  double pad = 0.02 * (hi - lo);
+  lo -= pad;
+  hi += pad;
+  if (!(hi > lo))
+  {
+    hi = lo + 1.0;
+  }
+  p.tf.rangeLo = static_cast<float>(lo);
+  p.tf.rangeHi = static_cast<float>(hi);
+  const int n = rbf::TransferTableSize;
+  if (prop->GetColorChannels() == 1)
+  {
+    std::vector<float> g(n, 1.0f);
+    if (vtkPiecewiseFunction* gray = prop->GetGrayTransferFunction())
+    {
+      gray->GetTable(lo, hi, n, g.data());
+    }
+    for (int i = 0; i < n; ++i)
+    {
+      p.tf.rgb[3 * i] = p.tf.rgb[3 * i + 1] = p.tf.rgb[3 * i + 2] = g[i];
+    }
+  }
+  else if (vtkColorTransferFunction* rgb = prop->GetRGBTransferFunction())
+  {
+    rgb->GetTable(lo, hi, n, p.tf.rgb);
+  }
+  if (vtkPiecewiseFunction* op = prop->GetScalarOpacity())
+  {
+    op->GetTable(lo, hi, n, p.tf.opacity);
+  }
+  for (int i = 0; i < 3 * n; ++i)
+  {
+    p.tf.rgb[i] = std::min(1.0f, std::max(0.0f, p.tf.rgb[i]));
+  }
+  for (int i = 0; i < n; ++i)
+  {
+    p.tf.opacity[i] = std::min(1.0f, std::max(0.0f, p.tf.opacity[i]));
+  }
+}
+
+//------------------------------------------------------------------------------
+double sampleDistance(vtkRBFVolumeMapper* self, const rbf::Octree& tree, double scale)
+{
+  double sd = self->GetSampleDistance();
+  if (!(sd > 0.0))
+  {
+    const double* sp = tree.info.spacing;
+    sd = 0.5 * std::min(std::fabs(sp[0]), std::min(std::fabs(sp[1]), std::fabs(sp[2])));
+  }
+  return sd * scale;
+}
+
+//------------------------------------------------------------------------------
+bool setBlendMode(
+  vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, rbf::RenderParams& p, std::string* err)
+{
+  switch (self->GetBlendMode())
+  {
+    case vtkVolumeMapper::COMPOSITE_BLEND:
+      p.blendMode = rbf::BlendMode::Composite;
+      return true;
+    case vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND:
+      p.blendMode = rbf::BlendMode::MaximumIntensity;
+      return true;
+    case vtkVolumeMapper::MINIMUM_INTENSITY_BLEND:
+      p.blendMode = rbf::BlendMode::MinimumIntensity;
+      return true;
+    case vtkVolumeMapper::ISOSURFACE_BLEND:
+    {
+      p.blendMode = rbf::BlendMode::Isosurface;
+      vtkContourValues* iso = prop->GetIsoSurfaceValues();
+      int count = iso ? iso->GetNumberOfContours() : 0;
+      if (count > rbf::MaxIsoValues)
+      {
+        vtkWarningWithObjectMacro(self, "only the first " << rbf::MaxIsoValues << " of " << count
+                                                          << " iso-surface values are rendered");
+        count = rbf::MaxIsoValues;
+      }
+      p.isoCount = count;
+      for (int i = 0; i < count; ++i)
+      {
+        p.isoValues[i] = static_cast<float>(iso->GetValue(i));
+      }
+      return true;
+    }
+    default:
+      *err = "unsupported blend mode (composite, maximum, minimum and isosurface are)";
+      return false;
+  }
+}
+
+//------------------------------------------------------------------------------
+void setShading(vtkVolumeProperty* prop, const rbf::Octree& tree, rbf::RenderParams& p)
+{
+  const bool composite = p.blendMode == rbf::BlendMode::Composite;
+  p.shade = prop->GetShade() && (composite || p.blendMode == rbf::BlendMode::Isosurface) ? 1 : 0;
+  // Gradient opacity as VTK's ray casters apply it: composite only, when the property has a
+  // function (an empty one counts as none) that is not disabled. Its abscissa is VTK's
+  // gradient magnitude, scalar units per average voxel spacing; sampled over [0, its last
+  // point] and clamped beyond. A function that is 1 everywhere (VTK's default) costs nothing.
+  vtkPiecewiseFunction* go =
+    composite && prop->HasGradientOpacity(0) && !prop->GetDisableGradientOpacity(0)
+    ? prop->GetGradientOpacity(0)
+    : nullptr;
+  if (go && go->GetSize() > 0)
+  {
+    double range[2];
+    go->GetRange(range);
+    const double gmax = range[1] > 0.0 ? range[1] : 1.0;
+    go->GetTable(0.0, gmax, rbf::GradientTableSize, p.gradientOpacityTable);
+    bool allOne = true;
+    for (float& e : p.gradientOpacityTable)
+    {
+      e = std::isfinite(e) ? std::min(1.0f, std::max(0.0f, e)) : 0.0f;
+      allOne = allOne && e == 1.0f;
+    }
+    const double* sp = tree.info.spacing;
+    const double avgSpacing = (std::fabs(sp[0]) + std::fabs(sp[1]) + std::fabs(sp[2])) / 3.0;
+    p.gradientOpacity = allOne ? 0 : 1;
+    p.gradientScale = static_cast<float>(avgSpacing * (rbf::GradientTableSize - 1) / gmax);
+  }
+  p.ambient = static_cast<float>(prop->GetAmbient());
+  p.diffuse = static_cast<float>(prop->GetDiffuse());
+  p.specular = static_cast<float>(prop->GetSpecular());
+  p.specularPower = static_cast<float>(prop->GetSpecularPower());
+}
+
+//------------------------------------------------------------------------------
+void setLightDirection(const FrameView& v, rbf::RenderParams& p)
+{
+  double ldir[3] = { 0, 0, 0 };
+  bool haveLight = false;
+  if (vtkLightCollection* lights = v.Renderer ? v.Renderer->GetLights() : nullptr)
+  {
+    lights->InitTraversal();
+    for (vtkLight* l = lights->GetNextItem(); l; l = lights->GetNextItem())
+    {
+      if (!l->GetSwitch())
+      {
+        continue;
+      }
+      double lp[3], lf[3];
+      l->GetTransformedPosition(lp);
+      l->GetTransformedFocalPoint(lf);
+      for (int a = 0; a < 3; ++a)
+      {
+        ldir[a] = lp[a] - lf[a];
+      }
+      haveLight = vtkMath::Norm(ldir) > 0.0;
+      break;
+    }
+  }
+  if (!haveLight)
+  {
+    double dop[3];
+    v.Camera->GetDirectionOfProjection(dop);
+    for (int a = 0; a < 3; ++a)
+    {
+      ldir[a] = -dop[a];
+    }
+  }
+  // A direction: the difference of two mapped points.
+  double o[3] = { 0, 0, 0 }, o2[3], e[3];
+  transformPoint(v.WorldToData, o, o2);
+  transformPoint(v.WorldToData, ldir, e);
+  for (int a = 0; a < 3; ++a)
+  {
+    ldir[a] = e[a] - o2[a];
+  }
+  vtkMath::Normalize(ldir);
+  p.lightDirection = rbf::make_vec3(
+    static_cast<float>(ldir[0]), static_cast<float>(ldir[1]), static_cast<float>(ldir[2]));
+}
+
+//------------------------------------------------------------------------------
+void setLevels(
+  vtkRBFVolumeMapper* self, const rbf::Octree& tree, double scale, rbf::RenderParams& p)
+{
+  p.blend = self->GetBlend();
+  int maxLevel = self->GetMaximumLevel() < 0 ? rbf::MaxLevels : self->GetMaximumLevel();
+  if (scale > 1.0)
+  {
+    // Interactive frames also drop a level per doubling of the step.
+    int deepest = std::min(maxLevel, tree.levels() - 1);
+    maxLevel = std::max(0, deepest - static_cast<int>(std::floor(std::log2(scale))));
+  }
+  p.maxLevel = maxLevel;
+  p.earlyTermination = static_cast<float>(self->GetEarlyTerminationThreshold());
+  p.skipEmpty = self->GetEmptySpaceSkipping() ? 1 : 0;
+  p.lod = self->GetLOD() ? 1 : 0;
+  double b[6];
+  tree.worldBounds(b);
+  const double diag = std::sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) +
+    (b[5] - b[4]) * (b[5] - b[4]));
+  const double d = self->GetLODDistance() > 0.0 ? self->GetLODDistance() : 0.25 * diag;
+  p.lodDistance = static_cast<float>(d > 0.0 ? d : 1.0);
+  p.lodMaxReduction = self->GetLODMaximumReduction();
+  p.jitter = self->GetUseJittering() ? 1 : 0;
+  p.jitterSeed = 12345u;
+}
+
+//------------------------------------------------------------------------------
+void setCropping(vtkRBFVolumeMapper* self, const rbf::Octree& tree, rbf::RenderParams& p)
+{
+  if (!self->GetCropping())
+  {
+    return;
+  }
+  const double N = static_cast<double>(tree.cubeSide());
+  auto toU = [&](double w, int a) {
+    return ((w - tree.info.origin[a]) / tree.info.spacing[a] + 0.5) / N;
+  };
+  p.cropping = 1;
+  p.croppingFlags = static_cast<uint32_t>(self->GetCroppingRegionFlags());
+  const double* cp = self->GetCroppingRegionPlanes();
+  for (int a = 0; a < 3; ++a)
+  {
+    double u0 = toU(cp[2 * a], a), u1 = toU(cp[2 * a + 1], a);
+    p.croppingPlanes[2 * a] = static_cast<float>(std::min(u0, u1));
+    p.croppingPlanes[2 * a + 1] = static_cast<float>(std::max(u0, u1));
+  }
+}
+
+//------------------------------------------------------------------------------
+void setClipping(vtkRBFVolumeMapper* self, const rbf::Octree& tree, vtkMatrix4x4* worldToData,
+  rbf::RenderParams& p)
+{
+  vtkPlaneCollection* planes = self->GetClippingPlanes();
+  if (!planes)
+  {
+    return;
+  }
+  int count = planes->GetNumberOfItems();
+  if (count > rbf::MaxClipPlanes)
+  {
+    vtkWarningWithObjectMacro(self, "only the first " << rbf::MaxClipPlanes << " of " << count
+                                                      << " clipping planes are used");
+    count = rbf::MaxClipPlanes;
+  }
+  // Normals transform with the transpose of the data-to-world matrix M (worldToData is M^-1).
+  vtkNew<vtkMatrix4x4> dataToWorld;
+  vtkMatrix4x4::Invert(worldToData, dataToWorld);
+  const double N = static_cast<double>(tree.cubeSide());
+  p.clipCount = count;
+  for (int i = 0; i < count; ++i)
+  {
+    // Keep the side the normal points to: n . (x - o) >= 0 (world), mapped to octree space
+    // through data coordinates, where x_data = origin + spacing * (u N - 0.5).
+    vtkPlane* pl = planes->GetItem(i);
+    double o[3], nrm[3], od[3], nd[3];
+    pl->GetOrigin(o);
+    pl->GetNormal(nrm);
+    transformPoint(worldToData, o, od);
+    for (int a = 0; a < 3; ++a)
+    {
+      nd[a] = dataToWorld->GetElement(0, a) * nrm[0] + dataToWorld->GetElement(1, a) * nrm[1] +
+        dataToWorld->GetElement(2, a) * nrm[2];
+    }
+    double d = 0.0;
+    for (int a = 0; a < 3; ++a)
+    {
+      p.clipPlanes[i][a] = static_cast<float>(nd[a] * tree.info.spacing[a] * N);
+      d += nd[a] * (tree.info.origin[a] - 0.5 * tree.info.spacing[a] - od[a]);
+    }
+    p.clipPlanes[i][3] = static_cast<float>(d);
+  }
+}
+
+//------------------------------------------------------------------------------
+bool buildParams(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, const rbf::Octree& tree,
+  const FrameView& v, rbf::RenderParams& p, std::string* err)
+{
+  rbf::setDefaultParams(p);
+  rbf::setOctree(p, tree);
+  if (!self->GetUseSkipGrid())
+  {
+    p.tree.skipGrid = nullptr;
+    p.tree.skipGridDepth = -1;
+  }
+  setRays(tree, v, p);
+  if (!prop)
+  {
+    *err = "the volume has no property";
+    return false;
+  }
+  setTransferFunctions(prop, tree, p);
+  const double sd = sampleDistance(self, tree, v.Scale);
+  p.sampleDistance = static_cast<float>(sd);
+  if (!setBlendMode(self, prop, p, err))
+  {
+    return false;
+  }
+  if (p.blendMode == rbf::BlendMode::Composite)
+  {
+    rbf::correctOpacity(p.tf, sd, std::max(1e-12, prop->GetScalarOpacityUnitDistance()));
+  }
+  rbf::updateVisibleInterval(p);
+  setShading(prop, tree, p);
+  setLightDirection(v, p);
+  setLevels(self, tree, v.Scale, p);
+  setCropping(self, tree, p);
+  setClipping(self, tree, v.WorldToData, p);
+  return true;
+}
+
+} // namespace rbfmapper
