@@ -52,6 +52,19 @@ endforeach()
 string(REPLACE ";" "\", \"" RBF_PYTHON_EXTENSIONS "${_rbf_py_modules}")
 set(RBF_PYTHON_EXTENSIONS "\"${RBF_PYTHON_EXTENSIONS}\"")
 set(_rbf_py_build_dir "${CMAKE_BINARY_DIR}/${RBF_PYTHON_SITE}/rbfvolume")
+
+# Preload shim so VTK < 9.3's XML readers work with Debian 12's expat (see ExpatFix/); the
+# package loads it itself where it can, so it needs the library's place relative to itself.
+add_subdirectory(ExpatFix)
+set(RBF_EXPAT_FIX_NAME "")
+set(RBF_EXPAT_FIX_RELATIVE "")
+set(RBF_EXPAT_FIX_BUILD "")
+if(TARGET rbf_expat_reparse_fix)
+  set(RBF_EXPAT_FIX_NAME "librbf_expat_reparse_fix.so")
+  file(RELATIVE_PATH _rbf_fix_rel "/p/${RBF_PYTHON_SITE}/rbfvolume" "/p/${CMAKE_INSTALL_LIBDIR}")
+  set(RBF_EXPAT_FIX_RELATIVE "${_rbf_fix_rel}/${RBF_EXPAT_FIX_NAME}")
+  set(RBF_EXPAT_FIX_BUILD "${CMAKE_LIBRARY_OUTPUT_DIRECTORY}/${RBF_EXPAT_FIX_NAME}")
+endif()
 configure_file("${CMAKE_CURRENT_SOURCE_DIR}/rbfvolume/__init__.py.in"
   "${_rbf_py_build_dir}/__init__.py" @ONLY)
 install(FILES "${_rbf_py_build_dir}/__init__.py"
@@ -61,5 +74,3 @@ install(FILES "${_rbf_py_build_dir}/__init__.py"
 set(RBF_PYTHON_BUILD_SITE "${CMAKE_BINARY_DIR}/${RBF_PYTHON_SITE}" CACHE INTERNAL "")
 set(RBF_PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" CACHE INTERNAL "")
 
-# Preload shim so VTK < 9.3's XML readers work with Debian 12's expat (see ExpatFix/).
-add_subdirectory(ExpatFix)

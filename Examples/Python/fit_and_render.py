@@ -11,6 +11,11 @@ Needs a display (xvfb-run -a on a headless machine).
 import argparse
 import sys
 
+# Importing the package also applies the expat workaround VTK < 9.3's XML reader needs on
+# Debian 12 (rbfvolume.EXPAT_FIX_ACTIVE; Docs/Python.md).
+import rbfvolume
+from rbfvolume import vtkRBFOctreeFitter, vtkRBFOctreeWriter, vtkRBFVolumeMapper
+
 from vtkmodules.vtkCommonCore import vtkCommand
 from vtkmodules.vtkCommonDataModel import vtkDataObject, vtkPiecewiseFunction
 from vtkmodules.vtkIOImage import vtkPNGWriter
@@ -20,8 +25,6 @@ from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer,
                                          vtkWindowToImageFilter)
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (the OpenGL render window)
 import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401
-
-from rbfvolume import vtkRBFOctreeFitter, vtkRBFOctreeWriter, vtkRBFVolumeMapper
 
 
 def main(argv):
@@ -39,7 +42,13 @@ def main(argv):
     reader.SetFileName(a.input)
     reader.Update()
     image = reader.GetOutput()
+    if image.GetNumberOfPoints() == 0:
+        print("error: " + rbfvolume.xml_read_hint(a.input))
+        return 1
     array = a.array or image.GetPointData().GetArrayName(0)
+    if array is None or image.GetPointData().GetArray(array) is None:
+        print("error: %s has no point array %s" % (a.input, a.array or "to fit"))
+        return 1
     lo, hi = image.GetPointData().GetArray(array).GetRange(0)
 
     fitter = vtkRBFOctreeFitter()

@@ -27,15 +27,22 @@ set(RBF_PY_TEST_ENV
   "RBF_TEST_OUTPUT_DIR=${RBF_PY_TEST_OUT}"
   "RBF_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
   "RBF_BINARY_DIR=${CMAKE_BINARY_DIR}")
+# The examples and TestExpatFix run as a user would, without the preload: the rbfvolume
+# package and the ParaView plugin apply the expat workaround themselves.
+set(RBF_PY_TEST_ENV_NO_PRELOAD "${RBF_PY_TEST_ENV}")
 if(RBF_EXPAT_FIX)
   # .vti files in Data/ cannot be read by VTK < 9.3 with Debian 12's expat without it.
   list(APPEND RBF_PY_TEST_ENV "LD_PRELOAD=${RBF_EXPAT_FIX}")
 endif()
 
-# rbf_python_test(<name> <script> [REQUIRES class...] [ARGS ...] [LABELS ...])
+# rbf_python_test(<name> <script> [NO_PRELOAD] [REQUIRES class...] [ARGS ...] [LABELS ...])
 # A test whose classes have not landed in the modules yet is not added.
 function(rbf_python_test name script)
-  cmake_parse_arguments(PARSE_ARGV 2 _t "" "" "REQUIRES;ARGS;LABELS")
+  cmake_parse_arguments(PARSE_ARGV 2 _t "NO_PRELOAD" "" "REQUIRES;ARGS;LABELS")
+  set(_env "${RBF_PY_TEST_ENV}")
+  if(_t_NO_PRELOAD)
+    set(_env "${RBF_PY_TEST_ENV_NO_PRELOAD}")
+  endif()
   foreach(_c IN LISTS _t_REQUIRES)
     if(NOT _c IN_LIST RBF_WRAPPED_CLASSES)
       return()
@@ -49,7 +56,7 @@ function(rbf_python_test name script)
   add_test(NAME python.${name}
     COMMAND ${_prefix} "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/${script}" ${_t_ARGS})
   set_tests_properties(python.${name} PROPERTIES LABELS "python;${_t_LABELS}" TIMEOUT 300
-    SKIP_RETURN_CODE 125 ENVIRONMENT "${RBF_PY_TEST_ENV}")
+    SKIP_RETURN_CODE 125 ENVIRONMENT "${_env}")
 endfunction()
 
 rbf_python_test(Import TestImport.py ARGS ${RBF_WRAPPED_CLASSES})
@@ -57,7 +64,8 @@ rbf_python_test(Pipeline TestPipeline.py LABELS render
   REQUIRES vtkRBFOctreeFitter vtkRBFOctreeWriter vtkRBFOctreeReader vtkRBFOctreeSampler vtkRBFVolumeMapper)
 rbf_python_test(BadInput TestBadInput.py
   REQUIRES vtkRBFOctreeFitter vtkRBFOctreeReader)
-rbf_python_test(Example TestExample.py LABELS render ARGS python
+rbf_python_test(ExpatFix TestExpatFix.py NO_PRELOAD)
+rbf_python_test(Example TestExample.py NO_PRELOAD LABELS render ARGS python
   REQUIRES vtkRBFOctreeFitter vtkRBFOctreeWriter vtkRBFOctreeReader vtkRBFVolumeMapper)
 
 # The same package from ParaView's interpreter, and the paraview.simple example.
@@ -71,7 +79,7 @@ if(ParaView_FOUND AND RBF_PVBATCH AND RBF_PARAVIEW_PLUGIN_FILE AND RBF_PLUGIN_HA
       "${RBF_PVBATCH}")
   set_tests_properties(paraview.Example PROPERTIES LABELS "paraview;render" TIMEOUT 600
     SKIP_RETURN_CODE 125 RUN_SERIAL ON
-    ENVIRONMENT "${RBF_PY_TEST_ENV};RBF_PARAVIEW_PLUGIN=${RBF_PARAVIEW_PLUGIN_FILE}")
+    ENVIRONMENT "${RBF_PY_TEST_ENV_NO_PRELOAD};RBF_PARAVIEW_PLUGIN=${RBF_PARAVIEW_PLUGIN_FILE}")
 endif()
 if(ParaView_FOUND AND RBF_PVPYTHON)
   add_test(NAME python.ImportPvpython
