@@ -15,8 +15,9 @@
  * the active scalars) and the tuple Component, placed at the extent's first index (a
  * sub-extent fits at its true bounds; rbfvtk::ImageInput, RBFImageInput.h, is the one
  * conversion). NaN/Inf samples, an empty image, cell data, a direction matrix other than
- * the identity or an unreachable max-error bound are errors (no output). UpdateProgress is called per
- * level; SetAbortExecute(1) from a progress observer stops the fit with an empty output.
+ * the identity or an unreachable max-error bound are errors (no output). UpdateProgress is
+ * called per level; SetAbortExecute(1) from a progress observer stops the fit with an empty
+ * output.
  *
  * The results of the last fit are readable on the filter (GetNumberOfRBFs, ...) and are
  * also in the output's field data.

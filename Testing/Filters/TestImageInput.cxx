@@ -145,7 +145,7 @@ int main()
         rbf::make_vec3(float(u[0]), float(u[1]), float(u[2])), rbf::MaxLevels, 8, nullptr);
       worst = std::max(worst, std::fabs(v - field(w)));
     }
-    std::printf("sub-extent fit: bounds %.2f..%.2f %.2f..%.2f %.2f..%.2f, max |error| %.3f of 100\n",
+    std::printf("sub-extent fit: bounds %.2f..%.2f %.2f..%.2f %.2f..%.2f, max |error| %.3f\n",
       b[0], b[1], b[2], b[3], b[4], b[5], worst);
     RBF_CHECK(worst < 10.0); // placed anywhere else the blob misses its samples by ~100
   }

@@ -5,7 +5,8 @@ if(NOT TARGET RBFVolume::Rendering)
   return()
 endif()
 set(_rbf_render_libs RBFVolume::Rendering RBFVolume::Filters rbfcore VTK::CommonCore
-  VTK::CommonDataModel VTK::CommonSystem VTK::FiltersCore VTK::FiltersSources VTK::IOXML VTK::IOImage VTK::RenderingCore
+  VTK::CommonDataModel VTK::CommonSystem
+  VTK::FiltersCore VTK::FiltersSources VTK::IOXML VTK::IOImage VTK::RenderingCore
   VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::TestingRendering
   VTK::InteractionStyle)
 set(_rbf_baselines "${CMAKE_CURRENT_SOURCE_DIR}/Data/Baseline")

@@ -529,9 +529,9 @@ int renderMain(int argc, char** argv)
   mapper->SetBlend(o.blend);
   mapper->SetSampleDistance(o.sampleDistance);
   mapper->SetLOD(o.lod ? 1 : 0);
-  mapper->SetBackend(o.backend == "cpu"
-      ? vtkRBFVolumeMapper::BACKEND_CPU
-      : (o.backend == "cuda" ? vtkRBFVolumeMapper::BACKEND_CUDA : vtkRBFVolumeMapper::BACKEND_AUTO));
+  mapper->SetBackend(o.backend == "cpu" ? vtkRBFVolumeMapper::BACKEND_CPU
+      : o.backend == "cuda"              ? vtkRBFVolumeMapper::BACKEND_CUDA
+                                         : vtkRBFVolumeMapper::BACKEND_AUTO);
   if (tp.isosurface)
     mapper->SetBlendModeToIsoSurface();
   vtkNew<vtkCallbackCommand> progress;
