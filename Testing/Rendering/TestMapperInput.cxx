@@ -44,6 +44,7 @@ int main(int argc, char* argv[])
 {
   const std::string tmp = argc > 1 ? argv[1] : ".";
   const std::string records = tmp + "/mapper-input-scenes";
+  vtkDirectory::DeleteDirectory(records.c_str()); // the records of an earlier run
   vtkDirectory::MakeDirectory(records.c_str());
   vtkSmartPointer<vtkImageData> img = rbfrender::syntheticVolume();
 
