@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // What the fitter tests share: one fit with its outcome (subset-proved subdivisions on or
-// off through RBF_FIT_NO_SUBSET), node-for-node comparison, and the independent error of a
+// off through FitControl::subsetProofs), node-for-node comparison, and the independent error of a
 // fitted octree against its input (float64, through the shared evaluator).
 #pragma once
 
@@ -28,13 +28,10 @@ struct FitOutcome
 inline FitOutcome runFit(const rbf::FitInput& in, const rbf::FitParameters& p,
   const rbf::FitControl& control, bool subset = true)
 {
-  if (subset)
-    unsetenv("RBF_FIT_NO_SUBSET");
-  else
-    setenv("RBF_FIT_NO_SUBSET", "1", 1);
+  rbf::FitControl c = control;
+  c.subsetProofs = subset;
   FitOutcome o;
-  o.ok = rbf::fitOctree(in, p, o.tree, &o.err, control, &o.report);
-  unsetenv("RBF_FIT_NO_SUBSET");
+  o.ok = rbf::fitOctree(in, p, o.tree, &o.err, c, &o.report);
   return o;
 }
 

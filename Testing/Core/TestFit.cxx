@@ -135,10 +135,10 @@ int main()
     RBF_CHECK(sameTree(t, t1));
     // Later fits of the global-RMS search resume from a shared prefix: the same tree as
     // fitting every pass from the root.
-    setenv("RBF_FIT_NO_RESUME", "1", 1);
+    rbf::FitControl fromRoot;
+    fromRoot.resumeSearch = false;
     rbf::Octree t3;
-    RBF_CHECK(rbf::fitOctree(inputOf(v64, d64), p, t3, nullptr));
-    unsetenv("RBF_FIT_NO_RESUME");
+    RBF_CHECK(rbf::fitOctree(inputOf(v64, d64), p, t3, nullptr, fromRoot));
     RBF_CHECK(sameTree(t, t3));
   }
 

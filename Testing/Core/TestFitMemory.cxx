@@ -5,7 +5,7 @@
 // evaluating F on every sample for the whole-volume error (Low). Checked here: the same
 // nodes byte for byte, the same reported RMS and max (bit for bit), the same number of fits,
 // for every threshold mode, blend 1/4/8, 1 and 2 threads, with and without the
-// subset-proved subdivisions (RBF_FIT_NO_SUBSET); the reported RMS and max against an
+// subset-proved subdivisions (FitControl::subsetProofs off); the reported RMS and max against an
 // independent truth (F from the shared evaluator at every input sample, errors summed in
 // double here); Auto keeping the reconstruction for small volumes; abort during the last
 // pass.

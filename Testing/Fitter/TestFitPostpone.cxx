@@ -4,7 +4,7 @@
 // the cell's), and adds that depth's terms together with the next depth's. That must change
 // nothing: the same octree, byte for byte, and the same reported errors, in every threshold
 // mode and blend, as the fit that measures every node on all its samples
-// (RBF_FIT_NO_SUBSET). Run on the bundled head CT (Data/headsq.vti, 128^3 octree space,
+// (FitControl::subsetProofs off). Run on the bundled head CT (Data/headsq.vti, 128^3 octree space,
 // so subsets are tried at depths 0-4) and on a synthetic 70x64x50 field (non-cubic).
 #include "Check.h"
 #include "FitTestUtil.h"

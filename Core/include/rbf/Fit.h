@@ -80,6 +80,21 @@ struct FitControl
   };
   Memory memory = Memory::Auto;
   static constexpr size_t AutoLowSamples = size_t(1) << 26;
+  /**
+   * Prove subdivisions on subsets of a cell's samples (every 4th, then every 2nd sample per
+   * axis; in the Low memory mode also on the rows measured so far) and skip the rest of
+   * that cell's error pass. The octree and the reported errors are the same, bit for bit,
+   * either way; false measures every node on all its samples (slower; it is what the tests
+   * compare against). Default true.
+   */
+  bool subsetProofs = true;
+  /**
+   * In the GlobalRMS search, let a fit resume from the deepest level of an earlier fit above
+   * which no subdivision depended on where in the bracket lambda lies. The octree is the
+   * same, bit for bit, either way; false fits every pass from the root (slower; what the
+   * tests compare against). Default true.
+   */
+  bool resumeSearch = true;
 };
 
 /// Statistics of a finished fit (besides tree.info.results).

@@ -1,0 +1,536 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The fitter's driver: the level loop of one complete fit (fitPass) and the threshold
+// modes' searches over fits (fitOctree). Docs/Fitting.md describes the design.
+#include "FitInternal.h"
+
+#include "rbf/Bounds.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace rbf
+{
+
+size_t scalarKindSize(ScalarKind kind)
+{
+  switch (kind)
+  {
+    case ScalarKind::Int8:
+    case ScalarKind::UInt8:
+      return 1;
+    case ScalarKind::Int16:
+    case ScalarKind::UInt16:
+      return 2;
+    case ScalarKind::Int32:
+    case ScalarKind::UInt32:
+    case ScalarKind::Float32:
+      return 4;
+    default:
+      return 8;
+  }
+}
+
+namespace fit
+{
+
+namespace
+{
+
+/// Subdivide the depth's nodes whose error breaks the rule (BFS: the children of this
+/// depth's nodes are the next depth, in order); ps moves on to the next depth.
+void subdivide(const Setup& S, const Rule& rule, int d, const std::vector<NodeError>& nodeErr,
+  Octree& tree, PassState& ps, PassResult& out)
+{
+  const size_t count = ps.cells.size();
+  std::vector<Cell> next;
+  std::vector<uint8_t> nextPend;
+  if (d < maxDepthOf(S))
+    for (size_t i = 0; i < count; ++i)
+    {
+      if (nodeErr[i].count <= 0)
+        continue;
+      if (!rule(nodeErr[i], d))
+      {
+        out.saturated = false;
+        continue;
+      }
+      tree.nodes[ps.levelBegin + i].firstChild =
+        static_cast<uint32_t>(tree.nodes.size() + next.size());
+      for (int k = 0; k < 8; ++k)
+        next.push_back(Cell{ 2 * ps.cells[i].x + (k & 1), 2 * ps.cells[i].y + ((k >> 1) & 1),
+          2 * ps.cells[i].z + (k >> 2) });
+      nextPend.insert(nextPend.end(), 8,
+        static_cast<uint8_t>(ps.postponed[i] ? ps.pend[i] : static_cast<uint8_t>(d + 1)));
+    }
+  ps.levelBegin = tree.nodes.size();
+  tree.nodes.resize(tree.nodes.size() + next.size(), PackedNode{});
+  ps.cells.swap(next);
+  ps.pend.swap(nextPend);
+}
+
+} // namespace
+
+bool fitPass(const Setup& S, const Rule& rule, PassResult& out, std::vector<float>& recon,
+  double progressLo, double progressHi, uint64_t maxNodes, std::string* err,
+  const Snapshot* resume, Snapshot* save, const Bracket& bracket)
+{
+  const int maxDepth = maxDepthOf(S);
+  const double rootConst = S.params.constantMode == ConstantMode::Minimum
+    ? S.vmin
+    : (S.params.constantMode == ConstantMode::Mean ? S.mean : 0.0);
+
+  Octree& tree = out.tree;
+  tree.nodes.clear();
+  PassState ps;
+  ps.cells.assign(1, Cell{ 0, 0, 0 });
+  ps.pend.assign(1, 0);
+  int firstDepth = 0;
+  const bool resumed = resume && resume->valid;
+  if (resumed)
+  {
+    tree.nodes = resume->nodes;
+    ps.cells = resume->cells;
+    ps.levelBegin = resume->levelBegin;
+    if (!S.lowMemory)
+      recon = resume->recon;
+    firstDepth = resume->depth;
+    ps.pend = resume->pend;
+    ps.postponed = resume->postponed;
+  }
+  else
+  {
+    tree.nodes.push_back(PackedNode{});
+    if (!S.lowMemory)
+      std::fill(recon.begin(), recon.end(), 0.0f);
+  }
+  bool stable = true; // no decision so far depends on where in the bracket lambda is
+  LevelCells lc;
+  for (int d = firstDepth; d <= maxDepth && !ps.cells.empty(); ++d)
+  {
+    if (aborted(S))
+      return false;
+    if (S.control && S.control->progress)
+      S.control->progress(progressLo + (progressHi - progressLo) * d / (maxDepth + 1.0), "fit");
+    std::vector<NodeError> nodeErr;
+    if (resumed && d == firstDepth)
+      nodeErr = resume->nodeErr;
+    else
+    {
+      markCells(S, ps.cells, d, lc);
+      // 1. Residuals at this level's sample positions: pyramid - F_{<d}.
+      computeResiduals(S, tree, lc);
+      // 2. Fit every node of this depth (independent: deterministic for any thread count).
+      if (!fitLevelNodes(S, ps, lc, recon, rootConst, tree))
+        return false;
+      // 3. Error pass on the full-resolution samples.
+      if (!levelErrorPass(S, rule, bracket, tree, lc, ps, recon, nodeErr))
+        return false;
+    }
+    if (save && stable)
+    {
+      save->valid = true;
+      save->depth = d;
+      save->nodes = tree.nodes;
+      save->cells = ps.cells;
+      save->levelBegin = ps.levelBegin;
+      if (!S.lowMemory)
+        save->recon = recon; // (low memory: nothing to keep, the next pass recomputes)
+      save->nodeErr = nodeErr;
+      save->pend = ps.pend;
+      save->postponed = ps.postponed;
+    }
+    for (size_t i = 0; i < nodeErr.size() && stable; ++i)
+      if (nodeErr[i].count > 0 && bracket.unstable(nodeErr[i]))
+        stable = false;
+    // 4. Subdivide.
+    subdivide(S, rule, d, nodeErr, tree, ps, out);
+    if (maxNodes > 0 && tree.nodes.size() > maxNodes)
+    {
+      out.ok = false;
+      return true; // abandoned, not an error
+    }
+    if (tree.nodes.size() >= 0xFFFFFFF0ull)
+    {
+      if (err)
+        *err = "the octree would exceed 2^32 nodes";
+      return false;
+    }
+  }
+  if (!wholeVolumeError(S, recon, progressLo, progressHi, out))
+    return false;
+  out.ok = true;
+  return true;
+}
+
+} // namespace fit
+
+namespace
+{
+
+using namespace fit;
+
+/// Why the input or the parameters cannot be fitted; empty when they can.
+std::string checkInput(const FitInput& input, const FitParameters& params)
+{
+  if (!input.data)
+    return "no input samples";
+  for (int a = 0; a < 3; ++a)
+    if (input.dims[a] < 1)
+      return "the input is empty (a dimension is < 1)";
+  if (input.components < 1 || input.component < 0 || input.component >= input.components)
+    return "component index outside the tuple";
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(input.origin[a]) || !std::isfinite(input.spacing[a]) || input.spacing[a] == 0)
+      return "origin and spacing must be finite and spacing non-zero";
+  if (!(params.threshold >= 0) || !std::isfinite(params.threshold))
+    return "the threshold must be a finite number >= 0";
+  if (params.blend != 1 && params.blend != 4 && params.blend != 8)
+    return "blend must be 1, 4 or 8";
+  return std::string();
+}
+
+/// Threads, octree size and memory mode of the fit; false when the input is too large.
+bool makeSetup(const FitInput& input, const FitParameters& params, const FitControl& control,
+  Setup& S)
+{
+  S.in = input;
+  S.params = params;
+  S.control = &control;
+#ifdef _OPENMP
+  S.threads = control.threads > 0 ? control.threads : omp_get_max_threads();
+#else
+  S.threads = 1;
+#endif
+  for (int a = 0; a < 3; ++a)
+    S.dims[a] = input.dims[a];
+  S.L = static_cast<int>(cubeLog2ForDims(S.dims));
+  if (S.L > MaxLevels)
+    return false;
+  S.N = 1 << S.L;
+  S.count = static_cast<size_t>(S.dims[0]) * S.dims[1] * S.dims[2];
+  // Auto: without the running reconstruction where it would be larger than the input
+  // (samples of fewer than 4 bytes) and at least AutoLowSamples floats; smaller or wider
+  // inputs keep the faster running reconstruction (Docs/Fitting.md "Memory").
+  S.lowMemory = control.memory == FitControl::Memory::Low ||
+    (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) < 4 &&
+      S.count >= FitControl::AutoLowSamples);
+  S.subsetProofs = control.subsetProofs;
+  return true;
+}
+
+/// A constant volume: one node reproduces it exactly; no fitting can improve on it.
+void fitConstant(const Setup& S, PassResult& best)
+{
+  PackedNode n{};
+  n.w0 = static_cast<float>(S.vmin);
+  for (int a = 0; a < 3; ++a)
+  {
+    n.mu[a] = 128;
+    n.sigma[a] = 0.5f;
+  }
+  best.tree.nodes.push_back(n);
+  best.sse = 0;
+  best.maxAbs = std::fabs(static_cast<double>(n.w0) - S.vmin);
+  best.ok = true;
+}
+
+/// Max absolute error: blending with finer neighbours can push a finished cell's samples
+/// over the bound, and full-resolution nodes cannot be refined: tighten the per-node bound
+/// and refit.
+bool fitMaxAbsolute(const Setup& S, double range, std::vector<float>& recon, PassResult& best,
+  FitReport& rep, std::string* err)
+{
+  const double tau = S.params.threshold * range;
+  double t = tau;
+  bool met = false;
+  for (int pass = 0; pass < 8 && !met; ++pass)
+  {
+    Rule rule{ Rule::Kind::MaxAbs, t };
+    PassResult pr;
+    double lo = 0.05 + (FitPassesEnd - 0.05) * pass / 8.0,
+           hi = 0.05 + (FitPassesEnd - 0.05) * (pass + 1) / 8.0;
+    if (!fitPass(S, rule, pr, recon, lo, hi, 0, err, nullptr, nullptr, Bracket()))
+      return false;
+    rep.passes = pass + 1;
+    rep.nodeThreshold = t / range;
+    best = std::move(pr);
+    met = best.maxAbs <= tau;
+    if (!met)
+      t *= std::max(0.3, std::min(0.8, 0.9 * tau / best.maxAbs));
+  }
+  if (!met)
+  {
+    std::ostringstream m;
+    m << "the max-error bound " << 100.0 * S.params.threshold
+      << "% of the range is not reachable: best max error " << 100.0 * best.maxAbs / range
+      << "% after " << rep.passes << " fits (even full-resolution nodes miss it)";
+    if (err)
+      *err = m.str();
+    return false;
+  }
+  return true;
+}
+
+/**
+ * The global-RMS search's lambda: subdivide when a node's squared-error sum exceeds lambda,
+ * bisecting lambda (log scale) over complete fits. Leaves end with squared errors below
+ * lambda, on average a fraction of it; the first guess is about one leaf per 32 samples.
+ * The total SSE is close to a power of lambda, so the next lambda comes from a secant in
+ * log-log space through the last fits (clamped to the bracket), bisection where that is not
+ * available.
+ */
+struct LambdaSearch
+{
+  double target = 0;
+  double lam = 0;
+  double lo = std::numeric_limits<double>::quiet_NaN(); // feasible (or no better) side
+  double hi = std::numeric_limits<double>::quiet_NaN(); // infeasible side
+  double sseLo = -1, sseHi = -1;
+  double prevLam = -1, prevSse = -1;
+  bool bracketed() const { return !std::isnan(lo) && !std::isnan(hi); }
+  /// The next lambda after a fit of squared-error sum sse (-1: abandoned); false when the
+  /// search is over (bestNodes: nodes of the best feasible fit, 0 if none).
+  bool next(double sse, uint64_t bestNodes, bool fallbackSaturated)
+  {
+    // log-log slope of SSE against lambda from the last two fits (0.5 if unknown)
+    double slope = 0.5;
+    if (sse > 0 && prevSse > 0 && prevLam > 0 && prevLam != lam && prevSse != sse)
+      slope = std::min(2.0, std::max(0.1, std::log(sse / prevSse) / std::log(lam / prevLam)));
+    if (sse > 0)
+    {
+      prevLam = lam;
+      prevSse = sse;
+    }
+    if (std::isnan(lo))
+    {
+      if (lam < 1e-30 * target || fallbackSaturated)
+        return false; // even full refinement misses the target
+      double f = sse > 0 ? std::pow(0.97 * target / sse, 1.0 / slope) : 0.25;
+      lam *= std::min(0.5, std::max(1.0 / 64, f));
+    }
+    else if (std::isnan(hi))
+    {
+      if (bestNodes <= 1)
+        return false; // the root alone meets the target
+      double f = sse > 0 ? std::pow(0.97 * target / sse, 1.0 / slope) : 4.0;
+      lam *= std::max(2.0, std::min(64.0, f));
+    }
+    else
+    {
+      if (hi / lo < 1.08)
+        return false;
+      double l = std::log(lo), h = std::log(hi), m = 0.5 * (l + h);
+      if (sseLo > 0 && sseHi > 0 && sseHi > sseLo)
+      {
+        double t = std::log(0.985 * target);
+        m = l + (t - std::log(sseLo)) * (h - l) / (std::log(sseHi) - std::log(sseLo));
+        m = std::min(h - 0.1 * (h - l), std::max(l + 0.1 * (h - l), m));
+      }
+      lam = std::exp(m);
+    }
+    return true;
+  }
+};
+
+/// Global RMS: keep the feasible fit with the fewest nodes found by the lambda search.
+bool fitGlobalRMS(const Setup& S, double range, std::vector<float>& recon, PassResult& best,
+  FitReport& rep, std::string* err)
+{
+  const double tau = S.params.threshold * range;
+  LambdaSearch ls;
+  ls.target = tau * tau * static_cast<double>(S.count);
+  ls.lam = std::max(ls.target * 100.0 / static_cast<double>(S.count), 1e-300);
+  uint64_t bestNodes = 0;
+  PassResult fallback; // the most refined infeasible fit, if nothing meets the target
+  Snapshot snap;
+  bool fallbackSaturated = false;
+  double fallbackLam = std::numeric_limits<double>::infinity();
+  const int maxPasses = 12;
+  int pass = 0;
+  for (; pass < maxPasses; ++pass)
+  {
+    const double lam = ls.lam;
+    Rule rule{ Rule::Kind::SumSquare, lam };
+    PassResult pr;
+    double plo = 0.05 + (FitPassesEnd - 0.05) * pass / maxPasses,
+           phi = 0.05 + (FitPassesEnd - 0.05) * (pass + 1) / maxPasses;
+    // Once lambda is bracketed, every later lambda lies inside the bracket: decisions of
+    // nodes whose SSE is outside it are the same in all later fits, so a fit can resume
+    // from the deepest level above which no decision depended on lambda.
+    const bool bracketed = S.control->resumeSearch && ls.bracketed();
+    Bracket br;
+    if (bracketed)
+      br = Bracket{ ls.lo, ls.hi };
+    if (!fitPass(S, rule, pr, recon, plo, phi, bestNodes, err,
+          bracketed && snap.valid ? &snap : nullptr, bracketed ? &snap : nullptr, br))
+      return false;
+    double sse = pr.ok ? pr.sse : -1;
+    bool closeEnough = false;
+    if (!pr.ok)
+    {
+      ls.lo = std::isnan(ls.lo) ? lam : std::max(ls.lo, lam); // more nodes than a feasible fit
+      ls.sseLo = -1;
+    }
+    else if (pr.sse <= ls.target)
+    {
+      if (!bestNodes || pr.tree.nodes.size() <= bestNodes)
+      {
+        best = std::move(pr);
+        bestNodes = best.tree.nodes.size();
+        rep.nodeThreshold = lam / (range * range);
+      }
+      if (std::isnan(ls.lo) || lam >= ls.lo)
+      {
+        ls.lo = lam;
+        ls.sseLo = sse;
+      }
+      closeEnough = sse >= 0.97 * ls.target;
+    }
+    else
+    {
+      if (std::isnan(ls.hi) || lam <= ls.hi)
+      {
+        ls.hi = lam;
+        ls.sseHi = sse;
+      }
+      if (lam < fallbackLam)
+      {
+        fallbackSaturated = pr.saturated;
+        fallback = std::move(pr);
+        fallbackLam = lam;
+      }
+    }
+    if (closeEnough || !ls.next(sse, bestNodes, fallbackSaturated))
+      break;
+  }
+  rep.passes = std::min(pass + 1, maxPasses);
+  if (!bestNodes)
+  {
+    // Unreachable target: return the most refined fit; its RMS says by how much.
+    best = std::move(fallback);
+    rep.nodeThreshold = fallbackLam / (range * range);
+    if (best.tree.nodes.empty())
+    {
+      if (err)
+        *err = "global RMS fit produced no tree";
+      return false;
+    }
+  }
+  return true;
+}
+
+} // namespace
+
+bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
+  std::string* err, const FitControl& control, FitReport* report)
+{
+  auto t0 = std::chrono::steady_clock::now();
+  out = Octree();
+  auto fail = [&](const std::string& m) {
+    if (err)
+      *err = m;
+    out = Octree();
+    return false;
+  };
+  const std::string bad = checkInput(input, params);
+  if (!bad.empty())
+    return fail(bad);
+  Setup S;
+  if (!makeSetup(input, params, control, S))
+    return fail("the input is too large for the octree's depth limit");
+  if (control.progress)
+    control.progress(0.0, "scan");
+  if (!scanInput(S, err))
+  {
+    out = Octree();
+    return false;
+  }
+  if (aborted(S))
+    return fail("aborted");
+  const double range = S.vmax - S.vmin;
+
+  OctreeInfo info;
+  for (int a = 0; a < 3; ++a)
+  {
+    info.dims[a] = input.dims[a];
+    info.origin[a] = input.origin[a];
+    info.spacing[a] = input.spacing[a];
+  }
+  info.log2N = static_cast<uint32_t>(S.L);
+  info.valueMin = S.vmin;
+  info.valueMax = S.vmax;
+  info.fit = params;
+
+  FitReport rep;
+  rep.valueRange = range;
+  PassResult best;
+  if (range == 0)
+  {
+    fitConstant(S, best);
+    rep.nodeThreshold = params.threshold;
+  }
+  else
+  {
+    if (control.progress)
+      control.progress(0.02, "pyramid");
+    buildPyramid(S);
+    if (aborted(S))
+      return fail("aborted");
+    std::vector<float> recon(S.lowMemory ? 0 : S.count);
+    std::string perr;
+    bool ok;
+    if (params.thresholdMode == ThresholdMode::NodeRMS)
+    {
+      Rule rule{ Rule::Kind::NodeRMS, params.threshold * range };
+      ok = fitPass(S, rule, best, recon, 0.05, FitPassesEnd, 0, &perr, nullptr, nullptr, Bracket());
+      rep.nodeThreshold = params.threshold;
+    }
+    else if (params.thresholdMode == ThresholdMode::MaxAbsolute)
+      ok = fitMaxAbsolute(S, range, recon, best, rep, &perr);
+    else
+      ok = fitGlobalRMS(S, range, recon, best, rep, &perr);
+    if (!ok)
+      return fail(perr.empty() ? "aborted" : perr);
+  }
+
+  out.nodes = std::move(best.tree.nodes);
+  out.info = info;
+  const double rms = std::sqrt(best.sse / static_cast<double>(S.count));
+  out.info.results.rmsPercent = range > 0 ? 100.0 * rms / range : 0.0;
+  out.info.results.maxPercent = range > 0 ? 100.0 * best.maxAbs / range : 0.0;
+  // The bounds pass takes seconds on large fits: it reports as "bounds" and can be aborted.
+  BoundsControl bounds;
+  bounds.progress = [&control](double f) {
+    if (control.progress)
+      control.progress(FitPassesEnd + (1.0 - FitPassesEnd) * f, "bounds");
+    return control.abort && control.abort->load(std::memory_order_relaxed);
+  };
+  if (!computeConservativeBounds(out, bounds))
+    return fail("aborted");
+  const std::string v = out.validate();
+  if (!v.empty())
+    return fail("internal error, the fitted octree is invalid: " + v);
+  auto t1 = std::chrono::steady_clock::now();
+  rep.seconds = std::chrono::duration<double>(t1 - t0).count();
+  // results.seconds stays 0: the octree (and its file) must be identical for any thread
+  // count and run; the time is in the report.
+  out.info.results.seconds = 0.0;
+  rep.rbfs = out.nodes.size();
+  rep.levels = out.levels();
+  rep.rmsAbsolute = rms;
+  rep.lowMemory = S.lowMemory;
+  rep.maxAbsolute = best.maxAbs;
+  if (control.progress)
+    control.progress(1.0, "done");
+  if (report)
+    *report = rep;
+  return true;
+}
+
+} // namespace rbf

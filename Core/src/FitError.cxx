@@ -1,0 +1,558 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The full-resolution error and the subdivision (paper 3.4): each depth's error pass adds
+// the depth's terms onto the running reconstruction and measures every node's error on its
+// cell, with subdivisions proved on subsets of a cell's samples; and the whole-volume error
+// of the finished octree.
+#include "FitInternal.h"
+
+#include <memory>
+
+namespace rbf
+{
+namespace fit
+{
+
+namespace
+{
+
+/**
+ * The error pass's inner loop over one row of full-resolution samples: adds depth d's
+ * terms onto the running reconstruction with the one evaluator (rbf::evaluateBlendRange
+ * through a row's SlotCache,
+ * called here with its blend mode, depth range and null gradient known at compile time;
+ * `flatten` inlines it into this loop so the unused gradient work is dropped. Same
+ * function, same float operations in the same order: the values are bit-identical to
+ * evaluate(0..d)). recon[j] holds evaluate(0..minLevel-1); minLevel < d when the cell's
+ * earlier increments were postponed (see subsetRow). mask(x) says whether sample x gets any
+ * term of depth d (ring cells: only octants next to an active cell); sse/maxAbs accumulate
+ * when `measure` is set.
+ */
+template <int Blend, bool Store, class Rd, class Mask>
+__attribute__((flatten)) void errorRow(const OctreeView& v, int minLevel, int d, float invN,
+  float uy, float uz, int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure,
+  const Mask& mask, double& sse, double& maxAbs)
+{
+  // Consecutive samples of a row share most depths' cells: the ray casters' descent cache
+  // (same function, bit for bit) skips re-descending those. Without Store (low-memory
+  // mode) there is no running value: F_{0..d} from scratch (minLevel 0, start 0), the same
+  // terms in the same order, so the same float.
+  SlotCache<Blend, true> cache;
+  cache.reset();
+  for (int x = x0; x < x1; ++x, ++j)
+  {
+    if (!mask(x))
+      continue;
+    const float r = evaluateBlendRangeCached<Blend, true>(v, make_vec3((x + 0.5f) * invN, uy, uz),
+      Store ? minLevel : 0, d, nullptr, cache, Store ? recon[j] : 0.0f);
+    if (Store)
+      recon[j] = r;
+    if (measure)
+    {
+      const double ev = static_cast<double>(r) - rd(j);
+      sse += ev * ev;
+      maxAbs = std::max(maxAbs, std::fabs(ev));
+    }
+  }
+}
+
+/**
+ * Squared-error sum and max |error| of F_{0..d} over every `step`-th sample of a row, from
+ * x0 on, without storing anything: a subset of a cell's samples. The sum over a subset is
+ * a lower bound of the cell's sum (and the max a lower bound of its max), so when it
+ * already makes the subdivision rule true the node is subdivided exactly as the full sum
+ * would decide, and the cell's own error pass at this depth can be skipped: its samples
+ * get this depth's terms together with the next depth's, in one call (same terms, same
+ * order, same float result; one location-code descent instead of two).
+ */
+template <int Blend, bool Stored, class Rd>
+__attribute__((flatten)) void subsetRow(const OctreeView& v, int minLevel, int d, float invN,
+  float uy, float uz, int x0, int x1, int step, size_t rowBase, const float* recon, const Rd& rd,
+  double& sse, double& maxAbs)
+{
+  SlotCache<Blend, true> cache;
+  cache.reset();
+  for (int x = x0; x < x1; x += step)
+  {
+    const size_t j = rowBase + static_cast<size_t>(x);
+    const float r = evaluateBlendRangeCached<Blend, true>(v, make_vec3((x + 0.5f) * invN, uy, uz),
+      Stored ? minLevel : 0, d, nullptr, cache, Stored ? recon[j] : 0.0f);
+    const double ev = static_cast<double>(r) - rd(j);
+    sse += ev * ev;
+    maxAbs = std::max(maxAbs, std::fabs(ev));
+  }
+}
+
+/**
+ * Low-memory mode's whole-volume error for one row of input samples: F over all depths
+ * from scratch (through the row's descent cache, the same float as the running
+ * reconstruction), its squared error added in index order onto `sse`: the same sum, in the
+ * same order, as the reconstruction mode's per-slice loop over recon.
+ */
+template <int Blend, class Rd>
+__attribute__((flatten)) void finalRow(const OctreeView& v, float invN, float uy, float uz, int nx,
+  size_t rowBase, const Rd& rd, double& sse, double& maxAbs)
+{
+  SlotCache<Blend, true> cache;
+  cache.reset();
+  const int all = v.levels > 0 ? v.levels - 1 : 0;
+  for (int x = 0; x < nx; ++x)
+  {
+    const float r = evaluateBlendRangeCached<Blend, true>(
+      v, make_vec3((x + 0.5f) * invN, uy, uz), 0, all, nullptr, cache);
+    const double ev = static_cast<double>(r) - rd(rowBase + static_cast<size_t>(x));
+    sse += ev * ev;
+    maxAbs = std::max(maxAbs, std::fabs(ev));
+  }
+}
+
+inline void atomicAdd(std::atomic<double>& a, double v)
+{
+  double o = a.load(std::memory_order_relaxed);
+  while (!a.compare_exchange_weak(o, o + v, std::memory_order_relaxed))
+  {
+  }
+}
+
+inline void atomicMax(std::atomic<double>& a, double v)
+{
+  double o = a.load(std::memory_order_relaxed);
+  while (o < v && !a.compare_exchange_weak(o, v, std::memory_order_relaxed))
+  {
+  }
+}
+
+/// Row-dispatching wrappers: the blend count as a template argument.
+template <bool Stored, class Rd>
+void subsetRowAny(int blend, const OctreeView& v, int minLevel, int d, float invN, float uy,
+  float uz, int x0, int x1, int step, size_t rowBase, const float* recon, const Rd& rd,
+  double& sse, double& maxAbs)
+{
+  if (blend == 1)
+    subsetRow<1, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, rd, sse, maxAbs);
+  else if (blend == 4)
+    subsetRow<4, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, rd, sse, maxAbs);
+  else
+    subsetRow<8, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, rd, sse, maxAbs);
+}
+
+template <bool Store, class Rd, class Mask>
+void errorRowAny(int blend, const OctreeView& v, int minLevel, int d, float invN, float uy,
+  float uz, int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure, const Mask& mask,
+  double& sse, double& maxAbs)
+{
+  if (blend == 1)
+    errorRow<1, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, rd, measure, mask, sse, maxAbs);
+  else if (blend == 4)
+    errorRow<4, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, rd, measure, mask, sse, maxAbs);
+  else
+    errorRow<8, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, rd, measure, mask, sse, maxAbs);
+}
+
+/// Rows [row0, row1) of one cell (row = ly + ry * lz within the cell): an item is an
+/// index into the pass's cells (active) or, from `count` on, into the ring list.
+struct Piece
+{
+  uint32_t item;
+  uint32_t row0, row1;
+};
+
+/// The depth's error pass split into pieces for the threads; the partial sums are combined
+/// in a fixed order. Big cells are split into row ranges.
+struct Pieces
+{
+  std::vector<Piece> list;
+  size_t active = 0;             // list[0..active) are the active cells' pieces
+  std::vector<double> cellCount; // samples of each active node's cell (within the input)
+};
+
+void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Pieces& P)
+{
+  const std::vector<Cell>& cells = ps.cells;
+  const size_t count = cells.size();
+  const int cs = lc.cs;
+  std::vector<Piece>& pieces = P.list;
+  const uint32_t rowLen = static_cast<uint32_t>(std::min(cs, S.dims[0]));
+  const uint64_t target = 16384;
+  auto addPieces = [&](uint32_t item, const Cell& c) {
+    int ry = std::min(cs, S.dims[1] - static_cast<int>(c.y) * cs);
+    int rz = std::min(cs, S.dims[2] - static_cast<int>(c.z) * cs);
+    uint32_t rows = static_cast<uint32_t>(ry * rz);
+    uint32_t per = static_cast<uint32_t>(std::max<uint64_t>(1, target / std::max<uint32_t>(rowLen, 1)));
+    for (uint32_t r0 = 0; r0 < rows; r0 += per)
+      pieces.push_back(Piece{ item, r0, std::min(rows, r0 + per) });
+  };
+  for (size_t i = 0; i < count; ++i)
+    if (lc.active.inside(cells[i].x, cells[i].y, cells[i].z))
+      addPieces(static_cast<uint32_t>(i), cells[i]);
+  P.active = pieces.size();
+  // Ring cells only keep the running reconstruction current (their samples get the
+  // neighbours' terms); without one (low memory) nothing is measured there.
+  if (blendOf(S) != 1 && !S.lowMemory)
+    for (size_t i = 0; i < lc.ringList.size(); ++i)
+      addPieces(static_cast<uint32_t>(count + i), lc.ringList[i]);
+  P.cellCount.assign(count, 0.0);
+  for (size_t p = 0; p < P.active; ++p)
+  {
+    const Cell& c = cells[pieces[p].item];
+    P.cellCount[pieces[p].item] += static_cast<double>(pieces[p].row1 - pieces[p].row0) *
+      (std::min(static_cast<int>(c.x) * cs + cs, S.dims[0]) - static_cast<int>(c.x) * cs);
+  }
+}
+
+/**
+ * Postpone the increment of nodes whose subdivision a subset of their samples already
+ * proves (every 4th sample per axis, then every 2nd where the first subset's sum promises
+ * it). Sets ps.postponed[i] and nodeErr[i] (a lower bound: enough for the decision); false
+ * when aborted.
+ */
+bool subsetProofs(const Setup& S, const Rule& rule, const Bracket& bracket, const OctreeView& v2,
+  const LevelCells& lc, const Pieces& P, PassState& ps, const std::vector<float>& recon,
+  std::vector<NodeError>& nodeErr)
+{
+  const int d = lc.d, cs = lc.cs, blend = blendOf(S);
+  const float invN = 1.0f / static_cast<float>(S.N);
+  const std::vector<Cell>& cells = ps.cells;
+  const size_t count = cells.size();
+  const std::vector<Piece>& pieces = P.list;
+  const size_t activePieces = P.active;
+  std::vector<uint8_t>& postponed = ps.postponed;
+  std::vector<NodeError> sub4(count), stageErr(activePieces);
+  for (int step : { 4, 2 })
+  {
+    std::vector<char> tryNode(count, 0);
+    for (size_t i = 0; i < count; ++i)
+    {
+      if (P.cellCount[i] <= 0 || postponed[i])
+        continue;
+      NodeError guess = sub4[i];
+      guess.sse *= 4.0; // half of what every 2nd sample would give if like every 4th
+      guess.count = P.cellCount[i];
+      tryNode[i] = step == 4 || rule(guess, d);
+    }
+    const long na = static_cast<long>(activePieces);
+    withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
+      for (long p = 0; p < na; ++p)
+      {
+        const Piece pc = pieces[p];
+        NodeError e;
+        if (!tryNode[pc.item] || aborted(S))
+        {
+          stageErr[p] = e;
+          continue;
+        }
+        const Cell c = cells[pc.item];
+        const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
+        const int x1 = std::min(x0 + cs, S.dims[0]);
+        const int ry = std::min(cs, S.dims[1] - y0);
+        const int off = step / 2, ml = S.lowMemory ? 0 : ps.pend[pc.item];
+        for (uint32_t row = pc.row0; row < pc.row1; ++row)
+        {
+          const int ly = static_cast<int>(row % ry), lz = static_cast<int>(row / ry);
+          if (ly % step != off || lz % step != off)
+            continue;
+          const int y = y0 + ly, z = z0 + lz;
+          const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+          const size_t base = sampleIndex(S, 0, y, z);
+          const float* rc = recon.data();
+          if (S.lowMemory)
+            subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
+          else
+            subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
+        }
+        stageErr[p] = e;
+      }
+    });
+    if (aborted(S))
+      return false;
+    std::vector<NodeError> sub(count);
+    for (size_t p = 0; p < activePieces; ++p)
+    {
+      NodeError& ne = sub[pieces[p].item];
+      ne.sse += stageErr[p].sse;
+      ne.maxAbs = std::max(ne.maxAbs, stageErr[p].maxAbs);
+    }
+    for (size_t i = 0; i < count; ++i)
+    {
+      if (!tryNode[i])
+        continue;
+      sub[i].count = P.cellCount[i];
+      if (step == 4)
+        sub4[i] = sub[i];
+      // In a bracketed global-RMS search the decision must also hold for every
+      // lambda of the bracket (a later pass may resume from this level).
+      if (rule(sub[i], d) && !bracket.unstable(sub[i]))
+      {
+        postponed[i] = 1;
+        nodeErr[i] = sub[i]; // a lower bound: enough for the decision
+      }
+    }
+  }
+  return true;
+}
+
+/// A ring cell's sample gets this depth's terms only from the neighbours on the side of its
+/// own half-cell: octant[o] says whether half-cell o has an active neighbour there.
+void ringOctants(const LevelCells& lc, const Cell& c, bool octant[8])
+{
+  for (int o = 0; o < 8; ++o)
+  {
+    const int hx = (o & 1) ? 1 : -1, hy = (o & 2) ? 1 : -1, hz = (o & 4) ? 1 : -1;
+    bool any = false;
+    for (int m = 1; m < 8 && !any; ++m)
+    {
+      int qx = c.x + ((m & 1) ? hx : 0), qy = c.y + ((m & 2) ? hy : 0),
+          qz = c.z + ((m & 4) ? hz : 0);
+      any = lc.active.inside(qx, qy, qz) && lc.active.test(lc.active.index(qx, qy, qz));
+    }
+    octant[o] = any;
+  }
+}
+
+/**
+ * Low memory: nothing is stored, so a cell's pass can stop as soon as the rows it has
+ * measured so far (all its pieces together) prove the subdivision, as a subset does: their
+ * squared-error sum and max are lower bounds of the cell's. Which rows that took depends on
+ * the threads; the decision does not (every rule is monotone in sse and max, and, in a
+ * bracketed global-RMS search, the bound must lie outside the bracket, as for the subsets).
+ * Cells that are not proven are measured on all their samples and summed in the fixed order
+ * of the pieces.
+ */
+struct EarlyStop
+{
+  bool on = false;
+  std::unique_ptr<std::atomic<int>[]> stopCell;
+  std::unique_ptr<std::atomic<double>[]> doneSse, doneMax;
+  std::vector<NodeError> proof;
+  void reset(size_t count)
+  {
+    on = true;
+    stopCell.reset(new std::atomic<int>[count]);
+    doneSse.reset(new std::atomic<double>[count]);
+    doneMax.reset(new std::atomic<double>[count]);
+    for (size_t i = 0; i < count; ++i)
+    {
+      stopCell[i].store(0, std::memory_order_relaxed);
+      doneSse[i].store(0.0, std::memory_order_relaxed);
+      doneMax[i].store(0.0, std::memory_order_relaxed);
+    }
+    proof.assign(count, NodeError());
+  }
+};
+
+/// The error pass over every piece not postponed: pieceErr[p] for the active pieces.
+template <class Rd>
+void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
+  const OctreeView& v2, const LevelCells& lc, const Pieces& P, const PassState& ps,
+  std::vector<float>& recon, EarlyStop& es, std::vector<NodeError>& pieceErr, const Rd& rd)
+{
+  const int d = lc.d, cs = lc.cs, blend = blendOf(S);
+  const float invN = 1.0f / static_cast<float>(S.N);
+  const size_t count = ps.cells.size();
+  const std::vector<Piece>& pieces = P.list;
+  const long np = static_cast<long>(pieces.size());
+#pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
+  for (long p = 0; p < np; ++p)
+  {
+    if (aborted(S))
+      continue;
+    const Piece pc = pieces[p];
+    const bool isActive = pc.item < count;
+    if (isActive && ps.postponed[pc.item])
+      continue;
+    const bool canStop = es.on && isActive;
+    bool stopped = false;
+    // Ring cells belong to leaves of earlier depths: never postponed, so current.
+    const int ml = isActive ? ps.pend[pc.item] : d;
+    const Cell c = isActive ? ps.cells[pc.item] : lc.ringList[pc.item - count];
+    const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
+    const int x1 = std::min(x0 + cs, S.dims[0]);
+    const int ry = std::min(cs, S.dims[1] - y0);
+    NodeError e;
+    bool octant[8] = { true, true, true, true, true, true, true, true };
+    if (!isActive)
+      ringOctants(lc, c, octant);
+    const int half = cs / 2;
+    for (uint32_t row = pc.row0; row < pc.row1; ++row)
+    {
+      if (canStop && es.stopCell[pc.item].load(std::memory_order_relaxed))
+      {
+        stopped = true; // another piece of the cell proved it
+        break;
+      }
+      const int y = y0 + static_cast<int>(row % ry), z = z0 + static_cast<int>(row / ry);
+      const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+      const int oyz = (y - y0 >= half ? 2 : 0) | (z - z0 >= half ? 4 : 0);
+      if (!isActive && !octant[oyz] && !octant[oyz | 1])
+        continue;
+      const size_t j = sampleIndex(S, x0, y, z);
+      // Onto the running value: bit-identical to evaluate(0..d), what the sampler gets.
+      auto all = [](int) { return true; };
+      auto ring = [&](int x) { return octant[oyz | (x - x0 >= half ? 1 : 0)]; };
+      float* rc = recon.data();
+      if (S.lowMemory) // active cells only (no ring pieces): F_{0..d} from scratch
+      {
+        errorRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+        if (canStop)
+        {
+          NodeError g;
+          g.sse = es.doneSse[pc.item].load(std::memory_order_relaxed) + e.sse;
+          g.maxAbs = std::max(es.doneMax[pc.item].load(std::memory_order_relaxed), e.maxAbs);
+          g.count = P.cellCount[pc.item];
+          if (rule(g, d) && !bracket.unstable(g))
+          {
+            if (es.stopCell[pc.item].exchange(1) == 0)
+              es.proof[pc.item] = g;
+            stopped = true;
+            break;
+          }
+        }
+      }
+      else if (isActive)
+        errorRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+      else if (blend == 4)
+        errorRow<4, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+      else
+        errorRow<8, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+    }
+    if (canStop && !stopped)
+    {
+      atomicAdd(es.doneSse[pc.item], e.sse);
+      atomicMax(es.doneMax[pc.item], e.maxAbs);
+    }
+    if (isActive)
+    {
+      e.count = static_cast<double>(pc.row1 - pc.row0) * (x1 - x0);
+      pieceErr[p] = e;
+    }
+  }
+}
+
+} // namespace
+
+bool levelErrorPass(const Setup& S, const Rule& rule, const Bracket& bracket, const Octree& tree,
+  const LevelCells& lc, PassState& ps, std::vector<float>& recon, std::vector<NodeError>& nodeErr)
+{
+  const int d = lc.d, cs = lc.cs;
+  const int maxDepth = maxDepthOf(S);
+  const size_t count = ps.cells.size();
+  nodeErr.assign(count, NodeError());
+  const OctreeView v2 = tree.view();
+  Pieces P;
+  makePieces(S, ps, lc, P);
+  // Not at depth L-2 and deeper: the full-resolution fit reads recon.
+  ps.postponed.assign(count, 0);
+  if (S.subsetProofs && d < maxDepth && d < S.L - 2 && cs >= 8 &&
+    !subsetProofs(S, rule, bracket, v2, lc, P, ps, recon, nodeErr))
+    return false;
+  EarlyStop es;
+  if (S.lowMemory && S.subsetProofs && d < maxDepth && cs >= 8)
+    es.reset(count);
+  std::vector<NodeError> pieceErr(P.active);
+  withReader(S.in, [&](auto rd) {
+    measurePieces(S, rule, bracket, v2, lc, P, ps, recon, es, pieceErr, rd);
+  });
+  if (aborted(S))
+    return false;
+  if (es.on)
+    for (size_t i = 0; i < count; ++i)
+      if (es.stopCell[i].load(std::memory_order_relaxed))
+      {
+        ps.postponed[i] = 1; // proven: subdivided, its pieces' partial sums are not used
+        nodeErr[i] = es.proof[i];
+      }
+  for (size_t p = 0; p < P.active; ++p)
+  {
+    if (ps.postponed[P.list[p].item])
+      continue;
+    NodeError& ne = nodeErr[P.list[p].item];
+    ne.sse += pieceErr[p].sse;
+    ne.maxAbs = std::max(ne.maxAbs, pieceErr[p].maxAbs);
+    ne.count += pieceErr[p].count;
+  }
+  return true;
+}
+
+bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double progressLo,
+  double progressHi, PassResult& out)
+{
+  // Deterministic: per-slice partials summed in order.
+  const Octree& tree = out.tree;
+  const float invN = 1.0f / static_cast<float>(S.N);
+  const int nx = S.dims[0], ny = S.dims[1];
+  const int blend = blendOf(S);
+  if (S.lowMemory)
+  {
+    // No reconstruction kept: F on every input sample from scratch, row by row through the
+    // descent cache; each slice's squared errors are summed in index order, the slices in
+    // order, exactly as the loop over recon below (the same sum, bit for bit).
+    if (S.control && S.control->progress)
+      S.control->progress(progressHi - 0.02 * (progressHi - progressLo), "error");
+    const int nz = S.dims[2];
+    std::vector<double> sse(nz), mx(nz);
+    const OctreeView v = tree.view();
+    withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
+      for (int z = 0; z < nz; ++z)
+      {
+        double a = 0, m = 0;
+        if (!aborted(S))
+          for (int y = 0; y < ny; ++y)
+          {
+            const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+            const size_t base = sampleIndex(S, 0, y, z);
+            if (blend == 1)
+              finalRow<1>(v, invN, uy, uz, nx, base, rd, a, m);
+            else if (blend == 4)
+              finalRow<4>(v, invN, uy, uz, nx, base, rd, a, m);
+            else
+              finalRow<8>(v, invN, uy, uz, nx, base, rd, a, m);
+          }
+        sse[z] = a;
+        mx[z] = m;
+      }
+    });
+    if (aborted(S))
+      return false;
+    out.sse = 0;
+    out.maxAbs = 0;
+    for (int z = 0; z < nz; ++z)
+    {
+      out.sse += sse[z];
+      out.maxAbs = std::max(out.maxAbs, mx[z]);
+    }
+  }
+  else
+  {
+    const int nz = S.dims[2];
+    std::vector<double> sse(nz), mx(nz);
+    const size_t slice = static_cast<size_t>(S.dims[0]) * S.dims[1];
+    withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(static) num_threads(S.threads)
+      for (int z = 0; z < nz; ++z)
+      {
+        double a = 0, m = 0;
+        for (size_t i = slice * z, e = slice * (z + 1); i < e; ++i)
+        {
+          double ev = static_cast<double>(recon[i]) - rd(i);
+          a += ev * ev;
+          m = std::max(m, std::fabs(ev));
+        }
+        sse[z] = a;
+        mx[z] = m;
+      }
+    });
+    out.sse = 0;
+    out.maxAbs = 0;
+    for (int z = 0; z < nz; ++z)
+    {
+      out.sse += sse[z];
+      out.maxAbs = std::max(out.maxAbs, mx[z]);
+    }
+  }
+  out.ok = true;
+  return true;
+}
+
+} // namespace fit
+} // namespace rbf
