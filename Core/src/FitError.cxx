@@ -18,19 +18,17 @@ namespace
 /**
  * The error pass's inner loop over one row of full-resolution samples: adds depth d's
  * terms onto the running reconstruction with the one evaluator (rbf::evaluateBlendRange
- * through a row's SlotCache,
- * called here with its blend mode, depth range and null gradient known at compile time;
- * `flatten` inlines it into this loop so the unused gradient work is dropped. Same
- * function, same float operations in the same order: the values are bit-identical to
- * evaluate(0..d)). recon[j] holds evaluate(0..minLevel-1); minLevel < d when the cell's
- * earlier increments were postponed (see subsetRow). mask(x) says whether sample x gets any
- * term of depth d (ring cells: only octants next to an active cell); sse/maxAbs accumulate
- * when `measure` is set.
+ * through a row's SlotCache, called here with its blend mode, depth range and null gradient
+ * known at compile time; `flatten` inlines it into this loop so the unused gradient work is
+ * dropped. Same function, same float operations in the same order: the values are
+ * bit-identical to evaluate(0..d)). recon[j] holds evaluate(0..minLevel-1); minLevel < d
+ * when the cell's earlier increments were postponed (see subsetRow). mask(x) says whether
+ * sample x gets any term of depth d (ring cells: only octants next to an active cell);
+ * vals[x - x0] gets the value of each such sample (for addRowError).
  */
-template <int Blend, bool Store, class Rd, class Mask>
+template <int Blend, bool Store, class Mask>
 __attribute__((flatten)) void errorRow(const OctreeView& v, int minLevel, int d, float invN,
-  float uy, float uz, int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure,
-  const Mask& mask, double& sse, double& maxAbs)
+  float uy, float uz, int x0, int x1, size_t j, float* recon, const Mask& mask, float* vals)
 {
   // Consecutive samples of a row share most depths' cells: the ray casters' descent cache
   // (same function, bit for bit) skips re-descending those. Without Store (low-memory
@@ -46,63 +44,73 @@ __attribute__((flatten)) void errorRow(const OctreeView& v, int minLevel, int d,
       Store ? minLevel : 0, d, nullptr, cache, Store ? recon[j] : 0.0f);
     if (Store)
       recon[j] = r;
-    if (measure)
-    {
-      const double ev = static_cast<double>(r) - rd(j);
-      sse += ev * ev;
-      maxAbs = std::max(maxAbs, std::fabs(ev));
-    }
+    vals[x - x0] = r;
   }
 }
 
 /**
- * Squared-error sum and max |error| of F_{0..d} over every `step`-th sample of a row, from
- * x0 on, without storing anything: a subset of a cell's samples. The sum over a subset is
- * a lower bound of the cell's sum (and the max a lower bound of its max), so when it
- * already makes the subdivision rule true the node is subdivided exactly as the full sum
- * would decide, and the cell's own error pass at this depth can be skipped: its samples
+ * F_{0..d} at every `step`-th sample of a row, from x0 on, into vals (returns their number),
+ * without storing anything: a subset of a cell's samples. The squared-error sum over a
+ * subset is a lower bound of the cell's sum (and the max a lower bound of its max), so when
+ * it already makes the subdivision rule true the node is subdivided exactly as the full
+ * sum would decide, and the cell's own error pass at this depth can be skipped: its samples
  * get this depth's terms together with the next depth's, in one call (same terms, same
  * order, same float result; one location-code descent instead of two).
  */
-template <int Blend, bool Stored, class Rd>
-__attribute__((flatten)) void subsetRow(const OctreeView& v, int minLevel, int d, float invN,
-  float uy, float uz, int x0, int x1, int step, size_t rowBase, const float* recon, const Rd& rd,
-  double& sse, double& maxAbs)
+template <int Blend, bool Stored>
+__attribute__((flatten)) int subsetRow(const OctreeView& v, int minLevel, int d, float invN,
+  float uy, float uz, int x0, int x1, int step, size_t rowBase, const float* recon, float* vals)
 {
   SlotCache<Blend, true> cache;
   cache.reset();
+  int n = 0;
   for (int x = x0; x < x1; x += step)
   {
     const size_t j = rowBase + static_cast<size_t>(x);
-    const float r = evaluateBlendRangeCached<Blend, true>(v, make_vec3((x + 0.5f) * invN, uy, uz),
+    vals[n++] = evaluateBlendRangeCached<Blend, true>(v, make_vec3((x + 0.5f) * invN, uy, uz),
       Stored ? minLevel : 0, d, nullptr, cache, Stored ? recon[j] : 0.0f);
-    const double ev = static_cast<double>(r) - rd(j);
-    sse += ev * ev;
-    maxAbs = std::max(maxAbs, std::fabs(ev));
   }
+  return n;
 }
 
 /**
  * Low-memory mode's whole-volume error for one row of input samples: F over all depths
  * from scratch (through the row's descent cache, the same float as the running
- * reconstruction), its squared error added in index order onto `sse`: the same sum, in the
- * same order, as the reconstruction mode's per-slice loop over recon.
+ * reconstruction) into vals; addRowError then adds its squared errors in index order: the
+ * same sum, in the same order, as the reconstruction mode's per-slice loop over recon.
  */
-template <int Blend, class Rd>
+template <int Blend>
 __attribute__((flatten)) void finalRow(const OctreeView& v, float invN, float uy, float uz, int nx,
-  size_t rowBase, const Rd& rd, double& sse, double& maxAbs)
+  float* vals)
 {
   SlotCache<Blend, true> cache;
   cache.reset();
   const int all = v.levels > 0 ? v.levels - 1 : 0;
   for (int x = 0; x < nx; ++x)
-  {
-    const float r = evaluateBlendRangeCached<Blend, true>(
+    vals[x] = evaluateBlendRangeCached<Blend, true>(
       v, make_vec3((x + 0.5f) * invN, uy, uz), 0, all, nullptr, cache);
-    const double ev = static_cast<double>(r) - rd(rowBase + static_cast<size_t>(x));
-    sse += ev * ev;
-    maxAbs = std::max(maxAbs, std::fabs(ev));
-  }
+}
+
+/**
+ * Adds the squared errors of n values against input samples j0, j0 + step, ... onto sse
+ * (in that order) and their max |error| onto maxAbs. The evaluation above does not depend
+ * on the input's sample type: only this loop is instantiated per type.
+ */
+void addRowError(const FitInput& in, const float* vals, int n, size_t j0, int step, double& sse,
+  double& maxAbs)
+{
+  withReader(in, [&](auto rd) {
+    double a = sse, m = maxAbs;
+    size_t j = j0;
+    for (int k = 0; k < n; ++k, j += static_cast<size_t>(step))
+    {
+      const double ev = static_cast<double>(vals[k]) - rd(j);
+      a += ev * ev;
+      m = std::max(m, std::fabs(ev));
+    }
+    sse = a;
+    maxAbs = m;
+  });
 }
 
 inline void atomicAdd(std::atomic<double>& a, double v)
@@ -122,30 +130,27 @@ inline void atomicMax(std::atomic<double>& a, double v)
 }
 
 /// Row-dispatching wrappers: the blend count as a template argument.
-template <bool Stored, class Rd>
-void subsetRowAny(int blend, const OctreeView& v, int minLevel, int d, float invN, float uy,
-  float uz, int x0, int x1, int step, size_t rowBase, const float* recon, const Rd& rd,
-  double& sse, double& maxAbs)
+template <bool Stored>
+int subsetRowAny(int blend, const OctreeView& v, int minLevel, int d, float invN, float uy,
+  float uz, int x0, int x1, int step, size_t rowBase, const float* recon, float* vals)
 {
   if (blend == 1)
-    subsetRow<1, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, rd, sse, maxAbs);
-  else if (blend == 4)
-    subsetRow<4, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, rd, sse, maxAbs);
-  else
-    subsetRow<8, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, rd, sse, maxAbs);
+    return subsetRow<1, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, vals);
+  if (blend == 4)
+    return subsetRow<4, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, vals);
+  return subsetRow<8, Stored>(v, minLevel, d, invN, uy, uz, x0, x1, step, rowBase, recon, vals);
 }
 
-template <bool Store, class Rd, class Mask>
+template <bool Store, class Mask>
 void errorRowAny(int blend, const OctreeView& v, int minLevel, int d, float invN, float uy,
-  float uz, int x0, int x1, size_t j, float* recon, const Rd& rd, bool measure, const Mask& mask,
-  double& sse, double& maxAbs)
+  float uz, int x0, int x1, size_t j, float* recon, const Mask& mask, float* vals)
 {
   if (blend == 1)
-    errorRow<1, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, rd, measure, mask, sse, maxAbs);
+    errorRow<1, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, mask, vals);
   else if (blend == 4)
-    errorRow<4, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, rd, measure, mask, sse, maxAbs);
+    errorRow<4, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, mask, vals);
   else
-    errorRow<8, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, rd, measure, mask, sse, maxAbs);
+    errorRow<8, Store>(v, minLevel, d, invN, uy, uz, x0, x1, j, recon, mask, vals);
 }
 
 /// Rows [row0, row1) of one cell (row = ly + ry * lz within the cell): an item is an
@@ -230,39 +235,38 @@ bool subsetProofs(const Setup& S, const Rule& rule, const Bracket& bracket, cons
       tryNode[i] = step == 4 || rule(guess, d);
     }
     const long na = static_cast<long>(activePieces);
-    withReader(S.in, [&](auto rd) {
 #pragma omp parallel for schedule(dynamic, 4) num_threads(S.threads)
-      for (long p = 0; p < na; ++p)
+    for (long p = 0; p < na; ++p)
+    {
+      const Piece pc = pieces[p];
+      NodeError e;
+      if (!tryNode[pc.item] || aborted(S))
       {
-        const Piece pc = pieces[p];
-        NodeError e;
-        if (!tryNode[pc.item] || aborted(S))
-        {
-          stageErr[p] = e;
-          continue;
-        }
-        const Cell c = cells[pc.item];
-        const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
-        const int x1 = std::min(x0 + cs, S.dims[0]);
-        const int ry = std::min(cs, S.dims[1] - y0);
-        const int off = step / 2, ml = S.lowMemory ? 0 : ps.pend[pc.item];
-        for (uint32_t row = pc.row0; row < pc.row1; ++row)
-        {
-          const int ly = static_cast<int>(row % ry), lz = static_cast<int>(row / ry);
-          if (ly % step != off || lz % step != off)
-            continue;
-          const int y = y0 + ly, z = z0 + lz;
-          const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-          const size_t base = sampleIndex(S, 0, y, z);
-          const float* rc = recon.data();
-          if (S.lowMemory)
-            subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
-          else
-            subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, rd, e.sse, e.maxAbs);
-        }
         stageErr[p] = e;
+        continue;
       }
-    });
+      const Cell c = cells[pc.item];
+      const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
+      const int x1 = std::min(x0 + cs, S.dims[0]);
+      const int ry = std::min(cs, S.dims[1] - y0);
+      const int off = step / 2, ml = S.lowMemory ? 0 : ps.pend[pc.item];
+      std::vector<float> vals(static_cast<size_t>(std::max(x1 - x0, 1)));
+      for (uint32_t row = pc.row0; row < pc.row1; ++row)
+      {
+        const int ly = static_cast<int>(row % ry), lz = static_cast<int>(row / ry);
+        if (ly % step != off || lz % step != off)
+          continue;
+        const int y = y0 + ly, z = z0 + lz;
+        const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+        const size_t base = sampleIndex(S, 0, y, z);
+        const float* rc = recon.data();
+        const int k = S.lowMemory
+          ? subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, vals.data())
+          : subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, vals.data());
+        addRowError(S.in, vals.data(), k, base + static_cast<size_t>(x0 + off), step, e.sse, e.maxAbs);
+      }
+      stageErr[p] = e;
+    }
     if (aborted(S))
       return false;
     std::vector<NodeError> sub(count);
@@ -341,10 +345,9 @@ struct EarlyStop
 };
 
 /// The error pass over every piece not postponed: pieceErr[p] for the active pieces.
-template <class Rd>
 void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
   const OctreeView& v2, const LevelCells& lc, const Pieces& P, const PassState& ps,
-  std::vector<float>& recon, EarlyStop& es, std::vector<NodeError>& pieceErr, const Rd& rd)
+  std::vector<float>& recon, EarlyStop& es, std::vector<NodeError>& pieceErr)
 {
   const int d = lc.d, cs = lc.cs, blend = blendOf(S);
   const float invN = 1.0f / static_cast<float>(S.N);
@@ -373,6 +376,7 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
     if (!isActive)
       ringOctants(lc, c, octant);
     const int half = cs / 2;
+    std::vector<float> vals(static_cast<size_t>(std::max(x1 - x0, 1)));
     for (uint32_t row = pc.row0; row < pc.row1; ++row)
     {
       if (canStop && es.stopCell[pc.item].load(std::memory_order_relaxed))
@@ -392,7 +396,8 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
       float* rc = recon.data();
       if (S.lowMemory) // active cells only (no ring pieces): F_{0..d} from scratch
       {
-        errorRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
+        errorRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0, x1, j, rc, all, vals.data());
+        addRowError(S.in, vals.data(), x1 - x0, j, 1, e.sse, e.maxAbs);
         if (canStop)
         {
           NodeError g;
@@ -409,11 +414,14 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
         }
       }
       else if (isActive)
-        errorRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, true, all, e.sse, e.maxAbs);
-      else if (blend == 4)
-        errorRow<4, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+      {
+        errorRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0, x1, j, rc, all, vals.data());
+        addRowError(S.in, vals.data(), x1 - x0, j, 1, e.sse, e.maxAbs);
+      }
+      else if (blend == 4) // ring cells: only kept current, not measured
+        errorRow<4, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, ring, vals.data());
       else
-        errorRow<8, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, rd, false, ring, e.sse, e.maxAbs);
+        errorRow<8, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, ring, vals.data());
     }
     if (canStop && !stopped)
     {
@@ -449,9 +457,7 @@ bool levelErrorPass(const Setup& S, const Rule& rule, const Bracket& bracket, co
   if (S.lowMemory && S.subsetProofs && d < maxDepth && cs >= 8)
     es.reset(count);
   std::vector<NodeError> pieceErr(P.active);
-  withReader(S.in, [&](auto rd) {
-    measurePieces(S, rule, bracket, v2, lc, P, ps, recon, es, pieceErr, rd);
-  });
+  measurePieces(S, rule, bracket, v2, lc, P, ps, recon, es, pieceErr);
   if (aborted(S))
     return false;
   if (es.on)
@@ -491,27 +497,27 @@ bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double pr
     const int nz = S.dims[2];
     std::vector<double> sse(nz), mx(nz);
     const OctreeView v = tree.view();
-    withReader(S.in, [&](auto rd) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
-      for (int z = 0; z < nz; ++z)
-      {
-        double a = 0, m = 0;
-        if (!aborted(S))
-          for (int y = 0; y < ny; ++y)
-          {
-            const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-            const size_t base = sampleIndex(S, 0, y, z);
-            if (blend == 1)
-              finalRow<1>(v, invN, uy, uz, nx, base, rd, a, m);
-            else if (blend == 4)
-              finalRow<4>(v, invN, uy, uz, nx, base, rd, a, m);
-            else
-              finalRow<8>(v, invN, uy, uz, nx, base, rd, a, m);
-          }
-        sse[z] = a;
-        mx[z] = m;
-      }
-    });
+    for (int z = 0; z < nz; ++z)
+    {
+      double a = 0, m = 0;
+      std::vector<float> vals(static_cast<size_t>(nx));
+      if (!aborted(S))
+        for (int y = 0; y < ny; ++y)
+        {
+          const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
+          const size_t base = sampleIndex(S, 0, y, z);
+          if (blend == 1)
+            finalRow<1>(v, invN, uy, uz, nx, vals.data());
+          else if (blend == 4)
+            finalRow<4>(v, invN, uy, uz, nx, vals.data());
+          else
+            finalRow<8>(v, invN, uy, uz, nx, vals.data());
+          addRowError(S.in, vals.data(), nx, base, 1, a, m);
+        }
+      sse[z] = a;
+      mx[z] = m;
+    }
     if (aborted(S))
       return false;
     out.sse = 0;
