@@ -22,20 +22,6 @@ if(RBF_CPU_AVX2 AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND
     COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off;-fno-weak"
     COMPILE_DEFINITIONS RBF_BUILD_AVX2_TILES=1)
 endif()
-# Core sources compiled at -O0 whatever the build type's flags say. CI's sanitizer stage
-# builds at -O1 (its tests run ~2.5x faster than at -O0) and lists Fit.cxx here: GCC 12 at
-# -O1 with -fsanitize=address or =undefined spends over 10 minutes on it (fitPass, one large
-# function with OpenMP regions), against 31 s at -O0.
-set(RBF_CORE_O0_SOURCES "" CACHE STRING
-  "Core/src files (names, semicolon-separated) compiled at -O0, e.g. Fit.cxx under sanitizers")
-foreach(_rbf_src IN LISTS RBF_CORE_O0_SOURCES)
-  if(NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/${_rbf_src}")
-    message(FATAL_ERROR "RBF_CORE_O0_SOURCES: no Core/src/${_rbf_src}")
-  endif()
-  # Source options come after the target's and CMAKE_CXX_FLAGS, and GCC takes the last -O.
-  set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/${_rbf_src}" APPEND PROPERTY
-    COMPILE_OPTIONS -O0)
-endforeach()
 if(TARGET glm::glm)
   target_link_libraries(rbfcore PRIVATE glm::glm)
 endif()

@@ -260,10 +260,11 @@ bool subsetProofs(const Setup& S, const Rule& rule, const Bracket& bracket, cons
         const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
         const size_t base = sampleIndex(S, 0, y, z);
         const float* rc = recon.data();
+        float* out = vals.data();
         const int k = S.lowMemory
-          ? subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, vals.data())
-          : subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, vals.data());
-        addRowError(S.in, vals.data(), k, base + static_cast<size_t>(x0 + off), step, e.sse, e.maxAbs);
+          ? subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, out)
+          : subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, out);
+        addRowError(S.in, out, k, base + static_cast<size_t>(x0 + off), step, e.sse, e.maxAbs);
       }
       stageErr[p] = e;
     }
