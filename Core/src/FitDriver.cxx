@@ -5,6 +5,7 @@
 
 #include "rbf/Bounds.h"
 
+#include <cfloat>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -192,6 +193,35 @@ std::string checkInput(const FitInput& input, const FitParameters& params)
     return "the threshold must be a finite number >= 0";
   if (params.blend != 1 && params.blend != 4 && params.blend != 8)
     return "blend must be 1, 4 or 8";
+  return std::string();
+}
+
+/**
+ * Why the scanned values cannot be stored in the format, empty when they can: the weights
+ * and the reconstruction are float32, so values (or a range) beyond float32's largest value
+ * would overflow, and a variation of fewer than 8 float32 steps at the values' magnitude
+ * would be fitted as noise around one float32 value (the error measured against the input
+ * would be most of the range, whatever the threshold).
+ */
+std::string unrepresentable(const Setup& S)
+{
+  const double magnitude = std::max(std::fabs(S.vmin), std::fabs(S.vmax));
+  const double range = S.vmax - S.vmin;
+  std::ostringstream m;
+  if (magnitude > FLT_MAX || range > FLT_MAX)
+  {
+    m << "the values (" << S.vmin << " to " << S.vmax << ") exceed what the .rbf format stores "
+      << "(float32, magnitudes up to " << FLT_MAX << "): rescale the data before fitting";
+    return m.str();
+  }
+  const double step = magnitude * FLT_EPSILON; // float32 spacing at the magnitude, within 2x
+  if (range > 0 && range < 8 * step)
+  {
+    m << "the values vary by " << range << " around " << magnitude
+      << ", below the float32 resolution the .rbf format stores (steps of about " << step
+      << " there, at least 8 needed): subtract an offset (e.g. the minimum) before fitting";
+    return m.str();
+  }
   return std::string();
 }
 
@@ -453,6 +483,9 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   }
   if (aborted(S))
     return fail("aborted");
+  const std::string unfit = unrepresentable(S);
+  if (!unfit.empty())
+    return fail(unfit);
   const double range = S.vmax - S.vmin;
 
   OctreeInfo info;

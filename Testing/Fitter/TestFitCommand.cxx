@@ -44,6 +44,22 @@ std::vector<char> slurp(const std::string& path)
 }
 
 bool exists(const std::string& p) { return access(p.c_str(), F_OK) == 0; }
+
+/// stdout and stderr of `rbf SUBCOMMAND ARGS`.
+std::string capture(const std::string& subcommand, const std::string& args)
+{
+  std::string cmd = "'" + rbfTool + "' " + subcommand + " " + args + " 2>&1";
+  std::string out;
+  if (FILE* f = popen(cmd.c_str(), "r"))
+  {
+    char buf[512];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0)
+      out.append(buf, n);
+    pclose(f);
+  }
+  return out;
+}
 } // namespace
 
 int main(int argc, char** argv)
@@ -135,6 +151,33 @@ int main(int argc, char** argv)
     RBF_CHECK(run("'" + vti + "'") == 2);
     RBF_CHECK(run("'" + rawPath + "' -o '" + o + "' --dims 400 36 30 --type uint16") != 0);
     RBF_CHECK(run("'" + vti + "' -o '" + o + "' --max-error 0.001") != 0); // unreachable
+    RBF_CHECK(!exists(o));
+  }
+  // `rbf info` reports the fit's errors, and no fit time the file does not record (the
+  // fitter leaves it unset so that the file is the same for every run and thread count).
+  {
+    const std::string o = dir + "/info.rbf";
+    RBF_CHECK(run("'" + vti + "' -o '" + o + "'") == 0);
+    const std::string info = capture("info", "'" + o + "'");
+    std::printf("%s", info.c_str());
+    const size_t r = info.find("results: RMS error");
+    RBF_CHECK(r != std::string::npos);
+    RBF_CHECK(info.find(" 0 s", r) == std::string::npos);
+  }
+  // float64 values beyond float32's range: refused with that reason, nothing written.
+  {
+    const std::string big = dir + "/big.raw", o = dir + "/big.rbf";
+    std::remove(o.c_str());
+    std::vector<double> v(8 * 8 * 8);
+    for (size_t i = 0; i < v.size(); ++i)
+      v[i] = 1e300 * static_cast<double>(i % 7);
+    std::ofstream(big, std::ios::binary)
+      .write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * 8));
+    const std::string msg =
+      capture("fit", "'" + big + "' -o '" + o + "' --dims 8 8 8 --type float64");
+    std::printf("%s", msg.c_str());
+    RBF_CHECK(msg.find("exceed what the .rbf format stores") != std::string::npos);
+    RBF_CHECK(msg.find("float32") != std::string::npos);
     RBF_CHECK(!exists(o));
   }
   return RBF_TEST_RESULT();

@@ -108,9 +108,15 @@ int infoMain(int argc, char** argv)
     widthName(in.fit.widthMethod), 100.0 * in.fit.threshold, thresholdName(in.fit.thresholdMode),
     constantName(in.fit.constantMode), in.fit.blend,
     in.fit.maxLevels ? std::to_string(in.fit.maxLevels).c_str() : "all");
-  if (in.results.rmsPercent >= 0)
-    std::printf("results: RMS error %.4g %%, max error %.4g %% of the value range, %.3g s\n",
+  // `rbf fit` leaves the fit time out of the file (0) so that a fit gives the same file for
+  // every run and thread count; print it only where a writer recorded one.
+  if (in.results.rmsPercent >= 0 && in.results.seconds > 0)
+    std::printf("results: RMS error %.4g %%, max error %.4g %% of the value range, "
+                "fitted in %.3g s\n",
       in.results.rmsPercent, in.results.maxPercent, in.results.seconds);
+  else if (in.results.rmsPercent >= 0)
+    std::printf("results: RMS error %.4g %%, max error %.4g %% of the value range\n",
+      in.results.rmsPercent, in.results.maxPercent);
   else
     std::printf("results: unknown (not fitted by rbf fit)\n");
   return 0;

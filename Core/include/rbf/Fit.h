@@ -124,8 +124,10 @@ struct FitReport
  *                or under params.threshold; the per-node max-error threshold is tightened
  *                and the fit repeated when blending with finer neighbours breaks the bound.
  * On success `out` holds the octree with conservative bounds and info.results filled;
- * returns false with *err set on bad input, NaN/Inf samples, abort, or an unreachable
- * max-error bound (then `out` is left empty).
+ * returns false with *err set on bad input, NaN/Inf samples, values the format's float32
+ * cannot hold (magnitudes or a range beyond float32's largest value, or a variation of fewer
+ * than 8 float32 steps at the values' magnitude), abort, or an unreachable max-error bound
+ * (then `out` is left empty).
  */
 bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   std::string* err, const FitControl& control = FitControl(), FitReport* report = nullptr);
