@@ -13,8 +13,9 @@
  * Input: point data of a vtkImageData, any VTK scalar type, the array chosen with
  * SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, name) (default:
  * the active scalars) and the tuple Component. NaN/Inf samples, an empty image, cell data
- * or an unreachable max-error bound are errors (no output). UpdateProgress is called per
- * level; SetAbortExecute(1) from a progress observer stops the fit with an empty output.
+ * or an unreachable max-error bound are errors (no output). The progress (UpdateProgress)
+ * rises once from 0 to 1 over the whole job, every fit of a search and the bounds pass
+ * included; SetAbortExecute(1) from a progress observer stops the fit with an empty output.
  *
  * The results of the last fit are readable on the filter (GetNumberOfRBFs, ...) and are
  * also in the output's field data.
@@ -78,8 +79,10 @@ public:
 
   ///@{
   /**
-   * What Threshold bounds. Initial value is NODE_RMS (the paper; one pass). GLOBAL_RMS
-   * bisects a per-node threshold over several complete fits (a few times slower).
+   * What Threshold bounds. Initial value is GLOBAL_RMS, as `rbf fit` (the same input gives
+   * the same octree in ParaView and on the command line): the RMS error of the whole volume
+   * at most Threshold, a per-node threshold searched over several complete fits. NODE_RMS is
+   * the paper's rule (one fit, a few times faster); MAX_ERROR bounds the largest error.
    */
   vtkSetClampMacro(ThresholdMode, int, NODE_RMS, MAX_ERROR);
   vtkGetMacro(ThresholdMode, int);
@@ -185,7 +188,7 @@ protected:
   int RequestUpdateExtent(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
 
-  int ThresholdMode = NODE_RMS;
+  int ThresholdMode = GLOBAL_RMS;
   double Threshold = 0.02;
   int WidthMethod = MLE;
   int ConstantMode = CONSTANT_ZERO;

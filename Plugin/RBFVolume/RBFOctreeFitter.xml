@@ -38,7 +38,7 @@
         <IntRangeDomain name="range" min="0" />
         <Documentation>Component of the array to fit (for arrays of several components).</Documentation>
       </IntVectorProperty>
-      <IntVectorProperty name="ThresholdMode" command="SetThresholdMode" default_values="0"
+      <IntVectorProperty name="ThresholdMode" command="SetThresholdMode" default_values="1"
                          number_of_elements="1">
         <EnumerationDomain name="enum">
           <Entry text="Node RMS" value="0" />
@@ -46,10 +46,11 @@
           <Entry text="Max Error" value="2" />
         </EnumerationDomain>
         <Documentation>
-          What the threshold bounds. Node RMS (the paper): a node is subdivided while the RMS
-          error over its cell is above the threshold. Global RMS: the RMS over the whole
-          volume comes out at or under the threshold, with as few RBFs as found. Max Error:
-          the largest error anywhere comes out at or under the threshold.
+          What the threshold bounds (default Global RMS, as rbf fit). Global RMS: the RMS over
+          the whole volume comes out at or under the threshold, with as few RBFs as found.
+          Node RMS (the paper): a node is subdivided while the RMS error over its cell is
+          above the threshold. Max Error: the largest error anywhere comes out at or under
+          the threshold.
         </Documentation>
       </IntVectorProperty>
       <DoubleVectorProperty name="Threshold" command="SetThreshold" default_values="0.02"

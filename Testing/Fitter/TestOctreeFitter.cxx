@@ -304,6 +304,7 @@ int main(int, char**)
     });
     vtkNew<vtkRBFOctreeFitter> fit;
     fit->SetInputData(image(dims, a));
+    fit->SetThresholdModeToNodeRMS(); // one fit: an event per level
     fit->SetThreshold(0.001);
     fit->AddObserver(vtkCommand::ProgressEvent, progress);
     fit->Update();
