@@ -127,306 +127,364 @@ std::string human(double bytes)
   return b;
 }
 
-int fitMain(int argc, char** argv)
+/// Everything the command line sets.
+struct FitOptions
 {
   std::string input, output, arrayName, rawType;
   rbf::FitParameters p;
-  p.thresholdMode = rbf::ThresholdMode::GlobalRMS;
-  p.threshold = 0.02;
   int threads = 0, component = 0, header = 0;
   rbf::FitControl::Memory memory = rbf::FitControl::Memory::Auto;
   int rawDims[3] = { 0, 0, 0 };
   double rawSpacing[3] = { 1, 1, 1 }, rawOrigin[3] = { 0, 0, 0 };
   bool bigEndian = false;
   int modes = 0;
+  FitOptions()
+  {
+    p.thresholdMode = rbf::ThresholdMode::GlobalRMS;
+    p.threshold = 0.02;
+  }
+};
+
+/// Outcome of parsing one option: not this group's, parsed, or exit with rc.
+constexpr int NotMine = -2, Parsed = -1;
+
+/// Options of the fit itself (argv[i] is the option; i moves past its values).
+int parseFitOption(FitOptions& o, int argc, char** argv, int& i)
+{
+  const std::string a = argv[i];
+  auto need = [&](int n) {
+    if (i + n >= argc)
+    {
+      std::fprintf(stderr, "rbf fit: %s needs %d value(s)\n", a.c_str(), n);
+      return false;
+    }
+    return true;
+  };
+  auto bad = [&](const char* what) {
+    std::fprintf(stderr, "rbf fit: bad value '%s' for %s\n", what, a.c_str());
+    return 2;
+  };
+  rbf::FitParameters& p = o.p;
+  if (a == "--rms" || a == "--node-rms" || a == "--max-error")
+  {
+    if (!need(1))
+      return 2;
+    if (!parsePercent(argv[++i], p.threshold) || p.threshold > 1.0)
+      return bad(argv[i]);
+    p.thresholdMode = a == "--rms" ? rbf::ThresholdMode::GlobalRMS
+      : a == "--node-rms"          ? rbf::ThresholdMode::NodeRMS
+                                   : rbf::ThresholdMode::MaxAbsolute;
+    ++o.modes;
+  }
+  else if (a == "--max-levels")
+  {
+    if (!need(1))
+      return 2;
+    int n = std::atoi(argv[++i]);
+    if (n < 1 || n > rbf::MaxLevels)
+      return bad(argv[i]);
+    p.maxLevels = static_cast<uint32_t>(n);
+  }
+  else if (a == "--width")
+  {
+    if (!need(1))
+      return 2;
+    std::string w = argv[++i];
+    if (w == "mle")
+      p.widthMethod = rbf::WidthMethod::MLE;
+    else if (w == "iterative")
+      p.widthMethod = rbf::WidthMethod::Iterative;
+    else if (w == "isotropic")
+      p.widthMethod = rbf::WidthMethod::Isotropic;
+    else
+      return bad(argv[i]);
+  }
+  else if (a == "--constant")
+  {
+    if (!need(1))
+      return 2;
+    std::string w = argv[++i];
+    if (w == "zero")
+      p.constantMode = rbf::ConstantMode::Zero;
+    else if (w == "min")
+      p.constantMode = rbf::ConstantMode::Minimum;
+    else if (w == "mean")
+      p.constantMode = rbf::ConstantMode::Mean;
+    else
+      return bad(argv[i]);
+  }
+  else if (a == "--blend")
+  {
+    if (!need(1))
+      return 2;
+    int b = std::atoi(argv[++i]);
+    if (b != 1 && b != 4 && b != 8)
+      return bad(argv[i]);
+    p.blend = static_cast<uint32_t>(b);
+  }
+  else if (a == "--memory")
+  {
+    if (!need(1))
+      return 2;
+    std::string m = argv[++i];
+    if (m == "auto")
+      o.memory = rbf::FitControl::Memory::Auto;
+    else if (m == "low")
+      o.memory = rbf::FitControl::Memory::Low;
+    else if (m == "recon")
+      o.memory = rbf::FitControl::Memory::Reconstruction;
+    else
+      return bad(argv[i]);
+  }
+  else if (a == "--threads")
+  {
+    if (!need(1))
+      return 2;
+    o.threads = std::atoi(argv[++i]);
+    if (o.threads < 1)
+      return bad(argv[i]);
+  }
+  else
+    return NotMine;
+  return Parsed;
+}
+
+/// Options of the input (argv[i] is the option; i moves past its values).
+int parseInputOption(FitOptions& o, int argc, char** argv, int& i)
+{
+  const std::string a = argv[i];
+  auto need = [&](int n) {
+    if (i + n >= argc)
+    {
+      std::fprintf(stderr, "rbf fit: %s needs %d value(s)\n", a.c_str(), n);
+      return false;
+    }
+    return true;
+  };
+  auto bad = [&](const char* what) {
+    std::fprintf(stderr, "rbf fit: bad value '%s' for %s\n", what, a.c_str());
+    return 2;
+  };
+  if (a == "-o" || a == "--output")
+  {
+    if (!need(1))
+      return 2;
+    o.output = argv[++i];
+  }
+  else if (a == "--array")
+  {
+    if (!need(1))
+      return 2;
+    o.arrayName = argv[++i];
+  }
+  else if (a == "--component")
+  {
+    if (!need(1))
+      return 2;
+    o.component = std::atoi(argv[++i]);
+    if (o.component < 0)
+      return bad(argv[i]);
+  }
+  else if (a == "--dims" || a == "--spacing" || a == "--origin")
+  {
+    if (!need(3))
+      return 2;
+    for (int k = 0; k < 3; ++k)
+    {
+      const char* s = argv[++i];
+      char* end = nullptr;
+      double v = std::strtod(s, &end);
+      if (end == s || *end || !std::isfinite(v))
+        return bad(s);
+      if (a == "--dims")
+      {
+        if (v < 1 || v > (1 << 24) || v != std::floor(v))
+          return bad(s);
+        o.rawDims[k] = static_cast<int>(v);
+      }
+      else if (a == "--spacing")
+      {
+        if (v == 0)
+          return bad(s);
+        o.rawSpacing[k] = v;
+      }
+      else
+        o.rawOrigin[k] = v;
+    }
+  }
+  else if (a == "--type")
+  {
+    if (!need(1))
+      return 2;
+    o.rawType = argv[++i];
+  }
+  else if (a == "--header")
+  {
+    if (!need(1))
+      return 2;
+    o.header = std::atoi(argv[++i]);
+    if (o.header < 0)
+      return bad(argv[i]);
+  }
+  else if (a == "--big-endian")
+    o.bigEndian = true;
+  else
+    return NotMine;
+  return Parsed;
+}
+
+/// The command line into o; Parsed to go on, else the exit code.
+int parseOptions(int argc, char** argv, FitOptions& o)
+{
   for (int i = 1; i < argc; ++i)
   {
-    std::string a = argv[i];
-    auto need = [&](int n) {
-      if (i + n >= argc)
-      {
-        std::fprintf(stderr, "rbf fit: %s needs %d value(s)\n", a.c_str(), n);
-        return false;
-      }
-      return true;
-    };
-    auto bad = [&](const char* what) {
-      std::fprintf(stderr, "rbf fit: bad value '%s' for %s\n", what, a.c_str());
-      return 2;
-    };
+    const std::string a = argv[i];
     if (a == "-h" || a == "--help")
     {
       usage();
       return 0;
     }
-    else if (a == "-o" || a == "--output")
-    {
-      if (!need(1))
-        return 2;
-      output = argv[++i];
-    }
-    else if (a == "--rms" || a == "--node-rms" || a == "--max-error")
-    {
-      if (!need(1))
-        return 2;
-      if (!parsePercent(argv[++i], p.threshold) || p.threshold > 1.0)
-        return bad(argv[i]);
-      p.thresholdMode = a == "--rms" ? rbf::ThresholdMode::GlobalRMS
-        : a == "--node-rms"          ? rbf::ThresholdMode::NodeRMS
-                                     : rbf::ThresholdMode::MaxAbsolute;
-      ++modes;
-    }
-    else if (a == "--max-levels")
-    {
-      if (!need(1))
-        return 2;
-      int n = std::atoi(argv[++i]);
-      if (n < 1 || n > rbf::MaxLevels)
-        return bad(argv[i]);
-      p.maxLevels = static_cast<uint32_t>(n);
-    }
-    else if (a == "--width")
-    {
-      if (!need(1))
-        return 2;
-      std::string w = argv[++i];
-      if (w == "mle")
-        p.widthMethod = rbf::WidthMethod::MLE;
-      else if (w == "iterative")
-        p.widthMethod = rbf::WidthMethod::Iterative;
-      else if (w == "isotropic")
-        p.widthMethod = rbf::WidthMethod::Isotropic;
-      else
-        return bad(argv[i]);
-    }
-    else if (a == "--constant")
-    {
-      if (!need(1))
-        return 2;
-      std::string w = argv[++i];
-      if (w == "zero")
-        p.constantMode = rbf::ConstantMode::Zero;
-      else if (w == "min")
-        p.constantMode = rbf::ConstantMode::Minimum;
-      else if (w == "mean")
-        p.constantMode = rbf::ConstantMode::Mean;
-      else
-        return bad(argv[i]);
-    }
-    else if (a == "--blend")
-    {
-      if (!need(1))
-        return 2;
-      int b = std::atoi(argv[++i]);
-      if (b != 1 && b != 4 && b != 8)
-        return bad(argv[i]);
-      p.blend = static_cast<uint32_t>(b);
-    }
-    else if (a == "--memory")
-    {
-      if (!need(1))
-        return 2;
-      std::string m = argv[++i];
-      if (m == "auto")
-        memory = rbf::FitControl::Memory::Auto;
-      else if (m == "low")
-        memory = rbf::FitControl::Memory::Low;
-      else if (m == "recon")
-        memory = rbf::FitControl::Memory::Reconstruction;
-      else
-        return bad(argv[i]);
-    }
-    else if (a == "--threads")
-    {
-      if (!need(1))
-        return 2;
-      threads = std::atoi(argv[++i]);
-      if (threads < 1)
-        return bad(argv[i]);
-    }
-    else if (a == "--array")
-    {
-      if (!need(1))
-        return 2;
-      arrayName = argv[++i];
-    }
-    else if (a == "--component")
-    {
-      if (!need(1))
-        return 2;
-      component = std::atoi(argv[++i]);
-      if (component < 0)
-        return bad(argv[i]);
-    }
-    else if (a == "--dims" || a == "--spacing" || a == "--origin")
-    {
-      if (!need(3))
-        return 2;
-      for (int k = 0; k < 3; ++k)
-      {
-        const char* s = argv[++i];
-        char* end = nullptr;
-        double v = std::strtod(s, &end);
-        if (end == s || *end || !std::isfinite(v))
-          return bad(s);
-        if (a == "--dims")
-        {
-          if (v < 1 || v > (1 << 24) || v != std::floor(v))
-            return bad(s);
-          rawDims[k] = static_cast<int>(v);
-        }
-        else if (a == "--spacing")
-        {
-          if (v == 0)
-            return bad(s);
-          rawSpacing[k] = v;
-        }
-        else
-          rawOrigin[k] = v;
-      }
-    }
-    else if (a == "--type")
-    {
-      if (!need(1))
-        return 2;
-      rawType = argv[++i];
-    }
-    else if (a == "--header")
-    {
-      if (!need(1))
-        return 2;
-      header = std::atoi(argv[++i]);
-      if (header < 0)
-        return bad(argv[i]);
-    }
-    else if (a == "--big-endian")
-      bigEndian = true;
-    else if (!a.empty() && a[0] == '-')
+    int rc = parseInputOption(o, argc, argv, i);
+    if (rc == NotMine)
+      rc = parseFitOption(o, argc, argv, i);
+    if (rc >= 0)
+      return rc;
+    if (rc == Parsed)
+      continue;
+    if (!a.empty() && a[0] == '-')
     {
       std::fprintf(stderr, "rbf fit: unknown option '%s'\n", a.c_str());
       usage();
       return 2;
     }
-    else if (input.empty())
-      input = a;
+    else if (o.input.empty())
+      o.input = a;
     else
     {
       std::fprintf(stderr, "rbf fit: unexpected argument '%s'\n", a.c_str());
       return 2;
     }
   }
-  if (input.empty() || output.empty())
+  if (o.input.empty() || o.output.empty())
   {
     usage();
     return 2;
   }
-  if (modes > 1)
+  if (o.modes > 1)
   {
     std::fprintf(stderr, "rbf fit: give one of --rms, --node-rms, --max-error\n");
     return 2;
   }
+  return Parsed;
+}
+
+/// The raw-samples reader (--dims, --type); null with rc set on bad options or a short file.
+vtkSmartPointer<vtkAlgorithm> rawReader(const FitOptions& o, const struct stat& st, int& rc)
+{
+  if (o.rawDims[0] < 1 || o.rawType.empty())
+  {
+    std::fprintf(stderr, "rbf fit: raw input needs --dims X Y Z and --type\n");
+    rc = 2;
+    return nullptr;
+  }
+  vtkNew<vtkImageReader2> r;
+  const std::string& rawType = o.rawType;
+  int t = rawType == "int8" ? VTK_SIGNED_CHAR : rawType == "uint8" ? VTK_UNSIGNED_CHAR
+    : rawType == "int16" ? VTK_SHORT : rawType == "uint16" ? VTK_UNSIGNED_SHORT
+    : rawType == "int32" ? VTK_INT : rawType == "uint32" ? VTK_UNSIGNED_INT
+    : rawType == "float32" ? VTK_FLOAT : rawType == "float64" ? VTK_DOUBLE : -1;
+  if (t < 0)
+  {
+    std::fprintf(stderr, "rbf fit: unknown --type '%s'\n", rawType.c_str());
+    rc = 2;
+    return nullptr;
+  }
+  const uint64_t expect = static_cast<uint64_t>(o.rawDims[0]) * o.rawDims[1] * o.rawDims[2] *
+      static_cast<uint64_t>(t == VTK_DOUBLE ? 8 : (t == VTK_FLOAT || t == VTK_INT || t == VTK_UNSIGNED_INT) ? 4
+        : (t == VTK_SHORT || t == VTK_UNSIGNED_SHORT) ? 2 : 1) + static_cast<uint64_t>(o.header);
+  if (static_cast<uint64_t>(st.st_size) < expect)
+  {
+    std::fprintf(stderr, "rbf fit: '%s' has %llu bytes, the raw dims/type need %llu\n",
+      o.input.c_str(), static_cast<unsigned long long>(st.st_size), static_cast<unsigned long long>(expect));
+    rc = 1;
+    return nullptr;
+  }
+  r->SetFileName(o.input.c_str());
+  r->SetFileDimensionality(3);
+  r->SetDataScalarType(t);
+  r->SetDataExtent(0, o.rawDims[0] - 1, 0, o.rawDims[1] - 1, 0, o.rawDims[2] - 1);
+  r->SetDataSpacing(o.rawSpacing);
+  r->SetDataOrigin(o.rawOrigin);
+  r->SetHeaderSize(static_cast<unsigned long>(o.header));
+  r->FileLowerLeftOn(); // x fastest, then y, then z, no row flip
+  if (o.bigEndian)
+    r->SetDataByteOrderToBigEndian();
+  else
+    r->SetDataByteOrderToLittleEndian();
+  return r;
+}
+
+/// VTK's reader for the input; null with rc set when there is none.
+vtkSmartPointer<vtkAlgorithm> makeReader(const FitOptions& o, int& rc)
+{
+  const std::string& input = o.input;
   struct stat st;
   if (stat(input.c_str(), &st) != 0)
   {
     std::fprintf(stderr, "rbf fit: cannot read '%s'\n", input.c_str());
-    return 1;
+    rc = 1;
+    return nullptr;
   }
-
-  // Read with VTK's readers.
-  vtkSmartPointer<vtkAlgorithm> reader;
-  const bool raw = rawDims[0] > 0 || !rawType.empty();
-  if (raw)
-  {
-    if (rawDims[0] < 1 || rawType.empty())
-    {
-      std::fprintf(stderr, "rbf fit: raw input needs --dims X Y Z and --type\n");
-      return 2;
-    }
-    vtkNew<vtkImageReader2> r;
-    int t = rawType == "int8" ? VTK_SIGNED_CHAR : rawType == "uint8" ? VTK_UNSIGNED_CHAR
-      : rawType == "int16" ? VTK_SHORT : rawType == "uint16" ? VTK_UNSIGNED_SHORT
-      : rawType == "int32" ? VTK_INT : rawType == "uint32" ? VTK_UNSIGNED_INT
-      : rawType == "float32" ? VTK_FLOAT : rawType == "float64" ? VTK_DOUBLE : -1;
-    if (t < 0)
-    {
-      std::fprintf(stderr, "rbf fit: unknown --type '%s'\n", rawType.c_str());
-      return 2;
-    }
-    const uint64_t expect = static_cast<uint64_t>(rawDims[0]) * rawDims[1] * rawDims[2] *
-        static_cast<uint64_t>(t == VTK_DOUBLE ? 8 : (t == VTK_FLOAT || t == VTK_INT || t == VTK_UNSIGNED_INT) ? 4
-          : (t == VTK_SHORT || t == VTK_UNSIGNED_SHORT) ? 2 : 1) + static_cast<uint64_t>(header);
-    if (static_cast<uint64_t>(st.st_size) < expect)
-    {
-      std::fprintf(stderr, "rbf fit: '%s' has %llu bytes, the raw dims/type need %llu\n",
-        input.c_str(), static_cast<unsigned long long>(st.st_size), static_cast<unsigned long long>(expect));
-      return 1;
-    }
-    r->SetFileName(input.c_str());
-    r->SetFileDimensionality(3);
-    r->SetDataScalarType(t);
-    r->SetDataExtent(0, rawDims[0] - 1, 0, rawDims[1] - 1, 0, rawDims[2] - 1);
-    r->SetDataSpacing(rawSpacing);
-    r->SetDataOrigin(rawOrigin);
-    r->SetHeaderSize(static_cast<unsigned long>(header));
-    r->FileLowerLeftOn(); // x fastest, then y, then z, no row flip
-    if (bigEndian)
-      r->SetDataByteOrderToBigEndian();
-    else
-      r->SetDataByteOrderToLittleEndian();
-    reader = r;
-  }
-  else if (S_ISDIR(st.st_mode))
+  if (o.rawDims[0] > 0 || !o.rawType.empty())
+    return rawReader(o, st, rc);
+  if (S_ISDIR(st.st_mode))
   {
     vtkNew<vtkDICOMImageReader> r;
     r->SetDirectoryName(input.c_str());
-    reader = r;
+    return r;
   }
-  else if (endsWith(input, ".vti"))
+  if (endsWith(input, ".vti"))
   {
     vtkNew<vtkXMLImageDataReader> r;
     r->SetFileName(input.c_str());
-    reader = r;
+    return r;
   }
-  else if (endsWith(input, ".mha") || endsWith(input, ".mhd"))
+  if (endsWith(input, ".mha") || endsWith(input, ".mhd"))
   {
     vtkNew<vtkMetaImageReader> r;
     r->SetFileName(input.c_str());
-    reader = r;
+    return r;
   }
-  else if (endsWith(input, ".nrrd") || endsWith(input, ".nhdr"))
+  if (endsWith(input, ".nrrd") || endsWith(input, ".nhdr"))
   {
     vtkNew<vtkNrrdReader> r;
     r->SetFileName(input.c_str());
-    reader = r;
+    return r;
   }
-  else if (endsWith(input, ".vtk"))
+  if (endsWith(input, ".vtk"))
   {
     vtkNew<vtkStructuredPointsReader> r;
     r->SetFileName(input.c_str());
-    reader = r;
+    return r;
   }
-  else
-  {
-    std::fprintf(stderr,
-      "rbf fit: unknown input type '%s' (use .vti, .mha, .mhd, .nrrd, .nhdr, .vtk, a DICOM directory, or --dims/--type for raw)\n",
-      input.c_str());
-    return 2;
-  }
-  reader->Update();
-  vtkImageData* img = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
-  if (reader->GetErrorCode() != 0 || !img || img->GetNumberOfPoints() < 1)
-  {
-    std::fprintf(stderr, "rbf fit: could not read a volume from '%s'\n", input.c_str());
-    return 1;
-  }
+  std::fprintf(stderr,
+    "rbf fit: unknown input type '%s' (use .vti, .mha, .mhd, .nrrd, .nhdr, .vtk, a DICOM directory, or --dims/--type for raw)\n",
+    input.c_str());
+  rc = 2;
+  return nullptr;
+}
+
+/// The point array to fit; null (after the message) when there is none.
+vtkDataArray* selectArray(vtkImageData* img, const FitOptions& o)
+{
   vtkDataArray* array = nullptr;
-  if (!arrayName.empty())
+  if (!o.arrayName.empty())
   {
-    array = img->GetPointData()->GetArray(arrayName.c_str());
+    array = img->GetPointData()->GetArray(o.arrayName.c_str());
     if (!array)
     {
-      std::fprintf(stderr, "rbf fit: '%s' has no point array '%s'\n", input.c_str(), arrayName.c_str());
-      return 1;
+      std::fprintf(stderr, "rbf fit: '%s' has no point array '%s'\n", o.input.c_str(), o.arrayName.c_str());
+      return nullptr;
     }
   }
   else
@@ -436,17 +494,23 @@ int fitMain(int argc, char** argv)
       array = img->GetPointData()->GetArray(0);
     if (!array)
     {
-      std::fprintf(stderr, "rbf fit: '%s' has no point data\n", input.c_str());
-      return 1;
+      std::fprintf(stderr, "rbf fit: '%s' has no point data\n", o.input.c_str());
+      return nullptr;
     }
   }
-  if (component >= array->GetNumberOfComponents())
+  if (o.component >= array->GetNumberOfComponents())
   {
-    std::fprintf(stderr, "rbf fit: component %d requested, the array has %d\n", component,
+    std::fprintf(stderr, "rbf fit: component %d requested, the array has %d\n", o.component,
       array->GetNumberOfComponents());
-    return 1;
+    return nullptr;
   }
+  return array;
+}
 
+/// The fitter's view of the image's array: in place where it can be, else `copy`.
+rbf::FitInput fitInputFor(vtkImageData* img, vtkDataArray* array, int component,
+  vtkDoubleArray* copy)
+{
   rbf::FitInput in;
   int dims[3], ext[6];
   double origin[3], spacing[3];
@@ -460,7 +524,6 @@ int fitMain(int argc, char** argv)
     in.origin[a] = origin[a] + spacing[a] * ext[2 * a];
     in.spacing[a] = spacing[a];
   }
-  vtkNew<vtkDoubleArray> copy;
   rbf::ScalarKind kind;
   if (vtkRBFOctreeFitter::ScalarKindFor(array->GetDataType(), &kind) &&
     array->HasStandardMemoryLayout())
@@ -478,18 +541,59 @@ int fitMain(int argc, char** argv)
     in.data = copy->GetPointer(0);
     in.kind = rbf::ScalarKind::Float64;
   }
-  const double dataBytes = static_cast<double>(dims[0]) * dims[1] * dims[2] * array->GetDataTypeSize();
+  return in;
+}
+
+/// The one-line summary of a written fit.
+void printReport(const FitOptions& o, const rbf::FitInput& in, double dataBytes,
+  const rbf::Octree& tree, const rbf::FitReport& rep)
+{
+  const char* widths[] = { "MLE", "iterative", "isotropic" };
+  std::printf("%s | %dx%dx%d | data %s | file %s | %s widths, blend %u | fit %.2f s (%d fit%s) | "
+              "%llu RBFs, %d levels | .rbf %s | RMS %.3f%% | max %.3f%%\n",
+    o.input.c_str(), in.dims[0], in.dims[1], in.dims[2], human(dataBytes).c_str(),
+    human(static_cast<double>(pathBytes(o.input))).c_str(), widths[static_cast<int>(o.p.widthMethod)],
+    o.p.blend, rep.seconds, rep.passes, rep.passes == 1 ? "" : "s",
+    static_cast<unsigned long long>(rep.rbfs), rep.levels,
+    human(static_cast<double>(rbf::fileSizeFor(tree))).c_str(), tree.info.results.rmsPercent,
+    tree.info.results.maxPercent);
+}
+
+int fitMain(int argc, char** argv)
+{
+  FitOptions o;
+  int rc = parseOptions(argc, argv, o);
+  if (rc != Parsed)
+    return rc;
+  // Read with VTK's readers.
+  vtkSmartPointer<vtkAlgorithm> reader = makeReader(o, rc);
+  if (!reader)
+    return rc;
+  reader->Update();
+  vtkImageData* img = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
+  if (reader->GetErrorCode() != 0 || !img || img->GetNumberOfPoints() < 1)
+  {
+    std::fprintf(stderr, "rbf fit: could not read a volume from '%s'\n", o.input.c_str());
+    return 1;
+  }
+  vtkDataArray* array = selectArray(img, o);
+  if (!array)
+    return 1;
+  vtkNew<vtkDoubleArray> copy;
+  const rbf::FitInput in = fitInputFor(img, array, o.component, copy);
+  const double dataBytes =
+    static_cast<double>(in.dims[0]) * in.dims[1] * in.dims[2] * array->GetDataTypeSize();
 
   std::signal(SIGINT, onSigint);
   rbf::FitControl control;
-  control.threads = threads;
-  control.memory = memory;
+  control.threads = o.threads;
+  control.memory = o.memory;
   control.abort = &interrupted;
   control.progress = [](double f, const char* phase) { rbf::tool::progressLine(phase, f); };
   rbf::Octree tree;
   rbf::FitReport rep;
   std::string err;
-  const bool ok = rbf::fitOctree(in, p, tree, &err, control, &rep);
+  const bool ok = rbf::fitOctree(in, o.p, tree, &err, control, &rep);
   rbf::tool::progressDone();
   std::signal(SIGINT, SIG_DFL);
   if (!ok)
@@ -497,23 +601,16 @@ int fitMain(int argc, char** argv)
     std::fprintf(stderr, "rbf fit: %s\n", interrupted ? "interrupted, nothing written" : err.c_str());
     return interrupted ? 130 : 1;
   }
-  if (p.thresholdMode == rbf::ThresholdMode::GlobalRMS &&
-    tree.info.results.rmsPercent > 100.0 * p.threshold)
+  if (o.p.thresholdMode == rbf::ThresholdMode::GlobalRMS &&
+    tree.info.results.rmsPercent > 100.0 * o.p.threshold)
     std::fprintf(stderr, "rbf fit: note: the RMS target %.3g%% is not reachable; wrote the most refined fit\n",
-      100.0 * p.threshold);
-  if (!rbf::writeOctree(tree, output, &err))
+      100.0 * o.p.threshold);
+  if (!rbf::writeOctree(tree, o.output, &err))
   {
-    std::fprintf(stderr, "rbf fit: cannot write '%s': %s\n", output.c_str(), err.c_str());
+    std::fprintf(stderr, "rbf fit: cannot write '%s': %s\n", o.output.c_str(), err.c_str());
     return 1;
   }
-  const char* widths[] = { "MLE", "iterative", "isotropic" };
-  std::printf("%s | %dx%dx%d | data %s | file %s | %s widths, blend %u | fit %.2f s (%d fit%s) | "
-              "%llu RBFs, %d levels | .rbf %s | RMS %.3f%% | max %.3f%%\n",
-    input.c_str(), dims[0], dims[1], dims[2], human(dataBytes).c_str(),
-    human(static_cast<double>(pathBytes(input))).c_str(), widths[static_cast<int>(p.widthMethod)], p.blend,
-    rep.seconds, rep.passes, rep.passes == 1 ? "" : "s", static_cast<unsigned long long>(rep.rbfs),
-    rep.levels, human(static_cast<double>(rbf::fileSizeFor(tree))).c_str(),
-    tree.info.results.rmsPercent, tree.info.results.maxPercent);
+  printReport(o, in, dataBytes, tree, rep);
   return 0;
 }
 
