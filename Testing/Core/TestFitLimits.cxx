@@ -75,6 +75,23 @@ int main()
     RBF_CHECK(o.err.find("float32") != std::string::npos);
     RBF_CHECK(o.err.find("resolution") != std::string::npos);
   }
+  // 2b. 1 + 1e-30 g is 1.0 in float64 already: a constant volume, reproduced exactly by one
+  //     node (its true error against the input is 0).
+  {
+    const std::vector<double> v = field(n, 1.0, 1e-30);
+    const rbftest::FitOutcome o = fit(v, n);
+    RBF_CHECK(o.ok && o.tree.nodes.size() == 1);
+    if (o.ok)
+    {
+      double rms, mx;
+      const int dims[3] = { n, n, n };
+      rbftest::independentError(o.tree, v.data(), dims, 8, rms, mx);
+      std::printf("1 + 1e-30 g: %zu RBF, RMS %g %%, independent max |error| %g\n",
+        o.tree.nodes.size(), o.tree.info.results.rmsPercent, mx);
+      RBF_CHECK(mx == 0.0);
+      RBF_CHECK(o.tree.info.results.rmsPercent == 0.0);
+    }
+  }
   // 3. Just inside: large values (1e37) and a variation of a few hundred float32 steps
   //    (1 + 1e-5 g) are fitted; the reported RMS is the error against the float64 input.
   const double cases[2][2] = { { 0.0, 1e37 }, { 1.0, 1e-5 } };
