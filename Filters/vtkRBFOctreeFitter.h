@@ -15,9 +15,10 @@
  * the active scalars) and the tuple Component, placed at the extent's first index (a
  * sub-extent fits at its true bounds; rbfvtk::ImageInput, RBFImageInput.h, is the one
  * conversion). NaN/Inf samples, an empty image, cell data, a direction matrix other than
- * the identity or an unreachable max-error bound are errors (no output). UpdateProgress is
- * called per level; SetAbortExecute(1) from a progress observer stops the fit with an empty
- * output.
+ * the identity or an unreachable max-error bound are errors (no output). The progress
+ * (UpdateProgress) rises once from 0 to 1 over the whole job, every fit of a search and the
+ * bounds pass included; SetAbortExecute(1) from a progress observer stops the fit with an
+ * empty output.
  *
  * The results of the last fit are readable on the filter (GetNumberOfRBFs, ...) and are
  * also in the output's field data.
@@ -81,8 +82,10 @@ public:
 
   ///@{
   /**
-   * What Threshold bounds. Initial value is NODE_RMS (the paper; one pass). GLOBAL_RMS
-   * bisects a per-node threshold over several complete fits (a few times slower).
+   * What Threshold bounds. Initial value is GLOBAL_RMS, as `rbf fit` (the same input gives
+   * the same octree in ParaView and on the command line): the RMS error of the whole volume
+   * at most Threshold, a per-node threshold searched over several complete fits. NODE_RMS is
+   * the paper's rule (one fit, a few times faster); MAX_ERROR bounds the largest error.
    */
   vtkSetClampMacro(ThresholdMode, int, NODE_RMS, MAX_ERROR);
   vtkGetMacro(ThresholdMode, int);
@@ -189,7 +192,7 @@ protected:
   int RequestUpdateExtent(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
 
-  int ThresholdMode = NODE_RMS;
+  int ThresholdMode = GLOBAL_RMS;
   double Threshold = 0.02;
   int WidthMethod = MLE;
   int ConstantMode = CONSTANT_ZERO;
