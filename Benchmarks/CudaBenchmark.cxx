@@ -618,7 +618,7 @@ int main(int argc, char** argv)
   for (size_t si = 0; si < scenes.size(); ++si)
   {
     const Scene& s = *scenes[si];
-    rbf::CudaOctreeBuffer nodes;
+    rbf::CudaRenderContext gpu; // one per scene: each octree goes up once
     const uint64_t version = si + 1;
     for (int size : sizes)
       for (int lod : lods)
@@ -642,7 +642,7 @@ int main(int argc, char** argv)
           bool ok = true;
           for (int r = 0; r < reps + 2 && ok && useCuda; ++r)
           {
-            ok = rbf::cudaRender(*p, nodes, version, &err, &st);
+            ok = rbf::cudaRender(*p, gpu, version, &err, &st);
             if (r >= 2)
             {
               kernel.push_back(st.kernelMs);
@@ -687,8 +687,8 @@ int main(int argc, char** argv)
             std::string path = imageDir + "/" + (s.head ? "head" : "synth") + "-" + std::to_string(size) + ".ppm";
             writePPM(path, useCuda ? img : cpuImg, size, size);
           }
-          // FNV-1a of the CUDA image and depth: two runs (e.g. RBF_CUDA_WAVEFRONT=0 and the
-          // default) that print the same hash made the same bytes.
+          // FNV-1a of the CUDA image and depth: two runs (e.g. two builds) that print the
+          // same hash made the same bytes.
           uint64_t hash = 1469598103934665603ull;
           auto mix = [&hash](const void* data, size_t n) {
             const unsigned char* c = static_cast<const unsigned char*>(data);

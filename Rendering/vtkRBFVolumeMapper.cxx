@@ -66,6 +66,7 @@ struct vtkRBFVolumeMapper::Internals
   double InteractiveScale = 1.0;
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
   bool WarnedCudaFallback = false; // Auto fell back to the CPU: say why, once per mapper
+  rbf::CudaRenderContext Gpu;      // this mapper's device octree and frame buffers
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
   int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
@@ -122,9 +123,7 @@ vtkRBFVolumeMapper::~vtkRBFVolumeMapper()
   {
     this->ImageDisplayHelper->Delete();
   }
-#ifdef RBF_HAVE_CUDA
-  rbf::cudaReleaseRenderCache();
-#endif
+  this->Internal->Gpu.release();
 }
 
 //------------------------------------------------------------------------------
@@ -678,7 +677,7 @@ static void recordFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p)
 
 //------------------------------------------------------------------------------
 static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int backend, int* used,
-  double* seconds, bool* warnedFallback)
+  double* seconds, bool* warnedFallback, rbf::CudaRenderContext* gpu)
 {
   rbf::Backend b = backend == vtkRBFVolumeMapper::BACKEND_CPU
     ? rbf::Backend::CPU
@@ -686,7 +685,7 @@ static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int b
   rbf::Backend u = rbf::Backend::CPU;
   std::string err;
   double t0 = vtkTimerLog::GetUniversalTime();
-  bool ok = rbf::render(p, b, &u, &err, &progressHook, self);
+  bool ok = rbf::render(p, b, &u, &err, &progressHook, self, gpu);
   *seconds = vtkTimerLog::GetUniversalTime() - t0;
   if (!ok)
   {
@@ -699,7 +698,7 @@ static bool runFrame(vtkRBFVolumeMapper* self, const rbf::RenderParams& p, int b
 #ifdef RBF_HAVE_CUDA
   if (b == rbf::Backend::Auto && u == rbf::Backend::CPU && warnedFallback && !*warnedFallback)
   {
-    std::string why = rbf::cudaLastRenderError();
+    std::string why = gpu->lastError();
     if (why.empty())
     {
       why = rbf::cudaUnavailableReason();
@@ -822,7 +821,8 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   int used = -1;
   double seconds = 0.0;
-  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback);
+  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback,
+    &this->Internal->Gpu);
   this->LastUsedBackend = used;
   this->LastRenderTime = seconds;
   if (!ok)
@@ -896,7 +896,8 @@ bool vtkRBFVolumeMapper::RenderToImage(
   p.depthOut = depth->GetPointer(0);
   int used = -1;
   double seconds = 0.0;
-  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback);
+  bool ok = runFrame(this, p, this->Backend, &used, &seconds, &this->Internal->WarnedCudaFallback,
+    &this->Internal->Gpu);
   this->LastUsedBackend = used;
   this->LastRenderTime = seconds;
   if (!ok)
@@ -915,10 +916,8 @@ void vtkRBFVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   {
     this->ImageDisplayHelper->ReleaseGraphicsResources(w);
   }
-#ifdef RBF_HAVE_CUDA
   // The device copy of the nodes and the image buffers go with the window's resources.
-  rbf::cudaReleaseRenderCache();
-#endif
+  this->Internal->Gpu.release();
 }
 
 //------------------------------------------------------------------------------

@@ -208,19 +208,13 @@ void* uploadOptional(const void* src, std::size_t bytes)
   }
   return dst;
 }
-
-bool disabledByEnv(const char* name)
-{
-  const char* env = std::getenv(name);
-  return env && std::strcmp(env, "0") == 0;
-}
 } // namespace
 
 void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
 {
-  // On by default (H100, session 4: the 1024^2 target frames 23 % / 19 % faster, tests,
-  // replay and sanitizers clean); RBF_CUDA_TERMS=0 turns it off (Docs/CUDA.md).
-  if (host.nodeCount == 0 || disabledByEnv("RBF_CUDA_TERMS"))
+  // The node constants save the ray caster recomputing them per sample (H100: the 1024^2
+  // target frames 23 % / 19 % faster, Docs/CUDA.md); without room for them it recomputes.
+  if (host.nodeCount == 0)
     return;
   const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(NodeTerm);
   std::vector<NodeTerm> terms(host.nodeCount);
@@ -234,8 +228,8 @@ void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
 
 void CudaOctreeBuffer::uploadTails(const OctreeView& host)
 {
-  // The host's tail bounds, when it has them (RBF_CUDA_TAILS=0: evaluate every sample).
-  if (host.nodeCount == 0 || !host.tails || disabledByEnv("RBF_CUDA_TAILS"))
+  // The host's tail bounds, when it has them (without: every sample is evaluated).
+  if (host.nodeCount == 0 || !host.tails)
     return;
   const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(uint32_t);
   this->Tails = uploadOptional(host.tails, bytes);
@@ -248,9 +242,9 @@ void CudaOctreeBuffer::uploadTails(const OctreeView& host)
 
 void CudaOctreeBuffer::uploadSkipGrid(const OctreeView& host)
 {
-  // The host's skip grid, when it has one (RBF_CUDA_SKIPGRID=0: node bounds only).
+  // The host's skip grid, when it has one (without: node bounds only).
   if (host.nodeCount == 0 || !host.skipGrid || host.skipGridDepth < 1 ||
-    host.skipGridDepth > 10 || disabledByEnv("RBF_CUDA_SKIPGRID"))
+    host.skipGridDepth > 10)
     return;
   const std::size_t bytes = skipGridOffset(host.skipGridDepth + 1) * sizeof(uint32_t);
   this->SkipGrid = uploadOptional(host.skipGrid, bytes);

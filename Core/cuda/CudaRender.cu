@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The CUDA backend of rbf::render: one thread per pixel runs rbf::castRay (RayCast.h), the
 // same function body as the CPU backend; composite frames run the same march, shading and
-// compositing functions as a wavefront instead (CudaWavefront.cu; RBF_CUDA_WAVEFRONT=0: not).
-// The node buffer stays on the device between frames; parameters (camera, transfer
-// function) go up every frame, the outputs come back.
+// compositing functions as a wavefront instead (CudaWavefront.cu). The device octree stays in
+// its owner's CudaRenderContext between frames; parameters (camera, transfer function) go up
+// every frame, the outputs come back.
 #include "rbf/CudaDevice.h"
 #include "rbf/CudaLaunch.h"
 #include "rbf/CudaRender.h"
@@ -14,7 +14,6 @@
 #include <cuda_runtime.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <cstring>
 #include <mutex>
 
@@ -26,62 +25,18 @@ using cudadetail::ok;
 namespace
 {
 
-// Where castRay reads the frame's parameters from, and the register budget of the kernel.
-// Global: a copy in device global memory, read through a pointer (uniform loads hit L1).
-// Constant: a __constant__ copy (the constant cache broadcasts uniform reads; reads that
-// differ across a warp, the transfer-function lookups, are serialised). Passing the struct
-// as a kernel argument was ruled out at compile time: castRay takes it by reference, so nvcc
-// copied the 16 KB struct into each thread's stack frame (16880 bytes of local memory).
-// MinBlocks > 0 caps registers at 65536 / (256 * MinBlocks) with 256-thread blocks; the
-// occupancy it buys outweighs the extra instructions (see Docs/CUDA.md). RBF_CUDA_KERNEL
-// (g0, g4, g5, g6, c0, c4, c5) picks another variant for measurement.
-__constant__ RenderParams constParams;
-
-// Cache is the per-ray evaluator (RayCast.h detail::RayCacheMode): an optional third letter
-// of RBF_CUDA_KERNEL, i = node indices in local memory, t = node indices and node constants
-// (NodeTerm), n = none. Default: none (every sample descends from the root): the i/t
-// variants give the same image (core.TestEvaluateCache) but were slower on an H100 in
-// session 3 (local memory; Docs/CUDA.md).
-template <int MinBlocks, bool Constant, int Cache = detail::RayCacheNone>
+// castRay reads the frame's parameters through a pointer to a copy in device global memory
+// (uniform loads hit L1). Passing the struct as a kernel argument was ruled out: castRay takes
+// it by reference, so nvcc copied the 16 KB struct into each thread's stack frame. A __constant__
+// copy serialises the transfer-function lookups, which differ across a warp. MinBlocksPerSM = 4
+// caps registers at 64 with 256-thread blocks; the occupancy it buys outweighs the extra
+// instructions (Docs/CUDA.md).
 struct RayFunctor
 {
-  static constexpr int MinBlocksPerSM = MinBlocks;
+  static constexpr int MinBlocksPerSM = 4;
   const RenderParams* __restrict__ p;
-  __device__ void operator()(int x, int y) const
-  {
-    if (Constant)
-      castRay<Cache>(constParams, x, y);
-    else
-      castRay<Cache>(*p, x, y);
-  }
+  __device__ void operator()(int x, int y) const { castRay<detail::RayCacheNone>(*p, x, y); }
 };
-
-struct Variant
-{
-  int minBlocks;
-  bool constant;
-  int cache;
-  bool chosen; // RBF_CUDA_KERNEL named it (measurements): no wavefront then
-};
-
-Variant kernelVariant()
-{
-  static const Variant v = [] {
-    Variant r{ 4, false, detail::RayCacheNone, false }; // the measured best (Docs/CUDA.md)
-    const char* e = std::getenv("RBF_CUDA_KERNEL");
-    if (e && (e[0] == 'g' || e[0] == 'c') && e[1] >= '0' && e[1] <= '9' &&
-      (!e[2] || ((e[2] == 'n' || e[2] == 'i' || e[2] == 't') && !e[3])))
-    {
-      r.chosen = true;
-      r.constant = e[0] == 'c';
-      r.minBlocks = e[1] - '0';
-      r.cache = e[2] == 'i' ? detail::RayCacheNodes
-                            : (e[2] == 't' ? detail::RayCacheTerms : detail::RayCacheNone);
-    }
-    return r;
-  }();
-  return v;
-}
 
 template <typename F>
 bool launchRays(const RenderParams* dp, int w, int h, CudaKernelStats* ks, std::string* err)
@@ -136,31 +91,6 @@ struct FrameBuffers
   }
 };
 
-std::mutex& cacheMutex()
-{
-  static std::mutex m;
-  return m;
-}
-FrameBuffers& frameBuffers()
-{
-  static FrameBuffers f;
-  return f;
-}
-CudaOctreeBuffer& hookNodes()
-{
-  static CudaOctreeBuffer b;
-  return b;
-}
-CudaRenderStats& hookStats()
-{
-  static CudaRenderStats s;
-  return s;
-}
-std::string& hookError()
-{
-  static std::string e;
-  return e;
-}
 const std::string& probeReason()
 {
   static const std::string r = [] {
@@ -205,7 +135,7 @@ uint64_t nodeFingerprint(const OctreeView& v)
 }
 
 bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version,
-  FrameBuffers& fb, std::string* err, CudaRenderStats* stats)
+  FrameBuffers& fb, bool wavefrontOn, std::string* err, CudaRenderStats* stats)
 {
   const Clock::time_point t0 = Clock::now();
   CudaRenderStats st;
@@ -268,15 +198,7 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   if (!fb.events(err))
     return false;
 
-  const Variant variant = kernelVariant();
-  if (variant.constant)
-  {
-    if (!ok(cudaMemcpyToSymbolAsync(constParams, &d, sizeof(RenderParams), 0,
-              cudaMemcpyHostToDevice, 0),
-          "cudaMemcpyToSymbol(parameters)", err))
-      return false;
-  }
-  else if (!fb.params.reserve(sizeof(RenderParams), "cudaMalloc(parameters)", err) ||
+  if (!fb.params.reserve(sizeof(RenderParams), "cudaMalloc(parameters)", err) ||
     !ok(cudaMemcpyAsync(fb.params.ptr, &d, sizeof(RenderParams), cudaMemcpyHostToDevice, 0),
       "cudaMemcpy(parameters)", err))
     return false;
@@ -290,7 +212,7 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   CudaKernelStats* ks = &st.kernel;
   // Composite frames as a wavefront of rounds (CudaWavefront.cu): the same samples, shaded and
   // composited by the same functions (within float rounding: nvcc may contract differently).
-  int wavefront = variant.chosen ? 0 : cudadetail::wavefrontSamples(d);
+  int wavefront = wavefrontOn ? cudadetail::wavefrontSamples(d) : 0;
   bool noMemory = false;
   if (wavefront > 0 &&
     !cudadetail::renderWavefront(d, dp, wavefront, fb.wavefront, ks, err, &noMemory))
@@ -302,42 +224,8 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   st.wavefrontSamples = wavefront;
   if (wavefront > 0)
     launched = true;
-  else if (variant.constant)
-  {
-    if (variant.minBlocks == 5)
-      launched = launchRays<RayFunctor<5, true>>(dp, w, h, ks, err);
-    else if (variant.minBlocks == 4)
-      launched = launchRays<RayFunctor<4, true>>(dp, w, h, ks, err);
-    else
-      launched = launchRays<RayFunctor<0, true>>(dp, w, h, ks, err);
-  }
-  else if (variant.cache == detail::RayCacheNodes)
-  {
-    if (variant.minBlocks == 0)
-      launched = launchRays<RayFunctor<0, false, detail::RayCacheNodes>>(dp, w, h, ks, err);
-    else
-      launched = launchRays<RayFunctor<4, false, detail::RayCacheNodes>>(dp, w, h, ks, err);
-  }
-  else if (variant.cache == detail::RayCacheTerms)
-  {
-    if (variant.minBlocks == 0)
-      launched = launchRays<RayFunctor<0, false, detail::RayCacheTerms>>(dp, w, h, ks, err);
-    else if (variant.minBlocks == 2)
-      launched = launchRays<RayFunctor<2, false, detail::RayCacheTerms>>(dp, w, h, ks, err);
-    else
-      launched = launchRays<RayFunctor<4, false, detail::RayCacheTerms>>(dp, w, h, ks, err);
-  }
   else
-  {
-    if (variant.minBlocks == 6)
-      launched = launchRays<RayFunctor<6, false>>(dp, w, h, ks, err);
-    else if (variant.minBlocks == 5)
-      launched = launchRays<RayFunctor<5, false>>(dp, w, h, ks, err);
-    else if (variant.minBlocks == 0)
-      launched = launchRays<RayFunctor<0, false>>(dp, w, h, ks, err);
-    else
-      launched = launchRays<RayFunctor<4, false>>(dp, w, h, ks, err);
-  }
+    launched = launchRays<RayFunctor>(dp, w, h, ks, err);
   if (!launched)
     return false;
   if (!ok(cudaEventRecord(fb.stop, 0), "cudaEventRecord", err) ||
@@ -369,55 +257,99 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
 
 } // namespace
 
-bool cudaRender(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version,
-  std::string* err, CudaRenderStats* stats)
+struct CudaRenderContext::Impl
 {
-  std::lock_guard<std::mutex> lock(cacheMutex());
-  return renderImpl(p, nodes, version, frameBuffers(), err, stats);
+  std::mutex mutex;
+  CudaOctreeBuffer nodes;
+  FrameBuffers frames;
+  CudaRenderStats stats;
+  std::string error;
+  bool wavefront = true;
+
+  bool render(const RenderParams& p, uint64_t version, std::string* err, CudaRenderStats* out)
+  {
+    std::lock_guard<std::mutex> lock(this->mutex);
+    std::string e;
+    CudaRenderStats st;
+    bool r = false;
+    if (!probeReason().empty())
+      e = probeReason();
+    else
+      r = renderImpl(p, this->nodes, version, this->frames, this->wavefront, &e, &st);
+    this->stats = r ? st : CudaRenderStats{};
+    this->error = r ? std::string() : e;
+    if (err && !r)
+      *err = e;
+    if (out)
+      *out = this->stats;
+    return r;
+  }
+};
+
+CudaRenderContext::CudaRenderContext()
+  : State(new Impl)
+{
 }
 
-bool cudaRender(const RenderParams& p, std::string* err)
+CudaRenderContext::~CudaRenderContext() { this->release(); }
+
+void CudaRenderContext::release()
 {
-  std::lock_guard<std::mutex> lock(cacheMutex());
-  if (!probeReason().empty())
-  {
-    hookError() = probeReason();
-    if (err)
-      *err = probeReason();
-    return false;
-  }
-  CudaRenderStats st;
-  std::string e;
-  bool r = renderImpl(p, hookNodes(), nodeFingerprint(p.tree), frameBuffers(), &e, &st);
-  hookStats() = st;
-  hookError() = r ? std::string() : e;
-  if (err && !r)
-    *err = e;
-  return r;
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  this->State->nodes.release();
+  this->State->frames.release();
+}
+
+bool CudaRenderContext::holdsDeviceData() const
+{
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  return this->State->nodes.valid();
+}
+
+int CudaRenderContext::uploads() const
+{
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  return this->State->nodes.uploads();
+}
+
+std::string CudaRenderContext::lastError() const
+{
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  return this->State->error;
+}
+
+void CudaRenderContext::setCompositeWavefront(bool on)
+{
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  this->State->wavefront = on;
+}
+
+bool CudaRenderContext::compositeWavefront() const
+{
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  return this->State->wavefront;
+}
+
+bool cudaRender(const RenderParams& p, CudaRenderContext& gpu, uint64_t version,
+  std::string* err, CudaRenderStats* stats)
+{
+  return gpu.impl()->render(p, version, err, stats);
+}
+
+bool cudaRender(const RenderParams& p, CudaRenderContext& gpu, std::string* err)
+{
+  return gpu.impl()->render(p, nodeFingerprint(p.tree), err, nullptr);
+}
+
+CudaRenderStats cudaLastRenderStats(const CudaRenderContext& gpu)
+{
+  std::lock_guard<std::mutex> lock(gpu.impl()->mutex);
+  return gpu.impl()->stats;
 }
 
 // A device does not appear or vanish while a process runs; probe once.
 bool cudaDeviceUsable() { return probeReason().empty(); }
 
 std::string cudaUnavailableReason() { return probeReason(); }
-
-std::string cudaLastRenderError()
-{
-  std::lock_guard<std::mutex> lock(cacheMutex());
-  return hookError();
-}
-
-void cudaReleaseRenderCache()
-{
-  std::lock_guard<std::mutex> lock(cacheMutex());
-  hookNodes().release();
-  frameBuffers().release();
-}
-
-CudaRenderStats cudaLastRenderStats()
-{
-  std::lock_guard<std::mutex> lock(cacheMutex());
-  return hookStats();
-}
 
 } // namespace rbf

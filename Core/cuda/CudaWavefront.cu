@@ -14,7 +14,6 @@
 
 #include <cub/device/device_select.cuh>
 
-#include <cstdlib>
 #include <utility>
 
 namespace rbf
@@ -118,7 +117,6 @@ struct ShadeSamples
   const int* counts;
   float4* shaded;
   int n;
-  bool hint;
   __device__ void operator()(int i) const
   {
     const int slot = i / n;
@@ -135,7 +133,7 @@ struct ShadeSamples
     // speed depends on it.
     bool withGrad = false;
     const int gd = level < q.tree.skipGridDepth ? level : q.tree.skipGridDepth;
-    if (hint && q.shade && q.tree.skipGrid && gd >= 1)
+    if (q.shade && q.tree.skipGrid && gd >= 1)
     {
       int cell[3];
       const float lo = q.visibleLo, hi = q.visibleHi;
@@ -192,11 +190,10 @@ struct CompositeRays
   }
 };
 
-// On by default since session 22 (Docs/CUDA.md): on an H100 at 1024^2 the wavefront of 32
-// samples a round took the head's 4-/8-sample frame from 26.2 / 48.9 to 19.6 / 28.5 ms and
-// the ~16M-RBF octree's from 47.8 / 83.2 to 28.0 / 36.8 ms, within 2.6e-6 of the CPU on
-// every test scene. RBF_CUDA_WAVEFRONT=0 turns it off, =N sets the round.
-constexpr int DefaultWavefrontSamples = 32;
+// 32 samples a round: one warp shades one ray's round. On an H100 at 1024^2 the wavefront
+// renders the head's 4-/8-sample frame in 19.6 / 28.5 ms against the per-pixel kernel's
+// 26.2 / 48.9 ms, within 2.6e-6 of the CPU on every test scene (Docs/CUDA.md).
+constexpr int WavefrontSamples = 32;
 constexpr std::size_t SampleBytes = sizeof(float4) + sizeof(int2) + sizeof(float4);
 constexpr std::size_t SampleBudget = std::size_t(2) << 30;
 
@@ -256,8 +253,6 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
             b.scratch.ptr, scratchBytes, spare, flags, active, selected, slots, 0),
         "cub::DeviceSelect", err))
     return false;
-  const char* hintEnv = std::getenv("RBF_CUDA_WAVEFRONT_HINT");
-  const bool hint = !(hintEnv && hintEnv[0] == '0');
   int count = 0;
   if (!ok(cudaMemcpy(&count, selected, sizeof(int), cudaMemcpyDeviceToHost), "wavefront count",
         err))
@@ -265,7 +260,7 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
   while (count > 0)
   {
     MarchRays<Blend> march{ dp, active, rays, samples, steps, counts, n };
-    ShadeSamples<Blend> shade{ dp, active, rays, samples, counts, shaded, n, hint };
+    ShadeSamples<Blend> shade{ dp, active, rays, samples, counts, shaded, n };
     CompositeRays comp{ dp, active, rays, steps, shaded, counts, flags, n };
     if (!parallelFor1D(march, count, 0, err) || !parallelFor1D(shade, count * n, 0, err) ||
       !parallelFor1D(comp, count, 0, err))
@@ -314,16 +309,7 @@ int wavefrontSamples(const RenderParams& p)
 {
   if (effectiveBlendMode(p) != BlendMode::Composite)
     return 0;
-  int n = DefaultWavefrontSamples;
-  if (const char* e = std::getenv("RBF_CUDA_WAVEFRONT"))
-  {
-    char* end = nullptr;
-    const long v = std::strtol(e, &end, 10);
-    if (end != e && *end == '\0' && v >= 0 && v <= 256)
-      n = static_cast<int>(v);
-  }
-  if (n == 0)
-    return 0;
+  int n = WavefrontSamples;
   const std::size_t pixels = static_cast<std::size_t>(p.width) * p.height;
   while (n > 4 && pixels * n * SampleBytes > SampleBudget)
     n /= 2;

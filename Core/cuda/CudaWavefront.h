@@ -36,10 +36,9 @@ struct WavefrontBuffers
 
 /**
  * Samples per ray and round the wavefront takes for frame p, or 0 when p goes to the per-pixel
- * kernel: other blend modes than composite, RBF_CUDA_WAVEFRONT=0, or an image so large that
- * even 4 samples per ray would need more than 2 GiB of sample buffers (the round is halved
- * from N until its buffers fit). RBF_CUDA_WAVEFRONT=N (1..256) sets N; unset, 32 (one warp
- * shades one ray's 32 samples), on by default since it ran on a card in session 22.
+ * kernel: other blend modes than composite, or an image so large that even 4 samples per ray
+ * would need more than 2 GiB of sample buffers (the round is halved from 32, one warp shading
+ * one ray's round, until its buffers fit).
  */
 int wavefrontSamples(const RenderParams& p);
 

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iterator>
+#include <memory>
 #include <sstream>
 
 #include <omp.h>
@@ -213,25 +214,32 @@ std::string validateParams(const RenderParams& p)
 
 #ifndef RBF_HAVE_CUDA
 bool cudaAvailable() { return false; }
+
+// Without CUDA a context holds nothing but its one setting.
+struct CudaRenderContext::Impl
+{
+  bool wavefront = true;
+};
+CudaRenderContext::CudaRenderContext()
+  : State(new Impl)
+{
+}
+CudaRenderContext::~CudaRenderContext() = default;
+void CudaRenderContext::release() {}
+bool CudaRenderContext::holdsDeviceData() const { return false; }
+int CudaRenderContext::uploads() const { return 0; }
+std::string CudaRenderContext::lastError() const { return std::string(); }
+void CudaRenderContext::setCompositeWavefront(bool on) { this->State->wavefront = on; }
+bool CudaRenderContext::compositeWavefront() const { return this->State->wavefront; }
 #else
 bool cudaAvailable() { return cudaDeviceUsable(); }
-
-// Weak stand-ins so a CUDA-enabled build links before Core/cuda/*.cu implements the
-// backend; the real (strong) definitions there replace them.
-__attribute__((weak)) bool cudaRender(const RenderParams&, std::string* err)
-{
-  if (err)
-    *err = "the CUDA ray caster is not compiled into this build";
-  return false;
-}
-__attribute__((weak)) bool cudaDeviceUsable() { return false; }
 #endif
 
 namespace
 {
 // Which copy of the ray caster runs (RenderTiles.h): the AVX2 one where the CPU has AVX2
-// and the build has it, else the baseline one. RBF_CPU_SIMD=sse2 forces the baseline copy
-// (core.TestRayCast compares the two: the same bits).
+// and the build has it, else the baseline one (core.TestRayCast compares the library's copy
+// with its own baseline copy: the same bits).
 bool cpuHasAVX2()
 {
 #if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
@@ -244,10 +252,7 @@ bool cpuHasAVX2()
 
 detail::TileFunction tileFunction(const RenderParams& p)
 {
-  static const bool avx2 = [] {
-    const char* e = std::getenv("RBF_CPU_SIMD");
-    return !(e && std::strcmp(e, "sse2") == 0) && cpuHasAVX2();
-  }();
+  static const bool avx2 = cpuHasAVX2();
   detail::TileFunction f = avx2 ? detail::tileFunctionAVX2(p) : nullptr;
   return f ? f : detail::tileFunctionHere(p);
 }
@@ -278,7 +283,7 @@ bool renderCPU(const RenderParams& p, RenderProgress progress, void* user)
 } // namespace
 
 bool render(const RenderParams& p, Backend backend, Backend* used, std::string* err,
-  RenderProgress progress, void* user)
+  RenderProgress progress, void* user, CudaRenderContext* gpu)
 {
   std::string problem = validateParams(p);
   if (!problem.empty())
@@ -290,9 +295,14 @@ bool render(const RenderParams& p, Backend backend, Backend* used, std::string* 
   if (backend == Backend::CUDA || backend == Backend::Auto)
   {
 #ifdef RBF_HAVE_CUDA
-    // ---- CUDA backend hook (issue 5): cudaRender() is implemented in Core/cuda/*.cu ----
     std::string cerr;
-    if (cudaRender(p, &cerr))
+    std::unique_ptr<CudaRenderContext> own;
+    if (!gpu)
+    {
+      own.reset(new CudaRenderContext);
+      gpu = own.get();
+    }
+    if (cudaRender(p, *gpu, &cerr))
     {
       if (used)
         *used = Backend::CUDA;
@@ -305,6 +315,7 @@ bool render(const RenderParams& p, Backend backend, Backend* used, std::string* 
       return false;
     }
 #else
+    (void)gpu;
     if (backend == Backend::CUDA)
     {
       if (err)

@@ -42,6 +42,13 @@ void topParallel(rbf::RenderParams& p, const rbf::Octree& t, int w, int h)
   RBF_CHECK(rbf::setLookAtCamera(p, t, eye, focal, up, 30, true, (n - 1) * 0.5, 1.0, 10 * n, w, h));
 }
 
+/// The test's device resources, kept between its frames as a mapper keeps its own.
+rbf::CudaRenderContext& gpu()
+{
+  static rbf::CudaRenderContext c;
+  return c;
+}
+
 bool renderFrame(Frame& f, rbf::Backend b)
 {
   const size_t n = size_t(f.p->width) * f.p->height;
@@ -54,7 +61,7 @@ bool renderFrame(Frame& f, rbf::Backend b)
   f.p->rgba8Out = f.rgba8.data();
   std::string err;
   rbf::Backend used = rbf::Backend::Auto;
-  bool ok = rbf::render(*f.p, b, &used, &err);
+  bool ok = rbf::render(*f.p, b, &used, &err, nullptr, nullptr, &gpu());
   if (!ok)
     std::fprintf(stderr, "render (%s): %s\n", rbf::backendName(b), err.c_str());
   RBF_CHECK(ok);
@@ -69,43 +76,29 @@ struct Compare
 
 int scenes = 0;
 double worstMax = 0, worstRmse = 0;
-int wavefrontScenes = 0, wavefrontClose = 0, wavefrontSkipped = 0;
+int wavefrontScenes = 0, wavefrontClose = 0;
 double wavefrontWorst = 0;
 
-/// Composite frames as the CUDA wavefront renders them (Core/cuda/CudaWavefront.cu,
-/// RBF_CUDA_WAVEFRONT=N; 32 unless the run sets N) must be the per-pixel kernel's frames
-/// (RBF_CUDA_WAVEFRONT=0) within float rounding, RGBA, RGBA8 and depth. f holds the frame
-/// rendered under the run's own setting; it is left holding the wavefront's.
+/// Composite frames as the CUDA wavefront renders them (Core/cuda/CudaWavefront.cu, 32
+/// samples a round) must be the per-pixel kernel's frames (which serve the composite frames
+/// whose wavefront buffers do not fit) within float rounding, RGBA, RGBA8 and depth. f is
+/// left holding the wavefront's frame.
 void checkWavefront(Frame& f, const char* name)
 {
-  const char* env = std::getenv("RBF_CUDA_WAVEFRONT");
-  const std::string saved = env ? env : "";
-  const std::string n = env && std::atoi(env) > 0 ? saved : std::string("32");
-  auto renderWith = [&](const std::string& value, int* samples) {
-    setenv("RBF_CUDA_WAVEFRONT", value.c_str(), 1);
+  auto renderWith = [&](bool wavefront, int* samples) {
+    gpu().setCompositeWavefront(wavefront);
     const bool ok = renderFrame(f, rbf::Backend::CUDA);
-    *samples = rbf::cudaLastRenderStats().wavefrontSamples;
+    *samples = rbf::cudaLastRenderStats(gpu()).wavefrontSamples;
     return ok;
   };
   int perPixelSamples = -1, samples = -1;
-  const bool ok0 = renderWith("0", &perPixelSamples);
+  const bool ok0 = renderWith(false, &perPixelSamples);
   std::vector<float> rgba = f.rgba, depth = f.depth;
   std::vector<uint8_t> rgba8 = f.rgba8;
-  const bool ok1 = renderWith(n, &samples);
-  if (env)
-    setenv("RBF_CUDA_WAVEFRONT", saved.c_str(), 1);
-  else
-    unsetenv("RBF_CUDA_WAVEFRONT");
+  const bool ok1 = renderWith(true, &samples);
+  RBF_CHECK(gpu().compositeWavefront());
   RBF_CHECK(perPixelSamples == 0);
-  // A kernel named by RBF_CUDA_KERNEL (the per-pixel variants, Docs/CUDA.md) turns the
-  // wavefront off: both frames then come from that kernel, and there is nothing to compare.
-  const char* kernel = std::getenv("RBF_CUDA_KERNEL");
-  if (kernel && *kernel && samples == 0)
-  {
-    ++wavefrontSkipped;
-    return;
-  }
-  RBF_CHECK(samples == std::atoi(n.c_str()));
+  RBF_CHECK(samples == 32);
   if (!ok0 || !ok1)
     return;
   const bool same = std::memcmp(rgba.data(), f.rgba.data(), rgba.size() * sizeof(float)) == 0 &&
@@ -114,7 +107,7 @@ void checkWavefront(Frame& f, const char* name)
   // Bit for bit where nvcc rounds both kernels alike; it need not: its FMA contraction may
   // differ between the per-pixel kernel and the wavefront's shading kernel, and between a
   // one-pass value-and-gradient evaluation and a value-only one (the CPU build contracts
-  // nothing). So: within float rounding (session 22 on an H100: <= 2.6e-6 of the CPU).
+  // nothing). So: within float rounding (on an H100: <= 2.6e-6 of the CPU).
   double maxDiff = 0, maxDiff8 = 0;
   for (size_t i = 0; i < rgba.size(); ++i)
   {
@@ -390,16 +383,16 @@ void cachingAndErrors()
   setupRandomScene(f, t, 8, 0, 0, 40, 30);
   renderFrame(f, rbf::Backend::CUDA);
   renderFrame(f, rbf::Backend::CUDA);
-  RBF_CHECK(!rbf::cudaLastRenderStats().nodesUploaded); // same buffer: no second copy
-  RBF_CHECK(rbf::cudaLastRenderError().empty());
+  RBF_CHECK(!rbf::cudaLastRenderStats(gpu()).nodesUploaded); // same buffer: no second copy
+  RBF_CHECK(gpu().lastError().empty());
   // Changed nodes (same pointer and count): the fingerprint notices the first node.
   t.nodes[0].w0 += 0.25f;
   renderFrame(f, rbf::Backend::CUDA);
-  RBF_CHECK(rbf::cudaLastRenderStats().nodesUploaded);
+  RBF_CHECK(rbf::cudaLastRenderStats(gpu()).nodesUploaded);
   std::vector<float> first = f.rgba;
 
-  // The owner-versioned variant.
-  rbf::CudaOctreeBuffer nodes;
+  // The owner-versioned variant, in a context of its own.
+  rbf::CudaRenderContext own;
   std::string err;
   rbf::CudaRenderStats st;
   std::vector<float> out(f.rgba.size(), -1.0f);
@@ -407,30 +400,33 @@ void cachingAndErrors()
   p.rgbaOut = out.data();
   p.rgba8Out = nullptr;
   p.depthOut = nullptr;
-  RBF_CHECK(rbf::cudaRender(p, nodes, 42, &err, &st));
+  RBF_CHECK(rbf::cudaRender(p, own, 42, &err, &st));
   RBF_CHECK(st.nodesUploaded);
-  RBF_CHECK(rbf::cudaRender(p, nodes, 42, &err, &st));
+  RBF_CHECK(rbf::cudaRender(p, own, 42, &err, &st));
   RBF_CHECK(!st.nodesUploaded);
-  RBF_CHECK(nodes.uploads() == 1);
+  RBF_CHECK(own.uploads() == 1);
   RBF_CHECK(out == first);
-  RBF_CHECK(rbf::cudaRender(p, nodes, 43, &err, &st));
-  RBF_CHECK(st.nodesUploaded && nodes.uploads() == 2);
-  nodes.release();
-  RBF_CHECK(!nodes.valid());
+  RBF_CHECK(rbf::cudaRender(p, own, 43, &err, &st));
+  RBF_CHECK(st.nodesUploaded && own.uploads() == 2);
+  own.release();
+  RBF_CHECK(!own.holdsDeviceData());
+  RBF_CHECK(gpu().holdsDeviceData()); // another context's release leaves this one's data
 
   // Bad input is refused with a message, before any launch.
   p.width = 0;
   err.clear();
   RBF_CHECK(!rbf::render(p, rbf::Backend::CUDA, nullptr, &err) && !err.empty());
-  RBF_CHECK(!rbf::cudaRender(p, nodes, 44, &err, &st));
+  RBF_CHECK(!rbf::cudaRender(p, own, 44, &err, &st));
+  RBF_CHECK(!own.lastError().empty());
   p.width = 40;
-  rbf::cudaReleaseRenderCache();
-  // Still renders after the cache was freed.
+  gpu().release();
+  RBF_CHECK(!gpu().holdsDeviceData());
+  // Still renders after the context was freed.
   renderFrame(f, rbf::Backend::CUDA);
-  RBF_CHECK(rbf::cudaLastRenderStats().nodesUploaded);
+  const rbf::CudaRenderStats last = rbf::cudaLastRenderStats(gpu());
+  RBF_CHECK(last.nodesUploaded);
   std::printf("last frame: kernel %.3f ms, %d registers, block %d, %d blocks/SM\n",
-    rbf::cudaLastRenderStats().kernelMs, rbf::cudaLastRenderStats().kernel.registers,
-    rbf::cudaLastRenderStats().kernel.blockSize, rbf::cudaLastRenderStats().kernel.activeBlocksPerSM);
+    last.kernelMs, last.kernel.registers, last.kernel.blockSize, last.kernel.activeBlocksPerSM);
 }
 
 } // namespace
@@ -453,7 +449,9 @@ int main()
     bool cudaRefused = !rbf::render(*f.p, rbf::Backend::CUDA, nullptr, &err) && !err.empty();
     std::printf("without a device: Auto fell back to the CPU: %s; CUDA refused with \"%s\"\n",
       autoOk ? "yes" : "NO", err.c_str());
-    bool reasons = !rbf::cudaUnavailableReason().empty() && !rbf::cudaLastRenderError().empty();
+    rbf::CudaRenderContext none;
+    rbf::render(*f.p, rbf::Backend::Auto, nullptr, nullptr, nullptr, nullptr, &none);
+    bool reasons = !rbf::cudaUnavailableReason().empty() && !none.lastError().empty();
     return autoOk && cudaRefused && reasons && !rbf::cudaAvailable() ? rbftest::SkipCode : 1;
   }
   RBF_CHECK(rbf::cudaAvailable());
@@ -469,9 +467,5 @@ int main()
   std::printf(
     "wavefront: %d composite scenes within 1e-5 of the per-pixel kernel's (worst %.2e), %d of "
     "them bit for bit\n", wavefrontClose, wavefrontWorst, wavefrontScenes);
-  if (wavefrontSkipped)
-    std::printf("wavefront: %d comparisons not made: RBF_CUDA_KERNEL=%s names a per-pixel kernel "
-                "variant, which turns the wavefront off\n",
-      wavefrontSkipped, std::getenv("RBF_CUDA_KERNEL"));
   return RBF_TEST_RESULT();
 }

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The VTK-level image-regression scenes, rendered by CUDA: vtkRBFVolumeMapper records each
-// frame it renders when RBF_RECORD_SCENES names a folder (rbf::SceneRecord); this test
+// frame it renders when its SceneRecordDirectory is set (rbf::SceneRecord); this test
 // replays every record found in RBF_SCENE_DIR (or argv[1]) with the CPU backend (which must
 // reproduce the recorded image: the replay is faithful) and with CUDA, whose image must match
 // the recorded CPU image to 2/255 per channel and 0.5/255 RMSE, with the same depth.
@@ -74,8 +74,8 @@ int main(int argc, char** argv)
   std::sort(files.begin(), files.end());
   if (files.empty())
   {
-    std::printf("SKIP: no scene records in '%s' (record them with RBF_RECORD_SCENES=<folder> "
-                "ctest -R render, see Docs/SceneReplay.md)\n",
+    std::printf("SKIP: no scene records in '%s' (record them with the mapper's "
+                "SceneRecordDirectory, see Docs/SceneReplay.md)\n",
       dir.c_str());
     return rbftest::SkipCode;
   }

@@ -5,11 +5,9 @@
 #   sass      disassemble the ray-cast and sampler kernels: global load widths per kernel
 #   bench     CudaBenchmark with the remaining arguments (after "bench")
 #   alttests  the GPU tests (no sanitizer) against each alternative library lib-alt*/
-#   variants  CudaBenchmark on the target configurations for each kernel variant
-#             (RBF_CUDA_KERNEL) of the main library and of each lib-alt*/
 #   ncu       Nsight Compute metrics of the target frame (memory traffic, occupancy)
-# Extra benchmark arguments of variants/ncu come from $VARIANT_ARGS / $NCU_ARGS.
-#   Testing/GPU/device-check.sh ARCHIVE.tar.xz tests sass variants bench --head h.rbf
+# Extra benchmark arguments of ncu come from $NCU_ARGS.
+#   Testing/GPU/device-check.sh ARCHIVE.tar.xz tests sass bench --head h.rbf
 set -u
 ARCHIVE=$1
 shift
@@ -37,15 +35,15 @@ while [ $# -gt 0 ]; do
       # LD.E = generic loads (the compiler could not prove the address global), LDG = global,
       # LDL/STL = local memory (stack), .128 = 16-byte accesses.
       awk '/Function :/ { f = $3 } /(LDG|LD\.E|LDL|STL)/ { match($0, /(LDG|LD|LDL|STL)[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
-           END { for (k in n) print n[k], k }' "$W/sass.txt" | sort -k2 | grep -E "RayFunctorILi(0|4)ELb0|SampleFunctor" | sed -E 's/ _Z.*(RayFunctorILi[0-9]ELb[01]|SampleFunctor).*EvT_ii/ \1/'
+           END { for (k in n) print n[k], k }' "$W/sass.txt" | sort -k2 | grep -E "RayFunctor|SampleFunctor" | sed -E 's/ _Z.*(RayFunctor|SampleFunctor).*EvT_ii/ \1/'
       xz -c "$W/sass.txt" > "$OUT/sass.txt.xz"
       for alt in "$P"/lib-alt*; do
         [ -d "$alt" ] || continue
         a=$(basename "$alt")
         cuobjdump -sass "$alt/libRBFVolumeCore.so.1" > "$W/sass-$a.txt" 2>&1
-        echo "--- $a: loads of the default ray kernel (RayFunctor<4, false>) ---"
+        echo "--- $a: loads of the per-pixel ray kernel (RayFunctor) ---"
         awk '/Function :/ { f = $3 } /(LDG|LD\.E|LDL)/ { match($0, /(LDG|LD|LDL)[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
-             END { for (k in n) print n[k], k }' "$W/sass-$a.txt" | grep "RayFunctorILi4ELb0" | sed 's/ _Z.*EvT_ii//' 
+             END { for (k in n) print n[k], k }' "$W/sass-$a.txt" | grep "RayFunctor" | sed 's/ _Z.*EvT_ii//' 
       done
       ;;
     alttests)
@@ -57,32 +55,6 @@ while [ $# -gt 0 ]; do
           echo "exit $? $(basename "$t"): $(grep -E "scenes:|vs CPU evaluate|CHECK failed" "$W/alt.log" | head -5 | tr '\n' ' ')"
         done
       done
-      ;;
-    variants)
-      # Each variant times the target frames; the fastest (sum of the target frames' kernel
-      # times) is exported as RBF_CUDA_KERNEL for the parts after this one.
-      echo "=== kernel variants (target frames; RBF_CUDA_KERNEL, library) ==="
-      best=""
-      bestms=1e30
-      for lib in lib $(cd "$P" && ls -d lib-alt* 2>/dev/null); do
-        [ -d "$P/$lib" ] || continue
-        if [ $lib = lib ]; then vs=${MAIN_VARIANTS:-"g0 g4 g5 g6 c0 c4 c5"}; else vs=${ALT_VARIANTS:-"g4 c4"}; fi
-        for v in $vs; do
-          LD_LIBRARY_PATH="$P/$lib:$P/lib" RBF_CUDA_KERNEL=$v "$P/bin/CudaBenchmark" --cpu none --sizes 1024 \
-            --blends 4 --lods 0 --reps 5 ${VARIANT_ARGS:-} > "$W/variant.log" 2>&1 || status=1
-          lines=$(grep -E "^\| [Us]" "$W/variant.log" | grep "1024^2")
-          sum=$(echo "$lines" | awk -F'|' '{ s += $6 } END { print s }')
-          echo "$lines" | awk -F'|' -v v="$v" -v l="$lib" '{ printf "%-8s %-4s %-24s kernel %8s ms  regs %s  occupancy %s\n", l, v, $2, $6, $12, $14 }'
-          if [ $lib = lib ] && awk -v a="$sum" -v b="$bestms" 'BEGIN { exit !(a < b) }'; then
-            best=$v
-            bestms=$sum
-          fi
-        done
-      done
-      if [ -n "$best" ]; then
-        export RBF_CUDA_KERNEL=$best
-        echo "fastest variant of lib: $best (sum of target kernels $bestms ms); used from here on"
-      fi
       ;;
     ncu)
       echo "=== ncu ==="

@@ -3,25 +3,15 @@
 # (Testing/GPU/pack-gpu-tests.sh BUILD DIR/rbf-gpu.tar.xz [ALT_BUILD], e.g. ALT_BUILD with
 # -DRBF_CUDA_FAST_MATH=ON -DRBF_CUDA_FAST_EXP=ON), head256.rbf (Docs/CUDA.md, "Reproducing")
 # scenes.tar.xz (optional: recorded mapper frames, Docs/SceneReplay.md, replayed by
-# gpuTestCudaReplay: all of them in "quick", the first 12 under the sanitizers), and, for
-# "bis", bis.tar.xz (Testing/GPU/bisect-build.sh); copy this script there as go.sh
-# and run on the GPU machine, e.g.:  bash go.sh quick head synth
+# gpuTestCudaReplay: all of them in "quick", the first 12 under the sanitizers); copy this
+# script there as go.sh and run on the GPU machine, e.g.:  bash go.sh quick head synth
 #   quick     the GPU tests (no sanitizer)           sanitize  the GPU tests + compute-sanitizer
 #   alttests  the GPU tests with each lib-alt*/           head      UNC head 1024^2: grid on/off, alt1
 #   synth     the ~16M-RBF octree 1024^2: grid on/off, alt1   cpu  CUDA vs the CPU backend
-#   bis       the bisect builds (head frames)
-#   vars      the per-ray cache variants (RBF_CUDA_KERNEL g4 / g4i / g4t / g3t / g2t), head + synth
-#   budget    the register budgets (RBF_CUDA_KERNEL g0 / g5 / g6 / c4 against g4), head + synth
 #   ncu       Nsight Compute on the head's and the synthetic tree's 1024^2 4-sample frame
 #   sass      global load widths of the ray-cast kernel in lib/ and lib-alt1/ (cuobjdump)
 #   ab        lib/ and every lib-alt*/ alternating, 3 rounds, the 1024^2 4/8-sample frames
-#   wfhead    the composite wavefront against the per-pixel kernel (RBF_CUDA_WAVEFRONT 0 / 32,
-#             32 without the skip-grid gradient hint), alternating, 2 rounds; head 1024^2
-#   wfsynth   the same on the ~16M-RBF octree       wfn  wavefront rounds of 8 / 16 / 64 / 128
-#             samples, head 1024^2 (each frame line carries an image hash: it must not change)
 #   ncuwf     Nsight Compute summary per wavefront kernel (march, shade, composite), head 1024^2
-#   wf16      per pixel / wavefront 16 / 32 on the head and the ~16M-RBF octree, alternating,
-#             ROUNDS rounds (2)
 # grep --line-buffered: a call cut off at its time limit still returns what ran (the tee to
 # $OUT gets each line as it comes, not a block held in a pipe).
 cd "$(dirname "$0")"
@@ -51,10 +41,6 @@ head) A="--head head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0,1 --cp
 synth) A="--synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for r in "$P/lib:" "$P/lib:--no-grid" "$P/lib-alt1:"; do echo "=== synth ${r#*:} ${r%%:*} $(date +%T)"; bench "${r%%:*}" 150 $A ${r#*:}; done ;;
 cpu) echo "=== CUDA vs CPU $(date +%T)"; bench "$P/lib" 240 --head head256.rbf --synth-cache /tmp/synth.rbf --sizes 512,1024 --blends 1,4,8 --lods 0,1 --cpu targets --reps 5 ;;
-vars) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4 --lods 0,1 --cpu none --reps 5"
-  for v in g4 g4i g4t g3t g2t; do echo "=== vars $v $(date +%T)"; RBF_CUDA_KERNEL=$v bench "$P/lib" 150 $A; done ;;
-budget) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4 --lods 0,1 --cpu none --reps 5"
-  for v in g4 g0 g5 g6 c4; do echo "=== budget $v $(date +%T)"; RBF_CUDA_KERNEL=$v bench "$P/lib" 150 $A; done ;;
 ncu) M=gpu__time_duration.sum,smsp__inst_executed.sum,smsp__thread_inst_executed_per_inst_executed.ratio
   M=$M,smsp__issue_active.avg.pct_of_peak_sustained_active,sm__warps_active.avg.pct_of_peak_sustained_active
   M=$M,sm__throughput.avg.pct_of_peak_sustained_elapsed,launch__registers_per_thread,launch__block_size
@@ -72,23 +58,11 @@ sass) for l in lib lib-alt1; do [ -f "$P/$l/libRBFVolumeCore.so.1" ] || continue
     # LD.E generic, LDG global, LDL/STL local (stack); .128 = 16-byte loads. The default kernel.
     cuobjdump -sass "$P/$l/libRBFVolumeCore.so.1" 2>&1 | awk '/Function :/ { f = $3 }
       /(LDG|LD\.E|LDL|STL)/ { match($0, /(LDG|LD|LDL|STL)[.A-Z0-9]*/); n[f " " substr($0, RSTART, RLENGTH)]++ }
-      END { for (k in n) print n[k], k }' | grep "RayFunctorILi4ELb0ELi0" | sed -E 's/ _Z.*EvT_ii//' | sort -k2
+      END { for (k in n) print n[k], k }' | grep "RayFunctor" | sed -E 's/ _Z.*EvT_ii//' | sort -k2
   done ;;
 ab) A="--head head256.rbf --synth-cache /tmp/synth.rbf --sizes 1024 --blends 4,8 --lods 0,1 --cpu none --reps 5"
   for round in 1 2 3; do for l in "$P"/lib "$P"/lib-alt*; do [ -d "$l" ] || continue
     echo "=== ab $(basename "$l") round $round $(date +%T)"; bench "$l" 100 $A; done; done ;;
-wfhead|wfsynth) [ $part = wfhead ] && A="--head head256.rbf --no-synth" || A="--synth-cache /tmp/synth.rbf"
-  for r in 1 2; do for v in 0:1 32:1 32:0; do
-    echo "=== $part wavefront ${v%:*} hint ${v#*:} round $r $(date +%T)"
-    RBF_CUDA_WAVEFRONT=${v%:*} RBF_CUDA_WAVEFRONT_HINT=${v#*:} bench "$P/lib" 150 $A --sizes 1024 \
-      --blends 4,8 --lods 0,1 --cpu none --reps 5
-  done; done ;;
-wf16) for r in $(seq ${ROUNDS:-2}); do for n in 0 16 32; do for d in head synth; do
-    [ $d = head ] && A="--head head256.rbf --no-synth" || A="--synth-cache /tmp/synth.rbf"
-    echo "=== wf16 $d wavefront $n round $r $(date +%T)"
-    RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 150 $A --sizes 1024 --blends 4,8 --lods 0,1 --cpu none \
-      --reps 5
-  done; done; done ;;
 ncuwf) M=gpu__time_duration.sum,smsp__thread_inst_executed_per_inst_executed.ratio
   M=$M,sm__warps_active.avg.pct_of_peak_sustained_active,smsp__issue_active.avg.pct_of_peak_sustained_active
   M=$M,launch__registers_per_thread,dram__bytes_read.sum,dram__bytes_write.sum
@@ -99,12 +73,5 @@ ncuwf) M=gpu__time_duration.sum,smsp__thread_inst_executed_per_inst_executed.rat
     "$P/bin/CudaBenchmark" --cpu none --sizes 1024 --blends 4 --lods 0 --reps 1 --head head256.rbf \
     --no-synth 2>&1 | grep --line-buffered -E "forEach1D|__|blend [0-9] LOD|==ERR|==WARN" |
     sed -e 's/rbf::cudadetail:://g' | cut -c1-160 ;;
-wfn) for n in 8 16 64 128; do echo "=== wavefront $n $(date +%T)"
-    RBF_CUDA_WAVEFRONT=$n bench "$P/lib" 90 --head head256.rbf --no-synth --sizes 1024 --blends 4,8 \
-      --lods 0,1 --cpu none --reps 5
-  done ;;
-bis) mkdir -p y && tar xJf bis.tar.xz -C y && cd y && export LD_LIBRARY_PATH=$PWD/common
-  B="--head ../head256.rbf --no-synth --sizes 1024 --blends 4,8 --lods 0 --cpu none --reps 5"
-  for r in "2849205 --no-tails" "32b6e6e" "472db83" "586966e --no-tails" "586966e" "2849205" "32b6e6e" "2849205 --no-tails"; do set -- $r; echo "=== bis $r $(date +%T)"; timeout 60 b-$1/bin/CudaBenchmark $B $2 2>&1 | grep --line-buffered -E "blend [0-9] LOD"; done; cd .. ;;
 esac; done
 echo "=== end $(date +%T)"

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The CUDA ray caster beyond the rbf::cudaRender hook of Render.h: a variant for owners that
-// keep their own device node buffer keyed by their data version (the mapper: the input's
-// MTime), timings of the last frame, and freeing the hook's own cache.
+// key their device octree by their own data version (the benchmark: one version per loaded
+// file), the timings of a context's last frame, and why a device is unusable.
 #pragma once
 
 #include "rbf/CudaDevice.h"
 #include "rbf/RayCast.h"
+#include "rbf/RenderContext.h"
 
 #include <string>
 
@@ -27,30 +28,15 @@ struct CudaRenderStats
 };
 
 /**
- * Render p (host pointers, as for rbf::render) on the GPU with the caller's node buffer,
- * which is (re)uploaded only when version differs from what it holds. False with *err when
- * the device is unusable or a CUDA call failed; the outputs are then untouched or partial.
+ * Render p (host pointers, as for rbf::render) on the GPU with gpu's device octree, which is
+ * (re)uploaded only when version differs from the one it holds. False with *err when the
+ * device is unusable or a CUDA call failed; the outputs are then untouched or partial.
  */
-bool cudaRender(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version,
+bool cudaRender(const RenderParams& p, CudaRenderContext& gpu, uint64_t version,
   std::string* err, CudaRenderStats* stats = nullptr);
 
-/**
- * The hook rbf::cudaRender(p, err) has no data version; it keeps one process-wide node
- * buffer keyed by the node pointer, count, levels and a checksum of a strided sample of
- * nodes. Owners that modify a node buffer in place should call this (or use the variant
- * above); it also frees the hook's image buffers.
- */
-void cudaReleaseRenderCache();
-
-/// Timings of the last rbf::cudaRender(p, err) call (hook variant).
-CudaRenderStats cudaLastRenderStats();
-
-/**
- * Why the last rbf::cudaRender(p, err) call failed ("" when it succeeded or none ran yet).
- * rbf::render(Backend::Auto) falls back to the CPU without passing the reason on; a caller
- * that warns once on the fallback (the mapper) reads it here, or cudaUnavailableReason().
- */
-std::string cudaLastRenderError();
+/// Timings of gpu's last CUDA frame (zeros before the first).
+CudaRenderStats cudaLastRenderStats(const CudaRenderContext& gpu);
 
 /// "" when a CUDA device is usable, else why not (no driver, no device, ...). Probed once.
 std::string cudaUnavailableReason();

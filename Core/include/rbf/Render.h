@@ -4,6 +4,7 @@
 #pragma once
 
 #include "rbf/RayCast.h"
+#include "rbf/RenderContext.h"
 
 #include <string>
 
@@ -59,10 +60,13 @@ typedef bool (*RenderProgress)(double fraction, void* user);
 
 /**
  * Render one frame. Checks the parameters (sizes, pointers, blend) and returns false with a
- * message on bad input. *used (optional) receives the backend that ran.
+ * message on bad input. *used (optional) receives the backend that ran. gpu: the caller's
+ * device resources, kept between its frames (the octree is uploaded once per data change);
+ * nullptr: a CUDA frame uploads into a context of its own, freed when the call returns.
  */
 bool render(const RenderParams& p, Backend backend, Backend* used = nullptr,
-  std::string* err = nullptr, RenderProgress progress = nullptr, void* user = nullptr);
+  std::string* err = nullptr, RenderProgress progress = nullptr, void* user = nullptr,
+  CudaRenderContext* gpu = nullptr);
 
 /// Check a parameter set without rendering ("" when fine).
 std::string validateParams(const RenderParams& p);
@@ -71,14 +75,15 @@ std::string validateParams(const RenderParams& p);
 bool cudaAvailable();
 
 #ifdef RBF_HAVE_CUDA
-// ---- hook for the CUDA backend (issue 5) ----
-// Implemented in Core/cuda/*.cu by the CUDA backend: launch castRay over all pixels with
-// the same RenderParams, whose tree.nodes / depthLimit / outputs are HOST pointers here; the
-// implementation uploads/caches the node buffer, runs, and copies the outputs back. Returns
-// false with *err set when no device is usable or a CUDA call fails (Auto then falls back to
-// the CPU).
-bool cudaRender(const RenderParams& p, std::string* err);
-/// True when a CUDA device can be used (implemented with cudaRender).
+/**
+ * The CUDA backend (Core/cuda/CudaRender.cu): castRay over all pixels with the same
+ * RenderParams, whose tree.nodes / depthLimit / outputs are HOST pointers here. The octree
+ * goes up into gpu when it does not hold it yet (keyed by a fingerprint of the node buffer),
+ * the outputs come back. False with *err when no device is usable or a CUDA call fails (Auto
+ * then falls back to the CPU).
+ */
+bool cudaRender(const RenderParams& p, CudaRenderContext& gpu, std::string* err);
+/// True when a CUDA device can be used (probed once per process).
 bool cudaDeviceUsable();
 #endif
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // A recorded frame: everything rbf::render was given (parameters, node buffer, depth limit)
-// and what it produced. vtkRBFVolumeMapper records its frames when RBF_RECORD_SCENES names
-// a folder, so scenes set up through VTK (camera, transfer function, cropping, clipping,
+// and what it produced. vtkRBFVolumeMapper records its frames when its SceneRecordDirectory
+// (vtkRBFVolumeMapper::SetSceneRecordDirectory) names a folder, so scenes set up through VTK (camera, transfer function, cropping, clipping,
 // opaque geometry) can be replayed on a machine without VTK, e.g. by the CUDA backend on a
 // GPU machine (Testing/GPU/TestCudaReplay.cxx).
 #pragma once

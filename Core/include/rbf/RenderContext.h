@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The GPU resources of one renderer: the device copy of an octree (nodes, node constants,
+// tail bounds, skip grid) and the frame buffers of the CUDA backend. Each owner (a mapper, a
+// benchmark, a test) holds its own, so that releasing one leaves the others' device data in
+// place. Declared in every build; without CUDA it holds nothing and every call is a no-op.
+#pragma once
+
+#include <memory>
+#include <string>
+
+namespace rbf
+{
+
+class CudaRenderContext
+{
+public:
+  CudaRenderContext();
+  ~CudaRenderContext();
+  CudaRenderContext(const CudaRenderContext&) = delete;
+  CudaRenderContext& operator=(const CudaRenderContext&) = delete;
+
+  /// Free the device memory now (the destructor does too); the next CUDA frame uploads again.
+  void release();
+
+  /// Whether a device copy of an octree is held (false after release() and without CUDA).
+  bool holdsDeviceData() const;
+
+  /// Node-buffer uploads since construction (a frame whose octree is held uploads nothing).
+  int uploads() const;
+
+  /**
+   * Why the last CUDA frame through this context failed ("" when it succeeded or none ran).
+   * rbf::render(Backend::Auto) falls back to the CPU without passing the reason on; a caller
+   * that reports the fallback once reads it here.
+   */
+  std::string lastError() const;
+
+  /**
+   * Composite frames go through the wavefront (CudaWavefront.cu) when true (the default);
+   * false sends them to the per-pixel kernel, which otherwise serves only the composite frames
+   * whose wavefront buffers do not fit in device memory. The GPU tests compare the two.
+   */
+  void setCompositeWavefront(bool on);
+  bool compositeWavefront() const;
+
+  struct Impl;
+  /// The backend's state (Core/cuda); nullptr in a build without CUDA.
+  Impl* impl() const { return this->State.get(); }
+
+private:
+  std::unique_ptr<Impl> State;
+};
+
+} // namespace rbf
