@@ -146,7 +146,6 @@ int main()
     // Dense and sparse random trees (leaves at several depths, missing neighbours).
     rbf::Octree t = rbftest::randomTree(seed == 7 ? 5 : 7, seed, seed == 7 ? 0.6 : 0.25);
     rbf::computeConservativeBounds(t);
-    checkAllBlends<rbf::detail::RayCacheNodes>(t, seed * 10, 300, c);
     checkAllBlends<rbf::detail::RayCacheTerms>(t, seed * 10 + 5, 300, c);
   }
   {
@@ -159,7 +158,6 @@ int main()
     rbf::Octree t = pathTree(levels);
     RBF_CHECK(t.validate().empty());
     rbf::computeConservativeBounds(t);
-    checkAllBlends<rbf::detail::RayCacheNodes>(t, 100 + levels, 100, c);
     checkAllBlends<rbf::detail::RayCacheTerms>(t, 200 + levels, 100, c);
   }
   std::printf("%ld samples: %ld differ from the plain evaluator, %ld skip-test mismatches\n",

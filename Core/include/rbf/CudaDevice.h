@@ -62,15 +62,14 @@ public:
   /// How many times ensure() actually copied nodes (tests check the caching with it).
   int uploads() const { return this->Uploads; }
   /// Bytes of the precomputed NodeTerm buffer beside the nodes (deviceView().terms), 0 when
-  /// there is none: made by default (RBF_CUDA_TERMS=0 turns it off), and
-  /// left out when it does not fit (it needs as much memory again as the nodes); the
-  /// function is the same either way.
+  /// there is none: always made, and left out when it does not fit (it needs as much memory
+  /// again as the nodes); the function is the same either way.
   std::size_t termBytes() const { return this->TermBytes; }
   /// Bytes of the tail bounds beside the nodes (deviceView().tails; the host view's, when
-  /// it has them, unless RBF_CUDA_TAILS=0), 0 when there are none.
+  /// it has them), 0 when there are none.
   std::size_t tailBytes() const { return this->TailBytes; }
   /// Bytes of the skip grid beside the nodes (deviceView().skipGrid; the host view's, when
-  /// it has one, unless RBF_CUDA_SKIPGRID=0), 0 when there is none.
+  /// it has one), 0 when there is none.
   std::size_t skipGridBytes() const { return this->SkipGridBytes; }
 
 private:

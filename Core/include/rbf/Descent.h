@@ -40,36 +40,44 @@ RBF_HOSTDEV RBF_INLINE uint32_t childNode(
 }
 
 /**
- * Walk from the root towards u (clamped to the unit cube), one depth at a time down to
- * depthLimit or the leaf that holds u: visit(d, node, cell) at each depth d >= 0 with the
- * node of that depth and its cell index; visit returns false to stop there. Returns the
- * depth of the last node visited (-1 for an empty tree).
+ * The descent from the root towards a point u (clamped to the unit cube) of a tree with
+ * nodes: it starts at the root (depth 0, cell 0) and down() steps to the child that holds u,
+ * one depth at a time, until a leaf. rbf::locate and the ray caster's node skip test
+ * (skippableCell) walk with it; the slot descent of the evaluator and the bounds' frames step
+ * with childNode.
  */
-template <typename Visit>
-RBF_HOSTDEV RBF_INLINE int descend(const OctreeView& tree, Vec3 u, int depthLimit, Visit&& visit)
+struct PointDescent
 {
-  if (tree.nodeCount == 0)
-    return -1;
-  const float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
-  uint32_t node = 0;
-  int cell[3] = { 0, 0, 0 };
-  for (int d = 0;; ++d)
+  float px, py, pz;
+  uint32_t node;
+  int depth;
+  int cell[3];
+
+  RBF_HOSTDEV RBF_INLINE explicit PointDescent(Vec3 u)
+    : px(detail::clamp01(u.x))
+    , py(detail::clamp01(u.y))
+    , pz(detail::clamp01(u.z))
+    , node(0)
+    , depth(0)
   {
-    if (d > 0)
-    {
-      const int res = 1 << d;
-      const int c[3] = { cellIndex(px, res), cellIndex(py, res), cellIndex(pz, res) };
-      const uint32_t child = childNode(tree, node, c[0], c[1], c[2]);
-      if (child == NoNode)
-        return d - 1;
-      node = child;
-      cell[0] = c[0];
-      cell[1] = c[1];
-      cell[2] = c[2];
-    }
-    if (!visit(d, node, cell) || d >= depthLimit)
-      return d;
+    cell[0] = cell[1] = cell[2] = 0;
   }
-}
+
+  /// One depth down to the child that holds the point; false (and nothing changed) at a leaf.
+  RBF_HOSTDEV RBF_INLINE bool down(const OctreeView& tree)
+  {
+    const int res = 1 << (depth + 1);
+    const int c[3] = { cellIndex(px, res), cellIndex(py, res), cellIndex(pz, res) };
+    const uint32_t child = childNode(tree, node, c[0], c[1], c[2]);
+    if (child == NoNode)
+      return false;
+    node = child;
+    ++depth;
+    cell[0] = c[0];
+    cell[1] = c[1];
+    cell[2] = c[2];
+    return true;
+  }
+};
 
 } // namespace rbf

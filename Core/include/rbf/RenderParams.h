@@ -1,0 +1,120 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The parameters of one frame of the ray caster (RayCast.h): POD apart from the node buffer
+// and the per-pixel input/output arrays, which each backend points at its own memory (host
+// or device).
+#pragma once
+
+#include "rbf/Evaluate.h"
+#include "rbf/TransferFunction.h"
+
+namespace rbf
+{
+
+enum class BlendMode : int32_t
+{
+  Composite = 0,
+  MaximumIntensity = 1,
+  MinimumIntensity = 2,
+  Isosurface = 3
+};
+
+constexpr int MaxClipPlanes = 6;
+constexpr int MaxIsoValues = 8;
+/// Entries of the gradient-opacity table (RenderParams::gradientOpacityTable).
+constexpr int GradientTableSize = 256;
+
+/**
+ * Everything one frame needs. Layout rule: fields are only ever appended (the CUDA
+ * backend copies this struct as-is).
+ *
+ * Rays. For pixel (x, y) (row 0 at the bottom, VTK's convention) let p = (x + 0.5, y + 0.5):
+ *   start(p) = rayOrigin + p.x * rayOriginDx + p.y * rayOriginDy       (octree space)
+ *   span(p)  = rayDir    + p.x * rayDirDx    + p.y * rayDirDy          (octree space)
+ * The ray runs from start (the near clipping plane) to start + span (the far plane); both are
+ * affine in p for perspective and parallel projections alike, so one formula serves both.
+ * Distances along the ray (t, sampleDistance, LOD distance, depth limit/output) are WORLD
+ * units measured from the start: the kernel divides span by its world length, which needs
+ * octreeScale (du/dworld per axis, the diagonal of the world-to-octree map).
+ */
+struct RenderParams
+{
+  OctreeView tree;
+  int32_t width, height;
+
+  Vec3 rayOrigin, rayOriginDx, rayOriginDy;
+  Vec3 rayDir, rayDirDx, rayDirDy;
+  Vec3 octreeScale; // du / dworld per axis (> 0)
+
+  /// The data region in octree space: sample centres of the input, [0.5/N, (dims-0.5)/N].
+  Vec3 volumeLo, volumeHi;
+
+  float sampleDistance; // world units, > 0
+  int32_t blend;        // 1, 4 or 8
+  int32_t maxLevel;     // deepest depth evaluated (>= levels: all)
+
+  BlendMode blendMode;
+  int32_t isoCount; // Isosurface: number of isoValues used
+  float isoValues[MaxIsoValues];
+
+  /// Colour and opacity per sample step (composite/isosurface: opacity corrected for
+  /// sampleDistance; MIP/MinIP: raw).
+  TransferTable tf;
+
+  int32_t shade;
+  float ambient, diffuse, specular, specularPower;
+  Vec3 lightDirection; // world, unit, pointing from the surface towards the light
+
+  /// Composite: stop when the accumulated opacity reaches this (> 1 disables).
+  float earlyTermination;
+
+  /// Empty-space skipping by node bounds against [visibleLo, visibleHi] (composite), the
+  /// running extremum (MIP/MinIP) or the iso values (isosurface). Never changes the image.
+  int32_t skipEmpty;
+  float visibleLo, visibleHi;
+
+  /// View-dependent level of detail (paper 4.2): every lodDistance (world) travelled inside
+  /// the volume the maximum depth drops by one level and the step doubles, at most
+  /// lodMaxReduction times and never below depth lodMinLevel.
+  int32_t lod;
+  float lodDistance;
+  int32_t lodMaxReduction;
+  int32_t lodMinLevel;
+
+  /// Jitter of the sample grid per pixel (against wood-grain), in [0, 1) steps.
+  int32_t jitter;
+  uint32_t jitterSeed;
+
+  /// vtkVolumeMapper cropping: planes (xmin, xmax, ymin, ymax, zmin, zmax) in octree space
+  /// and the 27-bit region mask (bit of region x + 3y + 9z, 0 = below the min plane).
+  int32_t cropping;
+  uint32_t croppingFlags;
+  float croppingPlanes[6];
+
+  /// Clipping planes in octree space: a point u is kept when dot(n, u) + d >= 0,
+  /// clipPlanes[i] = (n.x, n.y, n.z, d).
+  int32_t clipCount;
+  float clipPlanes[MaxClipPlanes][4];
+
+  /// Optional per-pixel ray end (world distance from the ray start, e.g. opaque geometry
+  /// from the z-buffer); null = none.
+  const float* depthLimit;
+
+  /// Outputs (any may be null): premultiplied RGBA, 4 per pixel, row-major from the bottom
+  /// row; depthOut = world distance of the first sample that contributed (composite,
+  /// isosurface) or of the extremum (MIP/MinIP), -1 when nothing did.
+  float* rgbaOut;
+  uint8_t* rgba8Out;
+  float* depthOut;
+
+  /// Gradient opacity (vtkVolumeProperty's; composite only, as in VTK's ray casters): a
+  /// sample's opacity is multiplied by gradientOpacityTable, linear between entries and
+  /// clamped at its ends, at entry |grad s| * gradientScale, grad s the analytic gradient in
+  /// data coordinates. The mapper sets gradientScale so that the table's abscissa is VTK's
+  /// gradient magnitude (scalar units per average voxel spacing). Entries in [0, 1]; 0 = off.
+  /// Last in the struct: scene records made before it load with it off.
+  int32_t gradientOpacity;
+  float gradientScale;
+  float gradientOpacityTable[GradientTableSize];
+};
+
+} // namespace rbf

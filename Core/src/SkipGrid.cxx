@@ -1,0 +1,145 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The skip grid: per depth 1..g a bound of F over every cell, finer than the node bounds
+// inside leaves shallower than g (their cells bounded piecewise by the Bounder).
+#include "BoundsWalk.h"
+
+#include <memory>
+
+namespace rbf
+{
+
+using namespace bounds;
+
+bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
+{
+  tree.skipGrid.clear();
+  tree.skipGridDepth = -1;
+  const size_t count = tree.nodes.size();
+  const int maxDepth = std::min(8, static_cast<int>(tree.info.log2N) - 1);
+  if (count == 0 || depth < 1 || depth > maxDepth || !(tree.info.boundHi > tree.info.boundLo))
+    return true; // no grid: skipping by node bounds only
+  const int g = depth;
+  // Cells of grid d under a node of depth d take its stored codes; cells inside a shallower
+  // leaf get an interval here, quantised once the rounding margin (from every box's
+  // magnitude) is known.
+  std::vector<uint32_t> grid(skipGridOffset(g + 1), 0u);
+  std::vector<float> boxLo(grid.size(), 0.0f), boxHi(grid.size(), 0.0f);
+  std::vector<uint32_t> owner(grid.size(), NoNode); // the leaf of a cell bounded here
+  std::vector<double> magnitude(count, 0.0);
+  const double range = tree.info.valueMax - tree.info.valueMin;
+  const double refineWidth = range > 0.0 && std::isfinite(range) ? 0.02 * range : 1e300;
+  const double qLo = tree.info.boundLo, qHi = tree.info.boundHi;
+  const double qScale = (qHi - qLo) / 65535.0;
+  const Bounder bounder(tree, refineWidth);
+  auto gridCell = [&](int d, size_t x, size_t y, size_t z) {
+    const size_t r = size_t(1) << d;
+    return skipGridOffset(d) + (z * r + y) * r + x;
+  };
+  // One memo per thread, freed with this call (the head's largest table: 32K entries).
+#ifdef _OPENMP
+  std::vector<AxisMemo> memos(static_cast<size_t>(std::max(1, omp_get_max_threads())));
+#else
+  std::vector<AxisMemo> memos(1);
+#endif
+  if (!visitPostOrder(tree, [&](const Frame* path, int d) {
+    const uint32_t node = path[d].node;
+    const PackedNode& n = tree.nodes[node];
+    if (d >= 1 && d <= g)
+      grid[gridCell(d, path[d].cell[0], path[d].cell[1], path[d].cell[2])] =
+        static_cast<uint32_t>(n.vmin) | (static_cast<uint32_t>(n.vmax) << 16);
+    if (d >= g || n.firstChild != 0)
+      return;
+    // A leaf shallower than the grid: bound its cell piecewise, intersected with its own
+    // (stored, outward-rounded) bound, which holds for the same truncations.
+    auto leaks = std::make_shared<std::vector<LeakNode>>();
+    bounder.leafLeaks(path, d, leaks.get());
+#ifdef _OPENMP
+    AxisMemo* memo = &memos[static_cast<size_t>(omp_get_thread_num())];
+#else
+    AxisMemo* memo = &memos[0];
+#endif
+    memo->reset();
+    if (!control.memoise)
+      memo = nullptr;
+    const Interval own{ qLo + n.vmin * qScale, qLo + n.vmax * qScale };
+    double mag = 0.0;
+    // Each box carries the leaks that meet its parent (a sub-box meets a subset of them).
+    struct Work
+    {
+      Box box;
+      std::shared_ptr<const std::vector<LeakNode>> leaks;
+    };
+    std::vector<Work> work(
+      1, Work{ Box{ d, { path[d].cell[0], path[d].cell[1], path[d].cell[2] } }, leaks });
+    while (!work.empty())
+    {
+      const Box box = work.back().box;
+      std::shared_ptr<const std::vector<LeakNode>> boxLeaks = std::move(work.back().leaks);
+      work.pop_back();
+      std::vector<LeakNode> meeting; // filled for sub-boxes; the leaf's cell passes all on
+      Interval b = own;
+      if (box.vd != d)
+        b = bounder.leafBoxBound(path, d, box, *boxLeaks, &mag, memo, &meeting);
+      b.intersect(own);
+      if (b.empty())
+        b = own; // rounding of two rigorous bounds that barely meet
+      // A box bounds F truncated at d or deeper over itself: the grid of its own depth (the
+      // leaf's cell itself is the leaf's code, above), and every finer grid under it once
+      // it is narrow.
+      const bool split = box.vd < g && b.width() > refineWidth;
+      for (int gd = box.vd > d ? box.vd : d + 1; gd <= (split ? box.vd : g); ++gd)
+      {
+        const size_t span = size_t(1) << (gd - box.vd);
+        for (size_t z = 0; z < span; ++z)
+          for (size_t y = 0; y < span; ++y)
+            for (size_t x = 0; x < span; ++x)
+            {
+              const size_t i = gridCell(gd, box.cell[0] * span + x, box.cell[1] * span + y,
+                box.cell[2] * span + z);
+              boxLo[i] = static_cast<float>(b.lo);
+              boxHi[i] = static_cast<float>(b.hi);
+              owner[i] = node;
+            }
+      }
+      if (split)
+      {
+        // Shared by the eight children; made only here (most boxes do not split).
+        const std::shared_ptr<const std::vector<LeakNode>> childLeaks = box.vd == d
+          ? boxLeaks
+          : std::make_shared<const std::vector<LeakNode>>(std::move(meeting));
+        for (int c = 0; c < 8; ++c)
+          work.push_back(Work{ Box{ box.vd + 1,
+                                 { 2 * box.cell[0] + (c & 1), 2 * box.cell[1] + ((c >> 1) & 1),
+                                   2 * box.cell[2] + ((c >> 2) & 1) } },
+            childLeaks });
+      }
+    }
+    magnitude[node] = mag;
+  }, control))
+    return false;
+  double magAll = 0.0;
+  for (size_t i = 0; i < count; ++i)
+    magAll = std::max(magAll, magnitude[i]);
+  // The node bounds' float-rounding margin, plus the float storage of the box intervals.
+  const double margin = 1e-4 * std::max({ magAll, std::fabs(qLo), std::fabs(qHi), 1e-30 });
+  for (size_t i = 0; i < grid.size(); ++i)
+  {
+    if (owner[i] == NoNode)
+      continue;
+    const double lo = static_cast<double>(boxLo[i]), hi = static_cast<double>(boxHi[i]);
+    const double slack = margin + 1e-6 * std::max(std::fabs(lo), std::fabs(hi));
+    // Never wider than the leaf's own codes (both bounds hold: so does their intersection).
+    const PackedNode& n = tree.nodes[owner[i]];
+    const uint16_t cl = std::max(quantizeLower(lo - slack, qLo, qHi), n.vmin);
+    const uint16_t ch = std::min(quantizeUpper(hi + slack, qLo, qHi), n.vmax);
+    grid[i] = cl <= ch ? static_cast<uint32_t>(cl) | (static_cast<uint32_t>(ch) << 16)
+                       : static_cast<uint32_t>(n.vmin) | (static_cast<uint32_t>(n.vmax) << 16);
+  }
+  tree.skipGrid.swap(grid);
+  tree.skipGridDepth = g;
+  if (control.progress)
+    control.progress(1.0);
+  return true;
+}
+
+} // namespace rbf
