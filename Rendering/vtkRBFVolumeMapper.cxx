@@ -51,6 +51,7 @@ struct vtkRBFVolumeMapper::Internals
   std::vector<float> ZBuffer;
   double InteractiveScale = 1.0;
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
+  rbf::CudaRenderContext Gpu; // this mapper's device octree and frame buffers
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
   int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
@@ -100,9 +101,7 @@ vtkRBFVolumeMapper::~vtkRBFVolumeMapper()
     this->ImageDisplayHelper->Delete();
   }
   this->SetSceneRecordDirectory(nullptr);
-#ifdef RBF_HAVE_CUDA
-  rbf::cudaReleaseRenderCache();
-#endif
+  this->Internal->Gpu.release();
 }
 
 //------------------------------------------------------------------------------
@@ -299,7 +298,7 @@ rbf::Backend coreBackend(int backend)
 // Auto falling back to the CPU is the normal case on a machine without an NVIDIA driver: it
 // is said once per process in the log, not as a warning (ParaView would pop its Output
 // Messages up for every session). Asking for CUDA explicitly makes a failure an error.
-void noteCudaFallback()
+void noteCudaFallback(const rbf::CudaRenderContext& gpu)
 {
 #ifdef RBF_HAVE_CUDA
   static std::atomic<bool> said(false);
@@ -307,7 +306,7 @@ void noteCudaFallback()
   {
     return;
   }
-  std::string why = rbf::cudaLastRenderError();
+  std::string why = gpu.lastError();
   if (why.empty())
   {
     why = rbf::cudaUnavailableReason();
@@ -424,7 +423,7 @@ bool vtkRBFVolumeMapper::RenderFrame(vtkRenderer* ren, vtkVolume* vol, int width
   const rbf::Backend asked = coreBackend(this->Backend);
   rbf::Backend used = rbf::Backend::CPU;
   const double t0 = vtkTimerLog::GetUniversalTime();
-  const bool ok = rbf::render(p, asked, &used, &err, &progressHook, this);
+  const bool ok = rbf::render(p, asked, &used, &err, &progressHook, this, &in.Gpu);
   this->LastRenderTime = vtkTimerLog::GetUniversalTime() - t0;
   if (!ok)
   {
@@ -435,7 +434,7 @@ bool vtkRBFVolumeMapper::RenderFrame(vtkRenderer* ren, vtkVolume* vol, int width
   this->LastUsedBackend = used == rbf::Backend::CUDA ? BACKEND_CUDA : BACKEND_CPU;
   if (asked == rbf::Backend::Auto && used == rbf::Backend::CPU)
   {
-    noteCudaFallback();
+    noteCudaFallback(in.Gpu);
   }
   if (this->SceneRecordDirectory && *this->SceneRecordDirectory &&
     !rbfmapper::recordScene(this->SceneRecordDirectory, p, &err))
@@ -524,10 +523,8 @@ void vtkRBFVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
   {
     this->ImageDisplayHelper->ReleaseGraphicsResources(w);
   }
-#ifdef RBF_HAVE_CUDA
   // The device copy of the nodes and the image buffers go with the window's resources.
-  rbf::cudaReleaseRenderCache();
-#endif
+  this->Internal->Gpu.release();
 }
 
 //------------------------------------------------------------------------------
