@@ -37,9 +37,8 @@ if(RBF_ENABLE_CUDA)
     target_link_libraries(rbfcore PUBLIC CUDA::cudart)
     # The ray caster only: approximate exp/divisions/pow on the SFU for the evaluation and
     # the shading, while the ray geometry and the lattice decisions stay IEEE (divRn/sqrtRn,
-    # HostDevice.h). Session 19 (H200): 18-27 % faster frames; the GPU tests' 59 scenes
-    # within 2.6e-6 of the CPU backend and the 145 recorded VTK frames within 1/255, as
-    # with OFF (Docs/CUDA.md). The sampler (CudaDevice.cu) stays IEEE either way: it is
+    # HostDevice.h): 18-27 % faster frames on an H200, with the GPU tests' scenes within
+    # 2.6e-6 of the CPU backend as with OFF (Docs/CUDA.md). The sampler (CudaDevice.cu) stays IEEE either way: it is
     # the CPU sampler's function on a lattice.
     option(RBF_CUDA_FAST_MATH "Compile the CUDA ray caster with -use_fast_math" ON)
     if(RBF_CUDA_FAST_MATH)
@@ -49,8 +48,8 @@ if(RBF_ENABLE_CUDA)
     endif()
   endif()
   # The hardware exp2 for the Gaussians of the ray caster and the sampler (rbf::gaussExp in
-  # GaussExp.h). Session 4 on an H100: 3-4 % on the target frames, the scene replay passes
-  # with it; off until the GPU unit tests have run with it too (Docs/CUDA.md).
+  # GaussExp.h): 3-4 % on the target frames of an H100; off by default because the GPU unit
+  # tests' error bounds are stated for the IEEE exponential (Docs/CUDA.md).
   option(RBF_CUDA_FAST_EXP "Evaluate the Gaussians with the GPU's hardware exp2 (__expf)" OFF)
   if(RBF_CUDA_FAST_EXP)
     target_compile_options(rbfcore PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-DRBF_CUDA_FAST_EXP>)

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The CPU backend and the one dispatch point between backends.
 #include "rbf/Render.h"
+#include "rbf/Blend.h"
 
 #include "rbf/Octree.h"
 
@@ -35,7 +36,7 @@ const char* backendName(Backend b)
 void setDefaultParams(RenderParams& p)
 {
   p = RenderParams{};
-  p.blend = 4;
+  p.blend = static_cast<uint32_t>(kDefaultBlend);
   p.maxLevel = MaxLevels;
   p.blendMode = BlendMode::Composite;
   p.isoCount = 0;

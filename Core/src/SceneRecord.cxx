@@ -138,10 +138,9 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     return fail(err, path + ": too short for a scene record");
   if (std::memcmp(h.magic, Magic, 8) != 0 || h.version != Version)
     return fail(err, path + ": not a version-1 scene record");
-  // Earlier layouts differ only in OctreeView's length: session 2's records end the view
-  // before its terms pointer (24 bytes), session 3's and 4's before its tails (32 bytes),
-  // sessions 5 and 6's before its skip grid (48 bytes); the rest of RenderParams follows
-  // unchanged.
+  // Older records differ only in OctreeView's length: the view ends before its terms pointer
+  // (24 bytes), before its tails (32 bytes) or before its skip grid (48 bytes); the rest of
+  // RenderParams follows unchanged.
   constexpr size_t ViewNow = offsetof(RenderParams, width);
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
       offsetof(OctreeView, skipGrid) == 48 && ViewNow == 64,

@@ -8,7 +8,7 @@ foreach(_src IN LISTS _rbf_core_tests)
   target_include_directories(core${_name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   add_test(NAME core.${_name} COMMAND core${_name})
   # Generous: .ci/run also runs these in a Debug build under ASan/UBSan, where the fit tests
-  # took over 300 s on a slow 2-core machine (session 5).
+  # take minutes on a 2-core machine.
   set_tests_properties(core.${_name} PROPERTIES LABELS "core" TIMEOUT 1800
     ENVIRONMENT "RBF_TEST_DATA_DIR=${RBF_TEST_DATA_DIR}")
 endforeach()

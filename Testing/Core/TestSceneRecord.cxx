@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // rbf::writeSceneRecord / rbf::readSceneRecord (what the mapper writes under
-// RBF_RECORD_SCENES and gpu.TestCudaReplay replays on a GPU machine):
+// vtkRBFVolumeMapper::SetSceneRecordDirectory and gpu.TestCudaReplay replays on a GPU machine):
 //  1. a frame rendered with the skip grid comes back with that grid (same depth, same cells)
 //     and with its nodes, tail bounds and outputs, and replays to the same image bit for bit;
 //  2. the truth the replay must meet does not depend on the record: the same frame without
