@@ -52,3 +52,6 @@ set_tests_properties(render.BlendSetting PROPERTIES LABELS "vtk;render" TIMEOUT 
 file(MAKE_DIRECTORY "${_rbf_render_tmp}/input")
 add_test(NAME render.MapperInput COMMAND renderTestMapperInput "${_rbf_render_tmp}/input")
 set_tests_properties(render.MapperInput PROPERTIES LABELS "vtk;render" TIMEOUT 300)
+# Two RBF volumes in one renderer: removing one leaves the other's frames as they were.
+add_test(NAME render.TwoVolumes COMMAND renderTestTwoVolumes)
+set_tests_properties(render.TwoVolumes PROPERTIES LABELS "vtk;render" TIMEOUT 300)

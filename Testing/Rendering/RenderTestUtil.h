@@ -4,6 +4,7 @@
 // metrics (RMSE, PSNR, max channel difference) on RGB in [0, 1].
 #pragma once
 
+#include "RBFImageInput.h"
 #include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
 
@@ -75,34 +76,17 @@ inline vtkSmartPointer<vtkImageData> syntheticVolume()
 /// Fit an image (float, short or unsigned short/char scalars) and convert to the HTG.
 inline vtkSmartPointer<vtkHyperTreeGrid> fitToHTG(vtkImageData* img, int blend = 8)
 {
-  vtkDataArray* s = img->GetPointData()->GetScalars();
-  rbf::FitInput in;
-  in.data = s->GetVoidPointer(0);
-  switch (s->GetDataType())
+  rbfvtk::ImageInput input;
+  std::string err;
+  if (!input.Set(img, img->GetPointData()->GetScalars(), 0, &err))
   {
-    case VTK_SHORT:
-      in.kind = rbf::ScalarKind::Int16;
-      break;
-    case VTK_UNSIGNED_SHORT:
-      in.kind = rbf::ScalarKind::UInt16;
-      break;
-    case VTK_UNSIGNED_CHAR:
-      in.kind = rbf::ScalarKind::UInt8;
-      break;
-    case VTK_DOUBLE:
-      in.kind = rbf::ScalarKind::Float64;
-      break;
-    default:
-      in.kind = rbf::ScalarKind::Float32;
+    std::fprintf(stderr, "image input: %s\n", err.c_str());
+    return nullptr;
   }
-  in.components = s->GetNumberOfComponents();
-  img->GetDimensions(in.dims);
-  img->GetOrigin(in.origin);
-  img->GetSpacing(in.spacing);
+  const rbf::FitInput& in = input.Get();
   rbf::FitParameters fp;
   fp.blend = static_cast<uint32_t>(blend);
   rbf::Octree tree;
-  std::string err;
   if (!rbf::fitOctree(in, fp, tree, &err))
   {
     std::fprintf(stderr, "fit failed: %s\n", err.c_str());
