@@ -25,6 +25,7 @@ Conventions (Docs/DEVELOPING.md, "Docs that run"):
 The `commands` run fails when any block fails, or when a skip marker has no reason.
 """
 import argparse
+import glob
 import os
 import re
 import shutil
@@ -121,6 +122,11 @@ def needs_missing(b, args):
     if re.search(r"\b(pvbatch|pvpython)\b", b.text):
         if not shutil.which("pvbatch"):
             return "needs ParaView (pvbatch not found): a plain-VTK build"
+        # pvbatch can outlive python3-paraview when the plain VTK set replaces it.
+        plugins = os.path.join(args.build, "lib", "paraview-*", "plugins", "RBFVolume",
+                               "RBFVolume.so")
+        if not glob.glob(plugins):
+            return "needs ParaView: this build has no ParaView plugin (a plain-VTK build)"
     return None
 
 
