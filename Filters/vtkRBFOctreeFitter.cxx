@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkRBFOctreeFitter.h"
 
+#include "RBFBlendSetting.h"
+
 #include "RBFImageInput.h"
 #include "vtkRBFOctreeConverter.h"
 
@@ -89,16 +91,7 @@ static_assert(rbf::blendToInt(rbf::kDefaultBlend) == 8, "the header's Blend init
 
 void vtkRBFOctreeFitter::SetBlend(int n)
 {
-  if (!rbf::blendFromInt(n, nullptr))
-  {
-    vtkErrorMacro("Blend must be 1, 4 or 8, not " << n << "; it stays " << this->Blend);
-    return;
-  }
-  if (n != this->Blend)
-  {
-    this->Blend = n;
-    this->Modified();
-  }
+  rbfvtk::SetBlendChecked(this, n, this->Blend);
 }
 
 //------------------------------------------------------------------------------

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkRBFOctreeSampler.h"
 
+#include "RBFBlendSetting.h"
+
 #include "vtkAlgorithmOutput.h"
 #include "vtkFieldData.h"
 #include "vtkFloatArray.h"
@@ -118,16 +120,7 @@ vtkRBFOctreeSampler::vtkRBFOctreeSampler()
 //------------------------------------------------------------------------------
 void vtkRBFOctreeSampler::SetBlend(int n)
 {
-  if (!rbf::blendFromInt(n, nullptr))
-  {
-    vtkErrorMacro("Blend must be 1, 4 or 8, not " << n << "; it stays " << this->Blend);
-    return;
-  }
-  if (n != this->Blend)
-  {
-    this->Blend = n;
-    this->Modified();
-  }
+  rbfvtk::SetBlendChecked(this, n, this->Blend);
 }
 
 //------------------------------------------------------------------------------

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkRBFVolumeMapper.h"
 
+#include "RBFBlendSetting.h"
+
 #include "vtkRBFOctreeConverter.h"
 
 #include "Private/MapperParams.h"
@@ -107,16 +109,7 @@ vtkRBFVolumeMapper::~vtkRBFVolumeMapper()
 //------------------------------------------------------------------------------
 void vtkRBFVolumeMapper::SetBlend(int b)
 {
-  if (!rbf::blendFromInt(b, nullptr))
-  {
-    vtkErrorMacro("Blend must be 1, 4 or 8, not " << b << "; it stays " << this->Blend);
-    return;
-  }
-  if (this->Blend != b)
-  {
-    this->Blend = b;
-    this->Modified();
-  }
+  rbfvtk::SetBlendChecked(this, b, this->Blend);
 }
 
 //------------------------------------------------------------------------------
