@@ -96,8 +96,7 @@ if(RBF_BUILD_VTK)
 elseif(RBF_ENABLE_CUDA AND RBF_BUILD_BENCHMARKS)
   # Without VTK only the VTK-free CUDA benchmark (what Testing/GPU/pack-gpu-tests.sh packs
   # for a GPU machine with no SDK): the other benchmarks read .vti or drive VTK mappers.
-  add_executable(CudaBenchmark Benchmarks/CudaBenchmark.cxx)
-  target_link_libraries(CudaBenchmark PRIVATE rbfcore)
+  include(Benchmarks/CudaBenchmark.cmake)
 endif()
 
 if(BUILD_TESTING)

@@ -14,8 +14,7 @@ endforeach()
 # CUDA ray caster (VTK-free: links only rbfcore, so the GPU pack needs no VTK libraries);
 # Docs/CUDA.md has the command lines and the table.
 if(RBF_ENABLE_CUDA)
-  add_executable(CudaBenchmark CudaBenchmark.cxx)
-  target_link_libraries(CudaBenchmark PRIVATE rbfcore)
+  include(CudaBenchmark.cmake)
 endif()
 # FitBenchmark reads .vti with VTK 9.1/9.2 on Debian 12: see Filters/RBFExpatWorkaround.h
 # (a header of the Filters module, whose include directory FitBenchmark only needs).

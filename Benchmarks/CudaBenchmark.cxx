@@ -9,6 +9,13 @@
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
 //                 [--no-tails] [--no-grid] [--grid-depth D] [--mip] [--census]
+//                 [--anchor-raw FILE nx ny nz uint16|uint8|float32]
+//
+// --anchor-raw: the raw volume the head octree stands for (or --fit-raw's). Every head frame
+// size is then also rendered by the raw-texture CUDA ray caster (RawTextureCaster.h: same
+// camera, lattice, transfer function, shading and termination; hardware trilinear), without
+// and with 8^3 min/max macro-cell skipping, and a second table gives each RBF frame's time
+// as a multiple of the anchor's, measured in this run on this card.
 //
 // --census: for each 4-sample frame, what the composite march does (counted on the CPU with
 // castRay's march): samples visited, visible, evaluated twice, and their spread over the rays.
@@ -28,6 +35,10 @@
 #if __has_include("rbf/Fit.h")
 #include "rbf/Fit.h"
 #define RBF_BENCH_HAVE_FIT 1
+#endif
+
+#if RBF_BENCH_HAVE_ANCHOR
+#include "RawTextureCaster.h"
 #endif
 
 #include <omp.h>
@@ -392,7 +403,97 @@ struct Row
   uint64_t samples;
   rbf::CudaKernelStats ks;
   double maxDiff, rmse8, over2; // CUDA vs CPU 8-bit image: max, RMSE, % of values off by > 2
+  double anchorMs[2];           // raw-texture anchor without / with macro cells (-1: none)
+  double psnrRaw;               // PSNR of the CUDA image against the anchor's (dB)
 };
+
+/// PSNR (dB) of two RGBA8 images over their RGB channels.
+double psnrRGB(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b)
+{
+  double s2 = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i)
+    if (i % 4 != 3)
+    {
+      const double d = double(a[i]) - b[i];
+      s2 += d * d;
+      ++n;
+    }
+  return s2 > 0 ? 10 * std::log10(255.0 * 255.0 / (s2 / n)) : 99;
+}
+
+/// The anchor's frames at one size: times without and with skipping, and its image.
+struct AnchorFrame
+{
+  double ms[2] = { -1, -1 };
+  std::vector<uint8_t> image;
+};
+
+#if RBF_BENCH_HAVE_ANCHOR
+bool loadAnchor(rbfbench::RawTextureCaster& caster, const std::string& path, const int dims[3],
+  const std::string& kind, const rbf::Octree& tree)
+{
+  const size_t n = size_t(dims[0]) * dims[1] * dims[2];
+  const rbfbench::RawKind k = kind == "uint16" ? rbfbench::RawKind::UInt16
+    : kind == "uint8"                          ? rbfbench::RawKind::UInt8
+                                               : rbfbench::RawKind::Float32;
+  const size_t bytes = n * (kind == "uint16" ? 2 : kind == "uint8" ? 1 : 4);
+  std::vector<char> data(bytes);
+  std::ifstream f(path, std::ios::binary);
+  if (!f || !f.read(data.data(), data.size()))
+  {
+    std::fprintf(stderr, "%s: cannot read %zu bytes\n", path.c_str(), bytes);
+    return false;
+  }
+  for (int a = 0; a < 3; ++a)
+    if (dims[a] != tree.info.dims[a])
+    {
+      std::fprintf(stderr, "--anchor-raw: dims differ from the head octree's\n");
+      return false;
+    }
+  std::string err;
+  if (!caster.upload(data.data(), k, dims, 1 << tree.info.log2N, &err))
+  {
+    std::fprintf(stderr, "anchor: %s\n", err.c_str());
+    return false;
+  }
+  std::printf("raw-texture anchor: %s, %.1f MiB on the device (texture + 8^3 cells)\n",
+    path.c_str(), caster.deviceBytes() / 1048576.0);
+  return true;
+}
+
+bool renderAnchor(rbfbench::RawTextureCaster& caster, const rbf::RenderParams& p, int reps,
+  AnchorFrame* out)
+{
+  std::string err;
+  for (int skip = 0; skip < 2; ++skip)
+    if (!caster.render(p, skip != 0, reps, &out->ms[skip], skip ? nullptr : &out->image, &err))
+    {
+      std::fprintf(stderr, "anchor: %s\n", err.c_str());
+      return false;
+    }
+  std::printf("  raw-texture anchor %d^2: %.3f ms, with 8^3 macro cells %.3f ms\n", p.width,
+    out->ms[0], out->ms[1]);
+  return true;
+}
+#endif
+
+void printAnchorTable(const std::vector<Row>& rows)
+{
+  bool any = false;
+  for (const Row& r : rows)
+    any = any || r.anchorMs[0] > 0;
+  if (!any)
+    return;
+  std::printf("\n| scene | image | blend | LOD | RBF kernel ms | raw-texture ms (no skip / 8^3 cells) "
+              "| RBF / raw (no skip) | RBF / raw (8^3 cells) | PSNR vs raw dB |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  for (const Row& r : rows)
+    if (r.anchorMs[0] > 0)
+      std::printf("| %s | %d^2 | %d | %s | %.3f | %.3f / %.3f | %.2fx | %.2fx | %.1f |\n",
+        r.scene.c_str(), r.size, r.blend, r.lod ? "on" : "off", r.cudaKernel, r.anchorMs[0],
+        r.anchorMs[1], r.cudaKernel / r.anchorMs[0], r.cudaKernel / r.anchorMs[1], r.psnrRaw);
+}
 
 } // namespace
 
@@ -400,7 +501,8 @@ int main(int argc, char** argv)
 {
   std::string headPath, savePath, imageDir, csvPath, cpuMode = "all";
   bool doCensus = false;
-  std::string rawPath, rawKind, synthCache;
+  std::string rawPath, rawKind, synthCache, anchorPath, anchorKind;
+  int anchorDims[3] = { 0, 0, 0 };
   int rawDims[3] = { 0, 0, 0 };
   double rawSpacing[3] = { 1, 1, 1 };
   uint64_t synthNodes = 16000000;
@@ -433,6 +535,14 @@ int main(int argc, char** argv)
       rawKind = argv[++i];
       for (int k = 0; k < 3; ++k)
         rawSpacing[k] = std::atof(argv[++i]);
+    }
+    else if (a == "--anchor-raw")
+    {
+      need(5);
+      anchorPath = argv[++i];
+      for (int k = 0; k < 3; ++k)
+        anchorDims[k] = std::atoi(argv[++i]);
+      anchorKind = argv[++i];
     }
     else if (a == "--save")
       need(1), savePath = argv[++i];
@@ -475,6 +585,17 @@ int main(int argc, char** argv)
     }
   }
 
+  if (anchorPath.empty() && !rawPath.empty())
+  {
+    anchorPath = rawPath;
+    anchorKind = rawKind;
+    std::copy(rawDims, rawDims + 3, anchorDims);
+  }
+#if !RBF_BENCH_HAVE_ANCHOR
+  if (!anchorPath.empty())
+    std::printf("raw-texture anchor: not in this build (no CUDA)\n");
+  anchorPath.clear();
+#endif
   rbf::CudaDeviceInfo dev;
   std::string why;
   if (useCuda && !rbf::cudaProbe(0, &dev, &why))
@@ -620,7 +741,23 @@ int main(int argc, char** argv)
     const Scene& s = *scenes[si];
     rbf::CudaRenderContext gpu; // one per scene: each octree goes up once
     const uint64_t version = si + 1;
+#if RBF_BENCH_HAVE_ANCHOR
+    rbfbench::RawTextureCaster caster;
+    const bool anchor = useCuda && s.head && !anchorPath.empty() &&
+      loadAnchor(caster, anchorPath, anchorDims, anchorKind, s.tree);
+#endif
     for (int size : sizes)
+    {
+      AnchorFrame af;
+#if RBF_BENCH_HAVE_ANCHOR
+      if (anchor)
+      {
+        std::unique_ptr<rbf::RenderParams> ap(new rbf::RenderParams);
+        setupFrame(*ap, s, size, 4, 0, mip);
+        if (mip || !renderAnchor(caster, *ap, reps, &af))
+          af = AnchorFrame();
+      }
+#endif
       for (int lod : lods)
       {
         uint64_t samples = 0;
@@ -654,7 +791,8 @@ int main(int argc, char** argv)
             std::fprintf(stderr, "CUDA render failed: %s\n", err.c_str());
             return 1;
           }
-          Row row{ s.name, size, blend, lod, median(kernel), median(frame), -1, samples, st.kernel, -1, -1, -1 };
+          Row row{ s.name, size, blend, lod, median(kernel), median(frame), -1, samples, st.kernel, -1,
+            -1, -1, { af.ms[0], af.ms[1] }, af.image.empty() ? -1 : psnrRGB(img, af.image) };
           // "targets": every 512^2 frame and the two 1024^2 target frames (4-sample, no LOD).
           bool cpu = cpuMode == "all" || (cpuMode == "512" && size <= 512) ||
             (cpuMode == "targets" && (size <= 512 || (blend == 4 && lod == 0)));
@@ -707,6 +845,7 @@ int main(int argc, char** argv)
           rows.push_back(row);
         }
       }
+    }
   }
 
   std::printf("\n| scene | image | blend | LOD | CUDA kernel ms | CUDA frame ms | CPU ms (%d thr) | CPU/CUDA | "
@@ -739,5 +878,6 @@ int main(int argc, char** argv)
   }
   if (csv)
     std::fclose(csv);
+  printAnchorTable(rows);
   return 0;
 }
