@@ -44,6 +44,7 @@ if(RBF_ENABLE_CUDA)
     if(RBF_CUDA_FAST_MATH)
       set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/cuda/CudaRender.cu"
         "${CMAKE_CURRENT_SOURCE_DIR}/cuda/CudaWavefront.cu"
+        "${CMAKE_CURRENT_SOURCE_DIR}/cuda/CudaRenderPoints.cu"
         PROPERTIES COMPILE_OPTIONS "-use_fast_math")
     endif()
   endif()

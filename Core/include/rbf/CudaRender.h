@@ -38,6 +38,16 @@ bool cudaRender(const RenderParams& p, CudaRenderContext& gpu, uint64_t version,
 /// Timings of gpu's last CUDA frame (zeros before the first).
 CudaRenderStats cudaLastRenderStats(const CudaRenderContext& gpu);
 
+/**
+ * f at each of count points (octree space) evaluated exactly as a ray-cast sample is: the
+ * kernels' code path, built with their compiler flags (RBF_CUDA_FAST_MATH, RBF_CUDA_FAST_EXP),
+ * with the analytic gradient (octree units) where gradients is not null. Host arrays; tree
+ * must be uploaded. What the GPU error-budget test (gpu.TestCudaBudget) checks against a
+ * float64 reference.
+ */
+bool cudaEvaluateLikeRenderer(const CudaOctreeBuffer& tree, const Vec3* points, std::size_t count,
+  int blend, int maxLevel, float* values, Vec3* gradients, std::string* err);
+
 /// "" when a CUDA device is usable, else why not (no driver, no device, ...). Probed once.
 std::string cudaUnavailableReason();
 
