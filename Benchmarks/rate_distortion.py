@@ -26,11 +26,15 @@ import time
 import numpy as np
 
 VOLUMES = {
-    # name: (file, z slices to resample to (0 = as is), what)
-    "head": ("ct_head_unc.vti", 256, "UNC head CT 256^3 (113 slices resampled)"),
-    "rm": ("richtmyer_meshkov_256x256x240.vti", 0, "Richtmyer-Meshkov entropy 256x256x240"),
-    "stent": ("stent.vti", 0, "CT angiography with stent 128x128x256"),
-    "neghip": ("neghip.vti", 0, "neghip electron probability (simulation) 66^3"),
+    # name: (file, z slices to resample to (0 = as is), what, RMS targets in % of the range)
+    "head": ("ct_head_unc.vti", 256, "UNC head CT 256^3 (113 slices resampled)",
+             [1.5, 1.75, 2.5, 4]),
+    # The lossy preview of R-M: even full refinement stops near 5.1 % RMS (README).
+    "rm": ("richtmyer_meshkov_256x256x240.vti", 0, "Richtmyer-Meshkov entropy 256x256x240",
+           [5.5, 6.5, 8, 10]),
+    "stent": ("stent.vti", 0, "CT angiography with stent 128x128x256", [1.5, 2, 3, 4]),
+    "neghip": ("neghip.vti", 0, "neghip electron probability (simulation) 66^3",
+               [2, 3, 4, 6]),
 }
 
 ZFP_SCRIPT = r"""
@@ -142,7 +146,7 @@ def zfp_rows(work, vol, rates):
 
 
 def measure_volume(name, args, rbf):
-    fname, slices, what = VOLUMES[name]
+    fname, slices, what, targets = VOLUMES[name]
     src = os.path.join(args.data, fname)
     if not os.path.exists(src):
         print("%s: skipped (%s not found)" % (name, src))
@@ -157,7 +161,9 @@ def measure_volume(name, args, rbf):
     lo, hi = float(ref.min()), float(ref.max())
     voxels = ref.size
     rows = []
-    for target in args.targets:
+    if args.quick and not args.targets:
+        targets = [targets[0], targets[-1]]
+    for target in args.targets or targets:
         out = os.path.join(args.work, "%s-rms%g.rbf" % (name, target))
         t0 = time.time()
         if not os.path.exists(out):
@@ -221,14 +227,15 @@ def main():
     ap.add_argument("--data", default=os.path.join(here, "..", "..", "shared", "data"))
     ap.add_argument("--work", default="rd-work", help="fits and the ZFP venv are cached here")
     ap.add_argument("--volumes", default="head,rm,stent,neghip")
-    ap.add_argument("--targets", default="1,1.75,2,3,4", help="RMS targets, %% of range")
+    ap.add_argument("--targets", help="RMS targets, %% of range (default: per volume)")
     ap.add_argument("--rates", default="0.5,1,2,4", help="ZFP fixed rates, bits per value")
-    ap.add_argument("--quick", action="store_true", help="targets 1.75,3 and rates 1,2 only")
+    ap.add_argument("--quick", action="store_true",
+                    help="the first and last target of each volume, rates 1 and 2")
     ap.add_argument("--plot", help="write RMS against bits per voxel to this PNG")
     args = ap.parse_args()
     if args.quick:
-        args.targets, args.rates = "1.75,3", "1,2"
-    args.targets = [float(t) for t in args.targets.split(",")]
+        args.rates = "1,2"
+    args.targets = [float(t) for t in args.targets.split(",")] if args.targets else None
     args.rates = [float(r) for r in args.rates.split(",")]
     args.build = os.path.abspath(args.build)
     rbf = os.path.join(args.build, "bin", "rbf")
