@@ -7,23 +7,36 @@
 #include "vtkRBFOctreeConverter.h"
 
 #include "rbf/Blend.h"
+#include "rbf/Evaluate.h"
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
 
 #include "vtkDataArray.h"
 #include "vtkDataObject.h"
 #include "vtkDoubleArray.h"
+#include "vtkExtentTranslator.h"
+#include "vtkFieldData.h"
 #include "vtkHyperTreeGrid.h"
+#include "vtkIntArray.h"
 #include "vtkImageData.h"
 #include "vtkInformation.h"
+#include "vtkInformationIntegerRequestKey.h"
 #include "vtkInformationVector.h"
 #include "vtkMatrix3x3.h"
+#include "vtkMultiProcessController.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
+#include "vtkStringArray.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <string>
 
 vtkStandardNewMacro(vtkRBFOctreeFitter);
@@ -78,6 +91,47 @@ bool vtkRBFOctreeFitter::ScalarKindFor(int vtkType, rbf::ScalarKind* out)
 }
 
 //------------------------------------------------------------------------------
+namespace
+{
+/// RMS (data units) of the octree against the input over the samples of ext.
+double OwnSamplesRMS(const rbf::Octree& tree, vtkImageData* input, vtkDataArray* array,
+  int component, const int ext[6], int threads)
+{
+#ifdef _OPENMP
+  if (threads <= 0)
+    threads = omp_get_max_threads();
+#endif
+  const int* e = input->GetExtent();
+  const double* origin = input->GetOrigin();
+  const double* spacing = input->GetSpacing();
+  const vtkIdType nx = e[1] - e[0] + 1, ny = e[3] - e[2] + 1;
+  const rbf::OctreeView view = tree.view();
+  const int blend = static_cast<int>(tree.info.fit.blend);
+  double sse = 0;
+  const int z0 = ext[4], z1 = ext[5];
+#pragma omp parallel for reduction(+ : sse) schedule(dynamic, 1) num_threads(threads)
+  for (int z = z0; z <= z1; ++z)
+    for (int y = ext[2]; y <= ext[3]; ++y)
+      for (int x = ext[0]; x <= ext[1]; ++x)
+      {
+        const double w[3] = { origin[0] + spacing[0] * x, origin[1] + spacing[1] * y,
+          origin[2] + spacing[2] * z };
+        double u[3];
+        tree.worldToOctree(w, u);
+        const float f = rbf::evaluate(view,
+          rbf::make_vec3(static_cast<float>(u[0]), static_cast<float>(u[1]),
+            static_cast<float>(u[2])),
+          99, blend, nullptr);
+        const vtkIdType id = (x - e[0]) + nx * ((y - e[2]) + ny * static_cast<vtkIdType>(z - e[4]));
+        const double d = f - array->GetComponent(id, component);
+        sse += d * d;
+      }
+  const double n = double(ext[1] - ext[0] + 1) * (ext[3] - ext[2] + 1) * (ext[5] - ext[4] + 1);
+  return std::sqrt(sse / n);
+}
+} // namespace
+
+//------------------------------------------------------------------------------
 vtkRBFOctreeFitter::vtkRBFOctreeFitter()
 {
   this->SetNumberOfInputPorts(1);
@@ -122,33 +176,148 @@ int vtkRBFOctreeFitter::RequestDataObject(
 }
 
 //------------------------------------------------------------------------------
-int vtkRBFOctreeFitter::RequestUpdateExtent(
-  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector*)
+bool vtkRBFOctreeFitter::PieceExtent(
+  const int whole[6], int piece, int pieces, int splitMode, int ext[6])
 {
-  // The fit needs the whole image.
-  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
-  if (inInfo && inInfo->Has(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT()))
+  for (int i = 0; i < 6; ++i)
+    ext[i] = whole[i];
+  if (whole[0] > whole[1] || whole[2] > whole[3] || whole[4] > whole[5] || pieces < 1 ||
+    piece < 0 || piece >= pieces)
+    return false;
+  if (pieces == 1)
+    return true;
+  vtkNew<vtkExtentTranslator> et;
+  int w[6];
+  std::copy(whole, whole + 6, w);
+  return et->PieceToExtentThreadSafe(piece, pieces, 0, w, ext, splitMode, 0) != 0 &&
+    ext[0] <= ext[1] && ext[2] <= ext[3] && ext[4] <= ext[5];
+}
+
+void vtkRBFOctreeFitter::ExtentBounds(
+  const double origin[3], const double spacing[3], const int ext[6], double bounds[6])
+{
+  for (int a = 0; a < 3; ++a)
   {
-    int ext[6];
-    inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), ext);
-    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), ext, 6);
+    const double e0 = origin[a] + spacing[a] * ext[2 * a];
+    const double e1 = origin[a] + spacing[a] * ext[2 * a + 1];
+    bounds[2 * a] = std::min(e0, e1);
+    bounds[2 * a + 1] = std::max(e0, e1);
+  }
+}
+
+struct vtkRBFOctreeFitter::PieceRequest
+{
+  int piece = 0, pieces = 1, ghosts = 0;
+  bool empty = false;
+  int whole[6] = { 0, -1, 0, -1, 0, -1 };
+  int own[6] = { 0, -1, 0, -1, 0, -1 };    // the piece's extent, without ghosts
+  int fitted[6] = { 0, -1, 0, -1, 0, -1 }; // own + ghosts, clamped to whole
+};
+
+bool vtkRBFOctreeFitter::GetPieceRequest(
+  vtkInformation* inInfo, vtkInformation* outInfo, PieceRequest& r) const
+{
+  using SDDP = vtkStreamingDemandDrivenPipeline;
+  if (!inInfo || !inInfo->Has(SDDP::WHOLE_EXTENT()))
+    return false;
+  inInfo->Get(SDDP::WHOLE_EXTENT(), r.whole);
+  if (outInfo && outInfo->Has(SDDP::UPDATE_NUMBER_OF_PIECES()))
+  {
+    r.pieces = std::max(1, outInfo->Get(SDDP::UPDATE_NUMBER_OF_PIECES()));
+    r.piece =
+      outInfo->Has(SDDP::UPDATE_PIECE_NUMBER()) ? outInfo->Get(SDDP::UPDATE_PIECE_NUMBER()) : 0;
+    r.ghosts = outInfo->Has(SDDP::UPDATE_NUMBER_OF_GHOST_LEVELS())
+      ? outInfo->Get(SDDP::UPDATE_NUMBER_OF_GHOST_LEVELS())
+      : 0;
+  }
+  // The split the pipeline uses for this request (vtkStreamingDemandDrivenPipeline::
+  // CopyDefaultInformation): BLOCK_MODE unless the request names another.
+  const int mode = outInfo && outInfo->Has(vtkExtentTranslator::UPDATE_SPLIT_MODE())
+    ? outInfo->Get(vtkExtentTranslator::UPDATE_SPLIT_MODE())
+    : vtkExtentTranslator::BLOCK_MODE;
+  // An empty whole image is the input's error (RequestData), not an empty piece.
+  const bool wholeEmpty =
+    r.whole[0] > r.whole[1] || r.whole[2] > r.whole[3] || r.whole[4] > r.whole[5];
+  r.empty = !wholeEmpty && !PieceExtent(r.whole, r.piece, r.pieces, mode, r.own);
+  std::copy(r.own, r.own + 6, r.fitted);
+  if (r.pieces > 1 && !r.empty)
+  {
+    const int g = std::max(this->PieceGhostWidth, std::max(0, r.ghosts));
+    for (int a = 0; a < 3; ++a)
+    {
+      r.fitted[2 * a] = std::max(r.whole[2 * a], r.own[2 * a] - g);
+      r.fitted[2 * a + 1] = std::min(r.whole[2 * a + 1], r.own[2 * a + 1] + g);
+    }
+  }
+  return true;
+}
+
+//------------------------------------------------------------------------------
+int vtkRBFOctreeFitter::RequestInformation(
+  vtkInformation*, vtkInformationVector**, vtkInformationVector* outputVector)
+{
+  outputVector->GetInformationObject(0)->Set(CAN_HANDLE_PIECE_REQUEST(), 1);
+  return 1;
+}
+
+//------------------------------------------------------------------------------
+int vtkRBFOctreeFitter::RequestUpdateExtent(
+  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  // One piece: the whole image. Piece p of n: its extent and the ghosts its border nodes
+  // are fitted on; an empty piece asks for nothing.
+  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
+  PieceRequest r;
+  if (this->GetPieceRequest(inInfo, outputVector->GetInformationObject(0), r))
+  {
+    const int none[6] = { 0, -1, 0, -1, 0, -1 };
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), r.empty ? none : r.fitted, 6);
     inInfo->Set(vtkStreamingDemandDrivenPipeline::EXACT_EXTENT(), 1);
+    // The extent is the whole request: upstream, a piece number left on the input would be
+    // split again (an image source makes piece p of n of the extent it is given).
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER(), 0);
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES(), 1);
+    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_GHOST_LEVELS(), 0);
   }
   return 1;
 }
 
+//------------------------------------------------------------------------------
+void vtkRBFOctreeFitter::ReferenceRangeFor(
+  const PieceRequest& r, const double pieceRange[2], double ref[2])
+{
+  ref[0] = pieceRange[0];
+  ref[1] = pieceRange[1];
+  if (this->ReferenceRange[1] > this->ReferenceRange[0])
+  {
+    ref[0] = this->ReferenceRange[0];
+    ref[1] = this->ReferenceRange[1];
+    return;
+  }
+  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  if (r.pieces < 2 || !c || c->GetNumberOfProcesses() != r.pieces ||
+    c->GetLocalProcessId() != r.piece)
+    return;
+  // Every process reaches this call once per fit (RequestData calls it before any return),
+  // so the reduction never waits for a process that gave up on its piece.
+  double mine[2] = { -pieceRange[0], pieceRange[1] }, all[2] = { 0, 0 };
+  if (!(pieceRange[1] >= pieceRange[0]))
+    mine[0] = mine[1] = -VTK_DOUBLE_MAX; // no samples here: no say in the range
+  c->AllReduce(mine, all, 2, vtkCommunicator::MAX_OP);
+  if (all[1] >= -all[0])
+  {
+    ref[0] = -all[0];
+    ref[1] = all[1];
+  }
+}
 //------------------------------------------------------------------------------
 int vtkRBFOctreeFitter::RequestData(
   vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
   vtkImageData* input = vtkImageData::GetData(inputVector[0], 0);
   vtkHyperTreeGrid* output = vtkHyperTreeGrid::GetData(outputVector, 0);
-  if (!input || !output)
-  {
-    vtkErrorMacro("missing input image or output grid");
-    return 0;
-  }
-  output->Initialize();
+  if (output)
+    output->Initialize();
   this->NumberOfRBFs = 0;
   this->NumberOfLevels = 0;
   this->RMSErrorPercent = -1.0;
@@ -156,6 +325,28 @@ int vtkRBFOctreeFitter::RequestData(
   this->Bytes = 0;
   this->FitSeconds = 0.0;
 
+  PieceRequest r;
+  if (!this->GetPieceRequest(
+        inputVector[0]->GetInformationObject(0), outputVector->GetInformationObject(0), r))
+    r = PieceRequest();
+  int association = vtkDataObject::FIELD_ASSOCIATION_POINTS;
+  vtkDataArray* array = input ? this->GetInputArrayToProcess(0, inputVector, association) : nullptr;
+  // The piece's range, then the reference range (collective over MPI processes) before any
+  // return, so that no process waits in the reduction for one that gave up.
+  double pieceRange[2] = { 1.0, 0.0 };
+  if (array && association == vtkDataObject::FIELD_ASSOCIATION_POINTS && !r.empty &&
+    this->Component < array->GetNumberOfComponents() && array->GetNumberOfTuples() > 0)
+    array->GetRange(pieceRange, this->Component);
+  double ref[2];
+  this->ReferenceRangeFor(r, pieceRange, ref);
+
+  if (!input || !output)
+  {
+    vtkErrorMacro("missing input image or output grid");
+    return 0;
+  }
+  if (r.empty)
+    return 1; // more pieces than the extent can be split into: this one has no samples
   int dims[3];
   input->GetDimensions(dims);
   if (dims[0] < 1 || dims[1] < 1 || dims[2] < 1 || input->GetNumberOfPoints() < 1)
@@ -163,8 +354,19 @@ int vtkRBFOctreeFitter::RequestData(
     vtkErrorMacro("the input image is empty");
     return 0;
   }
-  int association = vtkDataObject::FIELD_ASSOCIATION_POINTS;
-  vtkDataArray* array = this->GetInputArrayToProcess(0, inputVector, association);
+  if (r.pieces > 1)
+  {
+    const int* e = input->GetExtent();
+    for (int a = 0; a < 3; ++a)
+      if (e[2 * a] > r.own[2 * a] || e[2 * a + 1] < r.own[2 * a + 1])
+      {
+        vtkErrorMacro("the input's extent ("
+          << e[0] << ".." << e[1] << ", " << e[2] << ".." << e[3] << ", " << e[4] << ".."
+          << e[5] << ") does not cover piece " << r.piece << " of " << r.pieces
+          << ": the upstream ignored the request");
+        return 0;
+      }
+  }
   if (!array)
   {
     vtkErrorMacro("no input array to fit (set the point scalars or SetInputArrayToProcess)");
@@ -191,6 +393,11 @@ int vtkRBFOctreeFitter::RequestData(
   p.constantMode = static_cast<rbf::ConstantMode>(this->ConstantMode);
   p.blend = static_cast<uint32_t>(this->Blend);
   p.threshold = this->Threshold;
+  // Threshold is a fraction of the reference range; the core measures fractions of the
+  // piece's own range.
+  const double own = pieceRange[1] - pieceRange[0], whole = ref[1] - ref[0];
+  if (own > 0 && whole > 0 && std::isfinite(own) && std::isfinite(whole))
+    p.threshold = this->Threshold * whole / own;
   p.maxLevels = static_cast<uint32_t>(this->MaximumLevels);
 
   std::atomic<bool> abortFlag(false);
@@ -200,8 +407,12 @@ int vtkRBFOctreeFitter::RequestData(
     : this->MemoryMode == MEMORY_RECONSTRUCTION   ? rbf::FitControl::Memory::Reconstruction
                                                   : rbf::FitControl::Memory::Auto;
   control.abort = &abortFlag;
-  control.progress = [this, &abortFlag](double f, const char*) {
-    this->UpdateProgress(f);
+  // A piece's global-RMS fit may be repeated (below): the first fit takes the first half
+  // of the progress, the repeats the second.
+  const bool pieceSearch = r.pieces > 1 && this->ThresholdMode == GLOBAL_RMS;
+  double progressLo = 0.0, progressSpan = pieceSearch ? 0.5 : 1.0;
+  control.progress = [this, &abortFlag, &progressLo, &progressSpan](double f, const char*) {
+    this->UpdateProgress(progressLo + progressSpan * f);
     if (this->GetAbortExecute())
       abortFlag = true;
   };
@@ -218,6 +429,32 @@ int vtkRBFOctreeFitter::RequestData(
     vtkErrorMacro("fit failed: " << err);
     return 0;
   }
+  // The global-RMS search meets its target over every fitted sample, ghosts included; the
+  // piece answers for its own samples only, where the error can be higher (its ghosts hold
+  // its domain boundary). Tighten the target by the measured ratio and refit, at most twice,
+  // until the piece's own samples meet it.
+  const double tau = this->Threshold * (whole > 0 ? whole : own);
+  for (int pass = 0; pieceSearch && pass < 2 && tau > 0 && !this->GetAbortExecute(); ++pass)
+  {
+    const double ownRms = OwnSamplesRMS(tree, input, array, this->Component, r.own, this->NumberOfThreads);
+    if (!(ownRms > tau))
+      break;
+    p.threshold *= 0.97 * tau / ownRms;
+    progressLo = 0.5 + 0.25 * pass;
+    progressSpan = 0.25;
+    rbf::Octree refit;
+    rbf::FitReport refitReport;
+    if (!rbf::fitOctree(in, p, refit, &err, control, &refitReport))
+    {
+      if (abortFlag)
+        return 1;
+      vtkErrorMacro("fit failed: " << err);
+      return 0;
+    }
+    refitReport.seconds += report.seconds;
+    tree = std::move(refit);
+    report = refitReport;
+  }
   if (this->GetAbortExecute())
     return 1;
   if (!vtkRBFOctreeConverter::ToHyperTreeGrid(tree, output, &err))
@@ -226,6 +463,7 @@ int vtkRBFOctreeFitter::RequestData(
     vtkErrorMacro("cannot build the output grid: " << err);
     return 0;
   }
+  this->AddPieceFieldData(output, tree, input, r, ref, array->GetName());
   this->NumberOfRBFs = static_cast<vtkIdType>(tree.nodes.size());
   this->NumberOfLevels = report.levels;
   this->RMSErrorPercent = tree.info.results.rmsPercent;
@@ -234,6 +472,56 @@ int vtkRBFOctreeFitter::RequestData(
   this->FitSeconds = report.seconds;
   this->UpdateProgress(1.0);
   return 1;
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFOctreeFitter::AddPieceFieldData(vtkHyperTreeGrid* output, const rbf::Octree& tree,
+  vtkImageData* input, const PieceRequest& r, const double ref[2], const char* arrayName)
+{
+  double own[6], whole[6];
+  if (r.pieces > 1)
+  {
+    ExtentBounds(input->GetOrigin(), input->GetSpacing(), r.own, own);
+    ExtentBounds(input->GetOrigin(), input->GetSpacing(), r.whole, whole);
+  }
+  else
+  {
+    tree.worldBounds(own);
+    std::copy(own, own + 6, whole);
+  }
+  const int* ownExt = r.pieces > 1 ? r.own : input->GetExtent();
+  const int* wholeExt = r.pieces > 1 ? r.whole : input->GetExtent();
+  vtkFieldData* fd = output->GetFieldData();
+  auto doubles = [fd](const char* name, const double* v, int n) {
+    vtkNew<vtkDoubleArray> a;
+    a->SetName(name);
+    a->SetNumberOfTuples(n);
+    for (int i = 0; i < n; ++i)
+      a->SetValue(i, v[i]);
+    fd->RemoveArray(name);
+    fd->AddArray(a);
+  };
+  auto ints = [fd](const char* name, const int* v, int n) {
+    vtkNew<vtkIntArray> a;
+    a->SetName(name);
+    a->SetNumberOfTuples(n);
+    for (int i = 0; i < n; ++i)
+      a->SetValue(i, v[i]);
+    fd->RemoveArray(name);
+    fd->AddArray(a);
+  };
+  doubles("RBFPieceBounds", own, 6);
+  doubles("RBFWholeBounds", whole, 6);
+  doubles("RBFReferenceRange", ref, 2);
+  ints("RBFPieceExtent", ownExt, 6);
+  ints("RBFWholeExtent", wholeExt, 6);
+  const int pieceOf[2] = { r.piece, r.pieces };
+  ints("RBFPiece", pieceOf, 2);
+  vtkNew<vtkStringArray> name;
+  name->SetName("RBFArrayName");
+  name->InsertNextValue(arrayName ? arrayName : "");
+  fd->RemoveArray("RBFArrayName");
+  fd->AddArray(name);
 }
 
 //------------------------------------------------------------------------------
@@ -256,6 +544,9 @@ void vtkRBFOctreeFitter::PrintSelf(ostream& os, vtkIndent indent)
            : this->MemoryMode == MEMORY_RECONSTRUCTION ? "Reconstruction"
                                                        : "Auto")
      << "\n";
+  os << indent << "PieceGhostWidth: " << this->PieceGhostWidth << "\n";
+  os << indent << "ReferenceRange: " << this->ReferenceRange[0] << " " << this->ReferenceRange[1]
+     << (this->ReferenceRange[1] > this->ReferenceRange[0] ? "\n" : " (unset)\n");
   os << indent << "NumberOfRBFs: " << this->NumberOfRBFs << "\n";
   os << indent << "NumberOfLevels: " << this->NumberOfLevels << "\n";
   os << indent << "RMSErrorPercent: " << this->RMSErrorPercent << "\n";

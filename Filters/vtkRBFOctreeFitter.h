@@ -22,6 +22,20 @@
  *
  * The results of the last fit are readable on the filter (GetNumberOfRBFs, ...) and are
  * also in the output's field data.
+ *
+ * Pieces (MPI ranks under pvbatch / pvserver, streaming): asked for piece p of n
+ * (UPDATE_PIECE_NUMBER, UPDATE_NUMBER_OF_PIECES, UPDATE_NUMBER_OF_GHOST_LEVELS), the filter
+ * asks upstream for the piece's extent from the image's extent translator (PieceExtent)
+ * grown by max(PieceGhostWidth, the requested ghost levels) samples on every side, clamped
+ * to the whole extent, and fits that (at its true world position). The output's field data
+ * then says which region the piece is authoritative for: RBFPieceBounds (6 doubles, world,
+ * the piece's own extent without ghosts; the boxes of all pieces tile RBFWholeBounds and
+ * meet on shared sample planes), RBFWholeBounds, RBFPieceExtent and RBFWholeExtent (6 ints
+ * each), RBFPiece (piece, pieces) and RBFReferenceRange (the range Threshold is a fraction
+ * of). RBFArrayName names the fitted array. One piece: the bounds are the octree's own
+ * (Octree::worldBounds) and the fit is the whole image, as without pieces. A piece the
+ * translator cannot make (more pieces than samples) gives an empty grid without an error.
+ * Docs/Fitting.md, "Pieces".
  */
 
 #ifndef vtkRBFOctreeFitter_h
@@ -36,8 +50,12 @@
 namespace rbf
 {
 enum class ScalarKind : uint32_t; // rbf/Fit.h
+class Octree;
 }
 #endif
+
+class vtkHyperTreeGrid;
+class vtkImageData;
 
 class RBFVOLUMEFILTERS_EXPORT vtkRBFOctreeFitter : public vtkDataObjectAlgorithm
 {
@@ -54,6 +72,21 @@ public:
    */
   static bool ScalarKindFor(int vtkType, rbf::ScalarKind* kind);
 #endif
+
+  /**
+   * The extent of piece `piece` of `pieces` of the whole extent `whole`, without ghosts, as
+   * vtkStreamingDemandDrivenPipeline splits it (vtkExtentTranslator, splitMode one of its
+   * modes; BLOCK_MODE is the pipeline's default). False when the piece is empty. The one
+   * split used by this filter, the parallel octree writer and `rbf fit --pieces`.
+   */
+  static bool PieceExtent(const int whole[6], int piece, int pieces, int splitMode, int ext[6]);
+
+  /// World bounds (xmin, xmax, ...) of the samples of ext on an image of origin / spacing.
+  static void ExtentBounds(
+    const double origin[3], const double spacing[3], const int ext[6], double bounds[6]);
+
+  /// Initial PieceGhostWidth (see there for why).
+  static constexpr int DefaultPieceGhostWidth = 8;
 
   enum ThresholdModes
   {
@@ -171,7 +204,40 @@ public:
 
   ///@{
   /**
-   * Results of the last successful fit (0 / -1 before one).
+   * Ghost samples fitted beyond every face of a piece that touches another piece, when the
+   * pipeline asks for one piece of several (the request's ghost levels are used when
+   * larger). Initial value is 8 (DefaultPieceGhostWidth). Why 8: a node of depth d is fitted
+   * on its cell plus one level-d sample (half a cell) per side and blends over the same
+   * region; a piece's own domain boundary changes the nodes whose fit blocks it clips (their
+   * blocks lose samples, and the blending gives the own cell full weight there). With 8
+   * ghost samples the nodes of the finest two levels (cells of 2 and 4 samples, fit blocks
+   * reaching 1.5 cells = 6 samples from the face) whose support holds a face sample are
+   * fitted on unclipped blocks, so on a shared face both pieces reconstruct the same data
+   * with interior nodes; coarser levels are refined down to those where the face needs it.
+   * Testing/Fitter/TestFitPieces measures the faces for 0, 2, 8 (Docs/Fitting.md "Pieces").
+   */
+  vtkSetClampMacro(PieceGhostWidth, int, 0, 1024);
+  vtkGetMacro(PieceGhostWidth, int);
+  ///@}
+
+  ///@{
+  /**
+   * The value range (min, max) Threshold is a fraction of. Initial value (0, 0), i.e. unset:
+   * the input's own range for one piece; for piece p of n > 1 the range of the whole input,
+   * reduced over the processes of vtkMultiProcessController's global controller when it has
+   * n processes and this is process p (MPI: every piece then fits to the same absolute
+   * target, as one process fitting the whole volume would), else the piece's own range (the
+   * piece then fits at least as tightly in absolute terms). A streaming driver that knows
+   * the whole range sets it (`rbf fit --pieces`). Set also for one piece.
+   */
+  vtkSetVector2Macro(ReferenceRange, double);
+  vtkGetVector2Macro(ReferenceRange, double);
+  ///@}
+
+  ///@{
+  /**
+   * Results of the last successful fit (0 / -1 before one; for a piece, of that piece's
+   * octree, errors as % of the piece's own value range).
    */
   vtkGetMacro(NumberOfRBFs, vtkIdType);
   vtkGetMacro(NumberOfLevels, int);
@@ -189,6 +255,7 @@ protected:
   int FillInputPortInformation(int port, vtkInformation* info) override;
   int FillOutputPortInformation(int port, vtkInformation* info) override;
   int RequestDataObject(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  int RequestInformation(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
   int RequestUpdateExtent(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
 
@@ -201,6 +268,8 @@ protected:
   int Component = 0;
   int NumberOfThreads = 0;
   int MemoryMode = MEMORY_AUTO;
+  int PieceGhostWidth = DefaultPieceGhostWidth;
+  double ReferenceRange[2] = { 0.0, 0.0 };
 
   vtkIdType NumberOfRBFs = 0;
   int NumberOfLevels = 0;
@@ -210,6 +279,15 @@ protected:
   double FitSeconds = 0.0;
 
 private:
+#ifndef __VTK_WRAP__
+  /// Piece p of n requested on the output, its own extent and the fitted (ghosted) extent.
+  struct PieceRequest;
+  bool GetPieceRequest(vtkInformation* inInfo, vtkInformation* outInfo, PieceRequest& r) const;
+  void ReferenceRangeFor(const PieceRequest& r, const double pieceRange[2], double ref[2]);
+  void AddPieceFieldData(vtkHyperTreeGrid* output, const rbf::Octree& tree, vtkImageData* input,
+    const PieceRequest& r, const double ref[2], const char* arrayName);
+#endif
+
   vtkRBFOctreeFitter(const vtkRBFOctreeFitter&) = delete;
   void operator=(const vtkRBFOctreeFitter&) = delete;
 };

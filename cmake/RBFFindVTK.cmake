@@ -3,7 +3,7 @@
 # the components used and find X11/GLEW before it (see Docs/Building.md).
 set(_rbf_vtk_components
   CommonCore CommonDataModel CommonExecutionModel CommonMath CommonMisc CommonSystem
-  IOCore IOImage IOXML IOLegacy ImagingCore FiltersCore
+  IOCore IOImage IOXML IOLegacy ImagingCore FiltersCore ParallelCore
   RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2 InteractionStyle
   TestingRendering IOImage)
 set(ParaView_FOUND FALSE)

@@ -5,7 +5,8 @@ foreach(_src IN LISTS _rbf_fitter_tests)
   get_filename_component(_name "${_src}" NAME_WE)
   add_executable(fitter${_name} "${_src}")
   target_link_libraries(fitter${_name} PRIVATE RBFVolume::Filters rbfcore VTK::CommonCore
-    VTK::CommonDataModel VTK::CommonExecutionModel VTK::IOXML VTK::IOImage ${CMAKE_DL_LIBS})
+    VTK::CommonDataModel VTK::CommonExecutionModel VTK::IOXML VTK::IOImage VTK::ImagingCore
+    ${CMAKE_DL_LIBS})
   # ExpatWorkaround.h interposes XML_ParserCreate: the executable must export it.
   set_target_properties(fitter${_name} PROPERTIES ENABLE_EXPORTS ON)
   target_include_directories(fitter${_name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../Core")
