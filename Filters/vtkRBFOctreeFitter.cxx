@@ -4,6 +4,7 @@
 #include "RBFBlendSetting.h"
 
 #include "RBFImageInput.h"
+#include "RBFParallelIndex.h"
 #include "vtkRBFOctreeConverter.h"
 
 #include "rbf/Blend.h"
@@ -491,37 +492,8 @@ void vtkRBFOctreeFitter::AddPieceFieldData(vtkHyperTreeGrid* output, const rbf::
   }
   const int* ownExt = r.pieces > 1 ? r.own : input->GetExtent();
   const int* wholeExt = r.pieces > 1 ? r.whole : input->GetExtent();
-  vtkFieldData* fd = output->GetFieldData();
-  auto doubles = [fd](const char* name, const double* v, int n) {
-    vtkNew<vtkDoubleArray> a;
-    a->SetName(name);
-    a->SetNumberOfTuples(n);
-    for (int i = 0; i < n; ++i)
-      a->SetValue(i, v[i]);
-    fd->RemoveArray(name);
-    fd->AddArray(a);
-  };
-  auto ints = [fd](const char* name, const int* v, int n) {
-    vtkNew<vtkIntArray> a;
-    a->SetName(name);
-    a->SetNumberOfTuples(n);
-    for (int i = 0; i < n; ++i)
-      a->SetValue(i, v[i]);
-    fd->RemoveArray(name);
-    fd->AddArray(a);
-  };
-  doubles("RBFPieceBounds", own, 6);
-  doubles("RBFWholeBounds", whole, 6);
-  doubles("RBFReferenceRange", ref, 2);
-  ints("RBFPieceExtent", ownExt, 6);
-  ints("RBFWholeExtent", wholeExt, 6);
-  const int pieceOf[2] = { r.piece, r.pieces };
-  ints("RBFPiece", pieceOf, 2);
-  vtkNew<vtkStringArray> name;
-  name->SetName("RBFArrayName");
-  name->InsertNextValue(arrayName ? arrayName : "");
-  fd->RemoveArray("RBFArrayName");
-  fd->AddArray(name);
+  rbfvtk::SetPieceFieldData(output->GetFieldData(), own, whole, ownExt, wholeExt, r.piece,
+    r.pieces, ref, arrayName ? arrayName : "");
 }
 
 //------------------------------------------------------------------------------

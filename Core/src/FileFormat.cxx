@@ -721,7 +721,14 @@ bool writeOctree(const Octree& tree, const std::string& path, std::string* err)
     std::memcpy(header, bytes.data(), FileHeaderSize);
     body = bytes.data() + FileHeaderSize;
   }
-  const size_t bodyBytes = FileNodeSize * tree.nodes.size();
+  return writeFileAtomically(
+    path, header, FileHeaderSize, body, FileNodeSize * tree.nodes.size(), err);
+}
+
+//------------------------------------------------------------------------------
+bool writeFileAtomically(const std::string& path, const void* header, size_t headerBytes,
+  const void* body, size_t bodyBytes, std::string* err)
+{
   if (path.empty())
     return fail(err, "no file name");
   // The temporary file lives next to the target so rename() is atomic (same file system).
@@ -737,7 +744,8 @@ bool writeOctree(const Octree& tree, const std::string& path, std::string* err)
   if (fd < 0)
     return fail(err, errnoText("cannot create a temporary file in the folder of", path));
   const std::string tmp(name.data());
-  bool ok = writeAll(fd, header, FileHeaderSize) && writeAll(fd, body, bodyBytes);
+  bool ok = writeAll(fd, static_cast<const unsigned char*>(header), headerBytes) &&
+    writeAll(fd, static_cast<const unsigned char*>(body), bodyBytes);
   std::string why = ok ? std::string() : errnoText("cannot write", tmp);
   if (ok && ::fchmod(fd, 0644) != 0)
   {

@@ -53,6 +53,14 @@ std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err 
 bool writeOctree(const Octree& tree, const std::string& path, std::string* err = nullptr);
 
 /**
+ * The atomic write behind writeOctree, for any bytes (header then body; either may be
+ * empty): temporary file in the target's folder, fsync, rename, so readers see the old
+ * file or the whole new one. The parallel octree index uses it too.
+ */
+bool writeFileAtomically(const std::string& path, const void* header, size_t headerBytes,
+  const void* body, size_t bodyBytes, std::string* err = nullptr);
+
+/**
  * Read and verify a file. maxLevels > 0 reads only the bytes of the first maxLevels levels
  * (their CRCs are checked, deeper levels are neither read nor checked) and makes the last
  * kept level's nodes leaves: the result equals Octree::truncateLevels(maxLevels) of the
