@@ -7,8 +7,14 @@
 #include "rbf/Fit.h"
 #include "RBFImageInput.h"
 #include "vtkRBFOctreeFitter.h"
+#include "vtkRBFParallelOctreeWriter.h"
 
 #include <vtkAlgorithm.h>
+#include <vtkCallbackCommand.h>
+#include <vtkCommand.h>
+#include <vtkExtentTranslator.h>
+#include <vtkInformation.h>
+#include <vtkStreamingDemandDrivenPipeline.h>
 #include <vtkDICOMImageReader.h>
 #include <vtkDataArray.h>
 #include <vtkDoubleArray.h>
@@ -44,6 +50,7 @@ void usage()
 {
   std::fprintf(stderr,
     "usage: rbf fit INPUT -o OUT.rbf [options]\n"
+    "       rbf fit INPUT -o OUT.prbf --pieces K [options]\n"
     "  Fit a volume with an octree of anisotropic Gaussian RBFs (Juba & Varshney 2007).\n"
     "  INPUT: .vti, .mha/.mhd, .nrrd/.nhdr, .vtk (structured points), a DICOM directory,\n"
     "         or raw samples with --dims and --type.\n"
@@ -62,6 +69,10 @@ void usage()
     "  --memory auto|low|recon   error passes without (low) or with (recon) a float copy\n"
     "                   of the volume; same octree, low ~2x the time (default auto: low for\n"
     "                   8/16-bit volumes of 2^26 samples or more)\n"
+    "  --pieces K       fit K pieces one after the other (peak memory about 1/K of the\n"
+    "                   volume plus the octree; .vti and raw input read only each piece)\n"
+    "                   and write OUT as a parallel octree: an index (use .prbf) plus one\n"
+    "                   .rbf per piece\n"
     "  --array NAME     point array to fit (default: the active scalars, else the first)\n"
     "  --component K    component of the array (default 0)\n"
     "  raw input: --dims X Y Z --type int8|uint8|int16|uint16|int32|uint32|float32|float64\n"
@@ -138,6 +149,7 @@ struct FitOptions
   double rawSpacing[3] = { 1, 1, 1 }, rawOrigin[3] = { 0, 0, 0 };
   bool bigEndian = false;
   int modes = 0;
+  int pieces = 0; // --pieces K: stream K pieces into a parallel octree (0: one .rbf)
   FitOptions()
   {
     p.thresholdMode = rbf::ThresholdMode::GlobalRMS;
@@ -237,6 +249,14 @@ int parseFitOption(FitOptions& o, int argc, char** argv, int& i)
     else if (m == "recon")
       o.memory = rbf::FitControl::Memory::Reconstruction;
     else
+      return bad(argv[i]);
+  }
+  else if (a == "--pieces")
+  {
+    if (!need(1))
+      return 2;
+    o.pieces = std::atoi(argv[++i]);
+    if (o.pieces < 1 || o.pieces > 65536)
       return bad(argv[i]);
   }
   else if (a == "--threads")
@@ -525,6 +545,106 @@ void printReport(const FitOptions& o, const rbf::FitInput& in, double dataBytes,
     tree.info.results.maxPercent);
 }
 
+/**
+ * --pieces K: the reader streams piece after piece into vtkRBFOctreeFitter, whose output
+ * vtkRBFParallelOctreeWriter writes (index + K .rbf files). A first pass over the pieces
+ * takes the value range of the whole volume, so every piece fits to the same absolute
+ * target (the fitter's ReferenceRange), as one fit of the whole volume would.
+ */
+int fitPieces(const FitOptions& o, vtkAlgorithm* reader)
+{
+  reader->UpdateInformation();
+  vtkInformation* info = reader->GetOutputInformation(0);
+  int whole[6];
+  info->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
+  double range[2] = { VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
+  std::string arrayName;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int p = 0; p < o.pieces; ++p)
+  {
+    int ext[6];
+    if (!vtkRBFOctreeFitter::PieceExtent(whole, p, o.pieces, vtkExtentTranslator::BLOCK_MODE, ext))
+      continue;
+    reader->UpdateExtent(ext);
+    vtkImageData* img = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
+    vtkDataArray* array = img && img->GetNumberOfPoints() > 0 ? selectArray(img, o) : nullptr;
+    if (!array)
+    {
+      std::fprintf(stderr, "rbf fit: could not read piece %d of '%s'\n", p, o.input.c_str());
+      return 1;
+    }
+    double r[2];
+    array->GetRange(r, o.component);
+    range[0] = std::min(range[0], r[0]);
+    range[1] = std::max(range[1], r[1]);
+    if (arrayName.empty() && array->GetName())
+      arrayName = array->GetName();
+  }
+  const double rangeSeconds =
+    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  vtkNew<vtkRBFOctreeFitter> fitter;
+  fitter->SetInputConnection(reader->GetOutputPort());
+  if (!arrayName.empty())
+    fitter->SetInputArrayToProcess(
+      0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, arrayName.c_str());
+  fitter->SetThresholdMode(static_cast<int>(o.p.thresholdMode));
+  fitter->SetThreshold(o.p.threshold);
+  fitter->SetWidthMethod(static_cast<int>(o.p.widthMethod));
+  fitter->SetConstantMode(static_cast<int>(o.p.constantMode));
+  fitter->SetBlend(static_cast<int>(o.p.blend));
+  fitter->SetMaximumLevels(static_cast<int>(o.p.maxLevels));
+  fitter->SetComponent(o.component);
+  fitter->SetNumberOfThreads(o.threads);
+  fitter->SetMemoryMode(o.memory == rbf::FitControl::Memory::Low ? vtkRBFOctreeFitter::MEMORY_LOW
+      : o.memory == rbf::FitControl::Memory::Reconstruction
+      ? vtkRBFOctreeFitter::MEMORY_RECONSTRUCTION
+      : vtkRBFOctreeFitter::MEMORY_AUTO);
+  fitter->SetReferenceRange(range[0], range[1]);
+  // One line per piece (fit time, size, error), and Ctrl-C aborts the piece being fitted.
+  vtkNew<vtkCallbackCommand> progress;
+  progress->SetCallback([](vtkObject* caller, unsigned long, void*, void* data) {
+    auto* f = static_cast<vtkRBFOctreeFitter*>(caller);
+    rbf::tool::progressLine("fit piece", *static_cast<double*>(data));
+    if (interrupted)
+      f->SetAbortExecute(1);
+  });
+  fitter->AddObserver(vtkCommand::ProgressEvent, progress);
+  vtkNew<vtkCallbackCommand> done;
+  int piece = 0;
+  done->SetClientData(&piece);
+  done->SetCallback([](vtkObject* caller, unsigned long, void* client, void*) {
+    auto* f = static_cast<vtkRBFOctreeFitter*>(caller);
+    rbf::tool::progressDone();
+    std::printf("piece %d: fit %.2f s, %lld RBFs, %d levels, RMS %.3f%% of its range\n",
+      (*static_cast<int*>(client))++, f->GetFitSeconds(),
+      static_cast<long long>(f->GetNumberOfRBFs()), f->GetNumberOfLevels(),
+      f->GetRMSErrorPercent());
+    std::fflush(stdout);
+  });
+  fitter->AddObserver(vtkCommand::EndEvent, done);
+  vtkNew<vtkRBFParallelOctreeWriter> writer;
+  writer->SetInputConnection(fitter->GetOutputPort());
+  writer->SetFileName(o.output.c_str());
+  writer->SetNumberOfStreamingPieces(o.pieces);
+  std::signal(SIGINT, onSigint);
+  const int ok = writer->Write();
+  std::signal(SIGINT, SIG_DFL);
+  if (!ok || interrupted)
+  {
+    std::fprintf(stderr, "rbf fit: %s\n",
+      interrupted ? "interrupted, no index written" : "the parallel octree was not written");
+    return interrupted ? 130 : 1;
+  }
+  const double seconds =
+    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%s | %d x %d x %d | %d pieces (%d written) | range pass %.2f s | total %.2f s | "
+              "index %s\n",
+    o.input.c_str(), whole[1] - whole[0] + 1, whole[3] - whole[2] + 1, whole[5] - whole[4] + 1,
+    o.pieces, writer->GetNumberOfPiecesWritten(), rangeSeconds, seconds, o.output.c_str());
+  return 0;
+}
+
 int fitMain(int argc, char** argv)
 {
   FitOptions o;
@@ -535,6 +655,8 @@ int fitMain(int argc, char** argv)
   vtkSmartPointer<vtkAlgorithm> reader = makeReader(o, rc);
   if (!reader)
     return rc;
+  if (o.pieces > 0)
+    return fitPieces(o, reader);
   reader->Update();
   vtkImageData* img = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
   if (reader->GetErrorCode() != 0 || !img || img->GetNumberOfPoints() < 1)

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // rbf info FILE.rbf: what a .rbf file holds, after verifying all of it (header, every
-// level's checksum, the tree structure).
+// level's checksum, the tree structure). rbf info FILE.prbf: a parallel octree's index and
+// every piece file, each verified the same way.
 #include "Command.h"
 
+#include "RBFParallelIndex.h"
 #include "rbf/FileFormat.h"
 #include "rbf/Octree.h"
 
@@ -13,6 +15,49 @@
 
 namespace
 {
+
+int indexInfo(const char* path)
+{
+  rbfvtk::ParallelIndex index;
+  std::string err;
+  if (!index.Read(path, &err))
+  {
+    std::fprintf(stderr, "rbf info: %s\n", err.c_str());
+    return 1;
+  }
+  const int* w = index.WholeExtent;
+  std::printf("parallel octree index: %s\n", path);
+  std::printf("whole extent: %d %d %d %d %d %d (%d x %d x %d samples), origin %g %g %g, "
+              "spacing %g %g %g\n",
+    w[0], w[1], w[2], w[3], w[4], w[5], w[1] - w[0] + 1, w[3] - w[2] + 1, w[5] - w[4] + 1,
+    index.Origin[0], index.Origin[1], index.Origin[2], index.Spacing[0], index.Spacing[1],
+    index.Spacing[2]);
+  std::printf("array: %s, reference range %.9g %.9g\n",
+    index.ArrayName.empty() ? "(unnamed)" : index.ArrayName.c_str(), index.ReferenceRange[0],
+    index.ReferenceRange[1]);
+  std::printf("pieces: %zu\n", index.Pieces.size());
+  unsigned long long nodes = 0, bytes = 0;
+  for (size_t i = 0; i < index.Pieces.size(); ++i)
+  {
+    const rbfvtk::ParallelPiece& p = index.Pieces[i];
+    rbf::Octree tree;
+    if (!rbf::readOctree(index.PiecePath(path, i), tree, 0, &err))
+    {
+      std::fprintf(stderr, "rbf info: piece %zu: %s\n", i, err.c_str());
+      return 1;
+    }
+    nodes += tree.nodes.size();
+    bytes += rbf::fileSizeFor(tree);
+    std::printf("  piece %zu: %s, extent %d %d %d %d %d %d, fitted %d x %d x %d (with ghosts), "
+                "%zu nodes, %d levels, RMS %.4g %% of its range\n",
+      i, p.source.c_str(), p.extent[0], p.extent[1], p.extent[2], p.extent[3], p.extent[4],
+      p.extent[5], tree.info.dims[0], tree.info.dims[1], tree.info.dims[2], tree.nodes.size(),
+      tree.levels(), tree.info.results.rmsPercent);
+  }
+  std::printf("total: %llu nodes, %llu bytes in %zu piece files (all verified)\n", nodes, bytes,
+    index.Pieces.size());
+  return 0;
+}
 
 const char* widthName(rbf::WidthMethod m)
 {
@@ -31,9 +76,10 @@ const char* constantName(rbf::ConstantMode m)
 
 void usage()
 {
-  std::fprintf(stderr, "usage: rbf info FILE.rbf\n"
+  std::fprintf(stderr, "usage: rbf info FILE.rbf|FILE.prbf\n"
                        "  Verify a .rbf octree file and print its levels, nodes per level, sizes,\n"
-                       "  source geometry, value range and fit parameters/results.\n");
+                       "  source geometry, value range and fit parameters/results; for a parallel\n"
+                       "  octree index (.prbf), verify every piece file and print one line each.\n");
 }
 
 int infoMain(int argc, char** argv)
@@ -59,6 +105,8 @@ int infoMain(int argc, char** argv)
     usage();
     return 2;
   }
+  if (rbfvtk::ParallelIndex::IsIndexFile(path))
+    return indexInfo(path);
   rbf::Octree tree;
   std::string err;
   if (!rbf::readOctree(path, tree, 0, &err))

@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // `rbf render file.rbf -o out.png`: ray cast an octree file to a PNG with vtkRBFVolumeMapper's
-// render-to-image path (no OpenGL, no display needed).
+// render-to-image path (no OpenGL, no display needed). A parallel octree (.prbf) renders
+// every piece cropped to its box and composites them front to back ("over").
 #include "Command.h"
 
 #ifdef RBF_TOOL_HAVE_RENDERING
 
+#include "RBFParallelIndex.h"
 #include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
 
@@ -29,6 +31,7 @@
 #include <vtkVolumeProperty.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <utility>
@@ -47,7 +50,8 @@ namespace
 void usage()
 {
   std::fprintf(stderr,
-    "usage: rbf render FILE.rbf -o OUT.png [options]\n"
+    "usage: rbf render FILE.rbf|FILE.prbf -o OUT.png [options]\n"
+    "  (.prbf: every piece cropped to its box, composited front to back)\n"
     "  --size W H            image size (default 512 512)\n"
     "  --azimuth A           camera azimuth in degrees about the view-up (default 0)\n"
     "  --elevation E         camera elevation in degrees (default 0); the start view\n"
@@ -499,6 +503,104 @@ bool writePNG(vtkImageData* img, int width, int height, const std::string& out)
   return true;
 }
 
+/// What to render: one .rbf, or every piece of a parallel octree (.prbf) with its box;
+/// frame spans the whole volume (camera, value range).
+struct Scene
+{
+  rbf::Octree frame;
+  std::vector<rbf::Octree> trees;
+  std::vector<std::array<double, 6>> boxes;
+  bool pieces = false;
+};
+
+bool loadScene(const std::string& in, Scene& s, std::string* err)
+{
+  if (!rbfvtk::ParallelIndex::IsIndexFile(in))
+  {
+    s.trees.resize(1);
+    if (!rbf::readOctree(in, s.trees[0], 0, err))
+      return false;
+    s.frame.info = s.trees[0].info;
+    return true;
+  }
+  rbfvtk::ParallelIndex index;
+  if (!index.Read(in, err))
+    return false;
+  s.pieces = true;
+  s.trees.resize(index.Pieces.size());
+  for (size_t i = 0; i < index.Pieces.size(); ++i)
+  {
+    if (!rbf::readOctree(index.PiecePath(in, i), s.trees[i], 0, err))
+      return false;
+    std::array<double, 6> b;
+    std::copy(index.Pieces[i].bounds, index.Pieces[i].bounds + 6, b.begin());
+    s.boxes.push_back(b);
+  }
+  rbf::OctreeInfo& f = s.frame.info;
+  f = s.trees[0].info;
+  for (int a = 0; a < 3; ++a)
+  {
+    f.dims[a] = index.WholeExtent[2 * a + 1] - index.WholeExtent[2 * a] + 1;
+    f.spacing[a] = index.Spacing[a];
+    f.origin[a] = index.Origin[a] + index.Spacing[a] * index.WholeExtent[2 * a];
+  }
+  f.valueMin = index.ReferenceRange[0];
+  f.valueMax = index.ReferenceRange[1];
+  return true;
+}
+
+/**
+ * Front-to-back order of disjoint axis-aligned boxes (the pieces' kd split) seen from the
+ * camera: of two boxes separated along an axis, the one on the camera's side of the
+ * separating plane (perspective) or towards which the view points (parallel) comes first;
+ * a topological sort of that relation (acyclic for a kd split).
+ */
+std::vector<size_t> frontToBack(const std::vector<std::array<double, 6>>& boxes, vtkCamera* cam)
+{
+  const size_t n = boxes.size();
+  double eye[3], dop[3];
+  cam->GetPosition(eye);
+  cam->GetDirectionOfProjection(dop);
+  const bool parallel = cam->GetParallelProjection() != 0;
+  std::vector<std::vector<size_t>> after(n);
+  std::vector<int> before(n, 0);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < n; ++j)
+    {
+      if (i == j)
+        continue;
+      for (int a = 0; a < 3; ++a)
+        if (boxes[i][2 * a + 1] <= boxes[j][2 * a]) // i below j along a
+        {
+          const double plane = boxes[i][2 * a + 1];
+          const bool iFirst = parallel ? dop[a] > 0 : eye[a] < plane;
+          if (iFirst)
+          {
+            after[i].push_back(j);
+            ++before[j];
+          }
+          break;
+        }
+    }
+  std::vector<size_t> order, ready;
+  for (size_t i = 0; i < n; ++i)
+    if (!before[i])
+      ready.push_back(i);
+  while (!ready.empty())
+  {
+    const size_t i = ready.back();
+    ready.pop_back();
+    order.push_back(i);
+    for (size_t j : after[i])
+      if (--before[j] == 0)
+        ready.push_back(j);
+  }
+  for (size_t i = 0; i < n && order.size() < n; ++i) // a cycle (not from a kd split)
+    if (std::find(order.begin(), order.end(), i) == order.end())
+      order.push_back(i);
+  return order;
+}
+
 int renderMain(int argc, char** argv)
 {
   RenderOptions o;
@@ -506,64 +608,98 @@ int renderMain(int argc, char** argv)
   if (parsed >= 0)
     return parsed;
 
-  rbf::Octree tree;
+  Scene scene;
   std::string err;
-  if (!rbf::readOctree(o.in, tree, 0, &err))
+  if (!loadScene(o.in, scene, &err))
   {
     std::fprintf(stderr, "rbf render: %s: %s\n", o.in.c_str(), err.c_str());
     return 1;
   }
   rbf::TransferPreset tp;
   vtkNew<vtkVolumeProperty> prop;
-  if (int rc = makeProperty(o, tree, tp, prop))
+  if (int rc = makeProperty(o, scene.frame, tp, prop))
     return rc;
-  vtkNew<vtkHyperTreeGrid> htg;
-  if (!vtkRBFOctreeConverter::ToHyperTreeGrid(tree, htg, &err))
-  {
-    std::fprintf(stderr, "rbf render: %s\n", err.c_str());
-    return 1;
-  }
-
-  vtkNew<vtkRBFVolumeMapper> mapper;
-  mapper->SetInputDataObject(htg);
-  mapper->SetBlend(o.blend);
-  mapper->SetSampleDistance(o.sampleDistance);
-  mapper->SetLOD(o.lod ? 1 : 0);
-  mapper->SetBackend(o.backend == "cpu" ? vtkRBFVolumeMapper::BACKEND_CPU
-      : o.backend == "cuda"              ? vtkRBFVolumeMapper::BACKEND_CUDA
-                                         : vtkRBFVolumeMapper::BACKEND_AUTO);
-  if (tp.isosurface)
-    mapper->SetBlendModeToIsoSurface();
-  vtkNew<vtkCallbackCommand> progress;
-  progress->SetCallback(onProgress);
-  mapper->AddObserver(vtkCommand::ProgressEvent, progress);
-  vtkNew<vtkVolume> vol;
-  vol->SetMapper(mapper);
-  vol->SetProperty(prop);
   vtkNew<vtkRenderer> ren;
-  setupCamera(o, tree, ren->GetActiveCamera());
+  setupCamera(o, scene.frame, ren->GetActiveCamera());
+  std::vector<size_t> order(scene.trees.size(), 0);
+  if (scene.pieces)
+    order = frontToBack(scene.boxes, ren->GetActiveCamera());
 
-  vtkNew<vtkImageData> img;
-  bool ok = mapper->RenderToImage(ren, vol, o.width, o.height, img);
-  rbf::tool::progressDone();
-  if (!ok)
+  // Each piece cropped to its box, composited front to back with "over" (premultiplied).
+  const size_t pixels = static_cast<size_t>(o.width) * o.height;
+  std::vector<float> acc(4 * pixels, 0.0f);
+  double ms = 0;
+  bool cuda = false;
+  for (size_t k = 0; k < order.size(); ++k)
   {
-    std::fprintf(stderr, "rbf render: rendering failed\n");
-    return 1;
+    const size_t i = order[k];
+    vtkNew<vtkHyperTreeGrid> htg;
+    if (!vtkRBFOctreeConverter::ToHyperTreeGrid(scene.trees[i], htg, &err))
+    {
+      std::fprintf(stderr, "rbf render: %s\n", err.c_str());
+      return 1;
+    }
+    vtkNew<vtkRBFVolumeMapper> mapper;
+    mapper->SetInputDataObject(htg);
+    mapper->SetBlend(o.blend);
+    mapper->SetSampleDistance(o.sampleDistance);
+    mapper->SetLOD(o.lod ? 1 : 0);
+    mapper->SetBackend(o.backend == "cpu" ? vtkRBFVolumeMapper::BACKEND_CPU
+        : o.backend == "cuda"              ? vtkRBFVolumeMapper::BACKEND_CUDA
+                                           : vtkRBFVolumeMapper::BACKEND_AUTO);
+    if (tp.isosurface)
+      mapper->SetBlendModeToIsoSurface();
+    if (scene.pieces)
+    {
+      mapper->SetCropping(1);
+      mapper->SetCroppingRegionPlanes(scene.boxes[i].data());
+      mapper->SetCroppingRegionFlagsToSubVolume();
+    }
+    vtkNew<vtkCallbackCommand> progress;
+    progress->SetCallback(onProgress);
+    mapper->AddObserver(vtkCommand::ProgressEvent, progress);
+    vtkNew<vtkVolume> vol;
+    vol->SetMapper(mapper);
+    vol->SetProperty(prop);
+    vtkNew<vtkImageData> img;
+    const bool ok = mapper->RenderToImage(ren, vol, o.width, o.height, img);
+    rbf::tool::progressDone();
+    auto* px = ok ? vtkUnsignedCharArray::SafeDownCast(img->GetPointData()->GetScalars()) : nullptr;
+    if (!px || static_cast<size_t>(px->GetNumberOfValues()) != 4 * pixels)
+    {
+      std::fprintf(stderr, "rbf render: rendering failed\n");
+      return 1;
+    }
+    for (size_t p = 0; p < pixels; ++p)
+    {
+      const float keep = 1.0f - acc[4 * p + 3];
+      for (int c = 0; c < 4; ++c)
+        acc[4 * p + c] += keep * (px->GetValue(4 * p + c) / 255.0f);
+    }
+    ms += 1000.0 * mapper->GetLastRenderTime();
+    cuda = cuda || mapper->GetLastUsedBackend() == vtkRBFVolumeMapper::BACKEND_CUDA;
   }
-  if (!writePNG(img, o.width, o.height, o.out))
+  vtkNew<vtkImageData> out;
+  out->SetDimensions(o.width, o.height, 1);
+  vtkNew<vtkUnsignedCharArray> rgba;
+  rgba->SetNumberOfComponents(4);
+  rgba->SetNumberOfTuples(static_cast<vtkIdType>(pixels));
+  for (size_t v = 0; v < 4 * pixels; ++v)
+    rgba->SetValue(static_cast<vtkIdType>(v),
+      static_cast<unsigned char>(std::lround(255.0f * std::min(1.0f, std::max(0.0f, acc[v])))));
+  out->GetPointData()->SetScalars(rgba);
+  if (!writePNG(out, o.width, o.height, o.out))
   {
     std::fprintf(stderr, "rbf render: cannot write %s\n", o.out.c_str());
     return 1;
   }
-  std::fprintf(stderr, "rbf render: %s, %dx%d, blend %d, %s backend, %.1f ms\n", o.out.c_str(),
-    o.width, o.height, o.blend,
-    mapper->GetLastUsedBackend() == vtkRBFVolumeMapper::BACKEND_CUDA ? "CUDA" : "CPU",
-    1000.0 * mapper->GetLastRenderTime());
+  std::fprintf(stderr, "rbf render: %s, %dx%d, blend %d, %s backend, %zu octree(s), %.1f ms\n",
+    o.out.c_str(), o.width, o.height, o.blend, cuda ? "CUDA" : "CPU", scene.trees.size(), ms);
   return 0;
 }
 
-rbf::tool::Registration reg("render", "ray cast an .rbf octree to a PNG image", &renderMain);
+rbf::tool::Registration reg(
+  "render", "ray cast an .rbf octree (or a .prbf parallel one) to a PNG image", &renderMain);
 
 } // namespace
 
