@@ -13,7 +13,8 @@ set(_rbf_tool_tests
   "Tool:TestTool:"
   "FitCommand:TestFitCommand:")
 if(TARGET RBFVolume::Rendering)
-  list(APPEND _rbf_tool_tests "RenderCommand:TestRenderCommand:render")
+  list(APPEND _rbf_tool_tests "RenderCommand:TestRenderCommand:render"
+    "ParallelCommands:TestParallelCommands:render")
 endif()
 foreach(_entry IN LISTS _rbf_tool_tests)
   string(REPLACE ":" ";" _parts "${_entry}")
