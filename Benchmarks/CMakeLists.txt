@@ -37,3 +37,9 @@ if(TARGET RBFVolume::Rendering)
   vtk_module_autoinit(TARGETS RenderBenchmark MODULES VTK::RenderingOpenGL2
     VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
 endif()
+# StreamingBenchmark: peak memory of `rbf fit --pieces K` (child processes) against K = 1;
+# Docs/Fitting.md ("Pieces and streaming") has the command line and the table.
+if(TARGET rbf)
+  add_executable(StreamingBenchmark StreamingBenchmark.cxx)
+  target_compile_definitions(StreamingBenchmark PRIVATE RBF_TOOL_PATH="$<TARGET_FILE:rbf>")
+endif()

@@ -130,6 +130,42 @@ double OwnSamplesRMS(const rbf::Octree& tree, vtkImageData* input, vtkDataArray*
   const double n = double(ext[1] - ext[0] + 1) * (ext[3] - ext[2] + 1) * (ext[5] - ext[4] + 1);
   return std::sqrt(sse / n);
 }
+/// The input's problems as an error on self: empty, not covering the piece's own extent
+/// (own: null for one piece), no array, not point data.
+bool CheckInput(vtkObject* self, vtkImageData* input, const int* own, int piece, int pieces,
+  vtkDataArray* array, int association)
+{
+  int dims[3];
+  input->GetDimensions(dims);
+  if (dims[0] < 1 || dims[1] < 1 || dims[2] < 1 || input->GetNumberOfPoints() < 1)
+  {
+    vtkErrorWithObjectMacro(self, "the input image is empty");
+    return false;
+  }
+  const int* e = input->GetExtent();
+  for (int a = 0; own && a < 3; ++a)
+    if (e[2 * a] > own[2 * a] || e[2 * a + 1] < own[2 * a + 1])
+    {
+      vtkErrorWithObjectMacro(self, "the input's extent ("
+          << e[0] << ".." << e[1] << ", " << e[2] << ".." << e[3] << ", " << e[4] << ".." << e[5]
+          << ") does not cover piece " << piece << " of " << pieces
+          << ": the upstream ignored the request");
+      return false;
+    }
+  if (!array)
+  {
+    vtkErrorWithObjectMacro(
+      self, "no input array to fit (set the point scalars or SetInputArrayToProcess)");
+    return false;
+  }
+  if (association != vtkDataObject::FIELD_ASSOCIATION_POINTS)
+  {
+    vtkErrorWithObjectMacro(self, "the array to fit must be point data, got another association for "
+        << (array->GetName() ? array->GetName() : "(unnamed)"));
+    return false;
+  }
+  return true;
+}
 } // namespace
 
 //------------------------------------------------------------------------------
@@ -348,37 +384,9 @@ int vtkRBFOctreeFitter::RequestData(
   }
   if (r.empty)
     return 1; // more pieces than the extent can be split into: this one has no samples
-  int dims[3];
-  input->GetDimensions(dims);
-  if (dims[0] < 1 || dims[1] < 1 || dims[2] < 1 || input->GetNumberOfPoints() < 1)
-  {
-    vtkErrorMacro("the input image is empty");
+  if (!CheckInput(this, input, r.pieces > 1 ? r.own : nullptr, r.piece, r.pieces, array,
+        association))
     return 0;
-  }
-  if (r.pieces > 1)
-  {
-    const int* e = input->GetExtent();
-    for (int a = 0; a < 3; ++a)
-      if (e[2 * a] > r.own[2 * a] || e[2 * a + 1] < r.own[2 * a + 1])
-      {
-        vtkErrorMacro("the input's extent ("
-          << e[0] << ".." << e[1] << ", " << e[2] << ".." << e[3] << ", " << e[4] << ".."
-          << e[5] << ") does not cover piece " << r.piece << " of " << r.pieces
-          << ": the upstream ignored the request");
-        return 0;
-      }
-  }
-  if (!array)
-  {
-    vtkErrorMacro("no input array to fit (set the point scalars or SetInputArrayToProcess)");
-    return 0;
-  }
-  if (association != vtkDataObject::FIELD_ASSOCIATION_POINTS)
-  {
-    vtkErrorMacro("the array to fit must be point data, got another association for "
-      << (array->GetName() ? array->GetName() : "(unnamed)"));
-    return 0;
-  }
   rbfvtk::ImageInput imageInput;
   std::string err;
   if (!imageInput.Set(input, array, this->Component, &err))

@@ -35,7 +35,7 @@
  * of). RBFArrayName names the fitted array. One piece: the bounds are the octree's own
  * (Octree::worldBounds) and the fit is the whole image, as without pieces. A piece the
  * translator cannot make (more pieces than samples) gives an empty grid without an error.
- * Docs/Fitting.md, "Pieces".
+ * Docs/Fitting.md, "Pieces and streaming".
  */
 
 #ifndef vtkRBFOctreeFitter_h
@@ -214,7 +214,8 @@ public:
    * reaching 1.5 cells = 6 samples from the face) whose support holds a face sample are
    * fitted on unclipped blocks, so on a shared face both pieces reconstruct the same data
    * with interior nodes; coarser levels are refined down to those where the face needs it.
-   * Testing/Fitter/TestFitPieces measures the faces for 0, 2, 8 (Docs/Fitting.md "Pieces").
+   * Testing/Fitter/TestFitPieces measures the faces for 0 and 8 (Docs/Fitting.md "Pieces and
+   * streaming").
    */
   vtkSetClampMacro(PieceGhostWidth, int, 0, 1024);
   vtkGetMacro(PieceGhostWidth, int);

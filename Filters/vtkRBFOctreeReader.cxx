@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkRBFOctreeReader.h"
 
+#include "RBFParallelIndex.h"
+
 #include "vtkDataObject.h"
 #include "vtkHyperTreeGrid.h"
 #include "vtkInformation.h"
@@ -112,6 +114,14 @@ int vtkRBFOctreeReader::RequestData(
     output->Initialize();
     return 0;
   }
+  // The piece field data of a single octree (one piece owning all of it), as the fitter
+  // writes it, so consumers of pieces need no special case.
+  double bounds[6];
+  tree.worldBounds(bounds);
+  const int ext[6] = { 0, tree.info.dims[0] - 1, 0, tree.info.dims[1] - 1, 0,
+    tree.info.dims[2] - 1 };
+  const double range[2] = { tree.info.valueMin, tree.info.valueMax };
+  rbfvtk::SetPieceFieldData(output->GetFieldData(), bounds, bounds, ext, ext, 0, 1, range, "");
   this->UpdateProgress(1.0);
   return 1;
 }

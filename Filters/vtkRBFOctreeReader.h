@@ -7,7 +7,10 @@
  * structure, finite parameters) and converted with vtkRBFOctreeConverter. MaximumLevel
  * reads only the first levels' bytes (progressive transmission: breadth-first order makes
  * every prefix of levels a coarser octree). A malformed file gives vtkErrorMacro and an
- * empty output, never a crash. Format: Docs/FileFormat.md.
+ * empty output, never a crash. Format: Docs/FileFormat.md. The output carries the piece
+ * field data of one piece owning the whole octree (rbfvtk::SetPieceFieldData:
+ * RBFPieceBounds = RBFWholeBounds = the octree's sample bounds), as the fitter's output does.
+ * A parallel octree (.prbf) is read by vtkRBFParallelOctreeReader.
  */
 
 #ifndef vtkRBFOctreeReader_h

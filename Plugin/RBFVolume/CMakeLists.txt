@@ -5,7 +5,9 @@ foreach(_pair
     "vtkRBFOctreeFitter:RBFOctreeFitter.xml"
     "vtkRBFOctreeReader:RBFOctreeReader.xml"
     "vtkRBFOctreeWriter:RBFOctreeWriter.xml"
-    "vtkRBFOctreeSampler:RBFOctreeSampler.xml")
+    "vtkRBFOctreeSampler:RBFOctreeSampler.xml"
+    "vtkRBFParallelOctreeReader:RBFParallelOctreeReader.xml"
+    "vtkRBFParallelOctreeWriter:RBFParallelOctreeWriter.xml")
   string(REPLACE ":" ";" _pair "${_pair}")
   list(GET _pair 0 _class)
   list(GET _pair 1 _file)

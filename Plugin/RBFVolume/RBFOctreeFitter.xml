@@ -111,6 +111,25 @@
         </EnumerationDomain>
         <Documentation>Peak memory against time of the error passes. The octree is the same in every mode. Auto: Low for 8/16-bit volumes of 2^26 samples or more.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="PieceGhostWidth" command="SetPieceGhostWidth" default_values="8"
+                         number_of_elements="1" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="1024" />
+        <Documentation>
+          In parallel (each rank fits its piece of the image): samples fitted beyond every
+          face shared with another piece, so that the nodes next to the face are fitted on
+          data from both sides and the two pieces agree there. Default 8 (the finest two
+          levels' fit blocks); the pipeline's ghost levels are used when larger.
+        </Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="ReferenceRange" command="SetReferenceRange"
+                            default_values="0 0" number_of_elements="2"
+                            panel_visibility="advanced">
+        <Documentation>
+          The value range the threshold is a fraction of. 0 0 (default): the input's range;
+          in parallel the range of the whole input, reduced over the ranks, so that every
+          piece fits to the same absolute target.
+        </Documentation>
+      </DoubleVectorProperty>
       <Hints>
         <ShowInMenu category="RBF Volume" />
       </Hints>
