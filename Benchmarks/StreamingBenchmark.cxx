@@ -84,7 +84,8 @@ bool writeVolume(const Options& o, const std::string& path)
         else
           slice[i] = static_cast<unsigned char>(std::lround(v * 255));
       }
-    f.write(reinterpret_cast<const char*>(slice.data()), static_cast<std::streamsize>(slice.size()));
+    f.write(
+      reinterpret_cast<const char*>(slice.data()), static_cast<std::streamsize>(slice.size()));
   }
   return static_cast<bool>(f);
 }
@@ -232,14 +233,16 @@ int main(int argc, char** argv)
     std::fflush(stdout);
   }
   std::remove(raw.c_str());
-  std::printf("\n| K | wall s | range pass s | fit per piece s (median / max) | RBFs | peak RSS MiB | "
-              "peak / volume | peak / K=%d |\n|---|---|---|---|---|---|---|---|\n",
+  std::printf(
+    "\n| K | wall s | range pass s | fit per piece s (median / max) | RBFs | peak RSS MiB | "
+    "peak / volume | peak / K=%d |\n|---|---|---|---|---|---|---|---|\n",
     runs[0].pieces);
   for (const Run& r : runs)
   {
     if (!r.ok)
     {
-      std::printf("| %d | failed (see %s/streaming_k%d.log) |\n", r.pieces, o.dir.c_str(), r.pieces);
+      std::printf(
+        "| %d | failed (see %s/streaming_k%d.log) |\n", r.pieces, o.dir.c_str(), r.pieces);
       continue;
     }
     std::printf("| %d | %.1f | %.1f | %.1f / %.1f | %lld | %.0f | %.2f | %.2f |\n", r.pieces,

@@ -53,7 +53,7 @@ public:
 
   int WholeExtent[6] = { 0, -1, 0, -1, 0, -1 };
   double WholeBounds[6] = { 0, 0, 0, 0, 0, 0 };
-  double Origin[3] = { 0, 0, 0 };  // world position of index (0, 0, 0)
+  double Origin[3] = { 0, 0, 0 }; // world position of index (0, 0, 0)
   double Spacing[3] = { 1, 1, 1 };
   std::string ArrayName;
   double ReferenceRange[2] = { 0, 0 }; // the range the fit's threshold is a fraction of

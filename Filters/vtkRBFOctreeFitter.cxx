@@ -160,7 +160,8 @@ bool CheckInput(vtkObject* self, vtkImageData* input, const int* own, int piece,
   }
   if (association != vtkDataObject::FIELD_ASSOCIATION_POINTS)
   {
-    vtkErrorWithObjectMacro(self, "the array to fit must be point data, got another association for "
+    vtkErrorWithObjectMacro(self,
+      "the array to fit must be point data, got another association for "
         << (array->GetName() ? array->GetName() : "(unnamed)"));
     return false;
   }
@@ -445,7 +446,8 @@ int vtkRBFOctreeFitter::RequestData(
   const double tau = this->Threshold * (whole > 0 ? whole : own);
   for (int pass = 0; pieceSearch && pass < 2 && tau > 0 && !this->GetAbortExecute(); ++pass)
   {
-    const double ownRms = OwnSamplesRMS(tree, input, array, this->Component, r.own, this->NumberOfThreads);
+    const double ownRms =
+      OwnSamplesRMS(tree, input, array, this->Component, r.own, this->NumberOfThreads);
     if (!(ownRms > tau))
       break;
     p.threshold *= 0.97 * tau / ownRms;

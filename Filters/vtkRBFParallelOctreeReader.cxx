@@ -119,7 +119,8 @@ int vtkRBFParallelOctreeReader::RequestData(
     for (int k = 0; k < 3; ++k)
     {
       const double tol = 1e-6 * std::max(1.0, std::fabs(index.Spacing[k]));
-      if (have[2 * k] > piece.bounds[2 * k] + tol || have[2 * k + 1] < piece.bounds[2 * k + 1] - tol ||
+      if (have[2 * k] > piece.bounds[2 * k] + tol ||
+        have[2 * k + 1] < piece.bounds[2 * k + 1] - tol ||
         std::fabs(std::fabs(tree.info.spacing[k]) - std::fabs(index.Spacing[k])) > tol)
       {
         output->Initialize();
@@ -135,9 +136,9 @@ int vtkRBFParallelOctreeReader::RequestData(
       vtkErrorMacro("Cannot convert piece " << path << ": " << err);
       return 0;
     }
-    rbfvtk::SetPieceFieldData(htg->GetFieldData(), piece.bounds, index.WholeBounds,
-      piece.extent, index.WholeExtent, static_cast<int>(i), static_cast<int>(n),
-      index.ReferenceRange, index.ArrayName);
+    rbfvtk::SetPieceFieldData(htg->GetFieldData(), piece.bounds, index.WholeBounds, piece.extent,
+      index.WholeExtent, static_cast<int>(i), static_cast<int>(n), index.ReferenceRange,
+      index.ArrayName);
     output->SetPartition(output->GetNumberOfPartitions(), htg);
     this->UpdateProgress(static_cast<double>(i - lo + 1) / static_cast<double>(hi - lo));
   }

@@ -92,8 +92,8 @@ void skipSpace(const std::string& t, size_t& pos)
 }
 
 /// Attributes of the tag whose name ends at pos, up to "/>" (selfClosing) or ">".
-bool parseAttributes(const std::string& t, size_t& pos, Attributes& attrs, bool& selfClosing,
-  std::string* err)
+bool parseAttributes(
+  const std::string& t, size_t& pos, Attributes& attrs, bool& selfClosing, std::string* err)
 {
   attrs.clear();
   for (;;)
@@ -142,15 +142,17 @@ bool getNumbers(const Attributes& a, const char* name, double* v, int n, std::st
     char* end = nullptr;
     v[i] = std::strtod(s, &end);
     if (end == s || !std::isfinite(v[i]))
-      return fail(err, std::string("attribute ") + name + " needs " + std::to_string(n) +
+      return fail(err,
+        std::string("attribute ") + name + " needs " + std::to_string(n) +
           " finite numbers, got '" + it->second + "'");
     s = end;
   }
   while (*s && std::isspace(static_cast<unsigned char>(*s)))
     ++s;
   if (*s)
-    return fail(err, std::string("attribute ") + name + " has more than " + std::to_string(n) +
-        " numbers: '" + it->second + "'");
+    return fail(err,
+      std::string("attribute ") + name + " has more than " + std::to_string(n) + " numbers: '" +
+        it->second + "'");
   return true;
 }
 
@@ -213,7 +215,8 @@ void SetPieceFieldData(vtkFieldData* fd, const double pieceBounds[6], const doub
   const int pieceExtent[6], const int wholeExtent[6], int piece, int pieces,
   const double referenceRange[2], const std::string& arrayName)
 {
-  auto doubles = [fd](const char* name, const double* v, int n) {
+  auto doubles = [fd](const char* name, const double* v, int n)
+  {
     vtkNew<vtkDoubleArray> a;
     a->SetName(name);
     a->SetNumberOfTuples(n);
@@ -222,7 +225,8 @@ void SetPieceFieldData(vtkFieldData* fd, const double pieceBounds[6], const doub
     fd->RemoveArray(name);
     fd->AddArray(a);
   };
-  auto ints = [fd](const char* name, const int* v, int n) {
+  auto ints = [fd](const char* name, const int* v, int n)
+  {
     vtkNew<vtkIntArray> a;
     a->SetName(name);
     a->SetNumberOfTuples(n);
@@ -272,9 +276,9 @@ bool ParallelIndex::IsIndexFile(const std::string& path)
 }
 
 //------------------------------------------------------------------------------
-bool ParallelIndex::Make(const std::string& indexPath, const int whole[6],
-  const double origin[3], const double spacing[3], int pieces, int splitMode,
-  const std::string& arrayName, const double referenceRange[2], std::string* err)
+bool ParallelIndex::Make(const std::string& indexPath, const int whole[6], const double origin[3],
+  const double spacing[3], int pieces, int splitMode, const std::string& arrayName,
+  const double referenceRange[2], std::string* err)
 {
   this->ReferenceRange[0] = referenceRange[0];
   this->ReferenceRange[1] = referenceRange[1];
@@ -317,7 +321,8 @@ bool ParallelIndex::Check(std::string* err) const
     if (!near(b[i], this->WholeBounds[i], std::fabs(b[i])))
       return fail(err, "WholeBounds do not match the whole extent, origin and spacing");
   if (this->Pieces.empty() || this->Pieces.size() > MaxPieces)
-    return fail(err, "an index lists 1 to " + std::to_string(MaxPieces) + " pieces, this one " +
+    return fail(err,
+      "an index lists 1 to " + std::to_string(MaxPieces) + " pieces, this one " +
         std::to_string(this->Pieces.size()));
   long long cells = 1, sum = 0;
   for (int a = 0; a < 3; ++a)
@@ -337,7 +342,8 @@ bool ParallelIndex::Check(std::string* err) const
     {
       if (p.extent[2 * a] > p.extent[2 * a + 1] || p.extent[2 * a] < W[2 * a] ||
         p.extent[2 * a + 1] > W[2 * a + 1])
-        return fail(err, which + ": extent " + ints(p.extent, 6) + " is empty or outside the whole");
+        return fail(
+          err, which + ": extent " + ints(p.extent, 6) + " is empty or outside the whole");
       long long lo, hi;
       cellRange(p.extent, a, lo, hi);
       c *= hi - lo;
@@ -351,7 +357,8 @@ bool ParallelIndex::Check(std::string* err) const
   // The boxes tile the whole: the cells add up, and (for indexes small enough to compare
   // every pair) no two pieces share a cell.
   if (sum != cells)
-    return fail(err, "the pieces' extents do not tile the whole extent (" + std::to_string(sum) +
+    return fail(err,
+      "the pieces' extents do not tile the whole extent (" + std::to_string(sum) +
         " cells against " + std::to_string(cells) + ")");
   if (this->Pieces.size() <= 4096)
     for (size_t i = 0; i < this->Pieces.size(); ++i)
@@ -366,7 +373,8 @@ bool ParallelIndex::Check(std::string* err) const
           overlap *= std::max(0LL, std::min(h1, h2) - std::max(l1, l2));
         }
         if (overlap > 0)
-          return fail(err, "pieces " + std::to_string(j) + " and " + std::to_string(i) + " overlap");
+          return fail(
+            err, "pieces " + std::to_string(j) + " and " + std::to_string(i) + " overlap");
       }
   return true;
 }
@@ -382,8 +390,7 @@ bool ParallelIndex::Write(const std::string& path, std::string* err) const
     << "\" WholeExtent=\"" << ints(this->WholeExtent, 6) << "\" WholeBounds=\""
     << numbers(this->WholeBounds, 6) << "\" Origin=\"" << numbers(this->Origin, 3)
     << "\" Spacing=\"" << numbers(this->Spacing, 3) << "\" ReferenceRange=\""
-    << numbers(this->ReferenceRange, 2) << "\" ArrayName=\"" << escape(this->ArrayName)
-    << "\">\n";
+    << numbers(this->ReferenceRange, 2) << "\" ArrayName=\"" << escape(this->ArrayName) << "\">\n";
   for (size_t i = 0; i < this->Pieces.size(); ++i)
   {
     const ParallelPiece& p = this->Pieces[i];
@@ -404,8 +411,8 @@ bool ParallelIndex::Read(const std::string& path, std::string* err)
   f.seekg(0, std::ios::end);
   const std::streamoff size = f.tellg();
   if (size < 0 || static_cast<unsigned long long>(size) > MaxIndexBytes)
-    return fail(err, path + " is not an index (larger than " + std::to_string(MaxIndexBytes) +
-        " bytes)");
+    return fail(
+      err, path + " is not an index (larger than " + std::to_string(MaxIndexBytes) + " bytes)");
   f.seekg(0);
   std::string t(static_cast<size_t>(size), '\0');
   f.read(&t[0], size);
@@ -435,7 +442,8 @@ bool ParallelIndex::Read(const std::string& path, std::string* err)
   if (a["version"] != "1")
     return fail(err, path + ": unsupported index version '" + a["version"] + "'");
   int count = 0;
-  if (!getInts(a, "NumberOfPieces", &count, 1, &why) || !getInts(a, "WholeExtent", this->WholeExtent, 6, &why) ||
+  if (!getInts(a, "NumberOfPieces", &count, 1, &why) ||
+    !getInts(a, "WholeExtent", this->WholeExtent, 6, &why) ||
     !getNumbers(a, "WholeBounds", this->WholeBounds, 6, &why) ||
     !getNumbers(a, "Origin", this->Origin, 3, &why) ||
     !getNumbers(a, "Spacing", this->Spacing, 3, &why))
@@ -456,7 +464,8 @@ bool ParallelIndex::Read(const std::string& path, std::string* err)
       break;
     }
     if (t.compare(pos, 7, "<Piece ") != 0 && t.compare(pos, 7, "<Piece\t") != 0)
-      return fail(err, path + ": unexpected content at byte " + std::to_string(pos) +
+      return fail(err,
+        path + ": unexpected content at byte " + std::to_string(pos) +
           (pos >= t.size() ? " (the file is truncated)" : ""));
     pos += 6;
     if (!parseAttributes(t, pos, a, closed, &why))
@@ -467,8 +476,8 @@ bool ParallelIndex::Read(const std::string& path, std::string* err)
       !getInts(a, "Extent", p.extent, 6, &why) || !getNumbers(a, "Bounds", p.bounds, 6, &why))
       return fail(err, path + ": bad <Piece>: " + (closed ? why : "not self-closing"));
     if (index < 0 || index >= count || seen[static_cast<size_t>(index)])
-      return fail(err, path + ": piece Index " + std::to_string(index) +
-          " is out of range or repeated");
+      return fail(
+        err, path + ": piece Index " + std::to_string(index) + " is out of range or repeated");
     p.source = a["Source"];
     seen[static_cast<size_t>(index)] = true;
     this->Pieces[static_cast<size_t>(index)] = p;
@@ -477,7 +486,8 @@ bool ParallelIndex::Read(const std::string& path, std::string* err)
   if (pos != t.size())
     return fail(err, path + ": content after </RBFParallelOctree>");
   if (std::count(seen.begin(), seen.end(), true) != count)
-    return fail(err, path + ": NumberOfPieces is " + std::to_string(count) + " but " +
+    return fail(err,
+      path + ": NumberOfPieces is " + std::to_string(count) + " but " +
         std::to_string(std::count(seen.begin(), seen.end(), true)) + " pieces are listed");
   if (!this->Check(&why))
     return fail(err, path + ": " + why);

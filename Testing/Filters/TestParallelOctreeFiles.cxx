@@ -202,7 +202,8 @@ int main(int argc, char** argv)
   const std::string piece1 = idx.PiecePath(index, 1);
   const std::string saved = slurp(piece1);
   const std::string savedIndex = slurp(index);
-  auto expectError = [&](const char* what, const char* needle) {
+  auto expectError = [&](const char* what, const char* needle)
+  {
     std::vector<Read> got;
     errs->Reset();
     const bool ok = readAs(index, 0, 1, got, errs);

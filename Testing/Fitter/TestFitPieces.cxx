@@ -94,7 +94,8 @@ bool takePiece(vtkRBFOctreeFitter* fitter, Piece& out)
   }
   double e[6];
   if (!fieldDoubles(htg, "RBFPieceBounds", out.box, 6) ||
-    !fieldDoubles(htg, "RBFWholeBounds", out.whole, 6) || !fieldDoubles(htg, "RBFPieceExtent", e, 6))
+    !fieldDoubles(htg, "RBFWholeBounds", out.whole, 6) ||
+    !fieldDoubles(htg, "RBFPieceExtent", e, 6))
   {
     std::fprintf(stderr, "missing piece field data\n");
     return false;
@@ -167,8 +168,8 @@ int faceAgreement(const std::vector<Piece>& pieces, const double spacing[3], dou
       const double* B = pieces[j].box;
       for (int a = 0; a < 3; ++a)
       {
-        const bool touch = std::fabs(A[2 * a + 1] - B[2 * a]) < 1e-9 ||
-          std::fabs(B[2 * a + 1] - A[2 * a]) < 1e-9;
+        const bool touch =
+          std::fabs(A[2 * a + 1] - B[2 * a]) < 1e-9 || std::fabs(B[2 * a + 1] - A[2 * a]) < 1e-9;
         double lo[3], hi[3];
         bool area = touch;
         for (int b = 0; b < 3; ++b)
@@ -253,12 +254,12 @@ int main(int, char**)
     plain->SetInputConnection(source->GetOutputPort());
     plain->Update();
     rbf::Octree t;
-    RBF_CHECK(vtkRBFOctreeConverter::FromHyperTreeGrid(vtkHyperTreeGrid::SafeDownCast(plain->GetOutputDataObject(0)), t, nullptr));
+    RBF_CHECK(vtkRBFOctreeConverter::FromHyperTreeGrid(
+      vtkHyperTreeGrid::SafeDownCast(plain->GetOutputDataObject(0)), t, nullptr));
     RBF_CHECK(t.nodes.size() == one[0].tree.nodes.size() &&
       std::equal(t.nodes.begin(), t.nodes.end(), one[0].tree.nodes.begin(),
-        [](const rbf::PackedNode& x, const rbf::PackedNode& y) {
-          return std::memcmp(&x, &y, sizeof(x)) == 0;
-        }));
+        [](const rbf::PackedNode& x, const rbf::PackedNode& y)
+        { return std::memcmp(&x, &y, sizeof(x)) == 0; }));
   }
 
   for (int shared = 1; shared >= 0; --shared)
@@ -350,7 +351,8 @@ int main(int, char**)
     {
       int ext[6];
       const int whole[6] = { 0, 3, 0, 2, 0, 1 };
-      const bool has = vtkRBFOctreeFitter::PieceExtent(whole, p, 64, vtkExtentTranslator::BLOCK_MODE, ext);
+      const bool has =
+        vtkRBFOctreeFitter::PieceExtent(whole, p, 64, vtkExtentTranslator::BLOCK_MODE, ext);
       fitter->UpdatePiece(p, 64, 0);
       vtkHyperTreeGrid* htg = vtkHyperTreeGrid::SafeDownCast(fitter->GetOutputDataObject(0));
       const bool got = htg && htg->GetFieldData()->GetAbstractArray("RBFPieceBounds");

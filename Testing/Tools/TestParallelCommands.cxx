@@ -134,11 +134,12 @@ int main(int argc, char** argv)
       vtkHyperTreeGrid::SafeDownCast(fitter->GetOutputDataObject(0)), mine, nullptr));
     RBF_CHECK(rbf::readOctree(index.PiecePath("wave3.prbf", p), file, 0, &err));
     RBF_CHECK(mine.nodes.size() == file.nodes.size() &&
-      std::memcmp(mine.nodes.data(), file.nodes.data(),
-        mine.nodes.size() * sizeof(rbf::PackedNode)) == 0);
+      std::memcmp(
+        mine.nodes.data(), file.nodes.data(), mine.nodes.size() * sizeof(rbf::PackedNode)) == 0);
   }
-  RBF_CHECK(run(tool + " fit wave.raw --dims 28 24 20 --type float32 -o raw2.prbf --pieces 2 "
-                       "--node-rms 3") == 0);
+  RBF_CHECK(run(tool +
+              " fit wave.raw --dims 28 24 20 --type float32 -o raw2.prbf --pieces 2 "
+              "--node-rms 3") == 0);
   rbfvtk::ParallelIndex rawIndex;
   RBF_CHECK(rawIndex.Read("raw2.prbf", &err) && rawIndex.Pieces.size() == 2);
   RBF_CHECK(run(tool + " info wave3.prbf") == 0);
