@@ -57,6 +57,7 @@ struct vtkRBFVolumeMapper::Internals
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
   int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
+  rbfmapper::PieceClip Piece;      // the box this piece of a split volume renders
 };
 
 namespace
@@ -244,6 +245,15 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   ensureTails(this, in.Tree, in.Levels, in.TailsTried, span);
   ensureGrid(this, in.Tree, in.GridDepthTried, span, 1.0 - span);
   in.Tree.worldBounds(in.Bounds);
+  in.Piece = rbfmapper::pieceClipFromFieldData(htg->GetFieldData());
+  for (int i = 0; i < 6 && in.Piece.Faces; ++i)
+  {
+    // What is drawn: the ghost layers beyond the piece's box are not.
+    if ((in.Piece.Faces >> i) & 1u)
+    {
+      in.Bounds[i] = in.Piece.Box[i];
+    }
+  }
   in.CachedInput = obj;
   in.CachedTime = obj->GetMTime();
   in.Valid = true;
@@ -404,7 +414,7 @@ bool vtkRBFVolumeMapper::RenderFrame(vtkRenderer* ren, vtkVolume* vol, int width
   ensureGrid(this, in.Tree, in.GridDepthTried, 0.0, 1.0);
   std::unique_ptr<rbf::RenderParams> params(new rbf::RenderParams);
   rbf::RenderParams& p = *params;
-  if (!rbfmapper::buildParams(this, vol->GetProperty(), in.Tree, v, p, &err))
+  if (!rbfmapper::buildParams(this, vol->GetProperty(), in.Tree, in.Piece, v, p, &err))
   {
     vtkErrorMacro(<< err);
     return false;

@@ -145,10 +145,12 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
       offsetof(OctreeView, skipGrid) == 48 && ViewNow == 64,
     "RenderParams layout");
-  // Records made before gradient opacity end RenderParams before it (it loads as off).
+  // Records made before gradient opacity or piece clipping end RenderParams before them
+  // (they load as off).
+  constexpr size_t PieceBytes = sizeof(RenderParams) - offsetof(RenderParams, pieceFaces);
   constexpr size_t GradientBytes = sizeof(RenderParams) - offsetof(RenderParams, gradientOpacity);
   size_t viewBytes = 0;
-  for (size_t tail : { size_t(0), GradientBytes })
+  for (size_t tail : { size_t(0), PieceBytes, GradientBytes })
     for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
       if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
         viewBytes = v;

@@ -12,7 +12,12 @@
 #include "vtkMath.h"
 #include "vtkObjectFactory.h"
 #include "vtkOutlineSource.h"
+#include "vtkDoubleArray.h"
 #include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkPoints.h"
+#include "vtkPolyData.h"
+#include "vtkStringArray.h"
 #include "vtkPVRenderView.h"
 #include "vtkPolyDataMapper.h"
 #include "vtkProperty.h"
@@ -24,6 +29,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 vtkStandardNewMacro(vtkRBFVolumeRepresentation);
 
@@ -60,7 +66,54 @@ bool sourceBounds(vtkHyperTreeGrid* htg, double bounds[6])
   }
   return true;
 }
+
+// The box this process renders: the piece's own (RBFPieceBounds, ghost layers excluded) when
+// the octree is one piece of a split volume.
+bool pieceBounds(vtkHyperTreeGrid* htg, double bounds[6])
+{
+  vtkFieldData* fd = htg->GetFieldData();
+  vtkDataArray* pb = fd ? fd->GetArray("RBFPieceBounds") : nullptr;
+  if (!pb || pb->GetNumberOfTuples() * pb->GetNumberOfComponents() != 6)
+  {
+    return false;
+  }
+  const int nc = pb->GetNumberOfComponents();
+  for (int i = 0; i < 6; ++i)
+  {
+    bounds[i] = pb->GetComponent(i / nc, i % nc);
+    if (!std::isfinite(bounds[i]))
+    {
+      return false;
+    }
+  }
+  return bounds[0] <= bounds[1] && bounds[2] <= bounds[3] && bounds[4] <= bounds[5];
 }
+
+// The name and value range the fit was made from (RBFArrayName, RBFValueRange).
+void fittedArray(vtkHyperTreeGrid* htg, std::string& name, double range[2])
+{
+  vtkFieldData* fd = htg->GetFieldData();
+  auto* names = vtkStringArray::SafeDownCast(fd ? fd->GetAbstractArray("RBFArrayName") : nullptr);
+  name = names && names->GetNumberOfValues() > 0 && !names->GetValue(0).empty()
+    ? names->GetValue(0)
+    : std::string(vtkRBFVolumeRepresentation::FallbackArrayName);
+  vtkDataArray* vr = fd ? fd->GetArray("RBFValueRange") : nullptr;
+  range[0] = 0.0;
+  range[1] = 1.0;
+  if (vr && vr->GetNumberOfTuples() * vr->GetNumberOfComponents() == 2)
+  {
+    const int nc = vr->GetNumberOfComponents();
+    const double lo = vr->GetComponent(0, 0), hi = vr->GetComponent(1 / nc, 1 % nc);
+    if (std::isfinite(lo) && std::isfinite(hi) && lo <= hi)
+    {
+      range[0] = lo;
+      range[1] = hi;
+    }
+  }
+}
+}
+
+constexpr const char* vtkRBFVolumeRepresentation::FallbackArrayName;
 
 //------------------------------------------------------------------------------
 vtkRBFVolumeRepresentation::vtkRBFVolumeRepresentation()
@@ -136,6 +189,7 @@ int vtkRBFVolumeRepresentation::RequestData(
   vtkMath::UninitializeBounds(this->DataBounds);
   this->DataSize = 0;
   this->Cache = nullptr;
+  this->ColoringInfo->Initialize();
 
   vtkHyperTreeGrid* input = inputVector[0]->GetNumberOfInformationObjects() == 1
     ? vtkHyperTreeGrid::GetData(inputVector[0], 0)
@@ -151,10 +205,12 @@ int vtkRBFVolumeRepresentation::RequestData(
     {
       this->Cache = vtkSmartPointer<vtkHyperTreeGrid>::New();
       this->Cache->ShallowCopy(input);
-      if (!sourceBounds(this->Cache, this->DataBounds))
+      if (!pieceBounds(this->Cache, this->DataBounds) &&
+        !sourceBounds(this->Cache, this->DataBounds))
       {
         this->Cache->GetBounds(this->DataBounds);
       }
+      this->UpdateColoringInfo();
       this->DataSize = this->Cache->GetActualMemorySize();
       this->OutlineSource->SetBounds(this->DataBounds);
       this->OutlineSource->Update();
@@ -187,6 +243,11 @@ int vtkRBFVolumeRepresentation::ProcessViewRequest(
     // The ray caster needs the octree where it renders: render on the server in
     // client-server mode instead of shipping the octree to the client.
     vtkPVRenderView::SetRequiresDistributedRendering(inInfo, this, true);
+    // The octree stays where it was fitted or read: the view orders the processes' images
+    // by the boxes given above (disjoint pieces tile the volume; each rank's mapper clips its
+    // rays to its box) and moves other representations' data to match.
+    vtkPVRenderView::SetOrderedCompositingConfiguration(
+      inInfo, this, vtkPVRenderView::USE_BOUNDS_FOR_REDISTRIBUTION);
   }
   else if (requestType == vtkPVView::REQUEST_UPDATE_LOD())
   {
@@ -215,6 +276,52 @@ int vtkRBFVolumeRepresentation::ProcessViewRequest(
     this->OutlineMapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 1));
   }
   return 1;
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::UpdateColoringInfo()
+{
+  this->ColoringInfo->Initialize();
+  std::string name;
+  double range[2];
+  fittedArray(this->Cache, name, range);
+  // Two points at the corners of the box drawn, carrying the two ends of the value range:
+  // ParaView's data information of this object (reduced over the ranks) lists the array for
+  // colouring, with the range over all pieces.
+  vtkNew<vtkPoints> pts;
+  pts->InsertNextPoint(this->DataBounds[0], this->DataBounds[2], this->DataBounds[4]);
+  pts->InsertNextPoint(this->DataBounds[1], this->DataBounds[3], this->DataBounds[5]);
+  vtkNew<vtkDoubleArray> values;
+  values->SetName(name.c_str());
+  values->InsertNextValue(range[0]);
+  values->InsertNextValue(range[1]);
+  this->ColoringInfo->SetPoints(pts);
+  this->ColoringInfo->GetPointData()->AddArray(values);
+}
+
+//------------------------------------------------------------------------------
+vtkDataObject* vtkRBFVolumeRepresentation::GetRenderedDataObject(int)
+{
+  // Scripts colour right after choosing the representation (ColorBy rescales to the range at
+  // once), before the view has updated it: then the input the fitter or reader made already
+  // holds what is needed.
+  auto* input = vtkHyperTreeGrid::SafeDownCast(
+    this->GetNumberOfInputConnections(0) > 0 ? this->GetInputDataObject(0, 0) : nullptr);
+  if (!this->Cache && input && input->GetNumberOfCells() > 0 &&
+    vtkRBFOctreeConverter::IsRBFOctree(input))
+  {
+    this->Cache = vtkSmartPointer<vtkHyperTreeGrid>::New();
+    this->Cache->ShallowCopy(input);
+    if (!pieceBounds(this->Cache, this->DataBounds) &&
+      !sourceBounds(this->Cache, this->DataBounds))
+    {
+      this->Cache->GetBounds(this->DataBounds);
+    }
+    this->UpdateColoringInfo();
+    this->Cache = nullptr;
+    vtkMath::UninitializeBounds(this->DataBounds);
+  }
+  return this->ColoringInfo;
 }
 
 //------------------------------------------------------------------------------
@@ -350,6 +457,7 @@ void vtkRBFVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "Cache: " << this->Cache.GetPointer() << "\n";
   os << indent << "HaveOctree: " << this->HaveOctree << "\n";
+  os << indent << "FallbackArrayName: " << FallbackArrayName << "\n";
   os << indent << "UseGradientOpacity: " << this->UseGradientOpacity << "\n";
   os << indent << "VolumeMapper:\n";
   this->VolumeMapper->PrintSelf(os, indent.GetNextIndent());

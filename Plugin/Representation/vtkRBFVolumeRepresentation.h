@@ -14,7 +14,18 @@
  * The colour and opacity come from the vtkVolumeProperty that vtkVolumeRepresentation
  * owns, i.e. from ParaView's colour-map and opacity editors (LookupTable and
  * ScalarOpacityFunction properties); the mapped scalar is the reconstructed function itself,
- * so the colour array only serves to give the lookup table a name and a range.
+ * so the colour array only serves to give the lookup table a name and a range. The
+ * rendered data object (GetRenderedDataObject) is a two-point vtkPolyData with one point
+ * array named after the fitted array (field data RBFArrayName, FallbackArrayName without
+ * it) whose values are the fit's value range (RBFValueRange): ParaView lists it in the
+ * colour-by menu, e.g. "RTData", with that range reduced over all ranks.
+ *
+ * In parallel (pvbatch or pvserver with several ranks) each rank holds one piece of a split
+ * volume (field data RBFPieceBounds: its own box, ghost layers excluded). The representation
+ * reports that box as its geometry bounds with USE_BOUNDS_FOR_REDISTRIBUTION, so ParaView's
+ * ordered compositing sorts the ranks' images by those disjoint boxes; the mapper clips its
+ * rays to the box on the same sample lattice as its neighbours (vtkRBFVolumeMapper), so the
+ * composited image equals one rank's.
  *
  * Shading, blend mode and iso values go to the property/mapper as for ParaView's "Volume"
  * representation; the mapper's own parameters (backend, reconstruction blending, maximum
@@ -26,12 +37,14 @@
 
 #include "RBFVolumeParaViewRepresentationModule.h" // For export macro
 #include "vtkNew.h"                                // For vtkNew
+#include "vtkPolyData.h"                           // For vtkNew<vtkPolyData>
 #include "vtkSmartPointer.h"                       // For vtkSmartPointer
 #include "vtkVolumeRepresentation.h"
 
 class vtkActor;
 class vtkHyperTreeGrid;
 class vtkPiecewiseFunction;
+class vtkPolyData;
 class vtkVolume;
 class vtkPolyDataMapper;
 class vtkRBFVolumeMapper;
@@ -123,6 +136,14 @@ public:
    */
   const char* GetLastBackendUsed();
 
+  /**
+   * The colouring stand-in described above (empty without an octree on this process).
+   */
+  vtkDataObject* GetRenderedDataObject(int port) override;
+
+  /// Name of the colour array where the octree does not name its fitted array.
+  static constexpr const char* FallbackArrayName = "RBFValue";
+
 protected:
   vtkRBFVolumeRepresentation();
   ~vtkRBFVolumeRepresentation() override;
@@ -137,10 +158,12 @@ protected:
   vtkNew<vtkPolyDataMapper> OutlineMapper;
   vtkNew<vtkVolume> Volume;
   vtkNew<vtkActor> OutlineActor;
+  vtkNew<vtkPolyData> ColoringInfo;
   bool HaveOctree = false;
   bool UseGradientOpacity = false;
 
   void UpdatePropVisibility();
+  void UpdateColoringInfo();
 
 private:
   vtkRBFVolumeRepresentation(const vtkRBFVolumeRepresentation&) = delete;

@@ -6,6 +6,8 @@
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkContourValues.h"
+#include "vtkDataArray.h"
+#include "vtkFieldData.h"
 #include "vtkLight.h"
 #include "vtkLightCollection.h"
 #include "vtkMath.h"
@@ -54,22 +56,113 @@ void cameraMatrices(vtkCamera* cam, vtkMatrix4x4* propMatrix, double aspect,
 }
 
 //------------------------------------------------------------------------------
-void setRays(const rbf::Octree& tree, const FrameView& v, rbf::RenderParams& p)
+namespace
+{
+// The frustum's near LL, LR, UL and far LL, LR, UL corners in data coordinates.
+void dataCorners(const FrameView& v, double c[6][3])
 {
   const double ndc[6][3] = { { -1, -1, -1 }, { 1, -1, -1 }, { -1, 1, -1 }, { -1, -1, 1 },
     { 1, -1, 1 }, { -1, 1, 1 } };
-  double c[6][3];
   for (int i = 0; i < 6; ++i)
   {
     double w[3];
     transformPoint(v.NdcToWorld, ndc[i], w);
     transformPoint(v.WorldToData, w, c[i]);
   }
+}
+
+bool boundsFromField(vtkFieldData* fd, const char* name, double b[6])
+{
+  vtkDataArray* a = fd ? fd->GetArray(name) : nullptr;
+  if (!a || a->GetNumberOfTuples() * a->GetNumberOfComponents() != 6)
+  {
+    return false;
+  }
+  for (int i = 0; i < 6; ++i)
+  {
+    b[i] = a->GetComponent(i / a->GetNumberOfComponents(), i % a->GetNumberOfComponents());
+    if (!std::isfinite(b[i]))
+    {
+      return false;
+    }
+  }
+  return b[0] <= b[1] && b[2] <= b[3] && b[4] <= b[5];
+}
+} // namespace
+
+//------------------------------------------------------------------------------
+PieceClip pieceClipFromFieldData(vtkFieldData* fd)
+{
+  PieceClip clip;
+  double piece[6], whole[6];
+  if (!boundsFromField(fd, "RBFPieceBounds", piece) ||
+    !boundsFromField(fd, "RBFWholeBounds", whole))
+  {
+    return clip;
+  }
+  std::copy(piece, piece + 6, clip.Box);
+  for (int a = 0; a < 3; ++a)
+  {
+    // A face clips only inside the whole: the whole's own faces are clipped by the octree's
+    // data region, as for an unsplit volume, so its outer boundary renders the same.
+    const double tol = 1e-9 * std::max(1.0, whole[2 * a + 1] - whole[2 * a]);
+    if (piece[2 * a] > whole[2 * a] + tol)
+    {
+      clip.Faces |= 1u << (2 * a);
+    }
+    if (piece[2 * a + 1] < whole[2 * a + 1] - tol)
+    {
+      clip.Faces |= 1u << (2 * a + 1);
+    }
+  }
+  return clip;
+}
+
+//------------------------------------------------------------------------------
+void setRays(const rbf::Octree& tree, const FrameView& v, rbf::RenderParams& p)
+{
+  double c[6][3];
+  dataCorners(v, c);
   rbf::setFrustumCorners(p, tree, c[0], c[1], c[2], c[3], c[4], c[5], v.Width, v.Height);
 }
 
 //------------------------------------------------------------------------------
-void setTransferFunctions(vtkVolumeProperty* prop, const rbf::Octree& tree, rbf::RenderParams& p)
+void setPieceClip(const PieceClip& piece, const FrameView& v, rbf::RenderParams& p)
+{
+  p.pieceFaces = static_cast<int32_t>(piece.Faces);
+  if (!piece.Faces)
+  {
+    return;
+  }
+  double c[6][3];
+  dataCorners(v, c);
+  const double w = v.Width > 0 ? v.Width : 1, h = v.Height > 0 ? v.Height : 1;
+  auto f = [](double x, double y, double z) {
+    return rbf::make_vec3(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+  };
+  // The affine ray of rbf::setFrustumCorners, in data rather than octree coordinates.
+  double s0[3], sx[3], sy[3], ox[3], oy[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    p.pieceLo[a] = static_cast<float>(piece.Box[2 * a]);
+    p.pieceHi[a] = static_cast<float>(piece.Box[2 * a + 1]);
+    ox[a] = (c[1][a] - c[0][a]) / w;
+    oy[a] = (c[2][a] - c[0][a]) / h;
+    s0[a] = c[3][a] - c[0][a];
+    sx[a] = ((c[4][a] - c[1][a]) - s0[a]) / w;
+    sy[a] = ((c[5][a] - c[2][a]) - s0[a]) / h;
+  }
+  p.dataRayOrigin = f(c[0][0], c[0][1], c[0][2]);
+  p.dataRayOriginDx = f(ox[0], ox[1], ox[2]);
+  p.dataRayOriginDy = f(oy[0], oy[1], oy[2]);
+  p.dataRayDir = f(s0[0], s0[1], s0[2]);
+  p.dataRayDirDx = f(sx[0], sx[1], sx[2]);
+  p.dataRayDirDy = f(sy[0], sy[1], sy[2]);
+}
+
+//------------------------------------------------------------------------------
+void setTransferFunctions(
+  vtkVolumeProperty* prop, const rbf::Octree& tree, bool sharedRange, rbf::RenderParams& p)
 {
   // A little beyond the data range: the reconstruction may overshoot, and the functions
   // clamp there anyway.
@@ -77,6 +170,36 @@ void setTransferFunctions(vtkVolumeProperty* prop, const rbf::Octree& tree, rbf:
   double pad = 0.02 * (hi - lo);
   lo -= pad;
   hi += pad;
+  if (sharedRange)
+  {
+    // Beyond their own range the functions clamp, as the table does at its ends.
+    double r[2] = { VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX }, fr[2];
+    vtkColorTransferFunction* rgb =
+      prop->GetColorChannels() == 1 ? nullptr : prop->GetRGBTransferFunction();
+    vtkPiecewiseFunction* gray =
+      prop->GetColorChannels() == 1 ? prop->GetGrayTransferFunction() : nullptr;
+    vtkPiecewiseFunction* op = prop->GetScalarOpacity();
+    if (rgb && rgb->GetSize() > 0)
+    {
+      rgb->GetRange(fr);
+      r[0] = std::min(r[0], fr[0]);
+      r[1] = std::max(r[1], fr[1]);
+    }
+    for (vtkPiecewiseFunction* pf : { gray, op })
+    {
+      if (pf && pf->GetSize() > 0)
+      {
+        pf->GetRange(fr);
+        r[0] = std::min(r[0], fr[0]);
+        r[1] = std::max(r[1], fr[1]);
+      }
+    }
+    if (r[1] > r[0])
+    {
+      lo = r[0];
+      hi = r[1];
+    }
+  }
   if (!(hi > lo))
   {
     hi = lo + 1.0;
@@ -344,7 +467,7 @@ void setClipping(vtkRBFVolumeMapper* self, const rbf::Octree& tree, vtkMatrix4x4
 
 //------------------------------------------------------------------------------
 bool buildParams(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, const rbf::Octree& tree,
-  const FrameView& v, rbf::RenderParams& p, std::string* err)
+  const PieceClip& piece, const FrameView& v, rbf::RenderParams& p, std::string* err)
 {
   rbf::setDefaultParams(p);
   rbf::setOctree(p, tree);
@@ -359,7 +482,7 @@ bool buildParams(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, const rbf::O
     *err = "the volume has no property";
     return false;
   }
-  setTransferFunctions(prop, tree, p);
+  setTransferFunctions(prop, tree, piece.Faces != 0, p);
   const double sd = sampleDistance(self, tree, v.Scale);
   p.sampleDistance = static_cast<float>(sd);
   if (!setBlendMode(self, prop, p, err))
@@ -376,6 +499,7 @@ bool buildParams(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, const rbf::O
   setLevels(self, tree, v.Scale, p);
   setCropping(self, tree, p);
   setClipping(self, tree, v.WorldToData, p);
+  setPieceClip(piece, v, p);
   return true;
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 
 class vtkCamera;
+class vtkFieldData;
 class vtkMatrix4x4;
 class vtkRBFVolumeMapper;
 class vtkRenderer;
@@ -32,6 +33,18 @@ struct FrameView
   vtkMatrix4x4* WorldToData = nullptr;
 };
 
+/// The box one piece of a split volume renders (RBFPieceBounds of the octree's field data)
+/// and which of its faces lie inside the whole volume (RBFWholeBounds): only those clip.
+struct PieceClip
+{
+  double Box[6] = { 0, -1, 0, -1, 0, -1 };
+  unsigned Faces = 0; // bit 2a: min face of axis a inside the whole, 2a + 1: max face
+};
+
+/// The piece clip of an octree's field data; Faces = 0 (no clipping) without both bounds,
+/// with malformed ones or where the piece is the whole.
+PieceClip pieceClipFromFieldData(vtkFieldData* fd);
+
 /// in through the homogeneous matrix m (divided by w).
 void transformPoint(vtkMatrix4x4* m, const double in[3], double out[3]);
 
@@ -42,8 +55,14 @@ void cameraMatrices(vtkCamera* cam, vtkMatrix4x4* propMatrix, double aspect,
 /// Rays through the frustum corners, mapped to data coordinates.
 void setRays(const rbf::Octree& tree, const FrameView& v, rbf::RenderParams& p);
 
-/// Colour and scalar opacity tables over the octree's value range (a little beyond).
-void setTransferFunctions(vtkVolumeProperty* prop, const rbf::Octree& tree, rbf::RenderParams& p);
+/// Colour and scalar opacity tables over the octree's value range (a little beyond), or with
+/// sharedRange over the transfer functions' own range: the same on every piece of a split
+/// volume, whose octrees each know their own values only.
+void setTransferFunctions(
+  vtkVolumeProperty* prop, const rbf::Octree& tree, bool sharedRange, rbf::RenderParams& p);
+
+/// The piece box and the frame's rays in data coordinates (RenderParams::pieceFaces).
+void setPieceClip(const PieceClip& piece, const FrameView& v, rbf::RenderParams& p);
 
 /// The world step along a ray: the mapper's SampleDistance, or half the smallest spacing.
 double sampleDistance(vtkRBFVolumeMapper* self, const rbf::Octree& tree, double scale);
@@ -71,6 +90,6 @@ void setClipping(vtkRBFVolumeMapper* self, const rbf::Octree& tree, vtkMatrix4x4
 
 /// Everything of a frame but its outputs and depth limit.
 bool buildParams(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, const rbf::Octree& tree,
-  const FrameView& v, rbf::RenderParams& p, std::string* err);
+  const PieceClip& piece, const FrameView& v, rbf::RenderParams& p, std::string* err);
 
 } // namespace rbfmapper

@@ -386,6 +386,51 @@ RBF_HOSTDEV RBF_INLINE void writePixel(
     p.depthOut[idx] = depth;
 }
 
+/// Narrow [*t0, *t1] to the piece box (RenderParams::pieceFaces) for the ray through pixel
+/// centre (fx, fy) with lattice offset jit. The entry stays a face crossing (the march
+/// starts at the first lattice sample at or after it); the exit becomes the last float
+/// before the first lattice sample that the same computation gives at the crossing, so the
+/// neighbour that enters there starts exactly at that sample.
+RBF_HOSTDEV RBF_INLINE void clipToPiece(
+  const RenderParams& p, float fx, float fy, float jit, float* t0, float* t1)
+{
+  const Vec3 o = p.dataRayOrigin + fx * p.dataRayOriginDx + fy * p.dataRayOriginDy;
+  const Vec3 d = p.dataRayDir + fx * p.dataRayDirDx + fy * p.dataRayDirDy;
+  const float len = vlength(d);
+  float enter = -3.0e38f, exit = 3.0e38f;
+  for (int a = 0; a < 3; ++a)
+  {
+    const float oa = get(o, a), da = get(d, a);
+    for (int side = 0; side < 2; ++side)
+    {
+      if (!((p.pieceFaces >> (2 * a + side)) & 1))
+        continue;
+      const float f = side ? p.pieceHi[a] : p.pieceLo[a];
+      if (da == 0.0f)
+      {
+        if (side ? oa >= f : oa < f)
+          *t1 = -1.0f;
+        continue;
+      }
+      const float tf = mulRn(divRn(addRn(f, -oa), da), len);
+      if ((side == 0) == (da > 0.0f))
+        enter = tf > enter ? tf : enter;
+      else
+        exit = tf < exit ? tf : exit;
+    }
+  }
+  if (enter > *t0)
+    *t0 = enter;
+  if (exit < 3.0e38f)
+  {
+    const float step = p.sampleDistance;
+    const int k = static_cast<int>(ceilf(divRn(exit, step) - jit));
+    const float last = nextafterf((static_cast<float>(k) + jit) * step, -3.0e38f);
+    if (last < *t1)
+      *t1 = last;
+  }
+}
+
 /// Where the sample lattice of one ray starts and ends.
 struct RaySetup
 {
@@ -433,11 +478,15 @@ RBF_HOSTDEV RBF_INLINE bool setupRay(const RenderParams& p, int x, int y, RaySet
     else
       t1 = tc < t1 ? tc : t1;
   }
+  const float jit =
+    p.jitter ? hashToUnit(static_cast<uint32_t>(x), static_cast<uint32_t>(y), p.jitterSeed) : 0.0f;
+  if (p.pieceFaces)
+    clipToPiece(p, fx, fy, jit, &t0, &t1);
   if (!(t0 <= t1))
     return false;
   s->t0 = t0;
   s->t1 = t1;
-  s->jit = p.jitter ? hashToUnit(static_cast<uint32_t>(x), static_cast<uint32_t>(y), p.jitterSeed) : 0.0f;
+  s->jit = jit;
   return true;
 }
 

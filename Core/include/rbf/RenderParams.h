@@ -115,6 +115,20 @@ struct RenderParams
   int32_t gradientOpacity;
   float gradientScale;
   float gradientOpacityTable[GradientTableSize];
+
+  /// Piece clipping, for a volume split into disjoint boxes rendered one per process and
+  /// composited in visibility order: each ray keeps the lattice samples of its span inside
+  /// the box [pieceLo, pieceHi] (data coordinates), half-open at the far face, so that
+  /// every sample belongs to exactly one piece. Only the faces whose bit is set are clipped
+  /// (bit 2a: the min face of axis a, 2a + 1: the max face); the others lie on the whole
+  /// volume's boundary. The faces are crossed with the dataRay* rays (as rayOrigin/rayDir,
+  /// in data coordinates): every piece computes them bitwise alike from the shared camera,
+  /// whatever its own octree space, and splits the lattice at the same sample. 0 = off.
+  /// Last in the struct: scene records made before it load with it off.
+  int32_t pieceFaces;
+  float pieceLo[3], pieceHi[3];
+  Vec3 dataRayOrigin, dataRayOriginDx, dataRayOriginDy;
+  Vec3 dataRayDir, dataRayDirDx, dataRayDirDy;
 };
 
 } // namespace rbf
