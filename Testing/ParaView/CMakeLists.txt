@@ -48,6 +48,38 @@ if(RBF_PLUGIN_HAS_REPRESENTATION AND "RBFOctreeFitter.xml" IN_LIST RBF_PLUGIN_XM
     SKIP_RETURN_CODE 125 ENVIRONMENT "${RBF_PV_TEST_ENV}" RUN_SERIAL ON)
 endif()
 
+# Parallel rendering: mpirun -np N pvbatch against one rank (ordered compositing, no seams).
+# The pieces are fitted per rank inside the script through the rbfvolume Python package.
+find_program(RBF_MPIRUN NAMES mpirun mpiexec)
+if(RBF_PLUGIN_HAS_REPRESENTATION AND RBF_PVBATCH AND RBF_MPIRUN AND RBF_PYTHON_SITE
+    AND TARGET RBFVolume::PythonModules)
+  set(_rbf_mpi_env ${RBF_PV_TEST_ENV}
+    # OpenMPI refuses to start as root (CI containers) without both.
+    "OMPI_ALLOW_RUN_AS_ROOT=1" "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
+    # One OpenMP thread per rank: N ranks share the 2 cores.
+    "OMP_NUM_THREADS=1"
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/${RBF_PYTHON_SITE}")
+  set(_retry "${RBF_PYTHON_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Testing/Python/xretry.py")
+  # "whole": every rank holds the same octree and renders its box only: the images may
+  # differ by the rendering and compositing alone (45 dB, 8/255 along the boundaries).
+  # "pieces": each rank fits its own piece with 6 ghost samples; the per-piece fits differ
+  # from the whole fit near the faces (measured 45.0 dB, 17/255 at 4 ranks), hence 40 dB and
+  # 24/255 there.
+  foreach(_case "Compositing;whole;45;8;2 4" "Pieces;pieces;40;24;2 4")
+    list(GET _case 0 _name)
+    list(GET _case 1 _mode)
+    list(GET _case 2 _psnr)
+    list(GET _case 3 _band)
+    list(GET _case 4 _counts)
+    string(REPLACE " " ";" _counts "${_counts}")
+    add_test(NAME paraview.MPI.${_name}
+      COMMAND ${_retry} "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/TestParallel.py"
+        "${RBF_MPIRUN}" "${RBF_PVBATCH}" ${_mode} ${_psnr} ${_band} ${_counts})
+    set_tests_properties(paraview.MPI.${_name} PROPERTIES LABELS "paraview;render;mpi"
+      TIMEOUT 600 SKIP_RETURN_CODE 125 ENVIRONMENT "${_rbf_mpi_env}" RUN_SERIAL ON)
+  endforeach()
+endif()
+
 if("RBFOctreeFitter.xml" IN_LIST RBF_PLUGIN_XMLS AND "RBFOctreeReader.xml" IN_LIST RBF_PLUGIN_XMLS)
   add_test(NAME paraview.BadInput
     COMMAND "${RBF_PYTHON_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/RunExpect.py"

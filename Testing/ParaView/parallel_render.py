@@ -1,24 +1,36 @@
-"""pvbatch script (any number of MPI ranks): fit a Wavelet piece per rank, show it as
-RBF Volume coloured by the fitted array, save a screenshot and the piece boxes.
+"""pvbatch script (any number of MPI ranks): a Wavelet split into one piece per rank, each
+fitted on its rank, shown as RBF Volume coloured by the fitted array; saves a screenshot and
+the image outlines of the faces the pieces share (JSON), for TestParallel.py.
 
-  mpirun -np N pvbatch parallel_render.py OUT.png OUT-boxes.json [SIZE]
+  mpirun -np N pvbatch parallel_render.py MODE OUT.png OUT.json [SIZE]
+
+MODE "pieces": each rank fits its piece plus GHOST samples beyond each inner face (the
+distributed fit). MODE "whole": each rank fits the whole volume but declares its piece's box,
+so every rank holds the octree of one rank and the images may differ only by the rendering
+and the compositing.
 """
+import builtins
 import json
 import os
 import sys
 
+# (paraview.simple's star import brings numpy_interface's max/min, global reductions over the
+# ranks: only rank 0 runs this script, so they would wait forever; builtins.max/min below.)
 from paraview.simple import *  # noqa: F401,F403
 from paraview import servermanager as sm
+import paraview.simple as pvs
 
-png, boxes_json = sys.argv[1], sys.argv[2]
-size = int(sys.argv[3]) if len(sys.argv) > 3 else 48
+pvs._DisableFirstRenderCameraReset()
+
+mode, png, faces_json = sys.argv[1], sys.argv[2], sys.argv[3]
+size = int(sys.argv[4]) if len(sys.argv) > 4 else 48
 plugin = os.environ.get("RBF_PARAVIEW_PLUGIN", "")
 LoadPlugin(plugin, remote=False, ns=globals())
 
 W = H = 256
 WHOLE = [0, size - 1, 0, size - 1, 0, size - 1]
-GHOST = 4
-THRESHOLD = 0.004
+GHOST = 6
+THRESHOLD = 0.002
 
 PIECE_SCRIPT = r"""
 import builtins
@@ -39,7 +51,7 @@ et.SetPiece(piece)
 et.SetGhostLevel(0)
 et.PieceToExtent()
 ext = list(et.GetExtent())
-gext = [builtins.max(whole[i], ext[i] - GHOST) if i % 2 == 0
+gext = whole if MODE == "whole" else [builtins.max(whole[i], ext[i] - GHOST) if i % 2 == 0
         else builtins.min(whole[i], ext[i] + GHOST)
         for i in range(6)]
 src = vtkRTAnalyticSource()
@@ -77,7 +89,7 @@ fd.AddArray(s)
 pieces = ProgrammableFilter(Input=Wavelet(WholeExtent=[0, 1, 0, 1, 0, 1]))
 pieces.OutputDataSetType = "vtkHyperTreeGrid"
 pieces.Script = (PIECE_SCRIPT.replace("WHOLE", repr(WHOLE)).replace("GHOST", str(GHOST))
-                 .replace("THRESHOLD", repr(THRESHOLD)))
+                 .replace("THRESHOLD", repr(THRESHOLD)).replace("MODE", repr(mode)))
 fit = pieces
 
 view = CreateView("RenderView")
@@ -104,4 +116,62 @@ view.CameraViewUp = [0, 0, 1]
 view.CameraViewAngle = 30
 Render(view)
 SaveScreenshot(png, view, ImageResolution=[W, H])
-print("range", rng, "ranks", sm.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions())
+
+
+def piece_extents(n):
+    from vtkmodules.vtkCommonExecutionModel import vtkExtentTranslator
+    out = []
+    for p in range(n):
+        et = vtkExtentTranslator()
+        et.SetWholeExtent(*WHOLE)
+        et.SetNumberOfPieces(n)
+        et.SetPiece(p)
+        et.SetGhostLevel(0)
+        et.PieceToExtent()
+        out.append(list(et.GetExtent()))
+    return out
+
+
+def shared_faces(exts):
+    """Rectangles (4 corners) where two pieces' boxes touch."""
+    faces = []
+    for i, a in enumerate(exts):
+        for b in exts[i + 1:]:
+            for ax in range(3):
+                if a[2 * ax + 1] == b[2 * ax] or b[2 * ax + 1] == a[2 * ax]:
+                    v = a[2 * ax + 1] if a[2 * ax + 1] == b[2 * ax] else a[2 * ax]
+                    lo = [builtins.max(a[2 * k], b[2 * k]) for k in range(3)]
+                    hi = [builtins.min(a[2 * k + 1], b[2 * k + 1]) for k in range(3)]
+                    u, w = [k for k in range(3) if k != ax]
+                    if lo[u] >= hi[u] or lo[w] >= hi[w]:
+                        continue
+                    corners = []
+                    for cu, cw in ((lo[u], lo[w]), (hi[u], lo[w]), (hi[u], hi[w]), (lo[u], hi[w])):
+                        pt = [0.0, 0.0, 0.0]
+                        pt[ax], pt[u], pt[w] = v, cu, cw
+                        corners.append(pt)
+                    faces.append(corners)
+    return faces
+
+
+def to_pixels(view, pts):
+    from vtkmodules.vtkRenderingCore import vtkCamera
+    cam = vtkCamera()
+    cam.SetPosition(view.CameraPosition)
+    cam.SetFocalPoint(view.CameraFocalPoint)
+    cam.SetViewUp(view.CameraViewUp)
+    cam.SetViewAngle(view.CameraViewAngle)
+    cam.SetClippingRange(0.1, 1000.0)  # the depth is not used
+    m = cam.GetCompositeProjectionTransformMatrix(W / float(H), -1, 1)
+    out = []
+    for p in pts:
+        q = m.MultiplyPoint(list(p) + [1.0])
+        out.append([(q[0] / q[3] + 1) * 0.5 * W, (q[1] / q[3] + 1) * 0.5 * H])
+    return out
+
+
+ranks = sm.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions()
+faces = [to_pixels(view, f) for f in shared_faces(piece_extents(ranks))]
+with open(faces_json, "w") as f:
+    json.dump({"ranks": ranks, "faces": faces, "range": list(rng)}, f)
+print("ranks %d, colour range %g..%g, %d shared faces" % (ranks, rng[0], rng[1], len(faces)))
