@@ -10,11 +10,15 @@
         vtkRBFVolumeMapper. Colour and opacity come from the colour-map and opacity editors.
       </Documentation>
       <InputProperty command="SetInputConnection" name="Input">
-        <DataTypeDomain composite_data_supported="0" name="input_type">
+        <DataTypeDomain composite_data_supported="1" name="input_type">
           <DataType value="vtkHyperTreeGrid" />
+          <!-- What vtkRBFParallelOctreeReader gives a rank: one or more pieces. -->
+          <DataType value="vtkPartitionedDataSet" child_match="all">
+            <DataType value="vtkHyperTreeGrid" />
+          </DataType>
         </DataTypeDomain>
         <InputArrayDomain attribute_type="any" name="input_array_any" optional="1" />
-        <Documentation>The RBF octree.</Documentation>
+        <Documentation>The RBF octree, or this rank's pieces of a split one.</Documentation>
       </InputProperty>
       <IntVectorProperty command="SetVisibility" default_values="1" name="Visibility"
                          number_of_elements="1">
@@ -37,8 +41,9 @@
         </RepresentedArrayListDomain>
         <Documentation>
           The array whose colour map (and its range) is used. The volume maps the
-          reconstructed function through it, whichever array is chosen; the cell arrays
-          Minimum / Maximum span the function's range.
+          reconstructed function through it, whichever array is chosen. The menu offers the
+          fitted array under its own name (e.g. RTData, a point array with the fit's value
+          range over all ranks); the cell arrays Minimum / Maximum span the function's range.
         </Documentation>
       </StringVectorProperty>
       <ProxyProperty command="SetColor" name="LookupTable">
@@ -242,7 +247,8 @@
 
     <Extension name="HyperTreeGridRepresentation">
       <Documentation>
-        Adds "RBF Volume" to the representation menu of vtkHyperTreeGrid outputs.
+        Adds "RBF Volume" to the representation menu of vtkHyperTreeGrid outputs (and of
+        vtkPartitionedDataSet outputs of them, which ParaView shows with this proxy too).
       </Documentation>
       <RepresentationType subproxy="RBFVolumeRepresentation" text="RBF Volume" />
       <SubProxy>

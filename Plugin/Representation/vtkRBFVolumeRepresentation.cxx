@@ -2,6 +2,7 @@
 #include "vtkRBFVolumeRepresentation.h"
 
 #include "vtkActor.h"
+#include "vtkBoundingBox.h"
 #include "vtkAlgorithmOutput.h"
 #include "vtkContourValues.h"
 #include "vtkDataArray.h"
@@ -12,6 +13,9 @@
 #include "vtkMath.h"
 #include "vtkObjectFactory.h"
 #include "vtkOutlineSource.h"
+#include "vtkPartitionedDataSet.h"
+#include "vtkCamera.h"
+#include "vtkMatrix4x4.h"
 #include "vtkDoubleArray.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
@@ -30,6 +34,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 vtkStandardNewMacro(vtkRBFVolumeRepresentation);
 
@@ -97,7 +102,13 @@ void fittedArray(vtkHyperTreeGrid* htg, std::string& name, double range[2])
   name = names && names->GetNumberOfValues() > 0 && !names->GetValue(0).empty()
     ? names->GetValue(0)
     : std::string(vtkRBFVolumeRepresentation::FallbackArrayName);
-  vtkDataArray* vr = fd ? fd->GetArray("RBFValueRange") : nullptr;
+  // The reference range is the whole volume's (reduced over the ranks by the fitter); the
+  // value range is the piece's own input range.
+  vtkDataArray* vr = fd ? fd->GetArray("RBFReferenceRange") : nullptr;
+  if (!vr || vr->GetNumberOfTuples() * vr->GetNumberOfComponents() != 2)
+  {
+    vr = fd ? fd->GetArray("RBFValueRange") : nullptr;
+  }
   range[0] = 0.0;
   range[1] = 1.0;
   if (vr && vr->GetNumberOfTuples() * vr->GetNumberOfComponents() == 2)
@@ -111,12 +122,136 @@ void fittedArray(vtkHyperTreeGrid* htg, std::string& name, double range[2])
     }
   }
 }
+
+// The RBF octrees of an input: a vtkHyperTreeGrid, or the partitions of a
+// vtkPartitionedDataSet (vtkRBFParallelOctreeReader gives a rank one or more pieces).
+// Empty grids are skipped; false when a non-empty one is not an RBF octree.
+bool collectOctrees(vtkDataObject* obj, std::vector<vtkHyperTreeGrid*>& out)
+{
+  out.clear();
+  std::vector<vtkDataObject*> items;
+  if (auto* pds = vtkPartitionedDataSet::SafeDownCast(obj))
+  {
+    for (unsigned int i = 0; i < pds->GetNumberOfPartitions(); ++i)
+    {
+      items.push_back(pds->GetPartitionAsDataObject(i));
+    }
+  }
+  else
+  {
+    items.push_back(obj);
+  }
+  bool ok = true;
+  for (vtkDataObject* item : items)
+  {
+    auto* htg = vtkHyperTreeGrid::SafeDownCast(item);
+    if (!htg || htg->GetNumberOfCells() == 0)
+    {
+      continue;
+    }
+    if (!vtkRBFOctreeConverter::IsRBFOctree(htg))
+    {
+      ok = false;
+      continue;
+    }
+    out.push_back(htg);
+  }
+  return ok;
+}
+
+// What one octree draws: its piece's box, else the source volume's.
+void drawnBounds(vtkHyperTreeGrid* htg, double b[6])
+{
+  if (!pieceBounds(htg, b) && !sourceBounds(htg, b))
+  {
+    htg->GetBounds(b);
+  }
+}
+
+void copyMapperSettings(vtkRBFVolumeMapper* from, vtkRBFVolumeMapper* to)
+{
+  to->SetBlendMode(from->GetBlendMode());
+  to->SetBackend(from->GetBackend());
+  to->SetBlend(from->GetBlend());
+  to->SetMaximumLevel(from->GetMaximumLevel());
+  to->SetLOD(from->GetLOD());
+  to->SetLODDistance(from->GetLODDistance());
+  to->SetLODMaximumReduction(from->GetLODMaximumReduction());
+  to->SetSampleDistance(from->GetSampleDistance());
+  to->SetAutoAdjustSampleDistances(from->GetAutoAdjustSampleDistances());
+  to->SetUseJittering(from->GetUseJittering());
+  to->SetSkipGridDepth(from->GetSkipGridDepth());
+  to->SetInteractiveUpdateRate(from->GetInteractiveUpdateRate());
+  to->SetMaximumInteractiveScale(from->GetMaximumInteractiveScale());
+  to->SetImageSampleDistance(from->GetImageSampleDistance());
+  to->SetEarlyTerminationThreshold(from->GetEarlyTerminationThreshold());
+  to->SetEmptySpaceSkipping(from->GetEmptySpaceSkipping());
+  to->SetUseSkipGrid(from->GetUseSkipGrid());
+}
+
+// Back-to-front order of disjoint boxes that tile a region (a kd split): of two boxes that
+// a face plane separates, the one on the far side of the plane from the eye comes first.
+std::vector<size_t> backToFront(const std::vector<std::vector<double>>& boxes, const double eye[3])
+{
+  const size_t n = boxes.size();
+  auto before = [&](size_t i, size_t j) {
+    const std::vector<double>& a = boxes[i];
+    const std::vector<double>& b = boxes[j];
+    for (int ax = 0; ax < 3; ++ax)
+    {
+      const double tol = 1e-9 * std::max(1.0, std::fabs(a[2 * ax + 1] - a[2 * ax]));
+      if (a[2 * ax + 1] <= b[2 * ax] + tol)
+      {
+        return eye[ax] >= b[2 * ax]; // a below b on this axis: behind b when the eye is above
+      }
+      if (b[2 * ax + 1] <= a[2 * ax] + tol)
+      {
+        return eye[ax] < a[2 * ax];
+      }
+    }
+    return false; // overlapping boxes: no constraint
+  };
+  std::vector<size_t> order;
+  std::vector<bool> done(n, false);
+  for (size_t k = 0; k < n; ++k)
+  {
+    size_t pick = n;
+    for (size_t i = 0; i < n && pick == n; ++i)
+    {
+      bool free = !done[i];
+      for (size_t j = 0; j < n && free; ++j)
+      {
+        free = done[j] || j == i || !before(j, i);
+      }
+      pick = free ? i : n;
+    }
+    if (pick == n) // a cycle (not a kd tiling): keep the remaining ones in input order
+    {
+      for (size_t i = 0; i < n; ++i)
+      {
+        pick = done[i] ? pick : (pick == n ? i : pick);
+      }
+    }
+    done[pick] = true;
+    order.push_back(pick);
+  }
+  return order;
+}
 }
 
 constexpr const char* vtkRBFVolumeRepresentation::FallbackArrayName;
 
+// Volumes for the second and later octrees of this process (the first uses Volume).
+struct vtkRBFVolumeRepresentation::vtkInternals
+{
+  std::vector<vtkSmartPointer<vtkRBFVolumeMapper>> Mappers;
+  std::vector<vtkSmartPointer<vtkVolume>> Volumes;
+  vtkRenderer* Renderer = nullptr;
+};
+
 //------------------------------------------------------------------------------
 vtkRBFVolumeRepresentation::vtkRBFVolumeRepresentation()
+  : Internals(new vtkInternals)
 {
   this->Volume->SetMapper(this->VolumeMapper);
   this->Volume->SetProperty(this->Property);
@@ -133,6 +268,10 @@ void vtkRBFVolumeRepresentation::UpdatePropVisibility()
 {
   const bool visible = this->GetVisibility();
   this->Volume->SetVisibility(visible && this->HaveOctree);
+  for (auto& v : this->Internals->Volumes)
+  {
+    v->SetVisibility(visible && this->HaveOctree);
+  }
   // The outline stands in for the volume where the octree is not delivered.
   this->OutlineActor->SetVisibility(visible && !this->HaveOctree);
 }
@@ -178,6 +317,7 @@ vtkRBFVolumeRepresentation::~vtkRBFVolumeRepresentation() = default;
 int vtkRBFVolumeRepresentation::FillInputPortInformation(int, vtkInformation* info)
 {
   info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkHyperTreeGrid");
+  info->Append(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkPartitionedDataSet");
   info->Set(vtkAlgorithm::INPUT_IS_OPTIONAL(), 1);
   return 1;
 }
@@ -191,35 +331,40 @@ int vtkRBFVolumeRepresentation::RequestData(
   this->Cache = nullptr;
   this->ColoringInfo->Initialize();
 
-  vtkHyperTreeGrid* input = inputVector[0]->GetNumberOfInformationObjects() == 1
-    ? vtkHyperTreeGrid::GetData(inputVector[0], 0)
+  vtkDataObject* input = inputVector[0]->GetNumberOfInformationObjects() == 1
+    ? vtkDataObject::GetData(inputVector[0], 0)
     : nullptr;
-  if (input && input->GetNumberOfCells() > 0)
+  std::vector<vtkHyperTreeGrid*> octrees;
+  if (input && !collectOctrees(input, octrees))
   {
-    if (!vtkRBFOctreeConverter::IsRBFOctree(input))
+    vtkErrorMacro("The input is a vtkHyperTreeGrid but not an RBF octree (it lacks the arrays"
+                  " and field data of vtkRBFOctreeConverter): nothing to draw.");
+    octrees.clear();
+  }
+  if (!octrees.empty())
+  {
+    this->Cache = vtkSmartPointer<vtkPartitionedDataSet>::New();
+    vtkBoundingBox box;
+    for (vtkHyperTreeGrid* htg : octrees)
     {
-      vtkErrorMacro("The input is a vtkHyperTreeGrid but not an RBF octree (it lacks the arrays"
-                    " and field data of vtkRBFOctreeConverter): nothing to draw.");
+      vtkNew<vtkHyperTreeGrid> copy;
+      copy->ShallowCopy(htg);
+      this->Cache->SetPartition(this->Cache->GetNumberOfPartitions(), copy);
+      double b[6];
+      drawnBounds(copy, b);
+      box.AddBounds(b);
+      this->DataSize += copy->GetActualMemorySize();
     }
-    else
-    {
-      this->Cache = vtkSmartPointer<vtkHyperTreeGrid>::New();
-      this->Cache->ShallowCopy(input);
-      if (!pieceBounds(this->Cache, this->DataBounds) &&
-        !sourceBounds(this->Cache, this->DataBounds))
-      {
-        this->Cache->GetBounds(this->DataBounds);
-      }
-      this->UpdateColoringInfo();
-      this->DataSize = this->Cache->GetActualMemorySize();
-      this->OutlineSource->SetBounds(this->DataBounds);
-      this->OutlineSource->Update();
-    }
+    box.GetBounds(this->DataBounds);
+    this->UpdateColoringInfo();
+    this->OutlineSource->SetBounds(this->DataBounds);
+    this->OutlineSource->Update();
   }
   if (!this->Cache)
   {
     // No octree on this process (client or render server): draw the delivered outline only.
     this->VolumeMapper->RemoveAllInputConnections(0);
+    this->SetExtraVolumes(0);
   }
   return this->Superclass::RequestData(request, inputVector, outputVector);
 }
@@ -256,21 +401,29 @@ int vtkRBFVolumeRepresentation::ProcessViewRequest(
   else if (requestType == vtkPVView::REQUEST_RENDER())
   {
     vtkAlgorithmOutput* volume = vtkPVRenderView::GetPieceProducer(inInfo, this, 0);
-    vtkHyperTreeGrid* delivered = nullptr;
+    std::vector<vtkHyperTreeGrid*> octrees;
     if (volume && volume->GetProducer())
     {
       volume->GetProducer()->Update(volume->GetIndex());
-      delivered = vtkHyperTreeGrid::SafeDownCast(
-        volume->GetProducer()->GetOutputDataObject(volume->GetIndex()));
+      collectOctrees(volume->GetProducer()->GetOutputDataObject(volume->GetIndex()), octrees);
     }
-    this->HaveOctree = delivered && delivered->GetNumberOfCells() > 0;
+    this->HaveOctree = !octrees.empty();
     if (this->HaveOctree)
     {
-      this->VolumeMapper->SetInputConnection(volume);
+      this->VolumeMapper->SetInputDataObject(0, octrees[0]);
     }
     else
     {
       this->VolumeMapper->RemoveAllInputConnections(0);
+    }
+    this->SetExtraVolumes(octrees.size() > 1 ? octrees.size() - 1 : 0);
+    for (size_t i = 1; i < octrees.size(); ++i)
+    {
+      this->Internals->Mappers[i - 1]->SetInputDataObject(0, octrees[i]);
+    }
+    if (octrees.size() > 1)
+    {
+      this->OrderVolumes(vtkPVRenderView::SafeDownCast(this->GetView()), octrees);
     }
     this->UpdatePropVisibility();
     this->OutlineMapper->SetInputConnection(vtkPVRenderView::GetPieceProducer(inInfo, this, 1));
@@ -279,12 +432,101 @@ int vtkRBFVolumeRepresentation::ProcessViewRequest(
 }
 
 //------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::SetExtraVolumes(size_t count)
+{
+  vtkInternals& in = *this->Internals;
+  while (in.Volumes.size() > count)
+  {
+    if (in.Renderer)
+    {
+      in.Renderer->RemoveVolume(in.Volumes.back());
+    }
+    in.Volumes.pop_back();
+    in.Mappers.pop_back();
+  }
+  while (in.Volumes.size() < count)
+  {
+    auto mapper = vtkSmartPointer<vtkRBFVolumeMapper>::New();
+    auto vol = vtkSmartPointer<vtkVolume>::New();
+    vol->SetMapper(mapper);
+    vol->SetProperty(this->Property);
+    vol->SetUserMatrix(this->Volume->GetMatrix());
+    in.Mappers.push_back(mapper);
+    in.Volumes.push_back(vol);
+    if (in.Renderer)
+    {
+      in.Renderer->AddVolume(vol);
+    }
+  }
+  for (size_t i = 0; i < count; ++i)
+  {
+    copyMapperSettings(this->VolumeMapper, in.Mappers[i]);
+    in.Volumes[i]->SetUserMatrix(this->Volume->GetMatrix());
+    in.Volumes[i]->SetPickable(this->Volume->GetPickable());
+  }
+  this->UpdatePropVisibility();
+}
+
+//------------------------------------------------------------------------------
+void vtkRBFVolumeRepresentation::OrderVolumes(
+  vtkPVRenderView* view, const std::vector<vtkHyperTreeGrid*>& octrees)
+{
+  vtkInternals& in = *this->Internals;
+  vtkRenderer* ren = view ? view->GetRenderer() : nullptr;
+  if (!ren || !ren->GetActiveCamera() || octrees.size() != in.Volumes.size() + 1)
+  {
+    return;
+  }
+  // The eye in the octrees' data coordinates.
+  double eye[4] = { 0, 0, 0, 1 };
+  ren->GetActiveCamera()->GetPosition(eye);
+  vtkNew<vtkMatrix4x4> toData;
+  vtkMatrix4x4::Invert(this->Volume->GetMatrix(), toData);
+  toData->MultiplyPoint(eye, eye);
+  for (int a = 0; a < 3 && eye[3] != 0.0; ++a)
+  {
+    eye[a] /= eye[3];
+  }
+  std::vector<std::vector<double>> boxes;
+  for (vtkHyperTreeGrid* htg : octrees)
+  {
+    std::vector<double> b(6);
+    drawnBounds(htg, b.data());
+    boxes.push_back(b);
+  }
+  // The renderer draws volumes in the order they were added: re-add them back to front, each
+  // drawn over the ones behind it.
+  std::vector<vtkVolume*> volumes{ this->Volume.GetPointer() };
+  for (auto& v : in.Volumes)
+  {
+    volumes.push_back(v);
+  }
+  for (vtkVolume* v : volumes)
+  {
+    ren->RemoveVolume(v);
+  }
+  for (size_t i : backToFront(boxes, eye))
+  {
+    ren->AddVolume(volumes[i]);
+  }
+}
+
+//------------------------------------------------------------------------------
 void vtkRBFVolumeRepresentation::UpdateColoringInfo()
 {
   this->ColoringInfo->Initialize();
   std::string name;
-  double range[2];
-  fittedArray(this->Cache, name, range);
+  double range[2] = { VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
+  for (unsigned int i = 0; i < this->Cache->GetNumberOfPartitions(); ++i)
+  {
+    auto* htg = vtkHyperTreeGrid::SafeDownCast(this->Cache->GetPartitionAsDataObject(i));
+    double r[2];
+    std::string n;
+    fittedArray(htg, n, r);
+    name = i == 0 ? n : name;
+    range[0] = std::min(range[0], r[0]);
+    range[1] = std::max(range[1], r[1]);
+  }
   // Two points at the corners of the box drawn, carrying the two ends of the value range:
   // ParaView's data information of this object (reduced over the ranks) lists the array for
   // colouring, with the range over all pieces.
@@ -305,18 +547,21 @@ vtkDataObject* vtkRBFVolumeRepresentation::GetRenderedDataObject(int)
   // Scripts colour right after choosing the representation (ColorBy rescales to the range at
   // once), before the view has updated it: then the input the fitter or reader made already
   // holds what is needed.
-  auto* input = vtkHyperTreeGrid::SafeDownCast(
-    this->GetNumberOfInputConnections(0) > 0 ? this->GetInputDataObject(0, 0) : nullptr);
-  if (!this->Cache && input && input->GetNumberOfCells() > 0 &&
-    vtkRBFOctreeConverter::IsRBFOctree(input))
+  vtkDataObject* input =
+    this->GetNumberOfInputConnections(0) > 0 ? this->GetInputDataObject(0, 0) : nullptr;
+  std::vector<vtkHyperTreeGrid*> octrees;
+  if (!this->Cache && input && collectOctrees(input, octrees) && !octrees.empty())
   {
-    this->Cache = vtkSmartPointer<vtkHyperTreeGrid>::New();
-    this->Cache->ShallowCopy(input);
-    if (!pieceBounds(this->Cache, this->DataBounds) &&
-      !sourceBounds(this->Cache, this->DataBounds))
+    this->Cache = vtkSmartPointer<vtkPartitionedDataSet>::New();
+    vtkBoundingBox box;
+    for (vtkHyperTreeGrid* htg : octrees)
     {
-      this->Cache->GetBounds(this->DataBounds);
+      this->Cache->SetPartition(this->Cache->GetNumberOfPartitions(), htg);
+      double b[6];
+      drawnBounds(htg, b);
+      box.AddBounds(b);
     }
+    box.GetBounds(this->DataBounds);
     this->UpdateColoringInfo();
     this->Cache = nullptr;
     vtkMath::UninitializeBounds(this->DataBounds);
@@ -334,6 +579,11 @@ bool vtkRBFVolumeRepresentation::AddToView(vtkView* view)
   }
   rview->GetRenderer()->AddVolume(this->Volume);
   rview->GetRenderer()->AddActor(this->OutlineActor);
+  this->Internals->Renderer = rview->GetRenderer();
+  for (auto& v : this->Internals->Volumes)
+  {
+    rview->GetRenderer()->AddVolume(v);
+  }
   return this->Superclass::AddToView(view);
 }
 
@@ -347,6 +597,11 @@ bool vtkRBFVolumeRepresentation::RemoveFromView(vtkView* view)
   }
   rview->GetRenderer()->RemoveVolume(this->Volume);
   rview->GetRenderer()->RemoveActor(this->OutlineActor);
+  for (auto& v : this->Internals->Volumes)
+  {
+    rview->GetRenderer()->RemoveVolume(v);
+  }
+  this->Internals->Renderer = nullptr;
   return this->Superclass::RemoveFromView(view);
 }
 

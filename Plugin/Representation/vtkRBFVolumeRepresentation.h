@@ -41,8 +41,13 @@
 #include "vtkSmartPointer.h"                       // For vtkSmartPointer
 #include "vtkVolumeRepresentation.h"
 
+#include <memory> // For std::unique_ptr
+#include <vector> // For std::vector
+
 class vtkActor;
 class vtkHyperTreeGrid;
+class vtkPartitionedDataSet;
+class vtkPVRenderView;
 class vtkPiecewiseFunction;
 class vtkPolyData;
 class vtkVolume;
@@ -153,7 +158,9 @@ protected:
   bool AddToView(vtkView* view) override;
   bool RemoveFromView(vtkView* view) override;
 
-  vtkSmartPointer<vtkHyperTreeGrid> Cache;
+  vtkSmartPointer<vtkPartitionedDataSet> Cache; // this process's octrees
+  struct vtkInternals;
+  std::unique_ptr<vtkInternals> Internals;
   vtkNew<vtkRBFVolumeMapper> VolumeMapper;
   vtkNew<vtkPolyDataMapper> OutlineMapper;
   vtkNew<vtkVolume> Volume;
@@ -164,6 +171,10 @@ protected:
 
   void UpdatePropVisibility();
   void UpdateColoringInfo();
+  // Volumes beyond the first for a process holding several pieces, in the renderer.
+  void SetExtraVolumes(size_t count);
+  // Back to front as seen from the view's camera (the renderer draws them in that order).
+  void OrderVolumes(vtkPVRenderView* view, const std::vector<vtkHyperTreeGrid*>& octrees);
 
 private:
   vtkRBFVolumeRepresentation(const vtkRBFVolumeRepresentation&) = delete;

@@ -60,12 +60,13 @@ if(RBF_PLUGIN_HAS_REPRESENTATION AND RBF_PVBATCH AND RBF_MPIRUN AND RBF_PYTHON_S
     "OMP_NUM_THREADS=1"
     "PYTHONPATH=${CMAKE_BINARY_DIR}/${RBF_PYTHON_SITE}")
   set(_retry "${RBF_PYTHON_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Testing/Python/xretry.py")
-  # "whole": every rank holds the same octree and renders its box only: the images may
-  # differ by the rendering and compositing alone (45 dB, 8/255 along the boundaries).
-  # "pieces": each rank fits its own piece with 6 ghost samples; the per-piece fits differ
-  # from the whole fit near the faces (measured 45.0 dB, 17/255 at 4 ranks), hence 40 dB and
-  # 24/255 there.
-  foreach(_case "Compositing;whole;45;8;2 4" "Pieces;pieces;40;24;2 4")
+  # "whole": every rank holds the octree of the whole volume and renders its box only, so the
+  # images may differ by the rendering and the compositing alone: 45 dB, 8/255 along the
+  # boundaries ("whole2": two pieces per rank, ordered within the rank too). "pieces": RBF
+  # Octree Fit fits each rank's piece; the piece fits differ from the one-rank fit near the
+  # faces (measured 47.9 dB / 13/255 at 2 ranks, 44.5 dB / 18/255 at 4), hence 42 dB, 24/255.
+  foreach(_case "Compositing;whole;45;8;2 4" "Partitions;whole2;45;8;1 2"
+      "Pieces;pieces;42;24;2 4")
     list(GET _case 0 _name)
     list(GET _case 1 _mode)
     list(GET _case 2 _psnr)

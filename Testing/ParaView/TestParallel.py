@@ -36,19 +36,11 @@ def run(n):
             os.remove(f)
     cmd = [mpirun, "-np", str(n)] + (["--oversubscribe"] if n > 1 else []) + [
         pvbatch, os.path.join(here, "parallel_render.py"), mode, png, meta, "32"]
-    print("running: " + " ".join(cmd), flush=True)
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         start_new_session=True)
-    try:
-        text, _ = p.communicate(timeout=240)
-    except subprocess.TimeoutExpired:
-        text = b""
-        print("FAIL: mpirun -np %d did not finish in 240 s" % n)
-    finally:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
-    text = text.decode("utf-8", "replace")
+    p, text = launch(cmd)
+    if p.returncode != 0 and "bad X server connection" in text:
+        # Xvfb now and then refuses a connection on a loaded machine (Testing/Python/xretry.py)
+        print("note: the X server refused a connection; running once more")
+        p, text = launch(cmd)
     print("\n".join(line for line in text.splitlines() if not line.lstrip().startswith(
         tuple("0123456789")) or "ranks" in line)[-3000:])
     t.check(p.returncode == 0 and os.path.exists(png) and os.path.exists(meta),
@@ -57,6 +49,22 @@ def run(n):
         info = json.load(f)
     t.check(info["ranks"] == n, "%d ranks took part" % n)
     return t.read_png(png), info
+
+
+def launch(cmd):
+    print("running: " + " ".join(cmd), flush=True)
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         start_new_session=True)
+    try:
+        text, _ = p.communicate(timeout=240)
+    except subprocess.TimeoutExpired:
+        text = b""
+        print("FAIL: %s did not finish in 240 s" % " ".join(cmd[:3]))
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    return p, text.decode("utf-8", "replace")
 
 
 def face_mask(faces, h, w):

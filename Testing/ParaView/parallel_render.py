@@ -1,13 +1,14 @@
-"""pvbatch script (any number of MPI ranks): a Wavelet split into one piece per rank, each
-fitted on its rank, shown as RBF Volume coloured by the fitted array; saves a screenshot and
-the image outlines of the faces the pieces share (JSON), for TestParallel.py.
+"""pvbatch script (any number of MPI ranks): a Wavelet split into pieces, shown as RBF Volume
+coloured by the fitted array (RTData); saves a screenshot and the image outlines of the faces
+the pieces share (JSON), for TestParallel.py.
 
   mpirun -np N pvbatch parallel_render.py MODE OUT.png OUT.json [SIZE]
 
-MODE "pieces": each rank fits its piece plus GHOST samples beyond each inner face (the
-distributed fit). MODE "whole": each rank fits the whole volume but declares its piece's box,
-so every rank holds the octree of one rank and the images may differ only by the rendering
-and the compositing.
+MODE "pieces": RBF Octree Fit on the Wavelet, each rank fitting its piece (the distributed
+fit). MODE "whole": one piece per rank, each rank holding the octree of the whole volume but
+declaring its piece's box, so that the images may differ only by the rendering and the
+compositing. MODE "whole2": the same with two pieces per rank (a vtkPartitionedDataSet of
+two octrees, as the parallel reader gives a rank with more pieces than ranks).
 """
 import builtins
 import json
@@ -29,68 +30,61 @@ LoadPlugin(plugin, remote=False, ns=globals())
 
 W = H = 256
 WHOLE = [0, size - 1, 0, size - 1, 0, size - 1]
-GHOST = 6
 THRESHOLD = 0.002
 
 PIECE_SCRIPT = r"""
 import builtins
 import rbfvolume
 from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkStringArray
-from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkCommonDataModel import vtkHyperTreeGrid
 from vtkmodules.vtkCommonExecutionModel import (vtkExtentTranslator,
     vtkStreamingDemandDrivenPipeline as sddp)
-from vtkmodules.vtkImagingCore import vtkExtractVOI, vtkRTAnalyticSource
+from vtkmodules.vtkImagingCore import vtkRTAnalyticSource
 info = self.GetOutputInformation(0)
-piece = info.Get(sddp.UPDATE_PIECE_NUMBER())
-n = info.Get(sddp.UPDATE_NUMBER_OF_PIECES())
-whole = WHOLE
-et = vtkExtentTranslator()
-et.SetWholeExtent(*whole)
-et.SetNumberOfPieces(n)
-et.SetPiece(piece)
-et.SetGhostLevel(0)
-et.PieceToExtent()
-ext = list(et.GetExtent())
-gext = whole if MODE == "whole" else [builtins.max(whole[i], ext[i] - GHOST) if i % 2 == 0
-        else builtins.min(whole[i], ext[i] + GHOST)
-        for i in range(6)]
+rank = info.Get(sddp.UPDATE_PIECE_NUMBER())
+ranks = info.Get(sddp.UPDATE_NUMBER_OF_PIECES())
 src = vtkRTAnalyticSource()
-src.SetWholeExtent(*whole)
-voi = vtkExtractVOI()
-voi.SetInputConnection(src.GetOutputPort())
-voi.SetVOI(*gext)
-voi.Update()
-img = vtkImageData()
-img.DeepCopy(voi.GetOutput())
-img.SetExtent(0, gext[1] - gext[0], 0, gext[3] - gext[2], 0, gext[5] - gext[4])
-img.SetOrigin(gext[0], gext[2], gext[4])
+src.SetWholeExtent(*WHOLE)
 fit = rbfvolume.vtkRBFOctreeFitter()
-fit.SetInputData(img)
+fit.SetInputConnection(src.GetOutputPort())
 fit.SetThresholdModeToGlobalRMS()
 fit.SetThreshold(THRESHOLD)
 fit.Update()
 out = self.GetOutput()
-out.ShallowCopy(fit.GetOutput())
-fd = out.GetFieldData()
-for name, vals in (("RBFPieceBounds", ext), ("RBFWholeBounds", whole)):
-    a = vtkDoubleArray()
-    a.SetName(name)
-    for v in vals:
-        a.InsertNextValue(float(v))
-    fd.RemoveArray(name)
-    fd.AddArray(a)
-s = vtkStringArray()
-s.SetName("RBFArrayName")
-s.InsertNextValue("RTData")
-fd.AddArray(s)
+for k in range(PER_RANK):
+    et = vtkExtentTranslator()
+    et.SetWholeExtent(*WHOLE)
+    et.SetNumberOfPieces(ranks * PER_RANK)
+    et.SetPiece(rank * PER_RANK + k)
+    et.SetGhostLevel(0)
+    et.PieceToExtent()
+    ext = list(et.GetExtent())
+    htg = vtkHyperTreeGrid()
+    htg.ShallowCopy(fit.GetOutput())
+    fd = htg.GetFieldData()
+    for name in ("RBFPieceBounds", "RBFWholeBounds"):
+        a = vtkDoubleArray()
+        a.SetName(name)
+        for v in (ext if name == "RBFPieceBounds" else WHOLE):
+            a.InsertNextValue(float(v))
+        fd.RemoveArray(name)
+        fd.AddArray(a)
+    out.SetPartition(k, htg)
 """
 
 
-pieces = ProgrammableFilter(Input=Wavelet(WholeExtent=[0, 1, 0, 1, 0, 1]))
-pieces.OutputDataSetType = "vtkHyperTreeGrid"
-pieces.Script = (PIECE_SCRIPT.replace("WHOLE", repr(WHOLE)).replace("GHOST", str(GHOST))
-                 .replace("THRESHOLD", repr(THRESHOLD)).replace("MODE", repr(mode)))
-fit = pieces
+if mode == "pieces":
+    fit = RBFOctreeFit(Input=Wavelet(WholeExtent=WHOLE))
+    fit.Scalars = ["POINTS", "RTData"]
+    fit.ThresholdMode = "Global RMS"
+    fit.Threshold = THRESHOLD
+    PER_RANK = 1
+else:
+    PER_RANK = 2 if mode == "whole2" else 1
+    fit = ProgrammableFilter(Input=Wavelet(WholeExtent=[0, 1, 0, 1, 0, 1]))
+    fit.OutputDataSetType = "vtkPartitionedDataSet"
+    fit.Script = (PIECE_SCRIPT.replace("WHOLE", repr(WHOLE)).replace("PER_RANK", str(PER_RANK))
+                  .replace("THRESHOLD", repr(THRESHOLD)))
 
 view = CreateView("RenderView")
 view.ViewSize = [W, H]
@@ -171,7 +165,7 @@ def to_pixels(view, pts):
 
 
 ranks = sm.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions()
-faces = [to_pixels(view, f) for f in shared_faces(piece_extents(ranks))]
+faces = [to_pixels(view, f) for f in shared_faces(piece_extents(ranks * PER_RANK))]
 with open(faces_json, "w") as f:
     json.dump({"ranks": ranks, "faces": faces, "range": list(rng)}, f)
 print("ranks %d, colour range %g..%g, %d shared faces" % (ranks, rng[0], rng[1], len(faces)))
