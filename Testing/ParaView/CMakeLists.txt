@@ -65,8 +65,15 @@ if(RBF_PLUGIN_HAS_REPRESENTATION AND RBF_PVBATCH AND RBF_MPIRUN AND RBF_PYTHON_S
   # boundaries ("whole2": two pieces per rank, ordered within the rank too). "pieces": RBF
   # Octree Fit fits each rank's piece; the piece fits differ from the one-rank fit near the
   # faces (measured 47.9 dB / 13/255 at 2 ranks, 44.5 dB / 18/255 at 4), hence 42 dB, 24/255.
-  foreach(_case "Compositing;whole;45;8;2 4" "Partitions;whole2;45;8;1 2"
-      "Pieces;pieces;42;24;2 4")
+  # name|mode|min PSNR|max band|rank counts
+  set(_rbf_mpi_cases "Compositing|whole|45|8|2 4" "Partitions|whole2|45|8|1 2"
+    "Pieces|pieces|42|24|2 4")
+  if(RBF_PVSERVER)
+    # A pvpython client of mpirun -np 2 pvserver on loopback: connect, fit, show, screenshot.
+    list(APPEND _rbf_mpi_cases "ClientServer|pieces@server|42|24|2")
+  endif()
+  foreach(_case IN LISTS _rbf_mpi_cases)
+    string(REPLACE "|" ";" _case "${_case}")
     list(GET _case 0 _name)
     list(GET _case 1 _mode)
     list(GET _case 2 _psnr)

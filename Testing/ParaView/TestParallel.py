@@ -22,13 +22,19 @@ sys.path.insert(0, os.path.join(here, "..", "Python"))
 import rbftesting as t  # noqa: E402
 
 mpirun, pvbatch, mode = sys.argv[1], sys.argv[2], sys.argv[3]
+# "pieces@server": the N-rank pictures come from a pvpython client of mpirun -np N pvserver
+# on a free loopback port (pvbatch's directory must hold pvpython and pvserver).
+client_server = mode.endswith("@server")
+mode = mode.split("@")[0]
 MIN_PSNR, MAX_BAND = float(sys.argv[4]), float(sys.argv[5])
 counts = [int(n) for n in sys.argv[6:]]
 out = t.output_dir()
 BAND = 3
 
 
-def run(n):
+def run(n, server=False):
+    if server:
+        return run_server(n)
     png = os.path.join(out, "parallel-%s-%d.png" % (mode, n))
     meta = os.path.join(out, "parallel-%s-%d.json" % (mode, n))
     for f in (png, meta):
@@ -48,6 +54,74 @@ def run(n):
     with open(meta) as f:
         info = json.load(f)
     t.check(info["ranks"] == n, "%d ranks took part" % n)
+    return t.read_png(png), info
+
+
+def free_port():
+    import socket
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.bind(("127.0.0.1", 0))
+    port = sock.getsockname()[1]
+    sock.close()
+    return port
+
+
+def run_server(n, attempt=1):
+    """mpirun -np n pvserver and a pvpython client rendering the scene; the server's whole
+    process group is killed on every way out."""
+    import time
+    bindir = os.path.dirname(pvbatch)
+    png = os.path.join(out, "parallel-%s-server-%d.png" % (mode, n))
+    meta = os.path.join(out, "parallel-%s-server-%d.json" % (mode, n))
+    log_path = os.path.join(out, "pvserver-mpi-%d-%d.log" % (n, attempt))
+    for f in (png, meta):
+        if os.path.exists(f):
+            os.remove(f)
+    port = free_port()
+    log = open(log_path, "w")
+    # --timeout (minutes): the server ends by itself even if this driver were killed first.
+    server = subprocess.Popen([mpirun, "-np", str(n), "--oversubscribe",
+                               os.path.join(bindir, "pvserver"), "--server-port=%d" % port,
+                               "--force-offscreen-rendering", "--timeout=5"],
+                              stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    rc, text = 1, ""
+    try:
+        end = time.time() + 90
+        ready = False
+        while time.time() < end and server.poll() is None:
+            log.flush()
+            with open(log_path) as f:
+                if "Accepting connection" in f.read():
+                    ready = True
+                    break
+            time.sleep(0.2)
+        if ready:
+            print("mpirun -np %d pvserver listening on 127.0.0.1:%d" % (n, port), flush=True)
+            p, text = launch([os.path.join(bindir, "pvpython"),
+                              os.path.join(here, "parallel_render.py"), "--connect",
+                              "127.0.0.1:%d" % port, mode, png, meta, "32"])
+            rc = p.returncode
+    finally:
+        if server.poll() is None:
+            os.killpg(server.pid, signal.SIGTERM)
+            try:
+                server.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(server.pid, signal.SIGKILL)
+                server.wait()
+        log.close()
+    with open(log_path) as f:
+        server_text = f.read()
+    if rc != 0 and attempt == 1 and "bad X server connection" in server_text + text:
+        print("note: the X server refused a connection; running once more")
+        return run_server(n, 2)
+    print(text[-2000:])
+    print("---- pvserver log ----\n" + server_text[-2000:])
+    t.check(rc == 0 and os.path.exists(png) and os.path.exists(meta),
+            "pvpython client of mpirun -np %d pvserver rendered (exit %s)" % (n, rc))
+    with open(meta) as f:
+        info = json.load(f)
+    t.check(info["ranks"] == n, "%d server ranks took part" % n)
     return t.read_png(png), info
 
 
@@ -92,7 +166,7 @@ import numpy as np  # noqa: E402
 ref, ref_info = run(1)
 t.check(t.not_blank(ref, [0, 0, 0])[0], "the 1-rank image shows the volume")
 for n in counts:
-    img, info = run(n)
+    img, info = run(n, client_server)
     t.check(abs(info["range"][0] - ref_info["range"][0]) < 1e-6 * abs(ref_info["range"][0]) + 1e-9
             and abs(info["range"][1] - ref_info["range"][1]) < 1e-6 * abs(ref_info["range"][1]),
             "%d ranks: colour range of RTData %g..%g is the 1-rank one (over all ranks)"

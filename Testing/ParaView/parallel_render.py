@@ -3,6 +3,7 @@ coloured by the fitted array (RTData); saves a screenshot and the image outlines
 the pieces share (JSON), for TestParallel.py.
 
   mpirun -np N pvbatch parallel_render.py MODE OUT.png OUT.json [SIZE]
+  pvpython parallel_render.py --connect HOST:PORT MODE OUT.png OUT.json [SIZE]
 
 MODE "pieces": RBF Octree Fit on the Wavelet, each rank fitting its piece (the distributed
 fit). MODE "whole": one piece per rank, each rank holding the octree of the whole volume but
@@ -23,9 +24,20 @@ import paraview.simple as pvs
 
 pvs._DisableFirstRenderCameraReset()
 
-mode, png, faces_json = sys.argv[1], sys.argv[2], sys.argv[3]
-size = int(sys.argv[4]) if len(sys.argv) > 4 else 48
+args = sys.argv[1:]
+server = None
+if "--connect" in args:
+    i = args.index("--connect")
+    server = args[i + 1]
+    del args[i:i + 2]
+mode, png, faces_json = args[0], args[1], args[2]
+size = int(args[3]) if len(args) > 3 else 48
 plugin = os.environ.get("RBF_PARAVIEW_PLUGIN", "")
+if server:
+    # A pvpython client of (mpirun -np N) pvserver: fit and render there, image back here.
+    host, port = server.rsplit(":", 1)
+    Connect(host, int(port))
+    LoadPlugin(plugin, remote=True, ns=globals())
 LoadPlugin(plugin, remote=False, ns=globals())
 
 W = H = 256
@@ -164,7 +176,7 @@ def to_pixels(view, pts):
     return out
 
 
-ranks = sm.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions()
+ranks = sm.ActiveConnection.GetNumberOfDataPartitions()
 faces = [to_pixels(view, f) for f in shared_faces(piece_extents(ranks * PER_RANK))]
 with open(faces_json, "w") as f:
     json.dump({"ranks": ranks, "faces": faces, "range": list(rng)}, f)
