@@ -66,11 +66,11 @@ view.ViewSize = [512, 512]
 view.OrientationAxesVisibility = 0
 rep = Show(fit, view)
 rep.SetRepresentationType("RBF Volume")  # the representation menu of the octree
-ColorBy(rep, ("CELLS", "Maximum"))
-lut = GetColorTransferFunction("Maximum")
+ColorBy(rep, ("POINTS", array))          # the fitted array, as for the Volume representation
+lut = GetColorTransferFunction(array)
 lut.ApplyPreset("Cool to Warm", True)
 lut.RescaleTransferFunction(lo, hi)
-pwf = GetOpacityTransferFunction("Maximum")
+pwf = GetOpacityTransferFunction(array)
 pwf.Points = [lo, 0.0, 0.5, 0.0, lo + 0.3 * (hi - lo), 0.0, 0.5, 0.0, hi, 0.5, 0.5, 0.0]
 rep.Shade = 1
 rep.RBFReconstructionBlend = 8
