@@ -49,7 +49,6 @@ class vtkHyperTreeGrid;
 class vtkPartitionedDataSet;
 class vtkPVRenderView;
 class vtkPiecewiseFunction;
-class vtkPolyData;
 class vtkVolume;
 class vtkPolyDataMapper;
 class vtkRBFVolumeMapper;

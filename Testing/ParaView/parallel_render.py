@@ -122,6 +122,12 @@ view.CameraViewUp = [0, 0, 1]
 view.CameraViewAngle = 30
 Render(view)
 SaveScreenshot(png, view, ImageResolution=[W, H])
+# The colour-by menu (the ColorArrayName domain) offers the fitted array once the view has
+# updated the representation.
+menu = rep.GetProperty("ColorArrayName").SMProperty.FindDomain("vtkSMArrayListDomain")
+menu = [menu.GetString(i) for i in range(menu.GetNumberOfStrings())]
+if "RTData" not in menu:
+    sys.exit("FAIL: the colour-by menu of RBF Volume lacks RTData: %s" % menu)
 
 
 def piece_extents(n):
