@@ -6,7 +6,15 @@
 // their ratio, and the memory each holds for the volume.
 //
 //   RenderBenchmark [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]
-//                   [--quick] [--grid-ab] [--grid-depth D] [--depth-ab D]
+//                   [--quick] [--blends 1,4,8] [--grid-ab] [--grid-depth D] [--depth-ab D]
+//                   [--exact-ab] [--anchor-out DIR]
+//
+// --blends: the blend counts of the first style's rows (default 1,4,8).
+// --exact-ab: also time each RBF row with ExactEvaluation on (the exact evaluator), the same
+//      mapper right after it.
+// --anchor-out DIR: write each dataset's raw volume (DIR/<name>.vti) and each row's scene
+//      (camera, transfer function, shading, sample distance: DIR/scenes.txt), so that another
+//      VTK (Benchmarks/CpuAnchors.py: the PyPI wheel's) can render the same frames.
 //
 // --grid-ab: also time each RBF row with the skip grid off (UseSkipGrid 0: empty-space
 //      skipping by node bounds only), the same mapper and octree, right after it.
@@ -50,8 +58,10 @@
 #include <vtkUnsignedCharArray.h>
 #include <vtkUnsignedShortArray.h>
 #include <vtkVolume.h>
+#include <vtkVolumeCollection.h>
 #include <vtkVolumeProperty.h>
 #include <vtkXMLImageDataReader.h>
+#include <vtkXMLImageDataWriter.h>
 
 #include <omp.h>
 
@@ -223,6 +233,49 @@ void pairedMedianMs(vtkRenderWindow* a, vtkRenderWindow* b, int frames, double* 
   *mb = tb[tb.size() / 2];
 }
 
+/**
+ * One line per row for another VTK to render the same frame of VTK's fixed-point mapper:
+ * dataset, style, blend, LOD, sample distance, unit distance, shading, camera (position,
+ * focal point, view-up, view angle, clipping range), window size, then the opacity and
+ * colour points ("o x a" and "c x r g b"); the iso rows carry the fixed-point mapper's step.
+ */
+void writeScene(FILE* f, const Dataset& ds, const char* style, int blend, bool lod, double sd,
+  double unit, vtkRenderer* fren, vtkRenderWindow* fwin)
+{
+  vtkCamera* cam = fren->GetActiveCamera();
+  double pos[3], foc[3], up[3], clip[2];
+  cam->GetPosition(pos);
+  cam->GetFocalPoint(foc);
+  cam->GetViewUp(up);
+  cam->GetClippingRange(clip);
+  vtkVolume* fvol = vtkVolume::SafeDownCast(fren->GetVolumes()->GetItemAsObject(0));
+  vtkVolumeProperty* prop = fvol->GetProperty();
+  int* size = fwin->GetSize();
+  std::fprintf(f,
+    "scene %s %s %d %d %.17g %.17g shade %d %.17g %.17g %.17g %.17g camera %.17g %.17g %.17g "
+    "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g size %d %d",
+    ds.name.c_str(), style, blend, lod ? 1 : 0, sd, unit, prop->GetShade(), prop->GetAmbient(),
+    prop->GetDiffuse(), prop->GetSpecular(), prop->GetSpecularPower(), pos[0], pos[1], pos[2],
+    foc[0], foc[1], foc[2], up[0], up[1], up[2], cam->GetViewAngle(), clip[0], clip[1], size[0],
+    size[1]);
+  vtkPiecewiseFunction* o = prop->GetScalarOpacity();
+  for (int i = 0; i < o->GetSize(); ++i)
+  {
+    double v[4];
+    o->GetNodeValue(i, v);
+    std::fprintf(f, " o %.17g %.17g", v[0], v[1]);
+  }
+  vtkColorTransferFunction* c = prop->GetRGBTransferFunction();
+  for (int i = 0; i < c->GetSize(); ++i)
+  {
+    double v[6];
+    c->GetNodeValue(i, v);
+    std::fprintf(f, " c %.17g %.17g %.17g %.17g", v[0], v[1], v[2], v[3]);
+  }
+  std::fprintf(f, "\n");
+  std::fflush(f);
+}
+
 } // namespace
 
 int main(int argc, char* argv[])
@@ -230,8 +283,9 @@ int main(int argc, char* argv[])
   std::string data = RBF_BENCH_DATA_DIR, cache = "/tmp", which = "unc,rm";
   int size = 512, frames = 3;
   bool quick = false;
-  bool gridAB = false;
+  bool gridAB = false, exactAB = false;
   int gridDepth = rbf::preferredSkipGridDepth, depthAB = 0;
+  std::string blends = "1,4,8", anchorOut;
   for (int i = 1; i < argc; ++i)
   {
     std::string a = argv[i];
@@ -253,11 +307,18 @@ int main(int argc, char* argv[])
       gridDepth = std::max(1, std::min(8, std::atoi(argv[++i])));
     else if (a == "--depth-ab" && i + 1 < argc)
       depthAB = std::max(1, std::min(8, std::atoi(argv[++i])));
+    else if (a == "--blends" && i + 1 < argc)
+      blends = argv[++i];
+    else if (a == "--exact-ab")
+      exactAB = true;
+    else if (a == "--anchor-out" && i + 1 < argc)
+      anchorOut = argv[++i];
     else
     {
       std::fprintf(stderr,
-        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick] [--grid-ab]\n"
-        "       [--grid-depth D] [--depth-ab D]\n",
+        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick]\n"
+        "       [--blends 1,4,8] [--grid-ab] [--grid-depth D] [--depth-ab D] [--exact-ab]\n"
+        "       [--anchor-out DIR]\n",
         argv[0]);
       return 2;
     }
@@ -280,14 +341,27 @@ int main(int argc, char* argv[])
               "# vtkFixedPointVolumeRayCastMapper: vtkSMPTools backend %s, %d threads.\n",
     size, size, frames, omp_get_max_threads(), vtkSMPTools::GetBackend(),
     vtkSMPTools::GetEstimatedNumberOfThreads());
+  FILE* scenes = nullptr;
+  if (!anchorOut.empty())
+  {
+    std::filesystem::create_directories(anchorOut, ec);
+    scenes = std::fopen((anchorOut + "/scenes.txt").c_str(), "w");
+    if (!scenes)
+    {
+      std::fprintf(stderr, "cannot write %s/scenes.txt\n", anchorOut.c_str());
+      return 2;
+    }
+  }
   std::string abHead = gridAB ? " RBF ms, no skip grid |" : "";
+  if (exactAB)
+    abHead += " RBF ms, exact evaluation |";
   if (depthAB)
     abHead += " RBF ms, grid depth " + std::to_string(depthAB) + " | its MB |";
   std::printf("# RBF mapper SkipGridDepth %d\n", gridDepth);
   std::printf("| data | style | blend | LOD | sample dist | RBF ms |%s VTK fixed-point ms | ratio | RBF volume MB | raw volume MB |\n",
     abHead.c_str());
-  std::printf("|---|---|---|---|---|---|---|---|---|---|%s%s\n", gridAB ? "---|" : "",
-    depthAB ? "---|---|" : "");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|%s%s%s\n", gridAB ? "---|" : "",
+    exactAB ? "---|" : "", depthAB ? "---|---|" : "");
   int ran = 0;
   for (auto& ds : sets)
   {
@@ -302,6 +376,17 @@ int main(int argc, char* argv[])
       ds.raw = resampleZ(ds.raw, 256);
     if (!fitOrLoad(ds, cache))
       continue;
+    if (scenes)
+    {
+      vtkNew<vtkXMLImageDataWriter> w;
+      w->SetInputData(ds.raw);
+      w->SetDataModeToAppended();
+      w->EncodeAppendedDataOff();
+      w->SetCompressorTypeToNone();
+      w->SetFileName((anchorOut + "/" + ds.name + ".vti").c_str());
+      if (!w->Write())
+        std::fprintf(stderr, "# warning: cannot write %s/%s.vti\n", anchorOut.c_str(), ds.name.c_str());
+    }
     double* sp = ds.raw->GetSpacing();
     const double minSp = std::min(sp[0], std::min(sp[1], sp[2]));
     const double sd = 0.5 * minSp;
@@ -318,7 +403,8 @@ int main(int argc, char* argv[])
     // Table 3: 1/4/8-sample blending (skin); LOD on at 4; Table 4: each style at 4-sample.
     const char* first = ds.name == "rm256" ? "iso" : "ct-skin";
     for (int b : { 1, 4, 8 })
-      configs.push_back({ first, b, false });
+      if (blends.find(std::to_string(b)) != std::string::npos)
+        configs.push_back({ first, b, false });
     if (!quick)
     {
       configs.push_back({ first, 4, true });
@@ -398,6 +484,8 @@ int main(int argc, char* argv[])
       pairedMedianMs(fwin, win, frames, &vtkMs, &ms);
       const double rbfMB = m->GetVolumeMemorySize() / (1024.0 * 1024.0); // this row's grid
       std::string noGrid;
+      if (scenes)
+        writeScene(scenes, ds, c.style, c.blend, c.lod, sd, minSp, fren, fwin);
       if (gridAB)
       {
         // The same mapper and octree, empty-space skipping by node bounds only.
@@ -406,6 +494,14 @@ int main(int argc, char* argv[])
         std::snprintf(buf, sizeof buf, " %.0f |", medianFrameMs(win, frames));
         noGrid = buf;
         m->SetUseSkipGrid(1);
+      }
+      if (exactAB)
+      {
+        m->ExactEvaluationOn();
+        char buf[64];
+        std::snprintf(buf, sizeof buf, " %.0f |", medianFrameMs(win, frames));
+        noGrid += buf;
+        m->ExactEvaluationOff();
       }
       if (depthAB)
       {
@@ -424,5 +520,7 @@ int main(int argc, char* argv[])
       ++ran;
     }
   }
+  if (scenes)
+    std::fclose(scenes);
   return ran > 0 ? 0 : 1;
 }

@@ -87,6 +87,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , EarlyTerminationThreshold(0.998)
   , EmptySpaceSkipping(1)
   , UseSkipGrid(1)
+  , ExactEvaluation(0)
   , SkipGridDepth(rbf::preferredSkipGridDepth)
   , LastRenderTime(0.0)
   , SceneRecordDirectory(nullptr)
@@ -543,6 +544,7 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "EarlyTerminationThreshold: " << this->EarlyTerminationThreshold << "\n";
   os << indent << "EmptySpaceSkipping: " << (this->EmptySpaceSkipping ? "On" : "Off") << "\n";
   os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
+  os << indent << "ExactEvaluation: " << (this->ExactEvaluation ? "On" : "Off") << "\n";
   os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
   os << indent << "SceneRecordDirectory: "
      << (this->SceneRecordDirectory ? this->SceneRecordDirectory : "(none)") << "\n";

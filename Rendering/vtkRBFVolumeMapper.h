@@ -202,6 +202,19 @@ public:
 
   ///@{
   /**
+   * Evaluate the reconstructed function exactly (the evaluator the fitter measured its
+   * error with and vtkRBFOctreeSampler uses) instead of the CPU backend's fast evaluation
+   * (truncated Gaussian support and a cheaper exponential: within 1e-4 of the data range
+   * per sample, and frames within 45 dB PSNR and 8/255 per channel of the exact frame;
+   * Docs/Rendering.md, "Error budget"). Initial value is 0 (off: fast).
+   */
+  vtkSetClampMacro(ExactEvaluation, vtkTypeBool, 0, 1);
+  vtkGetMacro(ExactEvaluation, vtkTypeBool);
+  vtkBooleanMacro(ExactEvaluation, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
    * The skip grid's finest depth, 1..8: 2^depth cells per axis (never finer than 2 samples
    * of the octree's finest level per cell). Each step down keeps 8x fewer cells, so it is
    * made about 8x faster and takes 8x less memory (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB), at
@@ -274,6 +287,7 @@ protected:
   double EarlyTerminationThreshold;
   vtkTypeBool EmptySpaceSkipping;
   vtkTypeBool UseSkipGrid;
+  vtkTypeBool ExactEvaluation;
   int SkipGridDepth;
   double LastRenderTime;
   char* SceneRecordDirectory;

@@ -145,13 +145,19 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
       offsetof(OctreeView, skipGrid) == 48 && ViewNow == 64,
     "RenderParams layout");
-  // Records made before gradient opacity end RenderParams before it (it loads as off).
+  // Records made before gradient opacity end RenderParams before it (it loads as off);
+  // those made before exactEvaluation end before that field (they load as exact, what they
+  // were rendered with).
   constexpr size_t GradientBytes = sizeof(RenderParams) - offsetof(RenderParams, gradientOpacity);
-  size_t viewBytes = 0;
-  for (size_t tail : { size_t(0), GradientBytes })
+  constexpr size_t ExactBytes = sizeof(RenderParams) - offsetof(RenderParams, exactEvaluation);
+  size_t viewBytes = 0, tailBytes = 0;
+  for (size_t tail : { size_t(0), ExactBytes, GradientBytes })
     for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
       if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
+      {
         viewBytes = v;
+        tailBytes = tail;
+      }
   if (viewBytes == 0)
     return fail(err, path + ": recorded with another RenderParams layout (" +
         std::to_string(h.paramsSize) + " bytes, this build has " +
@@ -168,6 +174,8 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     std::memset(dst, 0, sizeof(RenderParams));
     std::memcpy(dst, raw.data(), viewBytes);
     std::memcpy(dst + ViewNow, raw.data() + viewBytes, raw.size() - viewBytes);
+    if (tailBytes != 0)
+      rec.params.exactEvaluation = true;
   }
   const uint64_t grid = (h.flags & HasSkipGrid) ? gridCells(rec.params.tree.skipGridDepth) : 0;
   if ((h.flags & HasSkipGrid) && grid == 0)

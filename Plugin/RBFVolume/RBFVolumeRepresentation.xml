@@ -211,6 +211,12 @@
         <BooleanDomain name="bool" />
         <Documentation>Jitter ray starts against wood-grain artefacts.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty command="SetExactEvaluation" default_values="0"
+                         name="RBFExactEvaluation" label="Exact Evaluation"
+                         number_of_elements="1" panel_visibility="advanced">
+        <BooleanDomain name="bool" />
+        <Documentation>Evaluate the RBF sum exactly (as the fitter and the sampler do) instead of the fast evaluation, which stays within 1e-4 of the data range per sample and 45 dB PSNR of the exact frame.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty command="SetSkipGridDepth" default_values="7"
                          name="RBFSkipGridDepth" label="Skip Grid Depth"
                          number_of_elements="1" panel_visibility="advanced">
@@ -272,6 +278,7 @@
             <Property name="RBFSampleDistance" />
             <Property name="RBFAutoAdjustSampleDistances" />
             <Property name="RBFJittering" />
+            <Property name="RBFExactEvaluation" />
           </PropertyGroup>
         </ExposedProperties>
       </SubProxy>

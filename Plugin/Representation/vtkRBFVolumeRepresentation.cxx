@@ -327,6 +327,10 @@ void vtkRBFVolumeRepresentation::SetJittering(bool on)
 {
   this->VolumeMapper->SetUseJittering(on);
 }
+void vtkRBFVolumeRepresentation::SetExactEvaluation(bool on)
+{
+  this->VolumeMapper->SetExactEvaluation(on);
+}
 vtkRBFVolumeMapper* vtkRBFVolumeRepresentation::GetVolumeMapper()
 {
   return this->VolumeMapper;

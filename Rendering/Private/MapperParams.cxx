@@ -272,6 +272,7 @@ void setLevels(
   p.lodDistance = static_cast<float>(d > 0.0 ? d : 1.0);
   p.lodMaxReduction = self->GetLODMaximumReduction();
   p.jitter = self->GetUseJittering() ? 1 : 0;
+  p.exactEvaluation = self->GetExactEvaluation() != 0;
   p.jitterSeed = 12345u;
 }
 

@@ -12,3 +12,10 @@ foreach(_src IN LISTS _rbf_core_tests)
   set_tests_properties(core.${_name} PROPERTIES LABELS "core" TIMEOUT 1800
     ENVIRONMENT "RBF_TEST_DATA_DIR=${RBF_TEST_DATA_DIR}")
 endforeach()
+
+# The fast evaluation's value budget reads Data/headsq.vti (zlib-compressed appended data).
+find_package(ZLIB QUIET)
+if(ZLIB_FOUND)
+  target_link_libraries(coreTestFastEvaluate PRIVATE ZLIB::ZLIB)
+  target_compile_definitions(coreTestFastEvaluate PRIVATE RBF_TEST_HAVE_ZLIB=1)
+endif()

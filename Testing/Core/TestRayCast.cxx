@@ -53,8 +53,9 @@ void renderFrame(Frame& f, rbf::Backend b = rbf::Backend::CPU)
 }
 
 // The frame traced here, by this test's own copy of the kernel (compiled for the baseline
-// x86-64, with the per-ray evaluator Mode), not by the library's render(): what the
-// library's AVX2 copy of the ray caster must reproduce bit for bit.
+// x86-64, with the per-ray evaluator Mode, fast or exact as the frame's exactEvaluation
+// says), not by the library's render(): what the library's AVX2 copy of the ray caster must
+// reproduce bit for bit.
 template <int Mode>
 void traceHere(Frame& f)
 {
@@ -64,15 +65,18 @@ void traceHere(Frame& f)
   f.p->depthOut = f.depth.data();
   for (int y = 0; y < f.p->height; ++y)
     for (int x = 0; x < f.p->width; ++x)
-      rbf::castRay<Mode>(*f.p, x, y);
+      if (f.p->exactEvaluation)
+        rbf::castRay<Mode>(*f.p, x, y);
+      else
+        rbf::castRay<Mode | rbf::detail::RayCacheFast>(*f.p, x, y);
 }
 
 // A composite frame as the CUDA wavefront renders it (Core/cuda/CudaWavefront.cu), here on
 // one thread: every ray's march stops after n visited samples and resumes in the next round,
 // the samples are shaded on their own (value first, gradient where visible: no hint from the
 // previous sample) and composited afterwards in order. Must be castRay's frame bit for bit.
-template <int Blend>
-void traceInRounds(Frame& f, int n)
+template <int Blend, int Mode>
+void traceInRoundsMode(Frame& f, int n)
 {
   const rbf::RenderParams& p = *f.p;
   f.rgba.assign(4 * size_t(p.width) * p.height, -7.0f);
@@ -102,7 +106,7 @@ void traceInRounds(Frame& f, int n)
       while (!done)
       {
         batch.clear();
-        rbf::detail::RayEval<Blend, rbf::detail::RayCacheNone> ev;
+        rbf::detail::RayEval<Blend, Mode> ev;
         const bool ended = rbf::detail::marchComposite(
           p, s, ev, m, [&](rbf::Vec3 u, float, int k, int next, int level, bool) {
             batch.push_back(Sample{ u, level, k, next, 0, 0, 0, 0 });
@@ -123,6 +127,16 @@ void traceInRounds(Frame& f, int n)
       }
       rbf::detail::writePixel(p, idx, c.r, c.g, c.b, c.a, c.depth);
     }
+}
+
+/// traceInRoundsMode with the plain descent, fast or exact as the frame says.
+template <int Blend>
+void traceInRounds(Frame& f, int n)
+{
+  if (f.p->exactEvaluation)
+    traceInRoundsMode<Blend, rbf::detail::RayCacheNone>(f, n);
+  else
+    traceInRoundsMode<Blend, rbf::detail::RayCacheNone | rbf::detail::RayCacheFast>(f, n);
 }
 
 double maxDiff(const std::vector<float>& a, const std::vector<float>& b)
@@ -372,6 +386,8 @@ void testIsoDepth()
 
 void testSkipAndTerminationInvariance()
 {
+  // Both evaluations: skipping and early termination change no bit of either.
+  for (int exact = 0; exact < 2; ++exact)
   for (int blend : { 1, 4, 8 })
     for (int lod = 0; lod < 2; ++lod)
       for (int mode = 0; mode < 5; ++mode)
@@ -388,6 +404,7 @@ void testSkipAndTerminationInvariance()
         for (Frame* f : { &ref, &fast, &bare, &grid })
         {
           rbf::setDefaultParams(*f->p);
+          f->p->exactEvaluation = exact != 0;
           rbf::setOctree(*f->p, f == &bare ? untailed : (f == &grid ? gridded : t));
           f->p->blend = blend;
           f->p->blendMode = static_cast<rbf::BlendMode>(bm);

@@ -4,6 +4,7 @@
 // metrics (RMSE, PSNR, max channel difference) on RGB in [0, 1].
 #pragma once
 
+#include "ErrorBudget.h"
 #include "RBFImageInput.h"
 #include "vtkRBFOctreeConverter.h"
 #include "vtkRBFVolumeMapper.h"
@@ -113,6 +114,44 @@ inline vtkSmartPointer<vtkImageData> capture(vtkRenderWindow* win)
   auto out = vtkSmartPointer<vtkImageData>::New();
   out->DeepCopy(w2i->GetOutput());
   return out;
+}
+
+/**
+ * The image budget of the fast evaluation (ErrorBudget.h): the window's frame rendered by
+ * the CPU backend with the mapper's fast evaluation and again with ExactEvaluation on (the
+ * same scene, the same definitions, normals included), PSNR >= 45 dB and no channel off by
+ * more than 8/255. Leaves the mapper as it found it and the window with the fast frame.
+ */
+inline bool fastFrameWithinBudget(vtkRenderWindow* win, vtkRBFVolumeMapper* mapper, const char* scene)
+{
+  const int backend = mapper->GetBackend();
+  const int exact = mapper->GetExactEvaluation();
+  mapper->SetBackendToCPU();
+  mapper->ExactEvaluationOn();
+  win->Render();
+  auto ex = capture(win);
+  mapper->ExactEvaluationOff();
+  win->Render();
+  auto fast = capture(win);
+  vtkUnsignedCharArray* a = vtkUnsignedCharArray::SafeDownCast(ex->GetPointData()->GetScalars());
+  vtkUnsignedCharArray* b = vtkUnsignedCharArray::SafeDownCast(fast->GetPointData()->GetScalars());
+  bool ok = a && b && a->GetNumberOfValues() == b->GetNumberOfValues() &&
+    a->GetNumberOfValues() > 0;
+  if (ok)
+  {
+    const rbfbudget::ImageCheck c = rbfbudget::compareChannels(a->GetPointer(0),
+      b->GetPointer(0), static_cast<size_t>(a->GetNumberOfValues()));
+    std::printf("%s: fast vs exact evaluation (CPU): PSNR %.1f dB (budget >= %.0f), max channel "
+                "difference %d/255 (budget <= %d)\n",
+      scene, c.psnr, rbfbudget::ImageMinPsnrDb, c.maxChannel, rbfbudget::ImageMaxChannel);
+    ok = c.ok();
+  }
+  if (!ok)
+    std::fprintf(stderr, "%s: the fast frame is outside the error budget\n", scene);
+  mapper->SetBackend(backend);
+  mapper->SetExactEvaluation(exact);
+  win->Render();
+  return ok;
 }
 
 struct ImageDiff

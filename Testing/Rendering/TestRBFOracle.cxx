@@ -119,6 +119,9 @@ int main(int argc, char* argv[])
   };
   vtkSmartPointer<vtkImageData> ref, img;
   renderBoth("", &ref, &img);
+  ren->AddVolume(vol);
+  const bool budgetOk = rbfrender::fastFrameWithinBudget(win, mapper, "headsq");
+  ren->RemoveVolume(vol);
   rbfrender::ImageDiff d = rbfrender::compare(img, ref);
   std::printf("headsq, 8-sample blending: PSNR %.2f dB against vtkFixedPointVolumeRayCastMapper "
               "(RMSE %.4f, max %.3f), %.1f ms\n",
@@ -134,6 +137,9 @@ int main(int argc, char* argv[])
   prop->SetGradientOpacity(gradOpacity);
   vtkSmartPointer<vtkImageData> refGO, imgGO;
   renderBoth("-go", &refGO, &imgGO);
+  ren->AddVolume(vol);
+  const bool budgetGoOk = rbfrender::fastFrameWithinBudget(win, mapper, "headsq, gradient opacity");
+  ren->RemoveVolume(vol);
   rbfrender::ImageDiff dg = rbfrender::compare(imgGO, refGO);
   rbfrender::ImageDiff without = rbfrender::compare(img, refGO);
   rbfrender::ImageDiff change = rbfrender::compare(refGO, ref);
@@ -145,5 +151,5 @@ int main(int argc, char* argv[])
   const bool goOk = dg.psnr() >= 30.0 && dg.psnr() >= without.psnr() + 6.0 && change.psnr() < 25.0;
   if (!goOk)
     std::fprintf(stderr, "gradient opacity does not match VTK's\n");
-  return plainOk && goOk ? 0 : 1;
+  return plainOk && goOk && budgetOk && budgetGoOk ? 0 : 1;
 }

@@ -360,6 +360,8 @@ int main(int argc, char* argv[])
     mapper->LODOn();
     win->Render();
   }
+  if (!rbfrender::fastFrameWithinBudget(win, mapper, argv[1]))
+    status = 1;
   int rv = vtkRegressionTestImageThreshold(win, 0.15);
   if (rv == vtkRegressionTester::FAILED)
     status = 1;

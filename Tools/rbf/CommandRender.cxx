@@ -64,6 +64,8 @@ void usage()
     "  --sample-distance S   world units between samples (default: half the smallest spacing)\n"
     "  --lod                 view-dependent level of detail\n"
     "  --parallel            parallel projection\n"
+    "  --exact               evaluate the RBF sum exactly (default: the fast evaluation,\n"
+    "                        within the error budget of Docs/Rendering.md)\n"
     "  --backend auto|cpu|cuda (default auto)\n",
     rbf::transferPresetNames());
 }
@@ -242,7 +244,7 @@ struct RenderOptions
   std::vector<std::pair<double, double>> gradientOpacity;
   int width = 512, height = 512, blend = rbf::blendToInt(rbf::kDefaultBlend);
   double azimuth = 0, elevation = 0, zoom = 1, sampleDistance = -1, iso = NAN;
-  bool lod = false, parallel = false;
+  bool lod = false, parallel = false, exact = false;
 };
 
 /// An option with one number; 0, or the exit code after a message.
@@ -374,6 +376,8 @@ int parseOptions(int argc, char** argv, RenderOptions& o)
     }
     else if (a == "--lod")
       o.lod = true;
+    else if (a == "--exact")
+      o.exact = true;
     else if (a == "--parallel")
       o.parallel = true;
     else if (!a.empty() && a[0] == '-')
@@ -529,6 +533,7 @@ int renderMain(int argc, char** argv)
   mapper->SetBlend(o.blend);
   mapper->SetSampleDistance(o.sampleDistance);
   mapper->SetLOD(o.lod ? 1 : 0);
+  mapper->SetExactEvaluation(o.exact ? 1 : 0);
   mapper->SetBackend(o.backend == "cpu" ? vtkRBFVolumeMapper::BACKEND_CPU
       : o.backend == "cuda"              ? vtkRBFVolumeMapper::BACKEND_CUDA
                                          : vtkRBFVolumeMapper::BACKEND_AUTO);

@@ -157,14 +157,15 @@ RBF_HOSTDEV RBF_INLINE void slotWeights(
  * caller sums a depth's slot terms with pairwiseSlots, absent slots and slots of weight 0
  * as 0.
  */
-template <int Blend, bool Grad>
+template <int Blend, bool Grad, bool Fast = false>
 RBF_HOSTDEV RBF_INLINE void termContribution(float wt, float inv, float wgx, float wgy,
   float wgz, float sgx, float sgy, float sgz, float mx, float my, float mz, float ix, float iy,
   float iz, float w0, float w1, float px, float py, float pz, float& tv, float& tgx, float& tgy,
   float& tgz)
 {
   const float dx = (px - mx) * ix, dy = (py - my) * iy, dz = (pz - mz) * iz;
-  const float e = w1 * gaussExp(-0.5f * (dx * dx + dy * dy + dz * dz));
+  const float x = -0.5f * (dx * dx + dy * dy + dz * dz);
+  const float e = w1 * (Fast ? gaussExpFast(x) : gaussExp(x));
   const float g = w0 + e;
   const float b = wt * inv;
   tv = b * g;
@@ -183,12 +184,12 @@ RBF_HOSTDEV RBF_INLINE void termContribution(float wt, float inv, float wgx, flo
   }
 }
 
-template <int Blend, bool Grad>
+template <int Blend, bool Grad, bool Fast = false>
 RBF_HOSTDEV RBF_INLINE void slotContribution(const SlotWeights<Blend>& w, int i, float mx,
   float my, float mz, float ix, float iy, float iz, float w0, float w1, float px, float py,
   float pz, float& tv, float& tgx, float& tgy, float& tgz)
 {
-  termContribution<Blend, Grad>(w.wt[i], w.inv, Grad ? w.wgx[i] : 0.0f, Grad ? w.wgy[i] : 0.0f,
+  termContribution<Blend, Grad, Fast>(w.wt[i], w.inv, Grad ? w.wgx[i] : 0.0f, Grad ? w.wgy[i] : 0.0f,
     Grad ? w.wgz[i] : 0.0f, w.sgx, w.sgy, w.sgz, mx, my, mz, ix, iy, iz, w0, w1, px, py, pz, tv,
     tgx, tgy, tgz);
 }
@@ -271,7 +272,7 @@ namespace detail
 /// Slot i of a depth from its node (NoNode or weight 0: nothing): the slot's cell, its
 /// NodeTerm (two 128-bit loads on the GPU, of the node or of its precomputed term) and its
 /// contribution. What the plain descent and the node-index cache both evaluate.
-template <int Blend, bool Grad>
+template <int Blend, bool Grad, bool Fast = false>
 RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, int i,
   const SlotWeights<Blend>& w, const AxisState& ax, const AxisState& ay, const AxisState& az,
   float cellSize, float px, float py, float pz)
@@ -284,7 +285,7 @@ RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, i
   const int cy = (s & 2) ? ay.nbr : ay.own;
   const int cz = (s & 4) ? az.nbr : az.own;
   const NodeTerm t = slotTerm(tree, node, cx, cy, cz, cellSize);
-  slotContribution<Blend, Grad>(
+  slotContribution<Blend, Grad, Fast>(
     w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0, t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
   return r;
 }
@@ -328,7 +329,7 @@ RBF_HOSTDEV RBF_INLINE bool tailMisses(
  * it here gets exactly evaluate(0..d), bit for bit.
  * cull (value only, grad null): stop early where the sample is known to be invisible.
  */
-template <int Blend>
+template <int Blend, bool Fast = false>
 RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int minLevel,
   int maxLevel, Vec3* grad, float start = 0.0f, TailCull* cull = nullptr)
 {
@@ -394,9 +395,9 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
     detail::slotWeights<Blend>(ax, ay, az, w);
     const float cellSize = 1.0f / static_cast<float>(res);
     const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
-      return grad ? detail::nodeSlot<Blend, true>(tree, slotNode[i], i, w, ax, ay, az, cellSize,
-                      px, py, pz)
-                  : detail::nodeSlot<Blend, false>(tree, slotNode[i], i, w, ax, ay, az,
+      return grad ? detail::nodeSlot<Blend, true, Fast>(tree, slotNode[i], i, w, ax, ay, az,
+                      cellSize, px, py, pz)
+                  : detail::nodeSlot<Blend, false, Fast>(tree, slotNode[i], i, w, ax, ay, az,
                       cellSize, px, py, pz);
     });
     value += sum.v;
@@ -417,6 +418,19 @@ RBF_HOSTDEV RBF_INLINE float evaluateBlend(
   const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, TailCull* cull = nullptr)
 {
   return evaluateBlendRange<Blend>(tree, u, 0, maxLevel, grad, 0.0f, grad ? nullptr : cull);
+}
+
+/**
+ * The renderer's fast evaluation of F (RenderParams::exactEvaluation off): evaluateBlend's
+ * descent, weights and order of sums with the fast exponential (gaussExpFast: truncated
+ * support, cheaper polynomial), within the error budget of Docs/Rendering.md ("Error
+ * budget"; core.TestFastEvaluate). The fitter and the sampler use evaluateBlend.
+ */
+template <int Blend>
+RBF_HOSTDEV RBF_INLINE float evaluateBlendFast(
+  const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, TailCull* cull = nullptr)
+{
+  return evaluateBlendRange<Blend, true>(tree, u, 0, maxLevel, grad, 0.0f, grad ? nullptr : cull);
 }
 
 /// Runtime blend dispatch: blend is 1, 4 or 8 (anything else is treated as 8).

@@ -209,7 +209,7 @@ struct DepthSum
  * depth, so the depths side by side instead (the same weights slotWeights gives each depth,
  * the same sums in the same order). Adds depths [d0, depths) onto *s.
  */
-template <int Blend, bool Grad>
+template <int Blend, bool Grad, bool Fast>
 RBF_HOSTDEV RBF_INLINE void cachedSingleSlot(
   const SlotCache<Blend, true>& cache, float px, float py, float pz, int d0, int depths, DepthSum* s)
 {
@@ -228,7 +228,7 @@ RBF_HOSTDEV RBF_INLINE void cachedSingleSlot(
   for (int d = lane0; d < lanes; ++d)
   {
     const typename SlotCache<Blend, true>::SlotTerms& t = cache.term;
-    detail::slotContribution<Blend, Grad>(w, 0, t.mx[0][d], t.my[0][d], t.mz[0][d], t.ix[0][d],
+    detail::slotContribution<Blend, Grad, Fast>(w, 0, t.mx[0][d], t.my[0][d], t.mz[0][d], t.ix[0][d],
       t.iy[0][d], t.iz[0][d], t.w0[0][d], t.w1[0][d], px, py, pz, tv[d], tgx[d], tgy[d], tgz[d]);
   }
   for (int d = d0; d < depths; ++d)
@@ -329,7 +329,7 @@ RBF_HOSTDEV RBF_INLINE void laneWeights(
  * functions: neighbourWeight, slotProduct, termContribution, the same order of sums), so the
  * value and gradient are the plain descent's bit for bit. Adds depths [d0, depths) onto *s.
  */
-template <int Blend, bool Grad>
+template <int Blend, bool Grad, bool Fast>
 RBF_HOSTDEV RBF_INLINE void cachedLanes(
   const SlotCache<Blend, true>& cache, float px, float py, float pz, int d0, int depths, DepthSum* s)
 {
@@ -355,7 +355,7 @@ RBF_HOSTDEV RBF_INLINE void cachedLanes(
   float tv[C][M], tgx[C][M], tgy[C][M], tgz[C][M];
   const auto slotLane = [&](int i, int d) {
     float v = 0.0f, a = 0.0f, b = 0.0f, c = 0.0f;
-    detail::termContribution<Blend, Grad>(wt[i][d], inv[d], wgx[i][d], wgy[i][d], wgz[i][d],
+    detail::termContribution<Blend, Grad, Fast>(wt[i][d], inv[d], wgx[i][d], wgy[i][d], wgz[i][d],
       sgx[d], sgy[d], sgz[d], t.mx[i][d], t.my[i][d], t.mz[i][d], t.ix[i][d], t.iy[i][d],
       t.iz[i][d], t.w0[i][d], t.w1[i][d], px, py, pz, v, a, b, c);
     // No mask: lanes outside [d0, depths) are never summed, and an absent slot (its
@@ -432,7 +432,7 @@ RBF_HOSTDEV RBF_INLINE void cachedLanes(
 }
 
 /// Node indices cached only: depth after depth as evaluateBlendRange, with its tail test.
-template <int Blend, bool Terms, bool Grad>
+template <int Blend, bool Terms, bool Grad, bool Fast>
 RBF_HOSTDEV RBF_INLINE void cachedNodes(const OctreeView& tree, const SlotCache<Blend, Terms>& cache,
   float px, float py, float pz, int d0, int depths, TailCull* cull, DepthSum* s)
 {
@@ -454,7 +454,7 @@ RBF_HOSTDEV RBF_INLINE void cachedNodes(const OctreeView& tree, const SlotCache<
     detail::slotWeights<Blend, Grad>(ax, ay, az, w);
     const float cellSize = 1.0f / static_cast<float>(res);
     const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
-      return detail::nodeSlot<Blend, Grad>(
+      return detail::nodeSlot<Blend, Grad, Fast>(
         tree, cache.node[d][i], i, w, ax, ay, az, cellSize, px, py, pz);
     });
     s->v += sum.v;
@@ -472,7 +472,7 @@ RBF_HOSTDEV RBF_INLINE void cachedNodes(const OctreeView& tree, const SlotCache<
  * gradient bit for bit, without repeating the descent (and with Terms the node reads) for
  * the depths whose cells have not changed since the cache's last point.
  */
-template <int Blend, bool Terms, bool Grad>
+template <int Blend, bool Terms, bool Grad, bool Fast>
 RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int minLevel,
   int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start, TailCull* cull)
 {
@@ -484,11 +484,11 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
   const int depths = cache.update(tree, px, py, pz, depthLimit);
   const int d0 = minLevel < 0 ? 0 : minLevel;
   if constexpr (Blend == 1 && Terms)
-    cachedSingleSlot<Blend, Grad>(cache, px, py, pz, d0, depths, &s);
+    cachedSingleSlot<Blend, Grad, Fast>(cache, px, py, pz, d0, depths, &s);
   else if constexpr (Terms)
-    cachedLanes<Blend, Grad>(cache, px, py, pz, d0, depths, &s);
+    cachedLanes<Blend, Grad, Fast>(cache, px, py, pz, d0, depths, &s);
   else
-    cachedNodes<Blend, Terms, Grad>(tree, cache, px, py, pz, d0, depths, cull, &s);
+    cachedNodes<Blend, Terms, Grad, Fast>(tree, cache, px, py, pz, d0, depths, cull, &s);
   if (Grad)
     *grad = make_vec3(s.gx, s.gy, s.gz);
   return s.v;
@@ -497,16 +497,17 @@ RBF_HOSTDEV RBF_INLINE float evaluateCached(const OctreeView& tree, Vec3 u, int 
 
 /// evaluateBlendRange(tree, u, minLevel, maxLevel, grad, start) through a SlotCache: the
 /// same value bit for bit (what the fitter's error pass adds along a row of samples).
-template <int Blend, bool Terms>
+template <int Blend, bool Terms, bool Fast = false>
 RBF_HOSTDEV inline float evaluateBlendRangeCached(const OctreeView& tree, Vec3 u, int minLevel,
   int maxLevel, Vec3* grad, SlotCache<Blend, Terms>& cache, float start = 0.0f,
   TailCull* cull = nullptr)
 {
   if (tree.nodeCount == 0 || tree.levels > SlotCache<Blend, Terms>::MaxDepth)
-    return evaluateBlendRange<Blend>(tree, u, minLevel, maxLevel, grad, start, grad ? nullptr : cull);
-  return grad ? detail::evaluateCached<Blend, Terms, true>(
+    return evaluateBlendRange<Blend, Fast>(
+      tree, u, minLevel, maxLevel, grad, start, grad ? nullptr : cull);
+  return grad ? detail::evaluateCached<Blend, Terms, true, Fast>(
                   tree, u, minLevel, maxLevel, grad, cache, start, nullptr)
-              : detail::evaluateCached<Blend, Terms, false>(
+              : detail::evaluateCached<Blend, Terms, false, Fast>(
                   tree, u, minLevel, maxLevel, grad, cache, start, cull);
 }
 
@@ -515,6 +516,16 @@ RBF_HOSTDEV inline float evaluateBlendCached(const OctreeView& tree, Vec3 u, int
   Vec3* grad, SlotCache<Blend, Terms>& cache, TailCull* cull = nullptr)
 {
   return evaluateBlendRangeCached<Blend, Terms>(tree, u, 0, maxLevel, grad, cache, 0.0f, cull);
+}
+
+/// evaluateBlendFast through a SlotCache (the CPU ray caster's fast evaluation): the same
+/// value and gradient as evaluateBlendFast bit for bit.
+template <int Blend, bool Terms>
+RBF_HOSTDEV inline float evaluateBlendCachedFast(const OctreeView& tree, Vec3 u, int maxLevel,
+  Vec3* grad, SlotCache<Blend, Terms>& cache, TailCull* cull = nullptr)
+{
+  return evaluateBlendRangeCached<Blend, Terms, true>(
+    tree, u, 0, maxLevel, grad, cache, 0.0f, cull);
 }
 
 } // namespace rbf

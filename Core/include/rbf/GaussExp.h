@@ -78,7 +78,48 @@ RBF_HOSTDEV RBF_INLINE float expNonPositive(float x)
   return selectBits(x < -87.0f, 0.0f, e);
 }
 
+/// Below this exponent the fast exponential is 0: the truncated support of the Gaussians in
+/// the renderer's fast evaluation (exp(-24) = 3.8e-11 of a node's weight w1).
+constexpr float FastExpCutoff = 24.0f;
+
+/**
+ * exp(x) for x <= 0, the renderer's fast evaluation (RenderParams::exactEvaluation off):
+ * 2^(x log2 e) split into 2^n 2^f, |f| <= 1/2, with a degree-4 polynomial for 2^f fitted
+ * for relative error (2.7e-6 at most over [-1/2, 1/2]) and no Cody-Waite split (the product
+ * x log2 e rounds by at most 24 x 2^-24 in the exponent, a relative 1e-6 where the result is
+ * below exp(-18)). 0 below -FastExpCutoff (truncated support). Docs/Rendering.md, "Error
+ * budget", adds these up.
+ */
+RBF_HOSTDEV RBF_INLINE float fastExpNonPositive(float x)
+{
+  const float magic = 12582912.0f; // 1.5 * 2^23: y + magic rounds y to an integer
+  const float y = selectBits(x < -FastExpCutoff, -FastExpCutoff, x) * 1.44269504088896341f;
+  const float k = y + magic;
+  const float n = k - magic; // rint(y), |n| <= 35
+  const int32_t ni = floatAsBits(k) - floatAsBits(magic);
+  const float f = y - n;
+  float p = 9.570101276040077e-3f;
+  p = p * f + 5.591786280274391e-2f;
+  p = p * f + 2.40247443318367e-1f;
+  p = p * f + 6.931217908859253e-1f;
+  p = p * f + 9.999992847442627e-1f;
+  const float e = p * bitsAsFloat(static_cast<int32_t>(static_cast<uint32_t>(ni + 127) << 23));
+  return selectBits(x < -FastExpCutoff, 0.0f, e);
+}
+
 } // namespace detail
+
+/// exp(x) of the Gaussian (x <= 0) in the renderer's fast evaluation: detail::
+/// fastExpNonPositive on the host; on the device the hardware exp2 (__expf), whose error
+/// (2 ulp + 2^-21.4 |x| relative) is within the same budget, with the same cutoff.
+RBF_HOSTDEV RBF_INLINE float gaussExpFast(float x)
+{
+#if defined(__CUDA_ARCH__)
+  return x < -FastExpCutoff ? 0.0f : __expf(x);
+#else
+  return detail::fastExpNonPositive(x);
+#endif
+}
 
 /**
  * exp(x) of the Gaussian (x <= 0). Host: expNonPositive (vectorisable; libm's expf is a

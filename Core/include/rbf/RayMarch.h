@@ -265,24 +265,64 @@ RBF_HOSTDEV RBF_INLINE int lastMemberBefore(
 
 /// Which per-ray evaluator castRay uses: the plain evaluator at every sample, or through a
 /// SlotCache of node indices and NodeTerm constants. Both give the same image bit for bit;
-/// they differ in speed and per-ray memory (DefaultRayCacheMode, RayCast.h).
+/// they differ in speed and per-ray memory (DefaultRayCacheMode, RayCast.h). RayCacheFast
+/// added to either evaluates with evaluateBlendFast's arithmetic (RenderParams::
+/// exactEvaluation off): the same descent and skipping, the fast exponential.
 enum RayCacheMode : int
 {
   RayCacheNone = 0,
+  RayCacheFast = 1,
   RayCacheTerms = 2
 };
 
-/// The evaluator of one ray: evaluateBlend and the skip test's descent, optionally sharing
-/// one SlotCache (the skip test reads the own-cell path of the same descent).
+/// The evaluator of one ray: evaluateBlend (or evaluateBlendFast) and the skip test's
+/// descent, optionally sharing one SlotCache (the skip test reads the own-cell path of the
+/// same descent).
 template <int Blend, int Mode>
 struct RayEval
 {
+  enum : bool
+  {
+    Fast = (Mode & RayCacheFast) != 0
+  };
   SlotCache<Blend, true> cache;
-  RBF_HOSTDEV void reset() { cache.reset(); }
+  /// Caches of the six rays parallel to this one through the points u +- h e_a of a
+  /// central-difference normal (offsetValue), each reset on its first use in a ray.
+  SlotCache<Blend, true> offsetCache[6];
+  unsigned offsetLive;
+  RBF_HOSTDEV void reset()
+  {
+    cache.reset();
+    offsetLive = 0;
+  }
   RBF_HOSTDEV float value(
     const OctreeView& tree, Vec3 u, int level, Vec3* grad, TailCull* cull = nullptr)
   {
-    return evaluateBlendCached<Blend>(tree, u, level, grad, cache, cull);
+    return Fast ? evaluateBlendCachedFast<Blend>(tree, u, level, grad, cache, cull)
+                : evaluateBlendCached<Blend>(tree, u, level, grad, cache, cull);
+  }
+  /**
+   * The value (no gradient, no early out) at u on the i-th of six rays parallel to this
+   * one (i = 0..5, one per offset of a central difference, the same i for the same offset
+   * along the ray): evaluateBlend's value (evaluateBlendFast's when Fast) bit for bit,
+   * through that ray's own descent cache, so consecutive samples' offset points share their
+   * descent as the samples do.
+   */
+  RBF_HOSTDEV float offsetValue(const OctreeView& tree, int i, Vec3 u, int level)
+  {
+    if (!((offsetLive >> i) & 1u))
+    {
+      offsetCache[i].reset();
+      offsetLive |= 1u << i;
+    }
+    return Fast ? evaluateBlendCachedFast<Blend>(tree, u, level, nullptr, offsetCache[i])
+                : evaluateBlendCached<Blend>(tree, u, level, nullptr, offsetCache[i]);
+  }
+  /// The same evaluation at a point off the ray (no cache: the ray's stays as it is).
+  RBF_HOSTDEV float pointValue(const OctreeView& tree, Vec3 u, int level, Vec3* grad = nullptr)
+  {
+    return Fast ? evaluateBlendFast<Blend>(tree, u, level, grad)
+                : evaluateBlend<Blend>(tree, u, level, grad);
   }
   /// skippableCell through the cache (same result).
   template <typename Pred>
@@ -315,14 +355,24 @@ struct RayEval
   }
 };
 
-template <int Blend>
-struct RayEval<Blend, RayCacheNone>
+/// The plain descent at every sample (the GPU's), exact or fast.
+template <int Blend, bool FastEval>
+struct RayEvalPlain
 {
   RBF_HOSTDEV void reset() {}
   RBF_HOSTDEV float value(
     const OctreeView& tree, Vec3 u, int level, Vec3* grad, TailCull* cull = nullptr)
   {
-    return evaluateBlend<Blend>(tree, u, level, grad, cull);
+    return FastEval ? evaluateBlendFast<Blend>(tree, u, level, grad, cull)
+                    : evaluateBlend<Blend>(tree, u, level, grad, cull);
+  }
+  RBF_HOSTDEV float pointValue(const OctreeView& tree, Vec3 u, int level, Vec3* grad = nullptr)
+  {
+    return value(tree, u, level, grad);
+  }
+  RBF_HOSTDEV float offsetValue(const OctreeView& tree, int, Vec3 u, int level)
+  {
+    return value(tree, u, level, nullptr);
   }
   template <typename Pred>
   RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
@@ -330,6 +380,15 @@ struct RayEval<Blend, RayCacheNone>
   {
     return skippableCell(tree, u, cell, pred, maxLevel, deepest);
   }
+};
+
+template <int Blend>
+struct RayEval<Blend, RayCacheNone> : RayEvalPlain<Blend, false>
+{
+};
+template <int Blend>
+struct RayEval<Blend, RayCacheNone | RayCacheFast> : RayEvalPlain<Blend, true>
+{
 };
 
 struct CompositeSkip

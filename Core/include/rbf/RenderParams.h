@@ -115,6 +115,13 @@ struct RenderParams
   int32_t gradientOpacity;
   float gradientScale;
   float gradientOpacityTable[GradientTableSize];
+
+  /// How the CPU backend evaluates F: false (default) = the fast evaluation
+  /// (evaluateBlendFast: truncated support and a cheaper exponential, within the error
+  /// budget of Docs/Rendering.md, "Error budget"); true = the exact evaluator the fitter and
+  /// the sampler use (evaluateBlend). castRay<Mode> evaluates as its Mode says (RayCacheFast).
+  /// Scene records made before this field load as exact (what they were rendered with).
+  bool exactEvaluation;
 };
 
 } // namespace rbf
