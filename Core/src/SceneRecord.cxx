@@ -145,15 +145,21 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
       offsetof(OctreeView, skipGrid) == 48 && ViewNow == 64,
     "RenderParams layout");
-  // Records made before gradient opacity or piece clipping end RenderParams before them
-  // (they load as off).
-  constexpr size_t PieceBytes = sizeof(RenderParams) - offsetof(RenderParams, pieceFaces);
+  // Records made before gradient opacity, piece clipping or exactEvaluation end RenderParams
+  // before them: they load with gradient opacity and piece clipping off, and exact (what they
+  // were rendered with).
   constexpr size_t GradientBytes = sizeof(RenderParams) - offsetof(RenderParams, gradientOpacity);
-  size_t viewBytes = 0;
-  for (size_t tail : { size_t(0), PieceBytes, GradientBytes })
+  constexpr size_t PieceBytes = sizeof(RenderParams) - offsetof(RenderParams, pieceFaces);
+  constexpr size_t ExactBytes = sizeof(RenderParams) - offsetof(RenderParams, exactEvaluation);
+  static_assert(ExactBytes < PieceBytes && PieceBytes < GradientBytes, "appended in this order");
+  size_t viewBytes = 0, tailBytes = 0;
+  for (size_t tail : { size_t(0), ExactBytes, PieceBytes, GradientBytes })
     for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
       if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
+      {
         viewBytes = v;
+        tailBytes = tail;
+      }
   if (viewBytes == 0)
     return fail(err, path + ": recorded with another RenderParams layout (" +
         std::to_string(h.paramsSize) + " bytes, this build has " +
@@ -170,6 +176,8 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     std::memset(dst, 0, sizeof(RenderParams));
     std::memcpy(dst, raw.data(), viewBytes);
     std::memcpy(dst + ViewNow, raw.data() + viewBytes, raw.size() - viewBytes);
+    if (tailBytes >= ExactBytes)
+      rec.params.exactEvaluation = true;
   }
   const uint64_t grid = (h.flags & HasSkipGrid) ? gridCells(rec.params.tree.skipGridDepth) : 0;
   if ((h.flags & HasSkipGrid) && grid == 0)

@@ -129,6 +129,13 @@ struct RenderParams
   float pieceLo[3], pieceHi[3];
   Vec3 dataRayOrigin, dataRayOriginDx, dataRayOriginDy;
   Vec3 dataRayDir, dataRayDirDx, dataRayDirDy;
+
+  /// How the CPU backend evaluates F: false (default) = the fast evaluation
+  /// (evaluateBlendFast: truncated support and a cheaper exponential, within the error
+  /// budget of Docs/Rendering.md, "Error budget"); true = the exact evaluator the fitter and
+  /// the sampler use (evaluateBlend). castRay<Mode> evaluates as its Mode says (RayCacheFast).
+  /// Scene records made before this field load as exact (what they were rendered with).
+  bool exactEvaluation;
 };
 
 } // namespace rbf
