@@ -11,6 +11,10 @@ foreach(_b IN LISTS _rbf_benchmarks)
   target_compile_definitions(${_b} PRIVATE RBF_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
 endforeach()
 
+# Skip grid build time and size of fitted octrees (VTK-free); Docs/Rendering.md has the table.
+add_executable(SkipGridBenchmark SkipGridBenchmark.cxx)
+target_link_libraries(SkipGridBenchmark PRIVATE rbfcore)
+
 # CUDA ray caster (VTK-free: links only rbfcore, so the GPU pack needs no VTK libraries);
 # Docs/CUDA.md has the command lines and the table.
 if(RBF_ENABLE_CUDA)

@@ -6,11 +6,13 @@
 // their ratio, and the memory each holds for the volume.
 //
 //   RenderBenchmark [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]
-//                   [--quick] [--grid-ab] [--grid-depth D] [--depth-ab D]
+//                   [--quick] [--grid-ab] [--grid-depth D] [--depth-ab D] [--record DIR]
 //
 // --grid-ab: also time each RBF row with the skip grid off (UseSkipGrid 0: empty-space
 //      skipping by node bounds only), the same mapper and octree, right after it.
-// --grid-depth D: the RBF mapper's SkipGridDepth (default 7).
+// --grid-depth D: the RBF mapper's SkipGridDepth (default rbf::preferredSkipGridDepth, 6).
+// --record DIR: the RBF mapper records its frames into DIR (an existing folder) as
+//      rbf::SceneRecord files, to replay them without VTK (Docs/SceneReplay.md).
 // --depth-ab D: also time each RBF row with SkipGridDepth D, the same mapper right after
 //      it (the grid is remade in the warm-up frame: not timed), and give its memory.
 //
@@ -227,7 +229,7 @@ void pairedMedianMs(vtkRenderWindow* a, vtkRenderWindow* b, int frames, double* 
 
 int main(int argc, char* argv[])
 {
-  std::string data = RBF_BENCH_DATA_DIR, cache = "/tmp", which = "unc,rm";
+  std::string data = RBF_BENCH_DATA_DIR, cache = "/tmp", which = "unc,rm", record;
   int size = 512, frames = 3;
   bool quick = false;
   bool gridAB = false;
@@ -251,13 +253,15 @@ int main(int argc, char* argv[])
       gridAB = true;
     else if (a == "--grid-depth" && i + 1 < argc)
       gridDepth = std::max(1, std::min(8, std::atoi(argv[++i])));
+    else if (a == "--record" && i + 1 < argc)
+      record = argv[++i];
     else if (a == "--depth-ab" && i + 1 < argc)
       depthAB = std::max(1, std::min(8, std::atoi(argv[++i])));
     else
     {
       std::fprintf(stderr,
         "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick] [--grid-ab]\n"
-        "       [--grid-depth D] [--depth-ab D]\n",
+        "       [--grid-depth D] [--depth-ab D] [--record DIR]\n",
         argv[0]);
       return 2;
     }
@@ -385,6 +389,8 @@ int main(int argc, char* argv[])
       m->SetInputDataObject(ds.htg);
       m->SetBackendToCPU();
       m->SetSkipGridDepth(gridDepth);
+      if (!record.empty())
+        m->SetSceneRecordDirectory(record.c_str());
       m->SetBlend(c.blend);
       m->SetLOD(c.lod ? 1 : 0);
       m->SetAutoAdjustSampleDistances(0);

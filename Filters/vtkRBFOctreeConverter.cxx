@@ -19,7 +19,9 @@
 #include "vtkUnsignedShortArray.h"
 
 #include "rbf/Evaluate.h"
+#include "rbf/Bounds.h"
 #include "rbf/Octree.h"
+#include "rbf/RenderMemory.h"
 
 #include <algorithm>
 #include <cmath>
@@ -436,6 +438,14 @@ bool vtkRBFOctreeConverter::ToHyperTreeGrid(const rbf::Octree& tree, vtkHyperTre
   double countD = static_cast<double>(count), bytes = 32.0 * static_cast<double>(count);
   addDoubles(fd, "RBFCount", &countD, 1);
   addDoubles(fd, "RBFNodeBytes", &bytes, 1);
+  // What vtkRBFVolumeMapper will hold on the host to render it (CPU backend, default skip
+  // grid depth; its GetVolumeMemorySize), so that ParaView's Information panel shows it.
+  const rbf::RenderMemory rm = rbf::plannedRenderMemory(
+    tree, rbf::preferredSkipGridDepth, rbf::tailBoundsWanted(false, levels));
+  double renderBytes = static_cast<double>(rm.octree()),
+         gridBytes = static_cast<double>(rm.skipGrid);
+  addDoubles(fd, "RBFRenderMemoryBytes", &renderBytes, 1);
+  addDoubles(fd, "RBFSkipGridBytes", &gridBytes, 1);
   htg->Modified();
   return true;
 }

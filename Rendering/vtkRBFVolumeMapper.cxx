@@ -30,6 +30,7 @@
 #include "rbf/Bounds.h"
 #include "rbf/Evaluate.h"
 #include "rbf/Render.h"
+#include "rbf/RenderMemory.h"
 #ifdef RBF_HAVE_CUDA
 #include "rbf/CudaRender.h"
 #endif
@@ -133,11 +134,8 @@ namespace
 // that may use them they would cost the first frame time and 4 bytes per node for nothing.
 bool tailsWanted(int backend, int levels)
 {
-  if (levels > rbf::SlotCache<4, true>::MaxDepth)
-  {
-    return true;
-  }
-  return backend != vtkRBFVolumeMapper::BACKEND_CPU && rbf::cudaAvailable();
+  return rbf::tailBoundsWanted(
+    backend != vtkRBFVolumeMapper::BACKEND_CPU && rbf::cudaAvailable(), levels);
 }
 
 // Where wanted, once per input (an abort leaves the octree without them: the same image,
@@ -266,10 +264,23 @@ double* vtkRBFVolumeMapper::GetBounds()
 //------------------------------------------------------------------------------
 vtkIdType vtkRBFVolumeMapper::GetVolumeMemorySize()
 {
-  const rbf::Octree& t = this->Internal->Tree;
-  return static_cast<vtkIdType>(
-    (t.nodes.size() * sizeof(rbf::PackedNode) + t.tails.size() * sizeof(uint32_t) +
-      t.skipGrid.size() * sizeof(uint32_t)));
+  return static_cast<vtkIdType>(rbf::renderMemory(this->Internal->Tree).octree());
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkRBFVolumeMapper::GetHostMemoryBytes()
+{
+  const Internals& in = *this->Internal;
+  rbf::RenderMemory m = rbf::renderMemory(in.Tree);
+  m.frame = in.Image.capacity() * sizeof(uint8_t) +
+    (in.DepthLimit.capacity() + in.ZBuffer.capacity()) * sizeof(float);
+  return static_cast<vtkIdType>(m.total());
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkRBFVolumeMapper::GetDeviceMemoryBytes()
+{
+  return static_cast<vtkIdType>(this->Internal->Gpu.deviceBytes());
 }
 
 //------------------------------------------------------------------------------
@@ -548,4 +559,6 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
      << (this->SceneRecordDirectory ? this->SceneRecordDirectory : "(none)") << "\n";
   os << indent << "LastRenderTime: " << this->LastRenderTime << "\n";
   os << indent << "VolumeMemorySize: " << this->GetVolumeMemorySize() << "\n";
+  os << indent << "HostMemoryBytes: " << this->GetHostMemoryBytes() << "\n";
+  os << indent << "DeviceMemoryBytes: " << this->GetDeviceMemoryBytes() << "\n";
 }

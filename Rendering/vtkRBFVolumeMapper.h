@@ -189,9 +189,9 @@ public:
 
   ///@{
   /**
-   * Skip empty space with the skip grid too: 128^3 (and coarser, for reduced levels of
+   * Skip empty space with the skip grid too: 64^3 (and coarser, for reduced levels of
    * detail) conservative bounds of the reconstructed function (rbf::computeSkipGrid,
-   * 9.1 MiB, made once per input), finer than the node cells where the octree stops
+   * 1.1 MiB, made once per input), finer than the node cells where the octree stops
    * early, e.g. the air next to a surface inside a coarse leaf. Never changes the image;
    * off only to measure it (the grid is made either way). Initial value is 1 (on).
    */
@@ -207,7 +207,7 @@ public:
    * made about 8x faster and takes 8x less memory (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB), at
    * some frame time where coarse leaves border visible matter (Docs/Rendering.md, "Skip
    * grid depth"). Never changes the image. Changing it remakes the grid before the next
-   * frame. Initial value is 7.
+   * frame. Initial value is 6.
    */
   vtkSetClampMacro(SkipGridDepth, int, 1, 8);
   vtkGetMacro(SkipGridDepth, int);
@@ -243,6 +243,22 @@ public:
   /// the CUDA backend (Auto with a usable device, or CUDA) and for octrees deeper than the
   /// CPU's descent cache, 12 levels: the CPU's cached evaluation has no use for them).
   vtkIdType GetVolumeMemorySize();
+
+  /**
+   * Render-time memory on the host, in bytes, as of now (read it after a render): the
+   * octree's nodes and acceleration structures (GetVolumeMemorySize()) plus the per-frame
+   * image and depth buffers the mapper keeps between frames (rbf::renderMemory; `rbf info`
+   * prints the octree's share). 0 before the input was first read.
+   */
+  vtkIdType GetHostMemoryBytes();
+
+  /**
+   * Render-time memory on the GPU, in bytes, as of now (read it after a render): the device
+   * copy of the octree (nodes, node constants, tail bounds, skip grid) and the CUDA frame
+   * buffers this mapper holds (rbf::CudaRenderContext::deviceBytes). 0 without CUDA, before
+   * the first CUDA frame and after ReleaseGraphicsResources.
+   */
+  vtkIdType GetDeviceMemoryBytes();
 
   ///@{
   /// vtkAbstractVolumeMapper API.

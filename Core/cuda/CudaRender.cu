@@ -75,6 +75,11 @@ struct FrameBuffers
     }
     return true;
   }
+  std::size_t bytes() const
+  {
+    return params.bytes + depthLimit.bytes + rgba.bytes + rgba8.bytes + depth.bytes +
+      wavefront.bytes();
+  }
   void release()
   {
     params.release();
@@ -310,6 +315,14 @@ int CudaRenderContext::uploads() const
 {
   std::lock_guard<std::mutex> lock(this->State->mutex);
   return this->State->nodes.uploads();
+}
+
+std::size_t CudaRenderContext::deviceBytes() const
+{
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  const CudaOctreeBuffer& n = this->State->nodes;
+  return n.bytes() + n.termBytes() + n.tailBytes() + n.skipGridBytes() +
+    this->State->frames.bytes();
 }
 
 std::string CudaRenderContext::lastError() const

@@ -19,6 +19,11 @@ struct WavefrontBuffers
 {
   DeviceBuffer rays, listA, listB, flags, counts, samplesIn, samplesSteps, samplesOut, selected,
     scratch;
+  std::size_t bytes() const
+  {
+    return rays.bytes + listA.bytes + listB.bytes + flags.bytes + counts.bytes +
+      samplesIn.bytes + samplesSteps.bytes + samplesOut.bytes + selected.bytes + scratch.bytes;
+  }
   void release()
   {
     rays.release();

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The skip grid: per depth 1..g a bound of F over every cell, finer than the node bounds
-// inside leaves shallower than g (their cells bounded piecewise by the Bounder).
+// inside leaves shallower than g (their cells bounded piecewise by the Bounder, one depth
+// finer than the grid keeps: the hull of the eight halves' bounds is tighter than a cell's
+// own bound, while storing the halves would cost 8x the memory).
 #include "BoundsWalk.h"
 
 #include <memory>
@@ -18,7 +20,10 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
   const int maxDepth = std::min(8, static_cast<int>(tree.info.log2N) - 1);
   if (count == 0 || depth < 1 || depth > maxDepth || !(tree.info.boundHi > tree.info.boundLo))
     return true; // no grid: skipping by node bounds only
-  const int g = depth;
+  // Boxes are bounded down to depth + 1 where the cube allows (a leaf's virtual sub-boxes
+  // stop at log2N - 1, as the node bounds' do; the work grid at 8 at most); grids 1..depth
+  // are kept.
+  const int g = std::min(depth + 1, maxDepth);
   // Cells of grid d under a node of depth d take its stored codes; cells inside a shallower
   // leaf get an interval here, quantised once the rounding margin (from every box's
   // magnitude) is known.
@@ -135,8 +140,38 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
     grid[i] = cl <= ch ? static_cast<uint32_t>(cl) | (static_cast<uint32_t>(ch) << 16)
                        : static_cast<uint32_t>(n.vmin) | (static_cast<uint32_t>(n.vmax) << 16);
   }
+  // A cell inside a leaf shallower than its depth: its eight halves (grid d + 1) are boxes
+  // of the same leaf, bounded for every truncation at the leaf's depth or deeper, so their
+  // hull bounds the cell for those truncations too. Cells whose halves are octree nodes are
+  // left alone: a node's codes hold only from its own depth on, one deeper than the cell.
+  for (int d = std::min(depth, g - 1); d >= 1; --d)
+  {
+    const size_t r = size_t(1) << d;
+    for (size_t z = 0; z < r; ++z)
+      for (size_t y = 0; y < r; ++y)
+        for (size_t x = 0; x < r; ++x)
+        {
+          if (owner[gridCell(d + 1, 2 * x, 2 * y, 2 * z)] == NoNode)
+            continue;
+          uint32_t lo = 0xFFFFu, hi = 0u;
+          for (int c = 0; c < 8; ++c)
+          {
+            const uint32_t q =
+              grid[gridCell(d + 1, 2 * x + (c & 1), 2 * y + ((c >> 1) & 1), 2 * z + (c >> 2))];
+            lo = std::min(lo, q & 0xFFFFu);
+            hi = std::max(hi, q >> 16);
+          }
+          uint32_t& cell = grid[gridCell(d, x, y, z)];
+          lo = std::max(lo, cell & 0xFFFFu);
+          hi = std::min(hi, cell >> 16);
+          if (lo <= hi)
+            cell = lo | (hi << 16);
+        }
+  }
+  grid.resize(skipGridOffset(depth + 1));
+  grid.shrink_to_fit();
   tree.skipGrid.swap(grid);
-  tree.skipGridDepth = g;
+  tree.skipGridDepth = depth;
   if (control.progress)
     control.progress(1.0);
   return true;

@@ -211,11 +211,11 @@
         <BooleanDomain name="bool" />
         <Documentation>Jitter ray starts against wood-grain artefacts.</Documentation>
       </IntVectorProperty>
-      <IntVectorProperty command="SetSkipGridDepth" default_values="7"
+      <IntVectorProperty command="SetSkipGridDepth" default_values="6"
                          name="RBFSkipGridDepth" label="Skip Grid Depth"
                          number_of_elements="1" panel_visibility="advanced">
         <IntRangeDomain name="range" min="1" max="8" />
-        <Documentation>Finest depth of the empty-space skip grid (2^depth cells per axis): 7 takes 9.1 MiB, each step down 8x less memory and time to make it, at some frame time. Never changes the image.</Documentation>
+        <Documentation>Finest depth of the empty-space skip grid (2^depth cells per axis): 6 takes 1.1 MiB, each step up 8x more memory and time to make it, at some frame time. Never changes the image.</Documentation>
       </IntVectorProperty>
       <DoubleVectorProperty command="SetPosition" default_values="0 0 0" name="Position"
                             number_of_elements="3" panel_visibility="never">

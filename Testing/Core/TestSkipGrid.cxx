@@ -9,7 +9,8 @@
 //     strictly inside their leaf's, and more cells miss a visible range than leaves do;
 //  3. bookkeeping: new node bounds drop the grids, a truncation the finer ones, bad
 //     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid;
-//  4. the per-leaf axis memo changes nothing: the grid without it is the same bit for bit.
+//  4. the per-leaf axis memo changes nothing: the grid without it is the same bit for bit;
+//  5. rbf::renderMemory / plannedRenderMemory count the bytes the vectors hold.
 #include "Check.h"
 #include "FitTestUtil.h"
 #include "HandBuilt.h"
@@ -17,6 +18,7 @@
 #include "rbf/Bounds.h"
 #include "rbf/Evaluate.h"
 #include "rbf/RayCast.h"
+#include "rbf/RenderMemory.h"
 
 #include <algorithm>
 #include <cmath>
@@ -212,6 +214,30 @@ int main()
     };
     RBF_CHECK(rbf::computeSkipGrid(c, g, stop) && c.skipGrid == t.skipGrid);
     RBF_CHECK(monotone && calls >= 2 && last == 1.0);
+  }
+
+  // 5. Render memory: what the tree holds, and what a renderer will hold before the
+  // structures are made, against byte counts of the vectors and the pyramid's cell count.
+  {
+    rbf::Octree m = t;
+    m.skipGrid.clear();
+    m.skipGridDepth = -1;
+    const rbf::RenderMemory bare = rbf::renderMemory(m);
+    RBF_CHECK(bare.nodes == 32 * m.nodes.size() && bare.tails == 0 && bare.skipGrid == 0 &&
+      bare.frame == 0 && bare.total() == bare.nodes);
+    const rbf::RenderMemory planned = rbf::plannedRenderMemory(m, g, true);
+    size_t cells = 0;
+    for (int d = 1; d <= g; ++d)
+      cells += size_t(1) << (3 * d);
+    RBF_CHECK(planned.skipGrid == 4 * cells && planned.tails == 4 * m.nodes.size());
+    RBF_CHECK(rbf::ensureSkipGrid(m, g) && rbf::ensureTailBounds(m));
+    const rbf::RenderMemory made = rbf::renderMemory(m);
+    std::printf("render memory: %zu bytes planned, %zu held (nodes %zu, tails %zu, grid %zu)\n",
+      planned.octree(), made.octree(), made.nodes, made.tails, made.skipGrid);
+    RBF_CHECK(made.octree() == planned.octree() && made.skipGrid == 4 * m.skipGrid.size());
+    RBF_CHECK(rbf::plannedRenderMemory(m, 0, false).octree() == bare.nodes);
+    RBF_CHECK(!rbf::tailBoundsWanted(false, 12) && rbf::tailBoundsWanted(false, 13) &&
+      rbf::tailBoundsWanted(true, 1));
   }
 
   if (rbftest::failures())

@@ -101,6 +101,17 @@ def scene(name, image_source, array, fit_properties):
           % (name, count, levels, rms, vmax_err, nbytes))
     t.check(count is not None and count >= 1, "%s: Information shows RBFCount" % name)
     t.check(nbytes == 32 * count, "%s: Information shows RBFNodeBytes = 32 x RBFCount" % name)
+    # Render memory: the nodes and the mapper's skip grid at its default depth 6 (or log2N - 1
+    # if coarser): 4 bytes a cell over the grids 1..d, (8^(d+1) - 8) / 7 cells.
+    log2n = field(fit, "RBFLog2N")
+    d = min(6, int(log2n) - 1)
+    grid = 4 * (8 ** (d + 1) - 8) // 7 if d >= 1 else 0
+    rmem = field(fit, "RBFRenderMemoryBytes")
+    print("%s: render memory %s bytes (skip grid %d)" % (name, rmem, grid))
+    t.check(field(fit, "RBFSkipGridBytes") == grid,
+            "%s: Information shows RBFSkipGridBytes = the depth-%d grid's %d bytes" % (name, d, grid))
+    t.check(rmem == nbytes + grid,
+            "%s: Information shows RBFRenderMemoryBytes = nodes + skip grid" % name)
     t.check(levels is not None and levels >= 1, "%s: Information shows RBFLevels" % name)
     t.check(rms is not None and 0 <= rms < 100, "%s: Information shows the RMS error" % name)
     t.check(vmax_err is not None and vmax_err >= rms, "%s: Information shows the max error" % name)

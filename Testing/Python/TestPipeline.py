@@ -199,7 +199,7 @@ def case(name, image, truth=None, rms_target=1.0, min_foreground_psnr=28.0):
     t.compare_baseline(png, "Pipeline-%s.png" % name, 0.03)
 
     # A coarser skip grid (less memory) through the wrapped API: the same picture.
-    t.check(mapper.GetSkipGridDepth() == 7, "%s: SkipGridDepth defaults to 7" % name)
+    t.check(mapper.GetSkipGridDepth() == 6, "%s: SkipGridDepth defaults to 6" % name)
     full = mapper.GetVolumeMemorySize()
     mapper.SetSkipGridDepth(2)
     png2 = render(mapper, (lo, hi), name=name + "-grid2")

@@ -343,6 +343,29 @@ int main(int argc, char* argv[])
       std::fprintf(stderr, "GetVolumeMemorySize %lld, expected %lld\n", got, expected);
       status = 1;
     }
+    // Render-time memory: on the host the octree's share plus the frame's RGBA8 image (one
+    // ray per pixel of the 256x224 window) and at most two viewport-sized float depth
+    // buffers (the z-buffer and the depth limit, for scenes with geometry); on the device
+    // what the CUDA frame left there (nodes, grid, tails, node constants and frame buffers)
+    // or nothing.
+    const long long pixels = 256 * 224;
+    const long long host = static_cast<long long>(mapper->GetHostMemoryBytes());
+    const long long device = static_cast<long long>(mapper->GetDeviceMemoryBytes());
+    const bool cuda = mapper->GetLastUsedBackend() == vtkRBFVolumeMapper::BACKEND_CUDA;
+    std::printf("host memory %lld bytes (octree %lld + frame %lld), device %lld bytes\n", host,
+      expected, host - expected, device);
+    if (host < expected + 4 * pixels || host > expected + 12 * pixels)
+    {
+      std::fprintf(stderr, "GetHostMemoryBytes %lld, expected %lld + 4..12 bytes a pixel\n",
+        host, expected);
+      status = 1;
+    }
+    if (cuda ? device < expected + 4 * pixels : device != 0)
+    {
+      std::fprintf(stderr, "GetDeviceMemoryBytes %lld after a %s frame\n", device,
+        cuda ? "CUDA" : "CPU");
+      status = 1;
+    }
   }
   if (s.lod)
   {

@@ -4,7 +4,9 @@
 #include "Command.h"
 
 #include "rbf/FileFormat.h"
+#include "rbf/Bounds.h"
 #include "rbf/Octree.h"
+#include "rbf/RenderMemory.h"
 
 #include <cstdio>
 #include <cstring>
@@ -102,6 +104,21 @@ int infoMain(int argc, char** argv)
   std::printf("nodes: %llu (%llu leaves), %llu bytes of nodes\n",
     static_cast<unsigned long long>(tree.nodes.size()), static_cast<unsigned long long>(leaves),
     static_cast<unsigned long long>(tree.nodes.size() * rbf::FileNodeSize));
+  // What vtkRBFVolumeMapper holds on the host to render it (its GetVolumeMemorySize at the
+  // default skip grid depth), without the per-frame image buffers.
+  {
+    const double mib = 1.0 / (1024.0 * 1024.0);
+    const int levels = static_cast<int>(perLevel.size());
+    const rbf::RenderMemory cpu = rbf::plannedRenderMemory(
+      tree, rbf::preferredSkipGridDepth, rbf::tailBoundsWanted(false, levels));
+    const rbf::RenderMemory gpu =
+      rbf::plannedRenderMemory(tree, rbf::preferredSkipGridDepth, true);
+    std::printf("render memory: %.2f MiB host (nodes %.2f, skip %.2f at depth %d, tails %.2f; "
+                "%llu bytes); with the CUDA backend %.2f MiB host (%llu bytes)\n",
+      cpu.octree() * mib, cpu.nodes * mib, cpu.skipGrid * mib, rbf::defaultSkipGridDepth(tree),
+      cpu.tails * mib, static_cast<unsigned long long>(cpu.octree()), gpu.octree() * mib,
+      static_cast<unsigned long long>(gpu.octree()));
+  }
   const uint64_t samples = uint64_t(in.dims[0]) * uint64_t(in.dims[1]) * uint64_t(in.dims[2]);
   std::printf("RBFs per input sample: %.4g\n", samples ? double(tree.nodes.size()) / samples : 0.0);
   std::printf("fit: widths %s, threshold %g %% (%s), constant %s, blend %u, max levels %s\n",

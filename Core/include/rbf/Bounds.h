@@ -70,7 +70,9 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
  * deeper. Under an octree node of depth d the cell's bound is the node's; inside a
  * shallower leaf the leaf's cell is split into virtual sub-cells where its bound is still
  * wide (over 2 % of the data range) and each part is bounded on its own (the node bounds'
- * machinery) and intersected with the leaf's bound, down to the finest grid's cells. A
+ * machinery) and intersected with the leaf's bound, down to one depth below the finest
+ * grid (where the cube allows, at most 8); such a cell keeps the hull of its eight halves'
+ * bounds where that is tighter (8x the memory stays unspent for most of the gain). A
  * renderer's acceleration, not part of the file: the mapper calls ensureSkipGrid once per
  * input after the node bounds (computeConservativeBounds clears it). Progress and stop as
  * for the other passes; stopped, the tree has no grid.
@@ -88,8 +90,9 @@ inline int skipGridDepthFor(const Octree& tree, int wanted)
 }
 
 /// The finest grid depth renderers ask for unless told otherwise (vtkRBFVolumeMapper's
-/// SkipGridDepth): 128^3 cells, 9.1 MiB with the coarser grids.
-constexpr int preferredSkipGridDepth = 7;
+/// SkipGridDepth): 64^3 cells, 1.1 MiB with the coarser grids (7 % of the UNC head's
+/// nodes), bounded from 128^3 boxes (Docs/Rendering.md, "Skip grid depth").
+constexpr int preferredSkipGridDepth = 6;
 
 /// The finest grid depth renderers use by default: preferredSkipGridDepth, at most
 /// log2N - 1, 0 = none.
@@ -100,8 +103,8 @@ inline int defaultSkipGridDepth(const Octree& tree)
 
 /// computeSkipGrid at skipGridDepthFor(tree, depth) unless the tree already has that grid.
 /// The finest depth trades memory and the time to make the grid for frame time: each step
-/// down is 8x fewer cells (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB; Docs/Rendering.md has the
-/// frame times).
+/// down is 8x fewer cells (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB) made about 8x faster
+/// (Docs/Rendering.md has the frame times).
 inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl())
 {
   const int d = skipGridDepthFor(tree, depth);

@@ -5,6 +5,7 @@
 // place. Declared in every build; without CUDA it holds nothing and every call is a no-op.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -27,6 +28,13 @@ public:
 
   /// Node-buffer uploads since construction (a frame whose octree is held uploads nothing).
   int uploads() const;
+
+  /**
+   * Device bytes held now: the octree's copy (nodes, node constants, tail bounds, skip grid)
+   * and the frame buffers kept from frame to frame (parameters, image, depth, wavefront
+   * queues), as allocated. 0 after release() and without CUDA.
+   */
+  std::size_t deviceBytes() const;
 
   /**
    * Why the last CUDA frame through this context failed ("" when it succeeded or none ran).
