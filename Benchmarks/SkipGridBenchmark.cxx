@@ -4,12 +4,20 @@
 // its size against the node bytes, and how many of its finest cells are invisible for a
 // visible range starting at 5, 10 and 20 % of the data range (the skipping it buys).
 //
-//   SkipGridBenchmark FILE.rbf... [--depths 5,6,7] [--reps N]
+//   SkipGridBenchmark FILE.rbf... [--depths 5,6,7] [--reps N] [--scene REC.rbfscene]
+//
+// --scene: also render that recorded frame (RenderBenchmark --record DIR writes them; its
+//      octree must be FILE.rbf's, the first file) on the CPU backend with the grid of each
+//      depth (0: none), --reps times each, interleaved, and print the median wall and process
+//      CPU ms per frame and the CPU ratio to the first depth. The image must stay the same.
 //
 // FILE.rbf: e.g. RenderBenchmark's cached fits (/tmp/rbf-bench/unc256.rbf). Threads: OpenMP's
-// default (OMP_NUM_THREADS). VTK-free.
+// default (OMP_NUM_THREADS). Prints the wall time and the process CPU time of each build.
+// VTK-free.
 #include "rbf/Bounds.h"
 #include "rbf/FileFormat.h"
+#include "rbf/Render.h"
+#include "rbf/SceneRecord.h"
 
 #include <algorithm>
 #include <chrono>
@@ -19,13 +27,96 @@
 #include <string>
 #include <vector>
 
+#include <ctime>
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 
+namespace
+{
+// Process CPU time (all threads): on a VM shared with other work the wall time of a build
+// swings with the load, the CPU time it takes much less.
+double cpuSeconds()
+{
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+double median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+bool replayScene(const std::string& path, const std::string& rbfPath, const std::vector<int>& depths,
+  int reps)
+{
+  rbf::SceneRecord rec;
+  rbf::Octree tree;
+  std::string err;
+  if (!rbf::readSceneRecord(path, rec, &err) || !rbf::readOctree(rbfPath, tree, 0, &err))
+  {
+    std::printf("scene skipped: %s\n", err.c_str());
+    return false;
+  }
+  // The mapper renders with the node bounds it recomputed (RenderBenchmark says "bounds
+  // recomputed"): the same here, and the record's nodes must be those.
+  if (!rbf::computeConservativeBounds(tree) || rec.nodes.size() != tree.nodes.size() ||
+    !std::equal(tree.nodes.begin(), tree.nodes.end(), rec.nodes.begin(),
+      [](const rbf::PackedNode& a, const rbf::PackedNode& b) {
+        return a.firstChild == b.firstChild && a.vmin == b.vmin && a.vmax == b.vmax;
+      }))
+  {
+    std::printf("scene skipped: %s is not a frame of %s\n", path.c_str(), rbfPath.c_str());
+    return false;
+  }
+  std::vector<rbf::Octree> trees(depths.size(), tree);
+  for (size_t i = 0; i < depths.size(); ++i)
+    if (depths[i] > 0 && !rbf::computeSkipGrid(trees[i], rbf::skipGridDepthFor(tree, depths[i])))
+      return false;
+  const size_t px = static_cast<size_t>(rec.params.width) * rec.params.height;
+  std::vector<std::vector<double>> wall(depths.size()), cpu(depths.size());
+  std::vector<uint8_t> first(4 * px), img(4 * px);
+  bool same = true;
+  for (int r = 0; r < reps; ++r)
+    for (size_t i = 0; i < depths.size(); ++i)
+    {
+      rbf::RenderParams p = rec.params;
+      p.tree = trees[i].view(); // the record's tail bounds, if any, stay out of this
+      p.tree.tails = rec.params.tree.tails;
+      p.tree.tailScale = rec.params.tree.tailScale;
+      p.rgba8Out = i == 0 && r == 0 ? first.data() : img.data();
+      p.depthOut = nullptr;
+      const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = cpuSeconds();
+      if (!rbf::render(p, rbf::Backend::CPU, nullptr, &err))
+        return false;
+      cpu[i].push_back(1e3 * (cpuSeconds() - c0));
+      wall[i].push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      if (p.rgba8Out == img.data())
+        same = same && img == first;
+    }
+  std::printf("\n# %s (%dx%d, blend %d), median of %d frames per grid, interleaved\n",
+    path.substr(path.find_last_of('/') + 1).c_str(), rec.params.width, rec.params.height,
+    rec.params.blend, reps);
+  std::printf("| grid depth | grid MiB | wall ms | CPU ms | CPU ratio |\n|---|---|---|---|---|\n");
+  const double base = median(cpu[0]);
+  for (size_t i = 0; i < depths.size(); ++i)
+    std::printf("| %d | %.2f | %.0f | %.0f | %.3f |\n", trees[i].skipGridDepth,
+      trees[i].skipGrid.size() * 4 / 1048576.0, median(wall[i]), median(cpu[i]),
+      median(cpu[i]) / base);
+  std::printf("images the same with every grid: %s\n", same ? "yes" : "NO");
+  return same;
+}
+
+} // namespace
+
 int main(int argc, char** argv)
 {
   std::vector<std::string> files;
+  std::string scene;
   std::vector<int> depths = { 5, 6, 7 };
   int reps = 3;
   for (int i = 1; i < argc; ++i)
@@ -42,6 +133,8 @@ int main(int argc, char** argv)
           ++s;
       }
     }
+    else if (!std::strcmp(argv[i], "--scene") && i + 1 < argc)
+      scene = argv[++i];
     else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc)
       reps = std::max(1, std::min(50, std::atoi(argv[++i])));
     else if (argv[i][0] == '-')
@@ -63,8 +156,8 @@ int main(int argc, char** argv)
   const int threads = 1;
 #endif
   std::printf("# SkipGridBenchmark: median of %d builds, %d threads\n", reps, threads);
-  std::printf("| octree | nodes | node MiB | depth | build s | grid MiB | %% of nodes | "
-              "finest cells invisible above 5 / 10 / 20 %% |\n|---|---|---|---|---|---|---|---|\n");
+  std::printf("| octree | nodes | node MiB | depth | build s (wall) | build CPU s | grid MiB | %% of nodes | "
+              "finest cells invisible above 5 / 10 / 20 %% |\n|---|---|---|---|---|---|---|---|---|\n");
   int ran = 0;
   for (const std::string& path : files)
   {
@@ -81,18 +174,21 @@ int main(int argc, char** argv)
       const int d = rbf::skipGridDepthFor(tree, wanted);
       if (d < 1)
         continue;
-      std::vector<double> s;
+      std::vector<double> s, cpu;
       rbf::Octree t = tree;
       for (int r = 0; r < reps; ++r)
       {
         t.skipGrid.clear();
         t.skipGridDepth = -1;
         const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = cpuSeconds();
         if (!rbf::computeSkipGrid(t, d))
           return 1;
+        cpu.push_back(cpuSeconds() - c0);
         s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
       std::sort(s.begin(), s.end());
+      std::sort(cpu.begin(), cpu.end());
       const double gridMiB = t.skipGrid.size() * sizeof(uint32_t) / 1048576.0;
       const rbf::OctreeView v = t.view();
       const size_t first = rbf::skipGridOffset(d), cells = rbf::skipGridOffset(d + 1) - first;
@@ -104,13 +200,15 @@ int main(int argc, char** argv)
         for (int k = 0; k < 3; ++k)
           invisible[k] += hi < tree.info.valueMin + fr[k] * (tree.info.valueMax - tree.info.valueMin);
       }
-      std::printf("| %s | %zu | %.2f | %d | %.3f | %.2f | %.1f | %.1f / %.1f / %.1f %% |\n",
+      std::printf("| %s | %zu | %.2f | %d | %.3f | %.3f | %.2f | %.1f | %.1f / %.1f / %.1f %% |\n",
         path.substr(path.find_last_of('/') + 1).c_str(), tree.nodes.size(), nodeMiB, d,
-        s[s.size() / 2], gridMiB, 100.0 * gridMiB / nodeMiB, 100.0 * invisible[0] / cells,
+        s[s.size() / 2], cpu[cpu.size() / 2], gridMiB, 100.0 * gridMiB / nodeMiB, 100.0 * invisible[0] / cells,
         100.0 * invisible[1] / cells, 100.0 * invisible[2] / cells);
       std::fflush(stdout);
       ++ran;
     }
   }
+  if (!scene.empty() && ran > 0)
+    return replayScene(scene, files[0], depths, reps) ? 0 : 1;
   return ran > 0 ? 0 : 1;
 }

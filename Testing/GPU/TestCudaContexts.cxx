@@ -12,6 +12,7 @@
 #include "rbf/Bounds.h"
 #include "rbf/CudaRender.h"
 #include "rbf/Render.h"
+#include "rbf/RenderMemory.h"
 
 #include <cmath>
 #include <cstdio>
@@ -124,6 +125,14 @@ void twoVolumes(rbf::BlendMode mode, const char* modeName)
   RBF_CHECK(renderFrame(fb, rbf::Backend::CUDA, &gb));
   RBF_CHECK(ga->holdsDeviceData() && gb.holdsDeviceData());
   RBF_CHECK(ga->uploads() == 1 && gb.uploads() == 1);
+  // Device memory: the octree's copy (its host bytes, rbf::renderMemory, plus the 32-byte
+  // node constants) and at least the RGBA8 image of the frame; nothing after release().
+  const size_t pixA = 64 * 48, pixB = 72 * 56;
+  const size_t minA = rbf::renderMemory(a).octree() + 32 * a.nodes.size() + 4 * pixA;
+  const size_t minB = rbf::renderMemory(b).octree() + 32 * b.nodes.size() + 4 * pixB;
+  std::printf("%s: device bytes A %zu (>= %zu), B %zu (>= %zu)\n", modeName, ga->deviceBytes(),
+    minA, gb.deviceBytes(), minB);
+  RBF_CHECK(ga->deviceBytes() >= minA && gb.deviceBytes() >= minB);
   const std::vector<float> firstB = fb.rgba, firstDepthB = fb.depth;
 
   // Both volumes in one frame loop, then volume A goes: its mapper releases its resources
@@ -132,6 +141,7 @@ void twoVolumes(rbf::BlendMode mode, const char* modeName)
   RBF_CHECK(renderFrame(fb, rbf::Backend::CUDA, &gb));
   ga->release();
   RBF_CHECK(!ga->holdsDeviceData());
+  RBF_CHECK(ga->deviceBytes() == 0 && gb.deviceBytes() >= minB);
   RBF_CHECK(gb.holdsDeviceData());
   ga.reset();
   RBF_CHECK(gb.holdsDeviceData());
