@@ -49,8 +49,8 @@ double median(std::vector<double> v)
   return v[v.size() / 2];
 }
 
-bool replayScene(const std::string& path, const std::string& rbfPath, const std::vector<int>& depths,
-  int reps)
+bool replayScene(
+  const std::string& path, const std::string& rbfPath, const std::vector<int>& depths, int reps)
 {
   rbf::SceneRecord rec;
   rbf::Octree tree;
@@ -64,9 +64,8 @@ bool replayScene(const std::string& path, const std::string& rbfPath, const std:
   // recomputed"): the same here, and the record's nodes must be those.
   if (!rbf::computeConservativeBounds(tree) || rec.nodes.size() != tree.nodes.size() ||
     !std::equal(tree.nodes.begin(), tree.nodes.end(), rec.nodes.begin(),
-      [](const rbf::PackedNode& a, const rbf::PackedNode& b) {
-        return a.firstChild == b.firstChild && a.vmin == b.vmin && a.vmax == b.vmax;
-      }))
+      [](const rbf::PackedNode& a, const rbf::PackedNode& b)
+      { return a.firstChild == b.firstChild && a.vmin == b.vmin && a.vmax == b.vmax; }))
   {
     std::printf("scene skipped: %s is not a frame of %s\n", path.c_str(), rbfPath.c_str());
     return false;
@@ -156,8 +155,9 @@ int main(int argc, char** argv)
   const int threads = 1;
 #endif
   std::printf("# SkipGridBenchmark: median of %d builds, %d threads\n", reps, threads);
-  std::printf("| octree | nodes | node MiB | depth | build s (wall) | build CPU s | grid MiB | %% of nodes | "
-              "finest cells invisible above 5 / 10 / 20 %% |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+    "| octree | nodes | node MiB | depth | build s (wall) | build CPU s | grid MiB | %% of nodes | "
+    "finest cells invisible above 5 / 10 / 20 %% |\n|---|---|---|---|---|---|---|---|---|\n");
   int ran = 0;
   for (const std::string& path : files)
   {
@@ -198,12 +198,13 @@ int main(int argc, char** argv)
       {
         const float hi = v.boundLo + static_cast<float>(t.skipGrid[first + c] >> 16) * v.boundScale;
         for (int k = 0; k < 3; ++k)
-          invisible[k] += hi < tree.info.valueMin + fr[k] * (tree.info.valueMax - tree.info.valueMin);
+          invisible[k] +=
+            hi < tree.info.valueMin + fr[k] * (tree.info.valueMax - tree.info.valueMin);
       }
       std::printf("| %s | %zu | %.2f | %d | %.3f | %.3f | %.2f | %.1f | %.1f / %.1f / %.1f %% |\n",
         path.substr(path.find_last_of('/') + 1).c_str(), tree.nodes.size(), nodeMiB, d,
-        s[s.size() / 2], cpu[cpu.size() / 2], gridMiB, 100.0 * gridMiB / nodeMiB, 100.0 * invisible[0] / cells,
-        100.0 * invisible[1] / cells, 100.0 * invisible[2] / cells);
+        s[s.size() / 2], cpu[cpu.size() / 2], gridMiB, 100.0 * gridMiB / nodeMiB,
+        100.0 * invisible[0] / cells, 100.0 * invisible[1] / cells, 100.0 * invisible[2] / cells);
       std::fflush(stdout);
       ++ran;
     }

@@ -18,8 +18,8 @@
 #include "vtkUnsignedCharArray.h"
 #include "vtkUnsignedShortArray.h"
 
-#include "rbf/Evaluate.h"
 #include "rbf/Bounds.h"
+#include "rbf/Evaluate.h"
 #include "rbf/Octree.h"
 #include "rbf/RenderMemory.h"
 

@@ -21,8 +21,8 @@ struct WavefrontBuffers
     scratch;
   std::size_t bytes() const
   {
-    return rays.bytes + listA.bytes + listB.bytes + flags.bytes + counts.bytes +
-      samplesIn.bytes + samplesSteps.bytes + samplesOut.bytes + selected.bytes + scratch.bytes;
+    return rays.bytes + listA.bytes + listB.bytes + flags.bytes + counts.bytes + samplesIn.bytes +
+      samplesSteps.bytes + samplesOut.bytes + selected.bytes + scratch.bytes;
   }
   void release()
   {

@@ -362,8 +362,8 @@ int main(int argc, char* argv[])
     }
     if (cuda ? device < expected + 4 * pixels : device != 0)
     {
-      std::fprintf(stderr, "GetDeviceMemoryBytes %lld after a %s frame\n", device,
-        cuda ? "CUDA" : "CPU");
+      std::fprintf(
+        stderr, "GetDeviceMemoryBytes %lld after a %s frame\n", device, cuda ? "CUDA" : "CPU");
       status = 1;
     }
   }

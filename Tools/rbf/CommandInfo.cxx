@@ -111,8 +111,7 @@ int infoMain(int argc, char** argv)
     const int levels = static_cast<int>(perLevel.size());
     const rbf::RenderMemory cpu = rbf::plannedRenderMemory(
       tree, rbf::preferredSkipGridDepth, rbf::tailBoundsWanted(false, levels));
-    const rbf::RenderMemory gpu =
-      rbf::plannedRenderMemory(tree, rbf::preferredSkipGridDepth, true);
+    const rbf::RenderMemory gpu = rbf::plannedRenderMemory(tree, rbf::preferredSkipGridDepth, true);
     std::printf("render memory: %.2f MiB host (nodes %.2f, skip %.2f at depth %d, tails %.2f; "
                 "%llu bytes); with the CUDA backend %.2f MiB host (%llu bytes)\n",
       cpu.octree() * mib, cpu.nodes * mib, cpu.skipGrid * mib, rbf::defaultSkipGridDepth(tree),
