@@ -7,7 +7,7 @@
 //
 //   RenderBenchmark [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]
 //                   [--quick] [--blends 1,4,8] [--grid-ab] [--grid-depth D] [--depth-ab D]
-//                   [--exact-ab] [--anchor-out DIR]
+//                   [--exact-ab] [--anchor-out DIR] [--record DIR]
 //
 // --blends: the blend counts of the first style's rows (default 1,4,8).
 // --exact-ab: also time each RBF row with ExactEvaluation on (the exact evaluator), the same
@@ -18,7 +18,9 @@
 //
 // --grid-ab: also time each RBF row with the skip grid off (UseSkipGrid 0: empty-space
 //      skipping by node bounds only), the same mapper and octree, right after it.
-// --grid-depth D: the RBF mapper's SkipGridDepth (default 7).
+// --grid-depth D: the RBF mapper's SkipGridDepth (default rbf::preferredSkipGridDepth, 6).
+// --record DIR: the RBF mapper records its frames into DIR (an existing folder) as
+//      rbf::SceneRecord files, to replay them without VTK (Docs/SceneReplay.md).
 // --depth-ab D: also time each RBF row with SkipGridDepth D, the same mapper right after
 //      it (the grid is remade in the warm-up frame: not timed), and give its memory.
 //
@@ -280,7 +282,7 @@ void writeScene(FILE* f, const Dataset& ds, const char* style, int blend, bool l
 
 int main(int argc, char* argv[])
 {
-  std::string data = RBF_BENCH_DATA_DIR, cache = "/tmp", which = "unc,rm";
+  std::string data = RBF_BENCH_DATA_DIR, cache = "/tmp", which = "unc,rm", record;
   int size = 512, frames = 3;
   bool quick = false;
   bool gridAB = false, exactAB = false;
@@ -305,6 +307,8 @@ int main(int argc, char* argv[])
       gridAB = true;
     else if (a == "--grid-depth" && i + 1 < argc)
       gridDepth = std::max(1, std::min(8, std::atoi(argv[++i])));
+    else if (a == "--record" && i + 1 < argc)
+      record = argv[++i];
     else if (a == "--depth-ab" && i + 1 < argc)
       depthAB = std::max(1, std::min(8, std::atoi(argv[++i])));
     else if (a == "--blends" && i + 1 < argc)
@@ -318,7 +322,7 @@ int main(int argc, char* argv[])
       std::fprintf(stderr,
         "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick]\n"
         "       [--blends 1,4,8] [--grid-ab] [--grid-depth D] [--depth-ab D] [--exact-ab]\n"
-        "       [--anchor-out DIR]\n",
+        "       [--anchor-out DIR] [--record DIR]\n",
         argv[0]);
       return 2;
     }
@@ -471,6 +475,8 @@ int main(int argc, char* argv[])
       m->SetInputDataObject(ds.htg);
       m->SetBackendToCPU();
       m->SetSkipGridDepth(gridDepth);
+      if (!record.empty())
+        m->SetSceneRecordDirectory(record.c_str());
       m->SetBlend(c.blend);
       m->SetLOD(c.lod ? 1 : 0);
       m->SetAutoAdjustSampleDistances(0);
