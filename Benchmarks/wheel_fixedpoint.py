@@ -18,6 +18,7 @@ from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer,
                                          vtkRenderWindow, vtkVolume, vtkVolumeProperty)
 from vtkmodules.vtkRenderingVolume import vtkFixedPointVolumeRayCastMapper
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401 (the render window's implementation)
+import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401 (the ray-cast image display helper)
 
 
 def parse(line):

@@ -115,7 +115,7 @@ RBF_HOSTDEV RBF_INLINE float fastExpNonPositive(float x)
 RBF_HOSTDEV RBF_INLINE float gaussExpFast(float x)
 {
 #if defined(__CUDA_ARCH__)
-  return x < -FastExpCutoff ? 0.0f : __expf(x);
+  return x < -detail::FastExpCutoff ? 0.0f : __expf(x);
 #else
   return detail::fastExpNonPositive(x);
 #endif
