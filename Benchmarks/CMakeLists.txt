@@ -36,4 +36,15 @@ if(TARGET RBFVolume::Rendering)
   set_target_properties(RenderBenchmark PROPERTIES ENABLE_EXPORTS ON)
   vtk_module_autoinit(TARGETS RenderBenchmark MODULES VTK::RenderingOpenGL2
     VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
+  # QualityBenchmark: PSNR of the sampled grid and of the direct render (each shading normal)
+  # against vtkFixedPointVolumeRayCastMapper on the raw volume (Docs/Rendering.md, "Shading
+  # normals"; needs a display: xvfb-run).
+  add_executable(QualityBenchmark QualityBenchmark.cxx)
+  target_link_libraries(QualityBenchmark PRIVATE RBFVolume::Rendering RBFVolume::Filters rbfcore
+    VTK::CommonCore VTK::CommonDataModel VTK::CommonSystem VTK::IOXML VTK::IOImage VTK::RenderingCore
+    VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 ${CMAKE_DL_LIBS})
+  target_compile_definitions(QualityBenchmark PRIVATE RBF_BENCH_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+  set_target_properties(QualityBenchmark PROPERTIES ENABLE_EXPORTS ON)
+  vtk_module_autoinit(TARGETS QualityBenchmark MODULES VTK::RenderingOpenGL2
+    VTK::RenderingVolumeOpenGL2)
 endif()

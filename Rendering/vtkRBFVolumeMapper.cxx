@@ -88,6 +88,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , EmptySpaceSkipping(1)
   , UseSkipGrid(1)
   , SkipGridDepth(rbf::preferredSkipGridDepth)
+  , ShadingNormal(NORMAL_CENTRAL_DIFFERENCE)
   , LastRenderTime(0.0)
   , SceneRecordDirectory(nullptr)
   , ImageDisplayHelper(nullptr)
@@ -521,6 +522,22 @@ void vtkRBFVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
 }
 
 //------------------------------------------------------------------------------
+const char* vtkRBFVolumeMapper::GetShadingNormalAsString()
+{
+  switch (this->ShadingNormal)
+  {
+    case NORMAL_ANALYTIC:
+      return "Analytic";
+    case NORMAL_COARSE:
+      return "Coarse";
+    case NORMAL_SMOOTHED:
+      return "Smoothed";
+    default:
+      return "CentralDifference";
+  }
+}
+
+//------------------------------------------------------------------------------
 void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
@@ -544,6 +561,7 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "EmptySpaceSkipping: " << (this->EmptySpaceSkipping ? "On" : "Off") << "\n";
   os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
   os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
+  os << indent << "ShadingNormal: " << this->GetShadingNormalAsString() << "\n";
   os << indent << "SceneRecordDirectory: "
      << (this->SceneRecordDirectory ? this->SceneRecordDirectory : "(none)") << "\n";
   os << indent << "LastRenderTime: " << this->LastRenderTime << "\n";

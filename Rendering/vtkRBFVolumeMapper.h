@@ -10,8 +10,9 @@
  * Use it with vtkVolume and vtkVolumeProperty as any volume mapper:
  *
  * - colour (RGB or gray) and scalar opacity transfer functions, scalar opacity unit distance;
- * - shading from the analytic gradient of the RBF sum with the property's ambient, diffuse,
- *   specular and specular power (two-sided lighting, the renderer's first light);
+ * - shading (ShadingNormal: central differences over a voxel by default, or the analytic
+ *   gradient of the RBF sum) with the property's ambient, diffuse, specular and specular
+ *   power (two-sided lighting, the renderer's first light);
  * - blend modes composite, maximum/minimum intensity and isosurface (the property's
  *   iso-surface values);
  * - cropping regions and clipping planes (vtkVolumeMapper API), opaque geometry in the
@@ -213,6 +214,30 @@ public:
   vtkGetMacro(SkipGridDepth, int);
   ///@}
 
+  enum ShadingNormalType
+  {
+    NORMAL_ANALYTIC = 0,
+    NORMAL_CENTRAL_DIFFERENCE = 1,
+    NORMAL_COARSE = 2,
+    NORMAL_SMOOTHED = 3
+  };
+
+  ///@{
+  /**
+   * The gradient that shades samples (and that gradient opacity reads). CENTRAL_DIFFERENCE:
+   * central differences of the reconstructed function over one voxel of the input on each
+   * axis, the operator VTK's own mappers apply to the raw volume's voxels; it shows the data
+   * without the fit's ripple between samples. ANALYTIC: the exact gradient of the RBF sum,
+   * faster (one evaluation instead of six), with a fine cross-hatch on surfaces
+   * (Docs/Rendering.md, "Shading normals"). Initial value is NORMAL_CENTRAL_DIFFERENCE.
+   */
+  vtkSetClampMacro(ShadingNormal, int, NORMAL_ANALYTIC, NORMAL_SMOOTHED);
+  vtkGetMacro(ShadingNormal, int);
+  void SetShadingNormalToAnalytic() { this->SetShadingNormal(NORMAL_ANALYTIC); }
+  void SetShadingNormalToCentralDifference() { this->SetShadingNormal(NORMAL_CENTRAL_DIFFERENCE); }
+  const char* GetShadingNormalAsString();
+  ///@}
+
   /**
    * Render the volume as seen from ren's active camera (and lit by its first light, or a
    * headlight) into image, width x height pixels, without OpenGL and without a render
@@ -275,6 +300,7 @@ protected:
   vtkTypeBool EmptySpaceSkipping;
   vtkTypeBool UseSkipGrid;
   int SkipGridDepth;
+  int ShadingNormal;
   double LastRenderTime;
   char* SceneRecordDirectory;
 

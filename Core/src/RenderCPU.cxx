@@ -66,6 +66,11 @@ void setDefaultParams(RenderParams& p)
   p.gradientScale = 0.0f;
   for (float& e : p.gradientOpacityTable)
     e = 1.0f;
+  p.normal = NormalMode::CentralDifference;
+  p.normalStep = make_vec3(1.0f, 1.0f, 1.0f);
+  p.lightAmbient = make_vec3(1.0f, 1.0f, 1.0f);
+  p.lightDiffuse = make_vec3(1.0f, 1.0f, 1.0f);
+  p.lightSpecular = make_vec3(1.0f, 1.0f, 1.0f);
 }
 
 void setOctree(RenderParams& p, const Octree& tree)
@@ -82,6 +87,9 @@ void setOctree(RenderParams& p, const Octree& tree)
   p.volumeLo = make_vec3(lo[0], lo[1], lo[2]);
   p.volumeHi = make_vec3(hi[0], hi[1], hi[2]);
   p.octreeScale = make_vec3(sc[0], sc[1], sc[2]);
+  // One voxel: the input's sample spacing in octree units (the same on every axis).
+  const float voxel = static_cast<float>(1.0 / n);
+  p.normalStep = make_vec3(voxel, voxel, voxel);
 }
 
 void setFrustumCorners(RenderParams& p, const Octree& tree, const double nearLL[3],
@@ -194,6 +202,14 @@ std::string validateParams(const RenderParams& p)
     s << "LOD max reduction must be in 0..20";
   else if (p.gradientOpacity && !(p.gradientScale >= 0.0f && std::isfinite(p.gradientScale)))
     s << "gradient-opacity scale must be finite and >= 0";
+  else if (p.normal != NormalMode::Analytic && p.normal != NormalMode::CentralDifference &&
+    p.normal != NormalMode::Coarse && p.normal != NormalMode::Smoothed)
+    s << "unknown shading normal " << static_cast<int>(p.normal);
+  else if (p.normal != NormalMode::Analytic &&
+    !(p.normalStep.x > 0.0f && p.normalStep.y > 0.0f && p.normalStep.z > 0.0f &&
+      std::isfinite(p.normalStep.x) && std::isfinite(p.normalStep.y) &&
+      std::isfinite(p.normalStep.z)))
+    s << "shading-normal step must be finite and > 0";
   else if (p.gradientOpacity &&
     !std::all_of(std::begin(p.gradientOpacityTable), std::end(p.gradientOpacityTable),
       [](float e) { return e >= 0.0f && e <= 1.0f; }))

@@ -147,8 +147,10 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     "RenderParams layout");
   // Records made before gradient opacity end RenderParams before it (it loads as off).
   constexpr size_t GradientBytes = sizeof(RenderParams) - offsetof(RenderParams, gradientOpacity);
+  // Records made before the shading normal end before it (it loads as Analytic, 0).
+  constexpr size_t NormalBytes = sizeof(RenderParams) - offsetof(RenderParams, normal);
   size_t viewBytes = 0;
-  for (size_t tail : { size_t(0), GradientBytes })
+  for (size_t tail : { size_t(0), NormalBytes, GradientBytes })
     for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
       if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
         viewBytes = v;
@@ -168,6 +170,10 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     std::memset(dst, 0, sizeof(RenderParams));
     std::memcpy(dst, raw.data(), viewBytes);
     std::memcpy(dst + ViewNow, raw.data() + viewBytes, raw.size() - viewBytes);
+    // Rendered before the light's colours were a parameter: with white ones.
+    if (h.paramsSize - viewBytes + ViewNow <= offsetof(RenderParams, lightAmbient))
+      rec.params.lightAmbient = rec.params.lightDiffuse = rec.params.lightSpecular =
+        make_vec3(1.0f, 1.0f, 1.0f);
   }
   const uint64_t grid = (h.flags & HasSkipGrid) ? gridCells(rec.params.tree.skipGridDepth) : 0;
   if ((h.flags & HasSkipGrid) && grid == 0)

@@ -217,6 +217,21 @@
         <IntRangeDomain name="range" min="1" max="8" />
         <Documentation>Finest depth of the empty-space skip grid (2^depth cells per axis): 7 takes 9.1 MiB, each step down 8x less memory and time to make it, at some frame time. Never changes the image.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty command="SetShadingNormal" default_values="1"
+                         name="RBFShadingNormal" label="Shading Normal"
+                         number_of_elements="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry text="Analytic" value="0" />
+          <Entry text="Central Difference" value="1" />
+        </EnumerationDomain>
+        <Documentation>
+          The gradient that shades the volume (and that gradient opacity reads). Central
+          Difference (default): central differences of the reconstructed function over one
+          voxel of the input, as VTK's mappers compute them on the raw volume; shows the data
+          without the fit's ripple. Analytic: the exact gradient of the RBF sum, faster, with
+          a fine cross-hatch on surfaces.
+        </Documentation>
+      </IntVectorProperty>
       <DoubleVectorProperty command="SetPosition" default_values="0 0 0" name="Position"
                             number_of_elements="3" panel_visibility="never">
         <DoubleRangeDomain name="range" />
@@ -272,6 +287,7 @@
             <Property name="RBFSampleDistance" />
             <Property name="RBFAutoAdjustSampleDistances" />
             <Property name="RBFJittering" />
+            <Property name="RBFShadingNormal" />
           </PropertyGroup>
         </ExposedProperties>
       </SubProxy>

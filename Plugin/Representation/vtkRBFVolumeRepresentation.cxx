@@ -319,6 +319,10 @@ void vtkRBFVolumeRepresentation::SetSkipGridDepth(int depth)
 {
   this->VolumeMapper->SetSkipGridDepth(depth);
 }
+void vtkRBFVolumeRepresentation::SetShadingNormal(int normal)
+{
+  this->VolumeMapper->SetShadingNormal(normal);
+}
 void vtkRBFVolumeRepresentation::SetAutoAdjustSampleDistances(bool on)
 {
   this->VolumeMapper->SetAutoAdjustSampleDistances(on);

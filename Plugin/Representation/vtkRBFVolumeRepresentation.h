@@ -110,6 +110,7 @@ public:
   void SetAutoAdjustSampleDistances(bool on);
   void SetJittering(bool on);
   void SetSkipGridDepth(int depth);
+  void SetShadingNormal(int normal);
   ///@}
 
   /**

@@ -206,6 +206,9 @@ void setLightDirection(const FrameView& v, rbf::RenderParams& p)
 {
   double ldir[3] = { 0, 0, 0 };
   bool haveLight = false;
+  // A light's colours times its intensity, as VTK's volume mappers weight the property's
+  // coefficients; the fallback headlight is vtkLight's default (black ambient colour).
+  double la[3] = { 0, 0, 0 }, ld[3] = { 1, 1, 1 }, ls[3] = { 1, 1, 1 };
   if (vtkLightCollection* lights = v.Renderer ? v.Renderer->GetLights() : nullptr)
   {
     lights->InitTraversal();
@@ -223,6 +226,15 @@ void setLightDirection(const FrameView& v, rbf::RenderParams& p)
         ldir[a] = lp[a] - lf[a];
       }
       haveLight = vtkMath::Norm(ldir) > 0.0;
+      l->GetAmbientColor(la);
+      l->GetDiffuseColor(ld);
+      l->GetSpecularColor(ls);
+      for (int a = 0; a < 3; ++a)
+      {
+        la[a] *= l->GetIntensity();
+        ld[a] *= l->GetIntensity();
+        ls[a] *= l->GetIntensity();
+      }
       break;
     }
   }
@@ -246,6 +258,13 @@ void setLightDirection(const FrameView& v, rbf::RenderParams& p)
   vtkMath::Normalize(ldir);
   p.lightDirection = rbf::make_vec3(
     static_cast<float>(ldir[0]), static_cast<float>(ldir[1]), static_cast<float>(ldir[2]));
+  const auto f3 = [](const double c[3]) {
+    return rbf::make_vec3(
+      static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]));
+  };
+  p.lightAmbient = f3(la);
+  p.lightDiffuse = f3(ld);
+  p.lightSpecular = f3(ls);
 }
 
 //------------------------------------------------------------------------------
@@ -372,6 +391,7 @@ bool buildParams(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, const rbf::O
   }
   rbf::updateVisibleInterval(p);
   setShading(prop, tree, p);
+  p.normal = static_cast<rbf::NormalMode>(self->GetShadingNormal());
   setLightDirection(v, p);
   setLevels(self, tree, v.Scale, p);
   setCropping(self, tree, p);

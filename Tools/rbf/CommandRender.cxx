@@ -61,6 +61,8 @@ void usage()
     "                        (scalar units per average voxel spacing, VTK's unit), piecewise\n"
     "                        linear; composite presets only (default: none)\n"
     "  --blend 1|4|8         samples blended per level (default 8, the fitter's)\n"
+    "  --normals central|analytic  shading gradient: central differences over one voxel\n"
+    "                        (default) or the analytic gradient of the RBF sum (faster)\n"
     "  --sample-distance S   world units between samples (default: half the smallest spacing)\n"
     "  --lod                 view-dependent level of detail\n"
     "  --parallel            parallel projection\n"
@@ -238,7 +240,7 @@ void onProgress(vtkObject* caller, unsigned long, void*, void*)
 
 struct RenderOptions
 {
-  std::string in, out, preset = "ct-skin", colormap, backend = "auto";
+  std::string in, out, preset = "ct-skin", colormap, backend = "auto", normals = "central";
   std::vector<std::pair<double, double>> gradientOpacity;
   int width = 512, height = 512, blend = rbf::blendToInt(rbf::kDefaultBlend);
   double azimuth = 0, elevation = 0, zoom = 1, sampleDistance = -1, iso = NAN;
@@ -300,6 +302,15 @@ int stringOption(const std::string& a, const char* value, RenderOptions& o)
     if (!parseGradientOpacity(value, &o.gradientOpacity, &perr))
     {
       std::fprintf(stderr, "rbf render: %s\n", perr.c_str());
+      return 2;
+    }
+  }
+  else if (a == "--normals")
+  {
+    o.normals = value;
+    if (o.normals != "central" && o.normals != "analytic")
+    {
+      std::fprintf(stderr, "rbf render: --normals must be central or analytic\n");
       return 2;
     }
   }
@@ -365,7 +376,7 @@ int parseOptions(int argc, char** argv, RenderOptions& o)
         return rc;
     }
     else if (a == "-o" || a == "--output" || a == "--preset" || a == "--colormap" ||
-      a == "--gradient-opacity" || a == "--backend")
+      a == "--gradient-opacity" || a == "--backend" || a == "--normals")
     {
       if (!need(1))
         return 2;
@@ -527,6 +538,8 @@ int renderMain(int argc, char** argv)
   vtkNew<vtkRBFVolumeMapper> mapper;
   mapper->SetInputDataObject(htg);
   mapper->SetBlend(o.blend);
+  mapper->SetShadingNormal(o.normals == "analytic" ? vtkRBFVolumeMapper::NORMAL_ANALYTIC
+                                                  : vtkRBFVolumeMapper::NORMAL_CENTRAL_DIFFERENCE);
   mapper->SetSampleDistance(o.sampleDistance);
   mapper->SetLOD(o.lod ? 1 : 0);
   mapper->SetBackend(o.backend == "cpu" ? vtkRBFVolumeMapper::BACKEND_CPU

@@ -120,7 +120,8 @@ RBF_HOSTDEV RBF_INLINE float shadeCompositeSample(const RenderParams& p, RayEval
 {
   Vec3 grad;
   const bool needGrad = p.shade || p.gradientOpacity;
-  withGrad = withGrad && needGrad;
+  // Only the analytic normal comes with the value in one pass.
+  withGrad = withGrad && needGrad && p.normal == NormalMode::Analytic;
   // A value-only evaluation may stop once the sample is known to be invisible (the tail
   // bounds; with skipping only, so that skipping off evaluates everything). Gradient
   // opacity only lowers the opacity (its table is in [0, 1]): the scalar test stays exact.
@@ -133,7 +134,7 @@ RBF_HOSTDEV RBF_INLINE float shadeCompositeSample(const RenderParams& p, RayEval
   if (a > 0.0f)
   {
     if (needGrad && !withGrad)
-      ev.value(p.tree, u, level, &grad);
+      grad = shadingGradient(p, ev, u, level);
     if (p.gradientOpacity)
     {
       a *= gradientOpacityFactor(p, grad);

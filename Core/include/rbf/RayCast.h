@@ -187,9 +187,7 @@ RBF_HOSTDEV inline void castRayIso(const RenderParams& p, int idx, const RaySetu
           colorAt(p.tf, pos, &r, &g, &b);
           if (p.shade)
           {
-            Vec3 grad;
-            ev.value(p.tree, uc, level, &grad);
-            shadeColor(p, grad, s.viewWorld, &r, &g, &b);
+            shadeColor(p, shadingGradient(p, ev, uc, level), s.viewWorld, &r, &g, &b);
           }
           if (depth < 0.0f)
             depth = tc;

@@ -278,11 +278,31 @@ template <int Blend, int Mode>
 struct RayEval
 {
   SlotCache<Blend, true> cache;
-  RBF_HOSTDEV void reset() { cache.reset(); }
+  /// One cache per central-difference offset (shadingGradient): each offset point runs
+  /// along a ray parallel to this one, so its cells change as rarely as the ray's own.
+  /// Reset on a ray's first shading gradient only (most rays never shade).
+  SlotCache<Blend, true> around[6];
+  bool aroundReady;
+  RBF_HOSTDEV void reset()
+  {
+    cache.reset();
+    aroundReady = false;
+  }
   RBF_HOSTDEV float value(
     const OctreeView& tree, Vec3 u, int level, Vec3* grad, TailCull* cull = nullptr)
   {
     return evaluateBlendCached<Blend>(tree, u, level, grad, cache, cull);
+  }
+  /// evaluateBlend's value at offset point i (0..5) of shadingGradient, bit for bit.
+  RBF_HOSTDEV float offsetValue(const OctreeView& tree, int i, Vec3 u, int level)
+  {
+    if (!aroundReady)
+    {
+      for (SlotCache<Blend, true>& c : around)
+        c.reset();
+      aroundReady = true;
+    }
+    return evaluateBlendCached<Blend>(tree, u, level, nullptr, around[i]);
   }
   /// skippableCell through the cache (same result).
   template <typename Pred>
@@ -323,6 +343,10 @@ struct RayEval<Blend, RayCacheNone>
     const OctreeView& tree, Vec3 u, int level, Vec3* grad, TailCull* cull = nullptr)
   {
     return evaluateBlend<Blend>(tree, u, level, grad, cull);
+  }
+  RBF_HOSTDEV float offsetValue(const OctreeView& tree, int, Vec3 u, int level)
+  {
+    return evaluateBlend<Blend>(tree, u, level, nullptr);
   }
   template <typename Pred>
   RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,

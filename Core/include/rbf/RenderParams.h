@@ -24,6 +24,25 @@ constexpr int MaxIsoValues = 8;
 constexpr int GradientTableSize = 256;
 
 /**
+ * The gradient that shades a sample and scales its gradient opacity (RenderParams::normal,
+ * detail::shadingGradient in RayShade.h; Docs/Rendering.md, "Shading normals").
+ */
+enum class NormalMode : int32_t
+{
+  /// The analytic gradient of F: exact, but it shows the fit's ripple between the samples
+  /// (a cross-hatch on skin and bone).
+  Analytic = 0,
+  /// Central differences of F over one voxel per axis (normalStep): for a trilinear field
+  /// the same operator as VTK's interpolated voxel gradients.
+  CentralDifference = 1,
+  /// Experimental: the analytic gradient of the depths above the finest.
+  Coarse = 2,
+  /// Experimental: the analytic gradient with every Gaussian convolved with a voxel-sized
+  /// Gaussian (sigma^2 + s^2 per axis, s = normalStep).
+  Smoothed = 3
+};
+
+/**
  * Everything one frame needs. Layout rule: fields are only ever appended (the CUDA
  * backend copies this struct as-is).
  *
@@ -115,6 +134,17 @@ struct RenderParams
   int32_t gradientOpacity;
   float gradientScale;
   float gradientOpacityTable[GradientTableSize];
+
+  /// The shading gradient (also the one gradient opacity reads); normalStep = one voxel per
+  /// axis in octree units (its step or smoothing width). Appended: scene records made
+  /// before it load as Analytic, what they were rendered with.
+  NormalMode normal;
+  Vec3 normalStep;
+
+  /// The light's colours times its intensity (vtkLight's ambient, diffuse and specular
+  /// colours; VTK's default light has a black ambient colour, so `ambient` then adds
+  /// nothing, as in VTK's own mappers). Appended: older scene records load them as white.
+  Vec3 lightAmbient, lightDiffuse, lightSpecular;
 };
 
 } // namespace rbf
