@@ -352,9 +352,10 @@ int main(int argc, char* argv[])
         writePng(ref, stem + "-vtk-raw.png");
         writePng(smp, stem + "-vtk-sampled.png");
       }
-      for (const int blend : { 8 })
+      for (const int blend : { 4, 8 })
       {
-        const int normals[] = { vtkRBFVolumeMapper::NORMAL_COARSE };
+        const int normals[] = { vtkRBFVolumeMapper::NORMAL_ANALYTIC,
+          vtkRBFVolumeMapper::NORMAL_CENTRAL_DIFFERENCE };
         for (const int normal : normals)
         {
           if (!shade && normal != normals[0])

@@ -528,10 +528,6 @@ const char* vtkRBFVolumeMapper::GetShadingNormalAsString()
   {
     case NORMAL_ANALYTIC:
       return "Analytic";
-    case NORMAL_COARSE:
-      return "Coarse";
-    case NORMAL_SMOOTHED:
-      return "Smoothed";
     default:
       return "CentralDifference";
   }

@@ -217,9 +217,7 @@ public:
   enum ShadingNormalType
   {
     NORMAL_ANALYTIC = 0,
-    NORMAL_CENTRAL_DIFFERENCE = 1,
-    NORMAL_COARSE = 2,
-    NORMAL_SMOOTHED = 3
+    NORMAL_CENTRAL_DIFFERENCE = 1
   };
 
   ///@{
@@ -228,10 +226,12 @@ public:
    * central differences of the reconstructed function over one voxel of the input on each
    * axis, the operator VTK's own mappers apply to the raw volume's voxels; it shows the data
    * without the fit's ripple between samples. ANALYTIC: the exact gradient of the RBF sum,
-   * faster (one evaluation instead of six), with a fine cross-hatch on surfaces
-   * (Docs/Rendering.md, "Shading normals"). Initial value is NORMAL_CENTRAL_DIFFERENCE.
+   * faster (one evaluation with the value instead of six more), with a fine cross-hatch on
+   * surfaces (Docs/Rendering.md, "Shading normals"). Lighting follows VTK's mappers: the
+   * property's coefficients weighted by the light's colours and intensity (VTK's default
+   * light has a black ambient colour). Initial value is NORMAL_CENTRAL_DIFFERENCE.
    */
-  vtkSetClampMacro(ShadingNormal, int, NORMAL_ANALYTIC, NORMAL_SMOOTHED);
+  vtkSetClampMacro(ShadingNormal, int, NORMAL_ANALYTIC, NORMAL_CENTRAL_DIFFERENCE);
   vtkGetMacro(ShadingNormal, int);
   void SetShadingNormalToAnalytic() { this->SetShadingNormal(NORMAL_ANALYTIC); }
   void SetShadingNormalToCentralDifference() { this->SetShadingNormal(NORMAL_CENTRAL_DIFFERENCE); }

@@ -202,8 +202,7 @@ std::string validateParams(const RenderParams& p)
     s << "LOD max reduction must be in 0..20";
   else if (p.gradientOpacity && !(p.gradientScale >= 0.0f && std::isfinite(p.gradientScale)))
     s << "gradient-opacity scale must be finite and >= 0";
-  else if (p.normal != NormalMode::Analytic && p.normal != NormalMode::CentralDifference &&
-    p.normal != NormalMode::Coarse && p.normal != NormalMode::Smoothed)
+  else if (p.normal != NormalMode::Analytic && p.normal != NormalMode::CentralDifference)
     s << "unknown shading normal " << static_cast<int>(p.normal);
   else if (p.normal != NormalMode::Analytic &&
     !(p.normalStep.x > 0.0f && p.normalStep.y > 0.0f && p.normalStep.z > 0.0f &&

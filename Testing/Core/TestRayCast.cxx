@@ -9,8 +9,10 @@
 #include "HandBuilt.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/RayCast.h"
 #include "rbf/Render.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -266,6 +268,9 @@ void testGradientOpacity()
     rbf::updateVisibleInterval(*g->p);
     topParallel(*g->p, t, W, W);
   }
+  // The truth below is the analytic gradient's.
+  for (Frame* g : { &f, &plain, &one, &zero })
+    g->p->normal = rbf::NormalMode::Analytic;
   setGradientRamp(*f.p, gmax);
   // A table of ones is the image without gradient opacity; a table of zeros is empty.
   setGradientRamp(*one.p, gmax);
@@ -580,11 +585,64 @@ void testBadInput()
 
 } // namespace
 
+void testShadingNormal()
+{
+  // F = w1 exp(-|u - c|^2 / (2 s^2)) (one root RBF, 32 voxels a side): the central-difference
+  // normal against the same differences of F in float64, and bit for bit the same through
+  // the ray's caches as through the plain evaluator; the analytic normal against grad F.
+  const float w1 = 1.0f, s = 0.12f;
+  rbf::Octree t = rbftest::singleRoot(0.0f, w1, 0.5f, 0.5f, 0.5f, s, s, s, 5);
+  std::unique_ptr<rbf::RenderParams> p(new rbf::RenderParams);
+  rbf::setDefaultParams(*p);
+  rbf::setOctree(*p, t);
+  RBF_CHECK(p->normal == rbf::NormalMode::CentralDifference);
+  RBF_CHECK(p->normalStep.x == 1.0f / 32 && p->normalStep.y == 1.0f / 32 &&
+    p->normalStep.z == 1.0f / 32);
+  rbf::detail::RayEval<8, rbf::detail::RayCacheTerms> cached;
+  rbf::detail::RayEval<8, rbf::detail::RayCacheNone> plain;
+  cached.reset();
+  const double h = 1.0 / 32, ss = double(s) * s;
+  const auto F = [&](double x, double y, double z) {
+    const double r2 = (x - 0.5) * (x - 0.5) + (y - 0.5) * (y - 0.5) + (z - 0.5) * (z - 0.5);
+    return w1 * std::exp(-0.5 * r2 / ss);
+  };
+  double worstCD = 0, worstAnalytic = 0;
+  int same = 0;
+  const int N = 2000;
+  for (int i = 0; i < N; ++i)
+  {
+    // One ray's samples, so the caches are exercised as the ray caster uses them.
+    const float x = 0.2f + 0.6f * i / N, y = 0.43f + 0.1f * i / N, z = 0.61f - 0.2f * i / N;
+    const rbf::Vec3 u = rbf::make_vec3(x, y, z);
+    p->normal = rbf::NormalMode::CentralDifference;
+    const rbf::Vec3 gc = rbf::detail::shadingGradient(*p, cached, u, rbf::MaxLevels);
+    const rbf::Vec3 gp = rbf::detail::shadingGradient(*p, plain, u, rbf::MaxLevels);
+    same += gc.x == gp.x && gc.y == gp.y && gc.z == gp.z ? 1 : 0;
+    const double tx = (F(x + h, y, z) - F(x - h, y, z)) / (2 * h);
+    const double ty = (F(x, y + h, z) - F(x, y - h, z)) / (2 * h);
+    const double tz = (F(x, y, z + h) - F(x, y, z - h)) / (2 * h);
+    worstCD = std::max({ worstCD, std::fabs(gc.x - tx), std::fabs(gc.y - ty), std::fabs(gc.z - tz) });
+    p->normal = rbf::NormalMode::Analytic;
+    const rbf::Vec3 ga = rbf::detail::shadingGradient(*p, plain, u, rbf::MaxLevels);
+    const double f = F(x, y, z);
+    worstAnalytic = std::max({ worstAnalytic, std::fabs(ga.x + f * (x - 0.5) / ss),
+      std::fabs(ga.y + f * (y - 0.5) / ss), std::fabs(ga.z + f * (z - 0.5) / ss) });
+  }
+  std::printf("shading normal of a Gaussian: central differences within %.2e of float64 (%d of "
+              "%d bit-identical cached vs plain), analytic gradient within %.2e\n",
+    worstCD, same, N, worstAnalytic);
+  // |grad F| <= 5 here; float evaluation errors of ~1e-7 divided by 2h = 1/16.
+  RBF_CHECK(worstCD < 2e-5);
+  RBF_CHECK(same == N);
+  RBF_CHECK(worstAnalytic < 2e-5);
+}
+
 int main()
 {
   testMIPGaussian();
   testCompositeConstant();
   testGradientOpacity();
+  testShadingNormal();
   testIsoDepth();
   testSkipAndTerminationInvariance();
   testLastMemberBefore();

@@ -155,11 +155,20 @@ void testRoundTrip(const std::string& dir)
       writeAll(bad, b);
       RBF_CHECK(refused(bad, ("grid depth " + std::to_string(depth)).c_str()));
     }
-    // A record made before gradient opacity (RenderParams ends before it): read with it off,
-    // everything else as written; its replay is the same image.
+    // Records made before gradient opacity or before the shading normal (RenderParams ends
+    // before either): read with what they were rendered with (gradient opacity off, the
+    // analytic normal, white light colours), everything else as written; the replay is the
+    // frame rendered with those settings.
+    Frame ga;
+    *ga.p = *g.p;
+    ga.p->normal = rbf::NormalMode::Analytic;
+    ga.p->lightAmbient = ga.p->lightDiffuse = ga.p->lightSpecular = rbf::make_vec3(1, 1, 1);
+    renderFrame(ga);
+    for (const size_t end :
+      { offsetof(rbf::RenderParams, gradientOpacity), offsetof(rbf::RenderParams, normal) })
     {
-      const size_t cut = headerSize + offsetof(rbf::RenderParams, gradientOpacity);
-      const uint32_t oldSize = static_cast<uint32_t>(offsetof(rbf::RenderParams, gradientOpacity));
+      const size_t cut = headerSize + end;
+      const uint32_t oldSize = static_cast<uint32_t>(end);
       std::vector<char> b(bytes.begin(), bytes.begin() + cut);
       b.insert(b.end(), bytes.begin() + headerSize + sizeof(rbf::RenderParams), bytes.end());
       std::memcpy(&b[12], &oldSize, sizeof oldSize);
@@ -168,13 +177,14 @@ void testRoundTrip(const std::string& dir)
       rbf::SceneRecord ro;
       RBF_CHECK(rbf::readSceneRecord(old, ro, &err));
       RBF_CHECK(ro.params.gradientOpacity == 0 && ro.params.blend == g.p->blend &&
+        ro.params.normal == rbf::NormalMode::Analytic && ro.params.lightAmbient.x == 1.0f &&
         ro.skipGrid == gridded.skipGrid && ro.rgba8 == g.rgba8);
       Frame ra;
       *ra.p = ro.params;
       renderFrame(ra);
-      RBF_CHECK(ra.rgba8 == g.rgba8 && ra.depth == g.depth);
-      std::printf("a record without gradient opacity (%u-byte parameters) replays: %s\n",
-        oldSize, ra.rgba8 == g.rgba8 && ra.depth == g.depth ? "identical" : "DIFFERENT");
+      RBF_CHECK(ra.rgba8 == ga.rgba8 && ra.depth == ga.depth);
+      std::printf("a record of %u-byte parameters replays: %s\n", oldSize,
+        ra.rgba8 == ga.rgba8 && ra.depth == ga.depth ? "identical" : "DIFFERENT");
       std::remove(old.c_str());
     }
     RBF_CHECK(refused(dir + "/missing.rbfscene", "missing"));

@@ -274,7 +274,7 @@ namespace detail
 template <int Blend, bool Grad>
 RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, int i,
   const SlotWeights<Blend>& w, const AxisState& ax, const AxisState& ay, const AxisState& az,
-  float cellSize, float px, float py, float pz, const Vec3* smooth = nullptr)
+  float cellSize, float px, float py, float pz)
 {
   SlotSum r{ 0.0f, 0.0f, 0.0f, 0.0f };
   if (node == NoNode || w.wt[i] <= 0.0f)
@@ -283,17 +283,7 @@ RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, i
   const int cx = (s & 1) ? ax.nbr : ax.own;
   const int cy = (s & 2) ? ay.nbr : ay.own;
   const int cz = (s & 4) ? az.nbr : az.own;
-  NodeTerm t = slotTerm(tree, node, cx, cy, cz, cellSize);
-  if (smooth)
-  {
-    const float fx = 1.0f / sqrtf(1.0f + smooth->x * smooth->x * t.ix * t.ix);
-    const float fy = 1.0f / sqrtf(1.0f + smooth->y * smooth->y * t.iy * t.iy);
-    const float fz = 1.0f / sqrtf(1.0f + smooth->z * smooth->z * t.iz * t.iz);
-    t.ix *= fx;
-    t.iy *= fy;
-    t.iz *= fz;
-    t.w1 *= fx * fy * fz;
-  }
+  const NodeTerm t = slotTerm(tree, node, cx, cy, cz, cellSize);
   slotContribution<Blend, Grad>(
     w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0, t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
   return r;
@@ -340,8 +330,7 @@ RBF_HOSTDEV RBF_INLINE bool tailMisses(
  */
 template <int Blend>
 RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int minLevel,
-  int maxLevel, Vec3* grad, float start = 0.0f, TailCull* cull = nullptr,
-  const Vec3* smooth = nullptr)
+  int maxLevel, Vec3* grad, float start = 0.0f, TailCull* cull = nullptr)
 {
   typedef detail::Slots<Blend> S;
   float px = detail::clamp01(u.x), py = detail::clamp01(u.y), pz = detail::clamp01(u.z);
@@ -406,7 +395,7 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
     const float cellSize = 1.0f / static_cast<float>(res);
     const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
       return grad ? detail::nodeSlot<Blend, true>(tree, slotNode[i], i, w, ax, ay, az, cellSize,
-                      px, py, pz, smooth)
+                      px, py, pz)
                   : detail::nodeSlot<Blend, false>(tree, slotNode[i], i, w, ax, ay, az,
                       cellSize, px, py, pz);
     });

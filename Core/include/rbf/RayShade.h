@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The ray caster's shading of a sample: Phong lighting from the analytic gradient and the
-// gradient-opacity factor. Part of RayCast.h; include that.
+// The ray caster's shading of a sample: its gradient (central differences over one voxel or
+// the analytic one, RenderParams::normal), VTK's Phong lighting and the gradient-opacity
+// factor. Part of RayCast.h; include that.
 #pragma once
 
 #include "rbf/RayMarch.h"
@@ -73,56 +74,6 @@ RBF_HOSTDEV RBF_INLINE Vec3 shadingGradient(
     const float fz1 = ev.offsetValue(p.tree, 5, make_vec3(u.x, u.y, u.z + h.z), level);
     return make_vec3((fx1 - fx0) * (0.5f / h.x), (fy1 - fy0) * (0.5f / h.y),
       (fz1 - fz0) * (0.5f / h.z));
-  }
-  if (p.normal == NormalMode::Coarse)
-  {
-    const Vec3 h = p.normalStep;
-    const float c[3] = { u.x / h.x - 0.5f, u.y / h.y - 0.5f, u.z / h.z - 0.5f };
-    int i0[3];
-    float t[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      i0[a] = static_cast<int>(floorf(c[a]));
-      t[a] = c[a] - static_cast<float>(i0[a]);
-    }
-    float memo[4][4][4];
-    bool have[4][4][4] = {};
-    auto F = [&](int i, int j, int k) {
-      if (!have[i][j][k])
-      {
-        memo[i][j][k] = evaluateBlend<Blend>(p.tree,
-          make_vec3((static_cast<float>(i0[0] + i - 1) + 0.5f) * h.x,
-            (static_cast<float>(i0[1] + j - 1) + 0.5f) * h.y,
-            (static_cast<float>(i0[2] + k - 1) + 0.5f) * h.z),
-          level, nullptr);
-        have[i][j][k] = true;
-      }
-      return memo[i][j][k];
-    };
-    float nx = 0, ny = 0, nz = 0;
-    for (int a = 0; a < 2; ++a)
-      for (int b = 0; b < 2; ++b)
-        for (int cc = 0; cc < 2; ++cc)
-        {
-          const float w = (a ? t[0] : 1 - t[0]) * (b ? t[1] : 1 - t[1]) * (cc ? t[2] : 1 - t[2]);
-          const int i = a + 1, j = b + 1, k = cc + 1;
-          float gx = (F(i + 1, j, k) - F(i - 1, j, k)) * (0.5f / h.x) * p.octreeScale.x;
-          float gy = (F(i, j + 1, k) - F(i, j - 1, k)) * (0.5f / h.y) * p.octreeScale.y;
-          float gz = (F(i, j, k + 1) - F(i, j, k - 1)) * (0.5f / h.z) * p.octreeScale.z;
-          const float l = sqrtf(gx * gx + gy * gy + gz * gz);
-          if (l > 0)
-          {
-            nx += w * gx / l;
-            ny += w * gy / l;
-            nz += w * gz / l;
-          }
-        }
-    return make_vec3(nx / p.octreeScale.x, ny / p.octreeScale.y, nz / p.octreeScale.z);
-  }
-  if (p.normal == NormalMode::Smoothed)
-  {
-    evaluateBlendRange<Blend>(p.tree, u, 0, level, &g, 0.0f, nullptr, &p.normalStep);
-    return g;
   }
   ev.value(p.tree, u, level, &g);
   return g;

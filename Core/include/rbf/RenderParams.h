@@ -33,13 +33,9 @@ enum class NormalMode : int32_t
   /// (a cross-hatch on skin and bone).
   Analytic = 0,
   /// Central differences of F over one voxel per axis (normalStep): for a trilinear field
-  /// the same operator as VTK's interpolated voxel gradients.
-  CentralDifference = 1,
-  /// Experimental: the analytic gradient of the depths above the finest.
-  Coarse = 2,
-  /// Experimental: the analytic gradient with every Gaussian convolved with a voxel-sized
-  /// Gaussian (sigma^2 + s^2 per axis, s = normalStep).
-  Smoothed = 3
+  /// the same operator as VTK's interpolated voxel gradients, and blind to any ripple whose
+  /// period divides two voxels (the finest cells'). Six value evaluations.
+  CentralDifference = 1
 };
 
 /**
@@ -127,17 +123,17 @@ struct RenderParams
 
   /// Gradient opacity (vtkVolumeProperty's; composite only, as in VTK's ray casters): a
   /// sample's opacity is multiplied by gradientOpacityTable, linear between entries and
-  /// clamped at its ends, at entry |grad s| * gradientScale, grad s the analytic gradient in
-  /// data coordinates. The mapper sets gradientScale so that the table's abscissa is VTK's
-  /// gradient magnitude (scalar units per average voxel spacing). Entries in [0, 1]; 0 = off.
-  /// Last in the struct: scene records made before it load with it off.
+  /// clamped at its ends, at entry |grad s| * gradientScale, grad s the shading gradient
+  /// (`normal`) in data coordinates. The mapper sets gradientScale so that the table's
+  /// abscissa is VTK's gradient magnitude (scalar units per average voxel spacing). Entries
+  /// in [0, 1]; 0 = off. Scene records made before it load with it off.
   int32_t gradientOpacity;
   float gradientScale;
   float gradientOpacityTable[GradientTableSize];
 
   /// The shading gradient (also the one gradient opacity reads); normalStep = one voxel per
-  /// axis in octree units (its step or smoothing width). Appended: scene records made
-  /// before it load as Analytic, what they were rendered with.
+  /// axis in octree units (setOctree sets it). Appended: scene records made before it load
+  /// as Analytic, what they were rendered with.
   NormalMode normal;
   Vec3 normalStep;
 
