@@ -117,8 +117,8 @@ vtkSmartPointer<vtkImageData> resampleZ(vtkImageData* in, int nz)
 }
 
 /// The cached default fit of raw (DIR/<name>.rbf), made and written when missing.
-bool fitOrLoad(const std::string& name, vtkImageData* raw, const std::string& cache,
-  rbf::Octree& tree)
+bool fitOrLoad(
+  const std::string& name, vtkImageData* raw, const std::string& cache, rbf::Octree& tree)
 {
   const std::string path = cache + "/" + name + ".rbf";
   std::string err;
@@ -141,9 +141,8 @@ bool fitOrLoad(const std::string& name, vtkImageData* raw, const std::string& ca
     std::fprintf(stderr, "%s: fit failed: %s\n", name.c_str(), err.c_str());
     return false;
   }
-  std::printf("# %s: fitted %zu RBFs in %.1f s, RMS %.2f%% (default parameters)\n",
-    name.c_str(), tree.nodes.size(), vtkTimerLog::GetUniversalTime() - t0,
-    tree.info.results.rmsPercent);
+  std::printf("# %s: fitted %zu RBFs in %.1f s, RMS %.2f%% (default parameters)\n", name.c_str(),
+    tree.nodes.size(), vtkTimerLog::GetUniversalTime() - t0, tree.info.results.rmsPercent);
   if (!rbf::writeOctree(tree, path, &err))
     std::fprintf(stderr, "# warning: cannot cache %s: %s\n", path.c_str(), err.c_str());
   return true;
@@ -211,8 +210,8 @@ void writePng(vtkImageData* img, const std::string& path)
 
 /// Renders `vol` alone in `win` with the benchmark's camera; median ms of `frames` frames
 /// after one warm-up; the last frame's image.
-vtkSmartPointer<vtkImageData> renderScene(vtkRenderWindow* win, vtkRenderer* ren, vtkVolume* vol,
-  int frames, double* ms)
+vtkSmartPointer<vtkImageData> renderScene(
+  vtkRenderWindow* win, vtkRenderer* ren, vtkVolume* vol, int frames, double* ms)
 {
   ren->RemoveAllViewProps();
   ren->AddVolume(vol);
@@ -289,8 +288,7 @@ int main(int argc, char* argv[])
 
   const Dataset all[] = { { "unc256", "ct_head_unc.vti", "UNC head 256^3" },
     { "rm256", "richtmyer_meshkov_256x256x240.vti", "LLNL R-M 256^2x240" },
-    { "stent", "stent.vti", "stent CT 128^2x256" },
-    { "neghip", "neghip.vti", "neghip 66^3" } };
+    { "stent", "stent.vti", "stent CT 128^2x256" }, { "neghip", "neghip.vti", "neghip 66^3" } };
   const char* keys[] = { "unc", "rm", "stent", "neghip" };
 
   std::printf("# QualityBenchmark: %dx%d, PSNR (dB, RGB) against vtkFixedPointVolumeRayCastMapper "
@@ -377,8 +375,8 @@ int main(int argc, char* argv[])
             psnr(img, ref), ms);
           std::fflush(stdout);
           if (!images.empty())
-            writePng(img, stem + "-rbf" + std::to_string(blend) + "-" +
-                m->GetShadingNormalAsString() + ".png");
+            writePng(img,
+              stem + "-rbf" + std::to_string(blend) + "-" + m->GetShadingNormalAsString() + ".png");
           ++ran;
         }
       }

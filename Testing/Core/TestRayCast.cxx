@@ -596,8 +596,8 @@ void testShadingNormal()
   rbf::setDefaultParams(*p);
   rbf::setOctree(*p, t);
   RBF_CHECK(p->normal == rbf::NormalMode::CentralDifference);
-  RBF_CHECK(p->normalStep.x == 1.0f / 32 && p->normalStep.y == 1.0f / 32 &&
-    p->normalStep.z == 1.0f / 32);
+  RBF_CHECK(
+    p->normalStep.x == 1.0f / 32 && p->normalStep.y == 1.0f / 32 && p->normalStep.z == 1.0f / 32);
   rbf::detail::RayEval<8, rbf::detail::RayCacheTerms> cached;
   rbf::detail::RayEval<8, rbf::detail::RayCacheNone> plain;
   cached.reset();
@@ -621,7 +621,8 @@ void testShadingNormal()
     const double tx = (F(x + h, y, z) - F(x - h, y, z)) / (2 * h);
     const double ty = (F(x, y + h, z) - F(x, y - h, z)) / (2 * h);
     const double tz = (F(x, y, z + h) - F(x, y, z - h)) / (2 * h);
-    worstCD = std::max({ worstCD, std::fabs(gc.x - tx), std::fabs(gc.y - ty), std::fabs(gc.z - tz) });
+    worstCD =
+      std::max({ worstCD, std::fabs(gc.x - tx), std::fabs(gc.y - ty), std::fabs(gc.z - tz) });
     p->normal = rbf::NormalMode::Analytic;
     const rbf::Vec3 ga = rbf::detail::shadingGradient(*p, plain, u, rbf::MaxLevels);
     const double f = F(x, y, z);

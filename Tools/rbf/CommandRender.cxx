@@ -55,7 +55,8 @@ void usage()
     "  --zoom Z              camera zoom factor (default 1)\n"
     "  --preset NAME         transfer function: %s (default ct-skin)\n"
     "  --colormap FILE.json  ParaView colour map (File > Export of the colour map editor):\n"
-    "                        RGBPoints and, if present, Points (opacity), rescaled to the data range\n"
+    "                        RGBPoints and, if present, Points (opacity), rescaled to the data "
+    "range\n"
     "  --iso VALUE           iso value for --preset iso (default: middle of the range)\n"
     "  --gradient-opacity M:A[,M:A...]  opacity factor A (0..1) by gradient magnitude M\n"
     "                        (scalar units per average voxel spacing, VTK's unit), piecewise\n"
@@ -539,7 +540,7 @@ int renderMain(int argc, char** argv)
   mapper->SetInputDataObject(htg);
   mapper->SetBlend(o.blend);
   mapper->SetShadingNormal(o.normals == "analytic" ? vtkRBFVolumeMapper::NORMAL_ANALYTIC
-                                                  : vtkRBFVolumeMapper::NORMAL_CENTRAL_DIFFERENCE);
+                                                   : vtkRBFVolumeMapper::NORMAL_CENTRAL_DIFFERENCE);
   mapper->SetSampleDistance(o.sampleDistance);
   mapper->SetLOD(o.lod ? 1 : 0);
   mapper->SetBackend(o.backend == "cpu" ? vtkRBFVolumeMapper::BACKEND_CPU

@@ -110,8 +110,8 @@ RBF_HOSTDEV RBF_INLINE bool marchComposite(const RenderParams& p, const RaySetup
 /**
  * Opacity of the composite sample at u (0: transparent) and, where it is not 0, its colour,
  * shaded with shadingGradient (RayShade.h) when the property shades. withGrad: evaluate value
- * and analytic gradient in one pass (worth it where the sample likely contributes); else the value alone,
- * which may stop early on the tail bounds, and the gradient only if the sample is visible.
+ * and analytic gradient in one pass (worth it where the sample likely contributes); else the value
+ * alone, which may stop early on the tail bounds, and the gradient only if the sample is visible.
  * The value is the same bits either way.
  */
 template <int Blend, int Mode>

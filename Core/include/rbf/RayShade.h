@@ -44,9 +44,12 @@ RBF_HOSTDEV RBF_INLINE void shadeColor(const RenderParams& p, Vec3 gradOct, Vec3
     }
   }
   const float d = p.diffuse * kd, sp = p.specular * ks;
-  const float outR = *r * (p.ambient * p.lightAmbient.x + d * p.lightDiffuse.x) + sp * p.lightSpecular.x;
-  const float outG = *g * (p.ambient * p.lightAmbient.y + d * p.lightDiffuse.y) + sp * p.lightSpecular.y;
-  const float outB = *b * (p.ambient * p.lightAmbient.z + d * p.lightDiffuse.z) + sp * p.lightSpecular.z;
+  const float outR =
+    *r * (p.ambient * p.lightAmbient.x + d * p.lightDiffuse.x) + sp * p.lightSpecular.x;
+  const float outG =
+    *g * (p.ambient * p.lightAmbient.y + d * p.lightDiffuse.y) + sp * p.lightSpecular.y;
+  const float outB =
+    *b * (p.ambient * p.lightAmbient.z + d * p.lightDiffuse.z) + sp * p.lightSpecular.z;
   *r = outR > 1.0f ? 1.0f : outR;
   *g = outG > 1.0f ? 1.0f : outG;
   *b = outB > 1.0f ? 1.0f : outB;
@@ -72,8 +75,8 @@ RBF_HOSTDEV RBF_INLINE Vec3 shadingGradient(
     const float fy1 = ev.offsetValue(p.tree, 3, make_vec3(u.x, u.y + h.y, u.z), level);
     const float fz0 = ev.offsetValue(p.tree, 4, make_vec3(u.x, u.y, u.z - h.z), level);
     const float fz1 = ev.offsetValue(p.tree, 5, make_vec3(u.x, u.y, u.z + h.z), level);
-    return make_vec3((fx1 - fx0) * (0.5f / h.x), (fy1 - fy0) * (0.5f / h.y),
-      (fz1 - fz0) * (0.5f / h.z));
+    return make_vec3(
+      (fx1 - fx0) * (0.5f / h.x), (fy1 - fy0) * (0.5f / h.y), (fz1 - fz0) * (0.5f / h.z));
   }
   ev.value(p.tree, u, level, &g);
   return g;
