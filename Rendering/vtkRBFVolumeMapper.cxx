@@ -91,6 +91,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , UseSkipGrid(1)
   , ExactEvaluation(0)
   , SkipGridDepth(rbf::preferredSkipGridDepth)
+  , ShadingNormal(NORMAL_CENTRAL_DIFFERENCE)
   , LastRenderTime(0.0)
   , SceneRecordDirectory(nullptr)
   , ImageDisplayHelper(nullptr)
@@ -543,6 +544,18 @@ void vtkRBFVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
 }
 
 //------------------------------------------------------------------------------
+const char* vtkRBFVolumeMapper::GetShadingNormalAsString()
+{
+  switch (this->ShadingNormal)
+  {
+    case NORMAL_ANALYTIC:
+      return "Analytic";
+    default:
+      return "CentralDifference";
+  }
+}
+
+//------------------------------------------------------------------------------
 void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
@@ -567,6 +580,7 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
   os << indent << "ExactEvaluation: " << (this->ExactEvaluation ? "On" : "Off") << "\n";
   os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
+  os << indent << "ShadingNormal: " << this->GetShadingNormalAsString() << "\n";
   os << indent << "SceneRecordDirectory: "
      << (this->SceneRecordDirectory ? this->SceneRecordDirectory : "(none)") << "\n";
   os << indent << "LastRenderTime: " << this->LastRenderTime << "\n";

@@ -10,8 +10,9 @@
  * Use it with vtkVolume and vtkVolumeProperty as any volume mapper:
  *
  * - colour (RGB or gray) and scalar opacity transfer functions, scalar opacity unit distance;
- * - shading from the analytic gradient of the RBF sum with the property's ambient, diffuse,
- *   specular and specular power (two-sided lighting, the renderer's first light);
+ * - shading (ShadingNormal: central differences over a voxel by default, or the analytic
+ *   gradient of the RBF sum) with the property's ambient, diffuse, specular and specular
+ *   power (two-sided lighting, the renderer's first light);
  * - blend modes composite, maximum/minimum intensity and isosurface (the property's
  *   iso-surface values);
  * - cropping regions and clipping planes (vtkVolumeMapper API), opaque geometry in the
@@ -226,6 +227,30 @@ public:
   vtkGetMacro(SkipGridDepth, int);
   ///@}
 
+  enum ShadingNormalType
+  {
+    NORMAL_ANALYTIC = 0,
+    NORMAL_CENTRAL_DIFFERENCE = 1
+  };
+
+  ///@{
+  /**
+   * The gradient that shades samples (and that gradient opacity reads). CENTRAL_DIFFERENCE:
+   * central differences of the reconstructed function over one voxel of the input on each
+   * axis, the operator VTK's own mappers apply to the raw volume's voxels; it shows the data
+   * without the fit's ripple between samples. ANALYTIC: the exact gradient of the RBF sum,
+   * faster (one evaluation with the value instead of six more), with a fine cross-hatch on
+   * surfaces (Docs/Rendering.md, "Shading normals"). Lighting follows VTK's mappers: the
+   * property's coefficients weighted by the light's colours and intensity (VTK's default
+   * light has a black ambient colour). Initial value is NORMAL_CENTRAL_DIFFERENCE.
+   */
+  vtkSetClampMacro(ShadingNormal, int, NORMAL_ANALYTIC, NORMAL_CENTRAL_DIFFERENCE);
+  vtkGetMacro(ShadingNormal, int);
+  void SetShadingNormalToAnalytic() { this->SetShadingNormal(NORMAL_ANALYTIC); }
+  void SetShadingNormalToCentralDifference() { this->SetShadingNormal(NORMAL_CENTRAL_DIFFERENCE); }
+  const char* GetShadingNormalAsString();
+  ///@}
+
   /**
    * Render the volume as seen from ren's active camera (and lit by its first light, or a
    * headlight) into image, width x height pixels, without OpenGL and without a render
@@ -305,6 +330,7 @@ protected:
   vtkTypeBool UseSkipGrid;
   vtkTypeBool ExactEvaluation;
   int SkipGridDepth;
+  int ShadingNormal;
   double LastRenderTime;
   char* SceneRecordDirectory;
 

@@ -151,9 +151,12 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   constexpr size_t GradientBytes = sizeof(RenderParams) - offsetof(RenderParams, gradientOpacity);
   constexpr size_t PieceBytes = sizeof(RenderParams) - offsetof(RenderParams, pieceFaces);
   constexpr size_t ExactBytes = sizeof(RenderParams) - offsetof(RenderParams, exactEvaluation);
-  static_assert(ExactBytes < PieceBytes && PieceBytes < GradientBytes, "appended in this order");
+  // Records made before the shading normal end before it (it loads as Analytic, 0).
+  constexpr size_t NormalBytes = sizeof(RenderParams) - offsetof(RenderParams, normal);
+  static_assert(NormalBytes < ExactBytes && ExactBytes < PieceBytes && PieceBytes < GradientBytes,
+    "appended in this order");
   size_t viewBytes = 0, tailBytes = 0;
-  for (size_t tail : { size_t(0), ExactBytes, PieceBytes, GradientBytes })
+  for (size_t tail : { size_t(0), NormalBytes, ExactBytes, PieceBytes, GradientBytes })
     for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
       if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
       {
@@ -178,6 +181,10 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     std::memcpy(dst + ViewNow, raw.data() + viewBytes, raw.size() - viewBytes);
     if (tailBytes >= ExactBytes)
       rec.params.exactEvaluation = true;
+    // Rendered before the light's colours were a parameter: with white ones.
+    if (h.paramsSize - viewBytes + ViewNow <= offsetof(RenderParams, lightAmbient))
+      rec.params.lightAmbient = rec.params.lightDiffuse = rec.params.lightSpecular =
+        make_vec3(1.0f, 1.0f, 1.0f);
   }
   const uint64_t grid = (h.flags & HasSkipGrid) ? gridCells(rec.params.tree.skipGridDepth) : 0;
   if ((h.flags & HasSkipGrid) && grid == 0)

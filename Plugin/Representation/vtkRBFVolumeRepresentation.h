@@ -128,6 +128,7 @@ public:
   void SetJittering(bool on);
   void SetSkipGridDepth(int depth);
   void SetExactEvaluation(bool on);
+  void SetShadingNormal(int normal);
   ///@}
 
   /**

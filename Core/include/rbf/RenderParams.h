@@ -24,6 +24,21 @@ constexpr int MaxIsoValues = 8;
 constexpr int GradientTableSize = 256;
 
 /**
+ * The gradient that shades a sample and scales its gradient opacity (RenderParams::normal,
+ * detail::shadingGradient in RayShade.h; Docs/Rendering.md, "Shading normals").
+ */
+enum class NormalMode : int32_t
+{
+  /// The analytic gradient of F: exact, but it shows the fit's ripple between the samples
+  /// (a cross-hatch on skin and bone).
+  Analytic = 0,
+  /// Central differences of F over one voxel per axis (normalStep): for a trilinear field
+  /// the same operator as VTK's interpolated voxel gradients, and blind to any ripple whose
+  /// period divides two voxels (the finest cells'). Six value evaluations.
+  CentralDifference = 1
+};
+
+/**
  * Everything one frame needs. Layout rule: fields are only ever appended (the CUDA
  * backend copies this struct as-is).
  *
@@ -108,10 +123,10 @@ struct RenderParams
 
   /// Gradient opacity (vtkVolumeProperty's; composite only, as in VTK's ray casters): a
   /// sample's opacity is multiplied by gradientOpacityTable, linear between entries and
-  /// clamped at its ends, at entry |grad s| * gradientScale, grad s the analytic gradient in
-  /// data coordinates. The mapper sets gradientScale so that the table's abscissa is VTK's
-  /// gradient magnitude (scalar units per average voxel spacing). Entries in [0, 1]; 0 = off.
-  /// Last in the struct: scene records made before it load with it off.
+  /// clamped at its ends, at entry |grad s| * gradientScale, grad s the shading gradient
+  /// (`normal`) in data coordinates. The mapper sets gradientScale so that the table's
+  /// abscissa is VTK's gradient magnitude (scalar units per average voxel spacing). Entries
+  /// in [0, 1]; 0 = off. Scene records made before it load with it off.
   int32_t gradientOpacity;
   float gradientScale;
   float gradientOpacityTable[GradientTableSize];
@@ -136,6 +151,16 @@ struct RenderParams
   /// the sampler use (evaluateBlend). castRay<Mode> evaluates as its Mode says (RayCacheFast).
   /// Scene records made before this field load as exact (what they were rendered with).
   bool exactEvaluation;
+  /// The shading gradient (also the one gradient opacity reads); normalStep = one voxel per
+  /// axis in octree units (setOctree sets it). Appended: scene records made before it load
+  /// as Analytic, what they were rendered with.
+  NormalMode normal;
+  Vec3 normalStep;
+
+  /// The light's colours times its intensity (vtkLight's ambient, diffuse and specular
+  /// colours; VTK's default light has a black ambient colour, so `ambient` then adds
+  /// nothing, as in VTK's own mappers). Appended: older scene records load them as white.
+  Vec3 lightAmbient, lightDiffuse, lightSpecular;
 };
 
 } // namespace rbf
