@@ -316,7 +316,8 @@ int main(int argc, char* argv[])
     else
     {
       std::fprintf(stderr,
-        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm] [--quick]\n"
+        "usage: %s [--data DIR] [--cache DIR] [--size N] [--frames F] [--datasets unc,rm]\n"
+        "       [--quick]\n"
         "       [--blends 1,4,8] [--grid-ab] [--grid-depth D] [--depth-ab D] [--exact-ab]\n"
         "       [--anchor-out DIR]\n",
         argv[0]);
@@ -385,7 +386,8 @@ int main(int argc, char* argv[])
       w->SetCompressorTypeToNone();
       w->SetFileName((anchorOut + "/" + ds.name + ".vti").c_str());
       if (!w->Write())
-        std::fprintf(stderr, "# warning: cannot write %s/%s.vti\n", anchorOut.c_str(), ds.name.c_str());
+        std::fprintf(
+          stderr, "# warning: cannot write %s/%s.vti\n", anchorOut.c_str(), ds.name.c_str());
     }
     double* sp = ds.raw->GetSpacing();
     const double minSp = std::min(sp[0], std::min(sp[1], sp[2]));

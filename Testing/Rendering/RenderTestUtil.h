@@ -122,7 +122,8 @@ inline vtkSmartPointer<vtkImageData> capture(vtkRenderWindow* win)
  * same scene, the same definitions, normals included), PSNR >= 45 dB and no channel off by
  * more than 8/255. Leaves the mapper as it found it and the window with the fast frame.
  */
-inline bool fastFrameWithinBudget(vtkRenderWindow* win, vtkRBFVolumeMapper* mapper, const char* scene)
+inline bool fastFrameWithinBudget(
+  vtkRenderWindow* win, vtkRBFVolumeMapper* mapper, const char* scene)
 {
   const int backend = mapper->GetBackend();
   const int exact = mapper->GetExactEvaluation();

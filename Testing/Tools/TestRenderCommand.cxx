@@ -130,6 +130,17 @@ int main(int argc, char* argv[])
     check(rc1 == 0 && std::fabs(one - means[0]) < 1e-9, "--gradient-opacity 0:1,10:1 = plain");
     check(rc2 == 0 && low >= 0 && low < 0.5 * means[0], "--gradient-opacity thins the image");
   }
+  // --exact: the exact evaluator; its image is the fast one's within the error budget (at most
+  // 8/255 per channel, so the mean moves by less than that).
+  {
+    int w, h;
+    double red = 0;
+    int rc = run(tool + " render synthetic.rbf -o exact.png --size 96 64 --azimuth 30 "
+                        "--elevation 20 --backend cpu --preset ct-skin --exact");
+    double mean = rc == 0 ? meanOf("exact.png", &w, &h, &red) : -1;
+    std::printf("--exact: mean %.3f (fast %.3f)\n", mean, means[0]);
+    check(rc == 0 && mean > 2.0 && std::fabs(mean - means[0]) < 8.0, "--exact");
+  }
   // Bad input: non-zero exit, nothing written.
   const char* bad[] = { "render synthetic.rbf -o bad.png --blend 3", "render synthetic.rbf -o bad.png --size 0 10",
     "render synthetic.rbf -o bad.png --preset nope", "render missing.rbf -o bad.png",

@@ -189,7 +189,8 @@ RBF_HOSTDEV RBF_INLINE void slotContribution(const SlotWeights<Blend>& w, int i,
   float my, float mz, float ix, float iy, float iz, float w0, float w1, float px, float py,
   float pz, float& tv, float& tgx, float& tgy, float& tgz)
 {
-  termContribution<Blend, Grad, Fast>(w.wt[i], w.inv, Grad ? w.wgx[i] : 0.0f, Grad ? w.wgy[i] : 0.0f,
+  termContribution<Blend, Grad, Fast>(w.wt[i], w.inv,
+    Grad ? w.wgx[i] : 0.0f, Grad ? w.wgy[i] : 0.0f,
     Grad ? w.wgz[i] : 0.0f, w.sgx, w.sgy, w.sgz, mx, my, mz, ix, iy, iz, w0, w1, px, py, pz, tv,
     tgx, tgy, tgz);
 }

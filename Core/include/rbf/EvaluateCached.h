@@ -228,7 +228,8 @@ RBF_HOSTDEV RBF_INLINE void cachedSingleSlot(
   for (int d = lane0; d < lanes; ++d)
   {
     const typename SlotCache<Blend, true>::SlotTerms& t = cache.term;
-    detail::slotContribution<Blend, Grad, Fast>(w, 0, t.mx[0][d], t.my[0][d], t.mz[0][d], t.ix[0][d],
+    detail::slotContribution<Blend, Grad, Fast>(w, 0,
+      t.mx[0][d], t.my[0][d], t.mz[0][d], t.ix[0][d],
       t.iy[0][d], t.iz[0][d], t.w0[0][d], t.w1[0][d], px, py, pz, tv[d], tgx[d], tgy[d], tgz[d]);
   }
   for (int d = d0; d < depths; ++d)
