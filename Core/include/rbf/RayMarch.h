@@ -324,17 +324,6 @@ struct RayEval
     return Fast ? evaluateBlendFast<Blend>(tree, u, level, grad)
                 : evaluateBlend<Blend>(tree, u, level, grad);
   }
-  /// evaluateBlend's value at offset point i (0..5) of shadingGradient, bit for bit.
-  RBF_HOSTDEV float offsetValue(const OctreeView& tree, int i, Vec3 u, int level)
-  {
-    if (!aroundReady)
-    {
-      for (SlotCache<Blend, true>& c : around)
-        c.reset();
-      aroundReady = true;
-    }
-    return evaluateBlendCached<Blend>(tree, u, level, nullptr, around[i]);
-  }
   /// skippableCell through the cache (same result).
   template <typename Pred>
   RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
@@ -384,10 +373,6 @@ struct RayEvalPlain
   RBF_HOSTDEV float offsetValue(const OctreeView& tree, int, Vec3 u, int level)
   {
     return value(tree, u, level, nullptr);
-  }
-  RBF_HOSTDEV float offsetValue(const OctreeView& tree, int, Vec3 u, int level)
-  {
-    return evaluateBlend<Blend>(tree, u, level, nullptr);
   }
   template <typename Pred>
   RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
