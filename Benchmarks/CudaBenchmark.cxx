@@ -9,7 +9,10 @@
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
 //                 [--no-tails] [--no-grid] [--grid-depth D] [--mip] [--census]
-//                 [--anchor-raw FILE nx ny nz uint16|uint8|float32]
+//                 [--anchor-raw FILE nx ny nz uint16|uint8|float32] [--normals central|analytic]
+//
+// --normals: the shading normal (RenderParams::normal; default central differences, the
+// mapper's default).
 //
 // --anchor-raw: the raw volume the head octree stands for (or --fit-raw's). Every head frame
 // size is then also rendered by the raw-texture CUDA ray caster (RawTextureCaster.h: same
@@ -239,10 +242,13 @@ struct Scene
   bool head = false;
 };
 
+rbf::NormalMode gNormal = rbf::NormalMode::CentralDifference; // --normals
+
 void setupFrame(rbf::RenderParams& p, const Scene& s, int size, int blend, int lod, bool mip)
 {
   rbf::setDefaultParams(p);
   rbf::setOctree(p, s.tree);
+  p.normal = gNormal;
   const rbf::OctreeInfo& in = s.tree.info;
   double lo[3], hi[3], c[3], ext = 0;
   for (int a = 0; a < 3; ++a)
@@ -543,6 +549,17 @@ int main(int argc, char** argv)
       for (int k = 0; k < 3; ++k)
         anchorDims[k] = std::atoi(argv[++i]);
       anchorKind = argv[++i];
+    }
+    else if (a == "--normals")
+    {
+      need(1);
+      const std::string n = argv[++i];
+      if (n != "central" && n != "analytic")
+      {
+        std::fprintf(stderr, "--normals: central or analytic\n");
+        return 2;
+      }
+      gNormal = n == "central" ? rbf::NormalMode::CentralDifference : rbf::NormalMode::Analytic;
     }
     else if (a == "--save")
       need(1), savePath = argv[++i];
