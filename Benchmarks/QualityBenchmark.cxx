@@ -23,6 +23,7 @@
 // as PNG (reference, sampled grid, direct). Needs a display: run under xvfb-run. Data
 // missing: the row says so and is skipped.
 #include "RBFExpatWorkaround.h" // VTK < 9.3 with Debian 12's expat
+#include "BenchmarkVolumes.h"
 #include "RBFImageInput.h"
 
 #include "vtkRBFOctreeConverter.h"
@@ -69,52 +70,6 @@ struct Dataset
 {
   std::string name, file, label;
 };
-
-vtkSmartPointer<vtkImageData> loadVti(const std::string& path)
-{
-  if (access(path.c_str(), R_OK) != 0)
-    return nullptr;
-  vtkNew<vtkXMLImageDataReader> r;
-  r->SetFileName(path.c_str());
-  r->Update();
-  if (!r->GetOutput()->GetPointData()->GetScalars())
-    return nullptr;
-  auto img = vtkSmartPointer<vtkImageData>::New();
-  img->ShallowCopy(r->GetOutput());
-  return img;
-}
-
-/// The paper's preparation of the UNC head (RenderBenchmark's): slices linearly
-/// interpolated to nz over the same extent.
-vtkSmartPointer<vtkImageData> resampleZ(vtkImageData* in, int nz)
-{
-  int d[3];
-  in->GetDimensions(d);
-  double sp[3];
-  in->GetSpacing(sp);
-  vtkDataArray* a = in->GetPointData()->GetScalars();
-  auto out = vtkSmartPointer<vtkImageData>::New();
-  out->SetDimensions(d[0], d[1], nz);
-  out->SetOrigin(in->GetOrigin());
-  out->SetSpacing(sp[0], sp[1], sp[2] * (d[2] - 1) / double(nz - 1));
-  vtkNew<vtkUnsignedShortArray> o;
-  o->SetName("scalars");
-  const size_t slice = size_t(d[0]) * d[1];
-  o->SetNumberOfTuples(vtkIdType(slice * nz));
-  for (int z = 0; z < nz; ++z)
-  {
-    const double t = z * (d[2] - 1.0) / (nz - 1.0);
-    const int z0 = std::min(int(t), d[2] - 2);
-    const double f = t - z0;
-    for (size_t i = 0; i < slice; ++i)
-      o->SetValue(vtkIdType(slice * z + i),
-        static_cast<unsigned short>(
-          std::lround((1 - f) * a->GetComponent(vtkIdType(slice * z0 + i), 0) +
-            f * a->GetComponent(vtkIdType(slice * (z0 + 1) + i), 0))));
-  }
-  out->GetPointData()->SetScalars(o);
-  return out;
-}
 
 /// The cached default fit of raw (DIR/<name>.rbf), made and written when missing.
 bool fitOrLoad(
@@ -302,7 +257,7 @@ int main(int argc, char* argv[])
     if (which.find(keys[di]) == std::string::npos)
       continue;
     const Dataset& ds = all[di];
-    vtkSmartPointer<vtkImageData> raw = loadVti(data + "/" + ds.file);
+    vtkSmartPointer<vtkImageData> raw = rbfbench::loadVti(data + "/" + ds.file);
     if (!raw)
     {
       std::printf("| %s | skipped: %s/%s not found or unreadable | | | | | |\n", ds.label.c_str(),
@@ -310,7 +265,7 @@ int main(int argc, char* argv[])
       continue;
     }
     if (ds.name == "unc256")
-      raw = resampleZ(raw, 256);
+      raw = rbfbench::resampleZ(raw, 256);
     rbf::Octree tree;
     if (!fitOrLoad(ds.name, raw, cache, tree))
       continue;
