@@ -5,6 +5,7 @@
 
 #include "vtkRBFOctreeConverter.h"
 
+#include "Private/ImageDisplay.h"
 #include "Private/MapperParams.h"
 #include "Private/SceneRecording.h"
 
@@ -18,7 +19,6 @@
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
-#include "vtkRayCastImageDisplayHelper.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkTimerLog.h"
@@ -54,11 +54,12 @@ struct vtkRBFVolumeMapper::Internals
   std::vector<float> ZBuffer;
   double InteractiveScale = 1.0;
   double Bounds[6] = { 0, -1, 0, -1, 0, -1 };
-  rbf::CudaRenderContext Gpu; // this mapper's device octree and frame buffers
+  rbf::CudaRenderContext Gpu;      // this mapper's device octree and frame buffers
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
   int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
   rbfmapper::PieceClip Piece;      // the box this piece of a split volume renders
+  rbfmapper::ImageDisplay Display; // Render()'s image onto the viewport
 };
 
 namespace
@@ -94,7 +95,6 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , ShadingNormal(NORMAL_CENTRAL_DIFFERENCE)
   , LastRenderTime(0.0)
   , SceneRecordDirectory(nullptr)
-  , ImageDisplayHelper(nullptr)
   , Internal(new Internals)
 {
 }
@@ -102,10 +102,6 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
 //------------------------------------------------------------------------------
 vtkRBFVolumeMapper::~vtkRBFVolumeMapper()
 {
-  if (this->ImageDisplayHelper)
-  {
-    this->ImageDisplayHelper->Delete();
-  }
   this->SetSceneRecordDirectory(nullptr);
   this->Internal->Gpu.release();
 }
@@ -485,20 +481,10 @@ void vtkRBFVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   {
     return;
   }
-  if (!this->ImageDisplayHelper)
+  if (!this->Internal->Display.draw(ren, width, height, image.data()))
   {
-    this->ImageDisplayHelper = vtkRayCastImageDisplayHelper::New();
-    if (!this->ImageDisplayHelper)
-    {
-      vtkErrorMacro("no vtkRayCastImageDisplayHelper override (is RenderingVolumeOpenGL2 "
-                    "initialised?)");
-      return;
-    }
-    this->ImageDisplayHelper->PreMultipliedColorsOn();
+    vtkErrorMacro("Render needs an OpenGL render window (RenderToImage renders without one)");
   }
-  int size[2] = { width, height }, origin[2] = { 0, 0 };
-  // The rays already stopped at the opaque geometry: draw the image in front of it.
-  this->ImageDisplayHelper->RenderTexture(vol, ren, size, size, size, origin, 1e-6f, image.data());
 }
 
 //------------------------------------------------------------------------------
@@ -535,10 +521,7 @@ bool vtkRBFVolumeMapper::RenderToImage(
 //------------------------------------------------------------------------------
 void vtkRBFVolumeMapper::ReleaseGraphicsResources(vtkWindow* w)
 {
-  if (this->ImageDisplayHelper)
-  {
-    this->ImageDisplayHelper->ReleaseGraphicsResources(w);
-  }
+  this->Internal->Display.release(w);
   // The device copy of the nodes and the image buffers go with the window's resources.
   this->Internal->Gpu.release();
 }

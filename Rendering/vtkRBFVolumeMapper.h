@@ -22,10 +22,9 @@
  * Both backends run the same kernel (rbf::castRay, Core/include/rbf/RayCast.h); CPU is
  * OpenMP over image tiles, CUDA needs a build with RBF_ENABLE_CUDA and a usable device.
  *
- * Render() and RenderToImage() cast the frame the same way; Render() then hands the image
- * to the render window through vtkRayCastImageDisplayHelper (like
- * vtkFixedPointVolumeRayCastMapper), RenderToImage() returns it without OpenGL, for batch
- * use and tests.
+ * Render() and RenderToImage() cast the frame the same way; Render() then draws the image
+ * over the viewport with each texel centre on its ray's pixel centre (with one ray per
+ * pixel every pixel shows its own ray, unresampled), RenderToImage() returns it without OpenGL, for batch use and tests.
  *
  * With BACKEND_AUTO on a machine without a usable CUDA device the CPU renders; that is said
  * once per process in the log (vtkLogger, INFO), not as a warning. BACKEND_CUDA without a
@@ -46,7 +45,6 @@ class vtkImageData;
 class vtkRenderer;
 class vtkVolume;
 class vtkCamera;
-class vtkRayCastImageDisplayHelper;
 
 class RBFVOLUMERENDERING_EXPORT vtkRBFVolumeMapper : public vtkVolumeMapper
 {
@@ -333,8 +331,6 @@ protected:
   int ShadingNormal;
   double LastRenderTime;
   char* SceneRecordDirectory;
-
-  vtkRayCastImageDisplayHelper* ImageDisplayHelper;
 
 private:
   vtkRBFVolumeMapper(const vtkRBFVolumeMapper&) = delete;

@@ -101,6 +101,9 @@ else:
 view = CreateView("RenderView")
 view.ViewSize = [W, H]
 view.OrientationAxesVisibility = 0
+# ParaView runs FXAA on the composited picture of several ranks, volumes included, but never
+# on one rank's volumes (VTK applies it before the volumetric pass): off, for the same pixels.
+view.UseFXAA = 0
 view.Background = [0.0, 0.0, 0.0]
 if hasattr(view, "UseColorPaletteForBackground"):
     view.UseColorPaletteForBackground = 0
@@ -117,7 +120,8 @@ rep.Shade = 0
 c = (WHOLE[1] + WHOLE[0]) / 2.0
 d = float(WHOLE[1] - WHOLE[0])
 view.CameraFocalPoint = [c, c, c]
-view.CameraPosition = [c + 1.3 * d, c - 1.7 * d, c + 1.1 * d]
+# The whole volume inside the picture: its silhouette and the shared faces' ends are tested.
+view.CameraPosition = [c + 1.95 * d, c - 2.55 * d, c + 1.65 * d]
 view.CameraViewUp = [0, 0, 1]
 view.CameraViewAngle = 30
 Render(view)
