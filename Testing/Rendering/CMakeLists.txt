@@ -52,6 +52,9 @@ set_tests_properties(render.BlendSetting PROPERTIES LABELS "vtk;render" TIMEOUT 
 file(MAKE_DIRECTORY "${_rbf_render_tmp}/input")
 add_test(NAME render.MapperInput COMMAND renderTestMapperInput "${_rbf_render_tmp}/input")
 set_tests_properties(render.MapperInput PROPERTIES LABELS "vtk;render" TIMEOUT 300)
+# Render() shows each ray unresampled: the window equals RenderToImage.
+add_test(NAME render.MapperDisplay COMMAND renderTestMapperDisplay)
+set_tests_properties(render.MapperDisplay PROPERTIES LABELS "vtk;render" TIMEOUT 120)
 # Two RBF volumes in one renderer: removing one leaves the other's frames as they were.
 add_test(NAME render.TwoVolumes COMMAND renderTestTwoVolumes)
 set_tests_properties(render.TwoVolumes PROPERTIES LABELS "vtk;render" TIMEOUT 300)
