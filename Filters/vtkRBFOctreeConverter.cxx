@@ -20,6 +20,7 @@
 
 #include "rbf/Bounds.h"
 #include "rbf/Evaluate.h"
+#include "rbf/FileFormat.h"
 #include "rbf/Octree.h"
 #include "rbf/RenderMemory.h"
 
@@ -177,6 +178,10 @@ void vtkRBFOctreeConverter::InfoToFieldData(const rbf::OctreeInfo& info, vtkFiel
   addInts(fd, "RBFConstantMode", fitInts + 2, 1);
   addInts(fd, "RBFFitBlend", fitInts + 3, 1);
   addInts(fd, "RBFFitMaxLevels", fitInts + 4, 1);
+  // The lattice the values lie on (0 the paper's 32-byte values, 1 compact): writing the
+  // grid back keeps the file's encoding; the per-level weight scales follow from the values.
+  int encoding = static_cast<int>(info.encoding);
+  addInts(fd, "RBFNodeEncoding", &encoding, 1);
   addDoubles(fd, "RBFThreshold", &info.fit.threshold, 1);
   addDoubles(fd, "RBFRMSPercent", &info.results.rmsPercent, 1);
   addDoubles(fd, "RBFMaxPercent", &info.results.maxPercent, 1);
@@ -186,7 +191,8 @@ void vtkRBFOctreeConverter::InfoToFieldData(const rbf::OctreeInfo& info, vtkFiel
   d << "RBF octree of a " << info.dims[0] << "x" << info.dims[1] << "x" << info.dims[2]
     << " volume; widths " << widthName(info.fit.widthMethod) << ", threshold "
     << 100.0 * info.fit.threshold << " % (" << thresholdName(info.fit.thresholdMode)
-    << "), constant " << constantName(info.fit.constantMode) << ", blend " << info.fit.blend;
+    << "), constant " << constantName(info.fit.constantMode) << ", blend " << info.fit.blend
+    << (info.encoding == rbf::NodeEncoding::Compact ? "; compact nodes" : "; 32-byte nodes");
   if (info.results.rmsPercent >= 0)
     d << "; error RMS " << info.results.rmsPercent << " %, max " << info.results.maxPercent << " %";
   vtkNew<vtkStringArray> s;
@@ -248,6 +254,10 @@ bool vtkRBFOctreeConverter::InfoFromFieldData(vtkFieldData* fd, rbf::OctreeInfo&
     res.maxPercent = v[0];
   if (getValues(fd, "RBFFitSeconds", v, 1, nullptr))
     res.seconds = v[0];
+  info.encoding = getValues(fd, "RBFNodeEncoding", v, 1, nullptr) && v[0] == 1
+    ? rbf::NodeEncoding::Compact
+    : rbf::NodeEncoding::Paper32;
+  fit.encoding = info.encoding;
   info.fit = fit;
   info.results = res;
   return true;
@@ -437,7 +447,11 @@ bool vtkRBFOctreeConverter::ToHyperTreeGrid(const rbf::Octree& tree, vtkHyperTre
   addInts(fd, "RBFLevels", &levels, 1);
   double countD = static_cast<double>(count), bytes = 32.0 * static_cast<double>(count);
   addDoubles(fd, "RBFCount", &countD, 1);
+  // RBFNodeBytes: the nodes as held in memory (32 bytes each, whatever the file's encoding);
+  // RBFFileBytes: the .rbf file in the octree's encoding (Docs/FileFormat.md).
   addDoubles(fd, "RBFNodeBytes", &bytes, 1);
+  double fileBytes = static_cast<double>(rbf::fileSizeFor(tree));
+  addDoubles(fd, "RBFFileBytes", &fileBytes, 1);
   // What vtkRBFVolumeMapper will hold on the host to render it (CPU backend, default skip
   // grid depth; its GetVolumeMemorySize), so that ParaView's Information panel shows it.
   const rbf::RenderMemory rm = rbf::plannedRenderMemory(

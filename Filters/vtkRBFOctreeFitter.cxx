@@ -401,6 +401,8 @@ int vtkRBFOctreeFitter::RequestData(
   p.thresholdMode = static_cast<rbf::ThresholdMode>(this->ThresholdMode);
   p.widthMethod = static_cast<rbf::WidthMethod>(this->WidthMethod);
   p.constantMode = static_cast<rbf::ConstantMode>(this->ConstantMode);
+  p.encoding = this->NodeEncoding == ENCODING_COMPACT ? rbf::NodeEncoding::Compact
+                                                      : rbf::NodeEncoding::Paper32;
   p.blend = static_cast<uint32_t>(this->Blend);
   p.threshold = this->Threshold;
   // Threshold is a fraction of the reference range; the core measures fractions of the
@@ -517,6 +519,8 @@ void vtkRBFOctreeFitter::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "Threshold: " << this->Threshold << " (fraction of the value range)\n";
   os << indent << "WidthMethod: " << widths[this->WidthMethod] << "\n";
   os << indent << "ConstantMode: " << consts[this->ConstantMode] << "\n";
+  os << indent << "NodeEncoding: "
+     << (this->NodeEncoding == ENCODING_COMPACT ? "Compact" : "Paper32") << "\n";
   os << indent << "Blend: " << this->Blend << "\n";
   os << indent << "MaximumLevels: " << this->MaximumLevels << "\n";
   os << indent << "Component: " << this->Component << "\n";

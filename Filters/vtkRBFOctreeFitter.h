@@ -106,6 +106,11 @@ public:
     CONSTANT_MINIMUM = 1,
     CONSTANT_MEAN = 2
   };
+  enum NodeEncodings
+  {
+    ENCODING_PAPER32 = 0, ///< the paper's 32-byte node, float values (.rbf version 1)
+    ENCODING_COMPACT = 1  ///< 12-byte nodes on the compact lattice (.rbf version 2)
+  };
   enum MemoryModes
   {
     MEMORY_AUTO = 0,           ///< LOW for large 8/16-bit volumes (>= 2^26 samples), else RECONSTRUCTION
@@ -152,6 +157,18 @@ public:
    */
   vtkSetClampMacro(ConstantMode, int, CONSTANT_ZERO, CONSTANT_MEAN);
   vtkGetMacro(ConstantMode, int);
+  ///@}
+
+  ///@{
+  /**
+   * The node values the fit produces (rbf::FitParameters::encoding). ENCODING_COMPACT puts
+   * widths, weights and bounds on the compact lattice during the fit, so the output writes
+   * as 12-byte nodes (.rbf version 2) and the reported errors are those of the stored
+   * function; ENCODING_PAPER32 keeps float values (the paper's 32-byte node, version 1).
+   * Either way the output holds 32-byte nodes in memory. Initial value is ENCODING_COMPACT.
+   */
+  vtkSetClampMacro(NodeEncoding, int, ENCODING_PAPER32, ENCODING_COMPACT);
+  vtkGetMacro(NodeEncoding, int);
   ///@}
 
   ///@{
@@ -264,6 +281,7 @@ protected:
   double Threshold = 0.02;
   int WidthMethod = MLE;
   int ConstantMode = CONSTANT_ZERO;
+  int NodeEncoding = ENCODING_COMPACT;
   int Blend = 8;
   int MaximumLevels = 0;
   int Component = 0;

@@ -54,12 +54,11 @@ int vtkRBFOctreeReader::CanReadFile(const char* fileName)
   std::ifstream f(fileName, std::ios::binary);
   if (!f)
     return 0;
-  unsigned char header[rbf::FileHeaderSize];
+  // Up to the largest header: a small version-1 file may end before that.
+  unsigned char header[rbf::MaxFileHeaderSize];
   f.read(reinterpret_cast<char*>(header), sizeof(header));
-  if (f.gcount() != static_cast<std::streamsize>(sizeof(header)))
-    return 0;
   rbf::FileSummary summary;
-  return rbf::readFileHeader(header, sizeof(header), summary, nullptr) ? 1 : 0;
+  return rbf::readFileHeader(header, static_cast<size_t>(f.gcount()), summary, nullptr) ? 1 : 0;
 }
 
 //------------------------------------------------------------------------------
@@ -74,11 +73,10 @@ int vtkRBFOctreeReader::RequestInformation(
   if (!this->FileName || !*this->FileName)
     return 1;
   std::ifstream f(this->FileName, std::ios::binary);
-  unsigned char header[rbf::FileHeaderSize];
+  unsigned char header[rbf::MaxFileHeaderSize];
   f.read(reinterpret_cast<char*>(header), sizeof(header));
   rbf::FileSummary summary;
-  if (f.gcount() == static_cast<std::streamsize>(sizeof(header)) &&
-    rbf::readFileHeader(header, sizeof(header), summary, nullptr))
+  if (rbf::readFileHeader(header, static_cast<size_t>(f.gcount()), summary, nullptr))
     vtkRBFOctreeConverter::SetSourceGeometry(outInfo, summary.info);
   return 1;
 }

@@ -28,6 +28,8 @@ void vtkRBFOctreeWriter::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "FileName: " << (this->FileName ? this->FileName : "(none)") << "\n";
+  const char* encodings[] = { "AsInput", "Paper32", "Compact" };
+  os << indent << "NodeEncoding: " << encodings[this->NodeEncoding] << "\n";
 }
 
 //------------------------------------------------------------------------------
@@ -70,7 +72,10 @@ void vtkRBFOctreeWriter::WriteData()
     return;
   }
   this->UpdateProgress(0.5);
-  if (!rbf::writeOctree(tree, this->FileName, &err))
+  const rbf::NodeEncoding encoding = this->NodeEncoding == ENCODING_COMPACT
+    ? rbf::NodeEncoding::Compact
+    : this->NodeEncoding == ENCODING_PAPER32 ? rbf::NodeEncoding::Paper32 : tree.info.encoding;
+  if (!rbf::writeOctree(tree, this->FileName, encoding, &err))
   {
     vtkErrorMacro("Cannot write " << this->FileName << ": " << err);
     this->SetErrorCode(vtkErrorCode::CannotOpenFileError);

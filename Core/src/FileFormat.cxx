@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "rbf/FileFormat.h"
 
+#include "FileFormatInternal.h"
+#include "rbf/CompactNode.h"
 #include "rbf/Crc32.h"
 
 #include <algorithm>
@@ -21,6 +23,8 @@ namespace rbf
 {
 
 const unsigned char FileMagic[8] = { 0x89, 'R', 'B', 'F', '\r', '\n', 0x1a, '\n' };
+
+using namespace fileio;
 
 namespace
 {
@@ -56,67 +60,27 @@ enum Offset : size_t
   OffFitSeconds = 184,
   OffNodesPerLevel = 192, // uint64[MaxLevels]
   OffLevelCrc = 384,      // uint32[MaxLevels]
-  OffReserved2 = 480,     // 28 zero bytes
-  OffHeaderCrc = 508,     // CRC-32 of bytes [0, 508)
+  OffReserved2 = 480,     // 28 zero bytes (version 2: 32, to 512)
+  OffHeaderCrc = 508,     // version 1: CRC-32 of bytes [0, 508)
+  // Version 2 only:
+  OffW0Exp = 512,         // int8[MaxLevels]: weight exponents of w0 per level
+  OffW1Exp = 536,         // int8[MaxLevels]: of w1
+  OffReserved3 = 560,     // 12 zero bytes
+  OffHeaderCrcCompact = 572, // CRC-32 of bytes [0, 572)
 };
 static_assert(OffNodesPerLevel + 8 * MaxLevels == OffLevelCrc, "header layout");
 static_assert(OffLevelCrc + 4 * MaxLevels == OffReserved2, "header layout");
 static_assert(OffHeaderCrc + 4 == FileHeaderSize, "header layout");
+static_assert(OffW1Exp + MaxLevels == OffReserved3, "header layout");
+static_assert(OffHeaderCrcCompact + 4 == FileHeaderSizeCompact, "header layout");
 
-// Explicit little-endian encoding: the file is the same on every host.
-void put32(unsigned char* p, uint32_t v)
+uint32_t versionOf(NodeEncoding e)
 {
-  for (int i = 0; i < 4; ++i)
-    p[i] = static_cast<unsigned char>(v >> (8 * i));
+  return e == NodeEncoding::Compact ? FileVersionCompact : FileVersion;
 }
-void put16(unsigned char* p, uint16_t v)
+uint32_t headerSizeOf(uint32_t version)
 {
-  p[0] = static_cast<unsigned char>(v);
-  p[1] = static_cast<unsigned char>(v >> 8);
-}
-void put64(unsigned char* p, uint64_t v)
-{
-  for (int i = 0; i < 8; ++i)
-    p[i] = static_cast<unsigned char>(v >> (8 * i));
-}
-void putF32(unsigned char* p, float f)
-{
-  uint32_t v;
-  std::memcpy(&v, &f, 4);
-  put32(p, v);
-}
-void putF64(unsigned char* p, double d)
-{
-  uint64_t v;
-  std::memcpy(&v, &d, 8);
-  put64(p, v);
-}
-uint32_t get32(const unsigned char* p)
-{
-  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
-    (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);
-}
-uint16_t get16(const unsigned char* p)
-{
-  return static_cast<uint16_t>(p[0] | (p[1] << 8));
-}
-uint64_t get64(const unsigned char* p)
-{
-  return static_cast<uint64_t>(get32(p)) | (static_cast<uint64_t>(get32(p + 4)) << 32);
-}
-float getF32(const unsigned char* p)
-{
-  uint32_t v = get32(p);
-  float f;
-  std::memcpy(&f, &v, 4);
-  return f;
-}
-double getF64(const unsigned char* p)
-{
-  uint64_t v = get64(p);
-  double d;
-  std::memcpy(&d, &v, 8);
-  return d;
+  return version == FileVersionCompact ? FileHeaderSizeCompact : FileHeaderSize;
 }
 
 void encodeNode(unsigned char* p, const PackedNode& n)
@@ -185,21 +149,6 @@ void decodeNodes(const unsigned char* body, std::vector<PackedNode>& nodes)
       decodeNode(body + FileNodeSize * i, nodes[i]);
 }
 
-bool fail(std::string* err, const std::string& msg)
-{
-  if (err)
-    *err = msg;
-  return false;
-}
-
-bool allZero(const unsigned char* p, size_t n)
-{
-  for (size_t i = 0; i < n; ++i)
-    if (p[i])
-      return false;
-  return true;
-}
-
 std::string errnoText(const char* what, const std::string& path)
 {
   std::ostringstream s;
@@ -248,7 +197,16 @@ bool readAll(int fd, unsigned char* p, size_t n)
 //------------------------------------------------------------------------------
 uint64_t fileSizeFor(const Octree& tree)
 {
-  return FileHeaderSize + static_cast<uint64_t>(FileNodeSize) * tree.nodes.size();
+  return fileSizeFor(tree, tree.info.encoding);
+}
+
+uint64_t fileSizeFor(const Octree& tree, NodeEncoding encoding)
+{
+  const uint32_t version = versionOf(encoding);
+  uint64_t bytes = headerSizeOf(version);
+  for (uint64_t n : tree.nodesPerLevel())
+    bytes += levelBytes(version, n);
+  return bytes;
 }
 
 namespace
@@ -256,7 +214,8 @@ namespace
 
 // Everything the reader will check, checked before writing: a file this writer produces is
 // always one the reader accepts.
-bool checkWritable(const Octree& tree, std::vector<uint64_t>& perLevel, std::string* err)
+bool checkWritable(
+  const Octree& tree, NodeEncoding encoding, std::vector<uint64_t>& perLevel, std::string* err)
 {
   std::string problem = tree.validate();
   if (!problem.empty())
@@ -279,19 +238,32 @@ bool checkWritable(const Octree& tree, std::vector<uint64_t>& perLevel, std::str
   if (!std::isfinite(info.fit.threshold) || !std::isfinite(info.results.rmsPercent) ||
     !std::isfinite(info.results.maxPercent) || !std::isfinite(info.results.seconds))
     return fail(err, "cannot write: fit threshold or results are not finite");
+  if (static_cast<uint32_t>(encoding) > 1)
+    return fail(err, "cannot write: unknown node encoding");
+  if (encoding == NodeEncoding::Compact)
+  {
+    problem = compact::latticeProblem(tree);
+    if (!problem.empty())
+      return fail(err, "cannot write compact nodes: the octree is not on the compact lattice (" +
+          problem + "); fit it with the compact encoding, write it with the 32-byte encoding, "
+          "or convert it with rbf::quantizeOctree (lossy)");
+  }
   return true;
 }
 
+/// exps: version 2's per-level weight exponents (null for version 1).
 void fillHeader(unsigned char* h, const Octree& tree, const std::vector<uint64_t>& perLevel,
-  const std::vector<uint32_t>& levelCrc)
+  const std::vector<uint32_t>& levelCrc, const compact::LevelExponents* exps)
 {
-  std::memset(h, 0, FileHeaderSize);
+  const uint32_t version = exps ? FileVersionCompact : FileVersion;
+  const uint32_t headerSize = headerSizeOf(version);
+  std::memset(h, 0, headerSize);
   const OctreeInfo& info = tree.info;
   std::memcpy(h + OffMagic, FileMagic, 8);
-  put32(h + OffVersion, FileVersion);
+  put32(h + OffVersion, version);
   put32(h + OffEndian, FileEndianTag);
-  put32(h + OffHeaderSize, FileHeaderSize);
-  put32(h + OffNodeSize, FileNodeSize);
+  put32(h + OffHeaderSize, headerSize);
+  put32(h + OffNodeSize, exps ? FileNodeSizeCompact : FileNodeSize);
   put64(h + OffNodeCount, tree.nodes.size());
   put32(h + OffLevelCount, static_cast<uint32_t>(perLevel.size()));
   put32(h + OffLog2N, info.log2N);
@@ -318,18 +290,25 @@ void fillHeader(unsigned char* h, const Octree& tree, const std::vector<uint64_t
   {
     put64(h + OffNodesPerLevel + 8 * d, perLevel[d]);
     put32(h + OffLevelCrc + 4 * d, levelCrc[d]);
+    if (exps)
+    {
+      h[OffW0Exp + d] = static_cast<unsigned char>(static_cast<int8_t>(exps->w0[d]));
+      h[OffW1Exp + d] = static_cast<unsigned char>(static_cast<int8_t>(exps->w1[d]));
+    }
   }
-  put32(h + OffHeaderCrc, crc32(h, OffHeaderCrc));
+  put32(h + headerSize - 4, crc32(h, headerSize - 4));
 }
 
-std::vector<uint32_t> levelCrcs(const unsigned char* body, const std::vector<uint64_t>& perLevel)
+std::vector<uint32_t> levelCrcs(
+  uint32_t version, const unsigned char* body, const std::vector<uint64_t>& perLevel)
 {
   std::vector<uint32_t> crc(perLevel.size());
   uint64_t begin = 0;
   for (size_t d = 0; d < perLevel.size(); ++d)
   {
-    crc[d] = crc32(body + FileNodeSize * begin, FileNodeSize * perLevel[d]);
-    begin += perLevel[d];
+    const uint64_t bytes = levelBytes(version, perLevel[d]);
+    crc[d] = crc32(body + begin, bytes);
+    begin += bytes;
   }
   return crc;
 }
@@ -339,22 +318,45 @@ std::vector<uint32_t> levelCrcs(const unsigned char* body, const std::vector<uin
 //------------------------------------------------------------------------------
 std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err)
 {
+  return serializeOctree(tree, tree.info.encoding, err);
+}
+
+std::vector<unsigned char> serializeOctree(
+  const Octree& tree, NodeEncoding encoding, std::string* err)
+{
   std::vector<unsigned char> out;
   std::vector<uint64_t> perLevel;
-  if (!checkWritable(tree, perLevel, err))
+  if (!checkWritable(tree, encoding, perLevel, err))
     return out;
   try
   {
-    out.assign(fileSizeFor(tree), 0);
+    out.assign(fileSizeFor(tree, encoding), 0);
   }
   catch (const std::bad_alloc&)
   {
     fail(err, "not enough memory to serialise the octree");
     return out;
   }
-  unsigned char* body = out.data() + FileHeaderSize;
-  encodeNodes(body, tree.nodes);
-  fillHeader(out.data(), tree, perLevel, levelCrcs(body, perLevel));
+  const uint32_t version = versionOf(encoding);
+  unsigned char* body = out.data() + headerSizeOf(version);
+  if (encoding == NodeEncoding::Compact)
+  {
+    const compact::LevelExponents exps = compact::levelExponents(tree);
+    uint64_t node = 0, offset = 0;
+    for (size_t d = 0; d < perLevel.size(); ++d)
+    {
+      encodeCompactLevel(body + offset, tree.nodes.data() + node, static_cast<size_t>(perLevel[d]),
+        static_cast<int>(d), exps.w0[d], exps.w1[d]);
+      node += perLevel[d];
+      offset += levelBytes(version, perLevel[d]);
+    }
+    fillHeader(out.data(), tree, perLevel, levelCrcs(version, body, perLevel), &exps);
+  }
+  else
+  {
+    encodeNodes(body, tree.nodes);
+    fillHeader(out.data(), tree, perLevel, levelCrcs(version, body, perLevel), nullptr);
+  }
   return out;
 }
 
@@ -376,24 +378,36 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
   if (tag != FileEndianTag)
     return fail(err, "bad endianness tag");
   s.version = get32(h + OffVersion);
-  if (s.version != FileVersion)
+  if (s.version != FileVersion && s.version != FileVersionCompact)
   {
-    m << "unsupported .rbf version " << s.version << " (this reader reads version " << FileVersion
-      << ")";
+    m << "unsupported .rbf version " << s.version << " (this reader reads versions " << FileVersion
+      << " and " << FileVersionCompact << ")";
     return fail(err, m.str());
   }
-  if (get32(h + OffHeaderSize) != FileHeaderSize)
+  const bool v2 = s.version == FileVersionCompact;
+  s.encoding = v2 ? NodeEncoding::Compact : NodeEncoding::Paper32;
+  s.headerSize = headerSizeOf(s.version);
+  s.nodeSize = v2 ? FileNodeSizeCompact : FileNodeSize;
+  if (get32(h + OffHeaderSize) != s.headerSize)
   {
-    m << "header size " << get32(h + OffHeaderSize) << " where version 1 has " << FileHeaderSize;
+    m << "header size " << get32(h + OffHeaderSize) << " where version " << s.version << " has "
+      << s.headerSize;
     return fail(err, m.str());
   }
-  if (get32(h + OffNodeSize) != FileNodeSize)
+  if (get32(h + OffNodeSize) != s.nodeSize)
   {
-    m << "node size " << get32(h + OffNodeSize) << " where version 1 has " << FileNodeSize;
+    m << "node size " << get32(h + OffNodeSize) << " where version " << s.version << " has "
+      << s.nodeSize;
     return fail(err, m.str());
   }
-  s.headerCrc = get32(h + OffHeaderCrc);
-  const uint32_t crc = crc32(h, OffHeaderCrc);
+  if (size < s.headerSize)
+  {
+    m << "file is truncated: " << size << " bytes, the version " << s.version
+      << " header alone is " << s.headerSize;
+    return fail(err, m.str());
+  }
+  s.headerCrc = get32(h + s.headerSize - 4);
+  const uint32_t crc = crc32(h, s.headerSize - 4);
   if (crc != s.headerCrc)
   {
     m << "header checksum mismatch (stored 0x" << std::hex << s.headerCrc << ", computed 0x" << crc
@@ -401,7 +415,8 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
     return fail(err, m.str());
   }
   if (!allZero(h + OffReserved0, 4) || !allZero(h + OffReserved1, 4) ||
-    !allZero(h + OffReserved2, OffHeaderCrc - OffReserved2))
+    !allZero(h + OffReserved2, (v2 ? FileHeaderSize : OffHeaderCrc) - OffReserved2) ||
+    (v2 && !allZero(h + OffReserved3, OffHeaderCrcCompact - OffReserved3)))
     return fail(err, "reserved header bytes are not zero");
 
   // Counts: every check is on header values only, before anything is allocated.
@@ -426,16 +441,28 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
   }
   s.nodesPerLevel.assign(levels, 0);
   s.levelCrc.assign(levels, 0);
+  s.levelBytes.assign(levels, 0);
+  s.w0Exp.assign(v2 ? levels : 0, 0);
+  s.w1Exp.assign(v2 ? levels : 0, 0);
   uint64_t sum = 0;
   for (uint32_t d = 0; d < static_cast<uint32_t>(MaxLevels); ++d)
   {
     const uint64_t c = get64(h + OffNodesPerLevel + 8 * d);
     const uint32_t lc = get32(h + OffLevelCrc + 4 * d);
+    const int e0 = v2 ? static_cast<int8_t>(h[OffW0Exp + d]) : 0,
+              e1 = v2 ? static_cast<int8_t>(h[OffW1Exp + d]) : 0;
     if (d >= levels)
     {
-      if (c != 0 || lc != 0)
+      if (c != 0 || lc != 0 || e0 != 0 || e1 != 0)
         return fail(err, "per-level entries beyond the level count are not zero");
       continue;
+    }
+    if (v2 && (e0 < compact::WeightExpMin || e0 > compact::WeightExpMax ||
+                e1 < compact::WeightExpMin || e1 > compact::WeightExpMax))
+    {
+      m << "level " << d << ": weight exponents " << e0 << ", " << e1 << " outside ["
+        << compact::WeightExpMin << ", " << compact::WeightExpMax << "]";
+      return fail(err, m.str());
     }
     if (c > s.nodeCount)
     {
@@ -452,6 +479,12 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
     }
     s.nodesPerLevel[d] = c;
     s.levelCrc[d] = lc;
+    s.levelBytes[d] = levelBytes(s.version, c);
+    if (v2)
+    {
+      s.w0Exp[d] = e0;
+      s.w1Exp[d] = e1;
+    }
     sum += c;
   }
   if (sum != s.nodeCount)
@@ -459,7 +492,10 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
     m << "per-level node counts sum to " << sum << ", the header's node count is " << s.nodeCount;
     return fail(err, m.str());
   }
-  s.fileBytes = FileHeaderSize + FileNodeSize * s.nodeCount;
+  s.fileBytes = s.headerSize;
+  for (uint64_t b : s.levelBytes)
+    s.fileBytes += b;
+  info.encoding = s.encoding;
 
   for (int a = 0; a < 3; ++a)
   {
@@ -486,6 +522,7 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
   }
   info.fit.threshold = getF64(h + OffThreshold);
   info.fit.maxLevels = get32(h + OffFitMaxLevels);
+  info.fit.encoding = s.encoding;
   if (info.fit.maxLevels > static_cast<uint32_t>(MaxLevels))
     return fail(err, "fit maximum level count above 24");
   info.results.rmsPercent = getF64(h + OffRmsPercent);
@@ -510,9 +547,12 @@ bool planRead(const FileSummary& s, uint64_t available, int maxLevels, int& keep
   const int levels = static_cast<int>(s.nodesPerLevel.size());
   keep = maxLevels > 0 && maxLevels < levels ? maxLevels : levels;
   kept = 0;
+  uint64_t needed = s.headerSize;
   for (int d = 0; d < keep; ++d)
+  {
     kept += s.nodesPerLevel[d];
-  const uint64_t needed = FileHeaderSize + FileNodeSize * kept;
+    needed += s.levelBytes[d];
+  }
   if (available < needed)
   {
     m << "file is truncated: " << available << " bytes, "
@@ -539,7 +579,7 @@ bool checkLevelCrcs(const FileSummary& s, const unsigned char* body, int keep, s
   uint64_t begin = 0;
   for (int d = 0; d < keep; ++d)
   {
-    const uint32_t crc = crc32(body + FileNodeSize * begin, FileNodeSize * s.nodesPerLevel[d]);
+    const uint32_t crc = crc32(body + begin, s.levelBytes[d]);
     if (crc != s.levelCrc[d])
     {
       std::ostringstream m;
@@ -547,7 +587,28 @@ bool checkLevelCrcs(const FileSummary& s, const unsigned char* body, int keep, s
         << ", computed 0x" << crc << "): the file is corrupt";
       return fail(err, m.str());
     }
-    begin += s.nodesPerLevel[d];
+    begin += s.levelBytes[d];
+  }
+  return true;
+}
+
+/// The nodes of the first `keep` levels from the file's body (after the CRCs matched).
+bool decodeBody(const FileSummary& s, const unsigned char* body, int keep, Octree& out,
+  std::string* err)
+{
+  if (s.encoding != NodeEncoding::Compact)
+  {
+    decodeNodes(body, out.nodes);
+    return true;
+  }
+  uint64_t node = 0, offset = 0, childIndex = 0;
+  for (int d = 0; d < keep; ++d)
+  {
+    if (!decodeCompactLevel(body + offset, out.nodes.data() + node,
+          static_cast<size_t>(s.nodesPerLevel[d]), d, s.w0Exp[d], s.w1Exp[d], childIndex, err))
+      return false;
+    node += s.nodesPerLevel[d];
+    offset += s.levelBytes[d];
   }
   return true;
 }
@@ -621,14 +682,15 @@ bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLe
   uint64_t kept;
   if (!planRead(s, size, maxLevels, keep, kept, err))
     return false;
-  const unsigned char* body = static_cast<const unsigned char*>(data) + FileHeaderSize;
+  const unsigned char* body = static_cast<const unsigned char*>(data) + s.headerSize;
   if (!checkLevelCrcs(s, body, keep, err))
     return false;
   Octree out;
   out.info = s.info;
   if (!allocateNodes(out, kept, err))
     return false;
-  decodeNodes(body, out.nodes);
+  if (!decodeBody(s, body, keep, out, err))
+    return false;
   return finishRead(s, keep, out, tree, err);
 }
 
@@ -649,8 +711,9 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
   if (!S_ISREG(st.st_mode))
     return fail(err, "'" + path + "' is not a regular file");
   const uint64_t fileSize = static_cast<uint64_t>(st.st_size);
-  unsigned char header[FileHeaderSize];
-  const size_t headerBytes = fileSize < FileHeaderSize ? static_cast<size_t>(fileSize) : FileHeaderSize;
+  unsigned char header[MaxFileHeaderSize];
+  const size_t headerBytes =
+    fileSize < MaxFileHeaderSize ? static_cast<size_t>(fileSize) : MaxFileHeaderSize;
   if (!readAll(fd, header, headerBytes))
     return fail(err, errnoText("cannot read", path));
   FileSummary s;
@@ -663,16 +726,31 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
       *err = path + ": " + *err;
     return false;
   }
+  uint64_t bodyBytes = 0;
+  for (int d = 0; d < keep; ++d)
+    bodyBytes += s.levelBytes[d];
   if (FileNodeSize * kept > static_cast<uint64_t>(SIZE_MAX))
     return fail(err, path + ": file too large for this machine");
   Octree out;
   out.info = s.info;
   if (!allocateNodes(out, kept, err))
     return false;
-  const size_t bytes = static_cast<size_t>(FileNodeSize * kept);
-  // Straight into the node buffer where the file layout is the memory layout: no copy.
-  std::vector<unsigned char> staging(BulkNodes ? 0 : bytes);
-  unsigned char* raw = BulkNodes ? reinterpret_cast<unsigned char*>(out.nodes.data()) : staging.data();
+  const size_t bytes = static_cast<size_t>(bodyBytes);
+  // Straight into the node buffer where the file layout is the memory layout (version 1 on
+  // a little-endian host): no copy. Compact levels are decoded from a staging copy.
+  const bool direct = BulkNodes && s.encoding == NodeEncoding::Paper32;
+  std::vector<unsigned char> staging;
+  try
+  {
+    staging.resize(direct ? 0 : bytes);
+  }
+  catch (const std::bad_alloc&)
+  {
+    return fail(err, path + ": not enough memory to read the file");
+  }
+  unsigned char* raw = direct ? reinterpret_cast<unsigned char*>(out.nodes.data()) : staging.data();
+  if (::lseek(fd, static_cast<off_t>(s.headerSize), SEEK_SET) < 0)
+    return fail(err, errnoText("cannot seek in", path));
   errno = 0;
   if (!readAll(fd, raw, bytes))
     return fail(err, errno ? errnoText("cannot read", path)
@@ -683,8 +761,12 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
       *err = path + ": " + *err;
     return false;
   }
-  if (!BulkNodes)
-    decodeNodes(staging.data(), out.nodes);
+  if (!direct && !decodeBody(s, staging.data(), keep, out, err))
+  {
+    if (err)
+      *err = path + ": " + *err;
+    return false;
+  }
   if (!finishRead(s, keep, out, tree, err))
   {
     if (err)
@@ -697,8 +779,20 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
 //------------------------------------------------------------------------------
 bool writeOctree(const Octree& tree, const std::string& path, std::string* err)
 {
+  return writeOctree(tree, path, tree.info.encoding, err);
+}
+
+bool writeOctree(
+  const Octree& tree, const std::string& path, NodeEncoding encoding, std::string* err)
+{
+  if (encoding == NodeEncoding::Compact)
+  {
+    const std::vector<unsigned char> bytes = serializeOctree(tree, encoding, err);
+    return !bytes.empty() &&
+      writeFileAtomically(path, bytes.data(), bytes.size(), nullptr, 0, err);
+  }
   std::vector<uint64_t> perLevel;
-  if (!checkWritable(tree, perLevel, err))
+  if (!checkWritable(tree, encoding, perLevel, err))
     return false;
   // Where the node memory already is the file's node bytes (little endian, zero padding),
   // write it as it is; otherwise serialise a copy.
@@ -711,11 +805,11 @@ bool writeOctree(const Octree& tree, const std::string& path, std::string* err)
   if (direct)
   {
     body = reinterpret_cast<const unsigned char*>(tree.nodes.data());
-    fillHeader(header, tree, perLevel, levelCrcs(body, perLevel));
+    fillHeader(header, tree, perLevel, levelCrcs(FileVersion, body, perLevel), nullptr);
   }
   else
   {
-    bytes = serializeOctree(tree, err);
+    bytes = serializeOctree(tree, encoding, err);
     if (bytes.empty())
       return false;
     std::memcpy(header, bytes.data(), FileHeaderSize);

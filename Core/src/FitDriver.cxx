@@ -4,6 +4,7 @@
 #include "FitInternal.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 
 #include <cfloat>
 #include <chrono>
@@ -129,6 +130,17 @@ bool fitPass(const Setup& S, const Rule& rule, PassResult& out, std::vector<floa
       // 2. Fit every node of this depth (independent: deterministic for any thread count).
       if (!fitLevelNodes(S, ps, lc, recon, rootConst, tree))
         return false;
+      // Compact: the level's weights onto the lattice before anything measures or builds
+      // on them, so every error below (and every finer level's residual) is the stored
+      // function's.
+      if (S.params.encoding == NodeEncoding::Compact &&
+        !compact::quantizeLevelWeights(tree.nodes.data() + ps.levelBegin, ps.cells.size()))
+      {
+        if (err)
+          *err = "weights beyond the compact encoding's range (32767 * 2^112): fit with the "
+                 "32-byte encoding";
+        return false;
+      }
       // 3. Error pass on the full-resolution samples.
       if (!levelErrorPass(S, rule, bracket, tree, lc, ps, recon, nodeErr))
         return false;
@@ -193,6 +205,8 @@ std::string checkInput(const FitInput& input, const FitParameters& params)
     return "the threshold must be a finite number >= 0";
   if (params.blend != 1 && params.blend != 4 && params.blend != 8)
     return "blend must be 1, 4 or 8";
+  if (params.encoding != NodeEncoding::Paper32 && params.encoding != NodeEncoding::Compact)
+    return "unknown node encoding";
   return std::string();
 }
 
@@ -262,11 +276,14 @@ void fitConstant(const Setup& S, PassResult& best)
   for (int a = 0; a < 3; ++a)
   {
     n.mu[a] = 128;
-    n.sigma[a] = 0.5f;
+    n.sigma[a] = 0.5f; // on the compact lattice (half the root cell)
   }
   best.tree.nodes.push_back(n);
-  best.sse = 0;
-  best.maxAbs = std::fabs(static_cast<double>(n.w0) - S.vmin);
+  if (S.params.encoding == NodeEncoding::Compact)
+    compact::quantizeLevelWeights(best.tree.nodes.data(), 1);
+  const double e = static_cast<double>(best.tree.nodes[0].w0) - S.vmin;
+  best.sse = e * e * static_cast<double>(S.count);
+  best.maxAbs = std::fabs(e);
   best.ok = true;
 }
 
@@ -499,6 +516,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   info.valueMin = S.vmin;
   info.valueMax = S.vmax;
   info.fit = params;
+  info.encoding = params.encoding;
 
   FitReport rep;
   rep.valueRange = range;
@@ -546,6 +564,8 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   };
   if (!computeConservativeBounds(out, bounds))
     return fail("aborted");
+  if (params.encoding == NodeEncoding::Compact)
+    compact::coarsenBounds(out);
   const std::string v = out.validate();
   if (!v.empty())
     return fail("internal error, the fitted octree is invalid: " + v);

@@ -3,6 +3,8 @@
 // widths by maximum likelihood or by greedy growth; and the fit of every node of a depth.
 #include "FitInternal.h"
 
+#include "rbf/CompactNode.h"
+
 #include <cstring>
 
 namespace rbf
@@ -183,12 +185,15 @@ void fitNode(const Block& b, const Cell& c, int d, double h, const FitParameters
   const double sign = (b.r[best] - shift) >= 0 ? 1.0 : -1.0;
   double phi[64];
   if (P.widthMethod == WidthMethod::MLE)
-  {
     mleWidths(b, mu, h, sign, shift, sg);
-    gaussian(b, mu, sg, phi);
-  }
   else
     greedyWidths(b, mu, h, P.widthMethod == WidthMethod::Isotropic, sg, phi);
+  // Compact: the weights are solved for the widths the file will hold.
+  if (P.encoding == NodeEncoding::Compact)
+    for (int a = 0; a < 3; ++a)
+      sg[a] = compact::widthValue(compact::nearestWidthCode(sg[a], d), d);
+  if (P.widthMethod == WidthMethod::MLE || P.encoding == NodeEncoding::Compact)
+    gaussian(b, mu, sg, phi);
   LsqResult w = solveWeights(b, phi, false, 0);
   n.w0 = static_cast<float>(w.w0);
   n.w1 = static_cast<float>(w.w1);

@@ -97,6 +97,18 @@
         </EnumerationDomain>
         <Documentation>Initial constant term of the root (zero as in the paper, or the input's minimum or mean).</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="NodeEncoding" command="SetNodeEncoding" default_values="1"
+                         number_of_elements="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry text="32-byte (paper)" value="0" />
+          <Entry text="Compact (12 bytes)" value="1" />
+        </EnumerationDomain>
+        <Documentation>
+          The node values the fit produces: Compact puts them on the 12-byte nodes' lattice
+          (.rbf version 2, the reported errors are the stored function's); 32-byte keeps float
+          values (the paper's node, .rbf version 1). In memory both are 32-byte nodes.
+        </Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="NumberOfThreads" command="SetNumberOfThreads" default_values="0"
                          number_of_elements="1" panel_visibility="advanced">
         <IntRangeDomain name="range" min="0" max="256" />

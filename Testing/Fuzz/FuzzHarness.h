@@ -32,22 +32,31 @@ inline void wr32(unsigned char* p, uint32_t v)
     p[i] = static_cast<unsigned char>(v >> (8 * i));
 }
 
-/// Recompute level and header CRCs in place where the header's counts fit the buffer.
+/// Recompute level and header CRCs in place where the header's counts fit the buffer:
+/// version 1 (512-byte header, 32 bytes a node) or 2 (576-byte header, levels of a child
+/// mask and 12 bytes a node; the header CRC in its last 4 bytes).
 inline void reseal(std::vector<unsigned char>& b)
 {
   if (b.size() < 512)
     return;
+  const bool v2 = rd32(b.data() + 8) == 2;
+  const uint64_t header = v2 ? 576 : 512;
+  if (b.size() < header)
+    return;
   const uint32_t levels = rd32(b.data() + 32);
-  uint64_t begin = 0;
+  uint64_t begin = header;
   for (uint32_t d = 0; d < levels && d < 24; ++d)
   {
     const uint64_t n = rd64(b.data() + 192 + 8 * d);
-    if (n > b.size() || begin > b.size() || 512 + 32 * (begin + n) > b.size())
+    if (n > b.size())
       break;
-    wr32(b.data() + 384 + 4 * d, rbf::crc32(b.data() + 512 + 32 * begin, 32 * n));
-    begin += n;
+    const uint64_t bytes = v2 ? (n + 7) / 8 + 12 * n : 32 * n;
+    if (begin + bytes > b.size())
+      break;
+    wr32(b.data() + 384 + 4 * d, rbf::crc32(b.data() + begin, bytes));
+    begin += bytes;
   }
-  wr32(b.data() + 508, rbf::crc32(b.data(), 508));
+  wr32(b.data() + header - 4, rbf::crc32(b.data(), header - 4));
 }
 
 [[noreturn]] inline void failure(const char* what)

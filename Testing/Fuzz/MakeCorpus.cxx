@@ -7,6 +7,7 @@
 #include "HandBuilt.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 
 #include <cmath>
 #include <fstream>
@@ -218,6 +219,70 @@ int main(int argc, char* argv[])
     Bytes b = r;
     put32(b, 36, 0);
     sealed("bad-log2n-zero.rbf", b);
+  }
+  // Version 2 (compact nodes): valid files and one per kind of malformation of its own.
+  {
+    rbf::Octree c = t;
+    rbf::quantizeOctree(c);
+    const Bytes v = rbf::serializeOctree(c);
+    save("good-compact-3levels.rbf", v);
+    rbf::Octree cr = root;
+    rbf::quantizeOctree(cr);
+    save("good-compact-root.rbf", rbf::serializeOctree(cr));
+    const size_t mask1 = 576 + 1 + 12, cnode = mask1 + (per[1] + 7) / 8; // level 1's mask, node 0
+    save("bad-compact-truncated.rbf", Bytes(v.begin(), v.end() - 3));
+    save("bad-compact-header-only.rbf", Bytes(v.begin(), v.begin() + 576));
+    {
+      Bytes b = v;
+      b[cnode + 2] ^= 0x10;
+      save("bad-compact-level-crc.rbf", b);
+    }
+    {
+      Bytes b = v;
+      b[cnode + 0] = 0x00;
+      b[cnode + 1] = 0x80;
+      sealed("bad-compact-weight-code.rbf", b);
+    }
+    {
+      Bytes b = v;
+      b[cnode + 10] = 9;
+      b[cnode + 11] = 3;
+      sealed("bad-compact-bounds-order.rbf", b);
+    }
+    {
+      Bytes b = v;
+      b[512] = static_cast<unsigned char>(static_cast<int8_t>(-121));
+      sealed("bad-compact-scale-range.rbf", b);
+    }
+    {
+      Bytes b = v;
+      for (size_t i = 0; i < per[1]; ++i) // w1 codes of 1: the level's exponent is too large
+      {
+        b[cnode + 12 * i + 2] = 1;
+        b[cnode + 12 * i + 3] = 0;
+      }
+      sealed("bad-compact-scale-canonical.rbf", b);
+    }
+    {
+      Bytes b = v;
+      b[576] |= 0x80;
+      sealed("bad-compact-mask-tail.rbf", b);
+    }
+    {
+      Bytes b = v;
+      b[mask1] = 0xFF; // more subdivided nodes than level 2 holds
+      sealed("bad-compact-mask-count.rbf", b);
+    }
+    {
+      Bytes b = v;
+      put32(b, 20, 32);
+      sealed("bad-compact-node-size.rbf", b);
+    }
+    {
+      Bytes b = v;
+      b[568] = 1;
+      sealed("bad-compact-reserved.rbf", b);
+    }
   }
   std::printf("wrote the hand-made corpus to %s (%zu levels in the 3-level file: %llu %llu %llu nodes)\n",
     outDir.c_str(), per.size(), (unsigned long long)per[0], (unsigned long long)(per.size() > 1 ? per[1] : 0),

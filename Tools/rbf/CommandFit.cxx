@@ -65,6 +65,10 @@ void usage()
     "  --width mle|iterative|isotropic   width selection (default mle)\n"
     "  --constant zero|min|mean          initial constant term (default zero)\n"
     "  --blend 1|4|8    reconstruction the error is measured with (default 8)\n"
+    "  --encoding compact|paper32   nodes of the file: compact 12-byte nodes (format\n"
+    "                   version 2; the fit's values are put on their lattice, so the\n"
+    "                   reported errors are the file's) or the paper's 32-byte node\n"
+    "                   (version 1) (default compact)\n"
     "  --threads N      OpenMP threads (default all; the output is the same for any N)\n"
     "  --memory auto|low|recon   error passes without (low) or with (recon) a float copy\n"
     "                   of the volume; same octree, low ~2x the time (default auto: low for\n"
@@ -208,6 +212,18 @@ int parseFitOption(FitOptions& o, int argc, char** argv, int& i)
       p.widthMethod = rbf::WidthMethod::Iterative;
     else if (w == "isotropic")
       p.widthMethod = rbf::WidthMethod::Isotropic;
+    else
+      return bad(argv[i]);
+  }
+  else if (a == "--encoding")
+  {
+    if (!need(1))
+      return 2;
+    std::string w = argv[++i];
+    if (w == "compact")
+      p.encoding = rbf::NodeEncoding::Compact;
+    else if (w == "paper32")
+      p.encoding = rbf::NodeEncoding::Paper32;
     else
       return bad(argv[i]);
   }
@@ -592,6 +608,9 @@ int fitPieces(const FitOptions& o, vtkAlgorithm* reader)
   fitter->SetThreshold(o.p.threshold);
   fitter->SetWidthMethod(static_cast<int>(o.p.widthMethod));
   fitter->SetConstantMode(static_cast<int>(o.p.constantMode));
+  fitter->SetNodeEncoding(o.p.encoding == rbf::NodeEncoding::Compact
+      ? vtkRBFOctreeFitter::ENCODING_COMPACT
+      : vtkRBFOctreeFitter::ENCODING_PAPER32);
   fitter->SetBlend(static_cast<int>(o.p.blend));
   fitter->SetMaximumLevels(static_cast<int>(o.p.maxLevels));
   fitter->SetComponent(o.component);

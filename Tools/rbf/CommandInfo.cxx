@@ -117,12 +117,12 @@ int infoMain(int argc, char** argv)
     return 1;
   }
   // The header's own fields (version, checksums) for display; readOctree verified them.
-  unsigned char header[rbf::FileHeaderSize];
+  unsigned char header[rbf::MaxFileHeaderSize];
   rbf::FileSummary s;
   {
     std::ifstream f(path, std::ios::binary);
     f.read(reinterpret_cast<char*>(header), sizeof(header));
-    if (!f || !rbf::readFileHeader(header, sizeof(header), s, &err))
+    if (!rbf::readFileHeader(header, static_cast<size_t>(f.gcount()), s, &err))
     {
       std::fprintf(stderr, "rbf info: %s: %s\n", path, err.c_str());
       return 1;
@@ -131,9 +131,21 @@ int infoMain(int argc, char** argv)
   const rbf::OctreeInfo& in = tree.info;
   const std::vector<uint64_t> perLevel = tree.nodesPerLevel();
   std::printf("file: %s\n", path);
-  std::printf("format: version %u, %llu bytes (header %u + %llu nodes x %u)\n", s.version,
-    static_cast<unsigned long long>(rbf::fileSizeFor(tree)), rbf::FileHeaderSize,
-    static_cast<unsigned long long>(tree.nodes.size()), rbf::FileNodeSize);
+  const bool compactFile = s.encoding == rbf::NodeEncoding::Compact;
+  const uint64_t samples = uint64_t(in.dims[0]) * uint64_t(in.dims[1]) * uint64_t(in.dims[2]);
+  const uint64_t nodeBytes = s.fileBytes - s.headerSize;
+  if (compactFile)
+    std::printf("format: version %u, compact nodes, %llu bytes (header %u + %llu nodes x %u "
+                "+ 1 child bit each)\n",
+      s.version, static_cast<unsigned long long>(s.fileBytes), s.headerSize,
+      static_cast<unsigned long long>(tree.nodes.size()), s.nodeSize);
+  else
+    std::printf("format: version %u, 32-byte nodes, %llu bytes (header %u + %llu nodes x %u)\n",
+      s.version, static_cast<unsigned long long>(s.fileBytes), s.headerSize,
+      static_cast<unsigned long long>(tree.nodes.size()), s.nodeSize);
+  std::printf("file nodes: %.3f bytes per node, %.4g bits per input voxel\n",
+    tree.nodes.empty() ? 0.0 : double(nodeBytes) / double(tree.nodes.size()),
+    samples ? 8.0 * double(nodeBytes) / double(samples) : 0.0);
   std::printf("checksums: header 0x%08x, %zu levels verified\n", s.headerCrc, perLevel.size());
   std::printf("volume: %d x %d x %d samples, origin %g %g %g, spacing %g %g %g\n", in.dims[0],
     in.dims[1], in.dims[2], in.origin[0], in.origin[1], in.origin[2], in.spacing[0], in.spacing[1],
@@ -146,12 +158,20 @@ int infoMain(int argc, char** argv)
   for (const rbf::PackedNode& n : tree.nodes)
     leaves += n.firstChild == 0;
   for (size_t d = 0; d < perLevel.size(); ++d)
-    std::printf("  level %zu: %llu nodes, %llu bytes\n", d,
+  {
+    std::printf("  level %zu: %llu nodes, %llu bytes", d,
       static_cast<unsigned long long>(perLevel[d]),
-      static_cast<unsigned long long>(perLevel[d] * rbf::FileNodeSize));
-  std::printf("nodes: %llu (%llu leaves), %llu bytes of nodes\n",
+      static_cast<unsigned long long>(s.levelBytes[d]));
+    if (compactFile)
+      std::printf(", weight scales 2^%d (w0) 2^%d (w1)", s.w0Exp[d], s.w1Exp[d]);
+    std::printf("\n");
+  }
+  std::printf("nodes: %llu (%llu leaves), %llu bytes of nodes in the file, %llu in memory "
+              "(%zu bytes each)\n",
     static_cast<unsigned long long>(tree.nodes.size()), static_cast<unsigned long long>(leaves),
-    static_cast<unsigned long long>(tree.nodes.size() * rbf::FileNodeSize));
+    static_cast<unsigned long long>(nodeBytes),
+    static_cast<unsigned long long>(tree.nodes.size() * sizeof(rbf::PackedNode)),
+    sizeof(rbf::PackedNode));
   // What vtkRBFVolumeMapper holds on the host to render it (its GetVolumeMemorySize at the
   // default skip grid depth), without the per-frame image buffers.
   {
@@ -166,7 +186,6 @@ int infoMain(int argc, char** argv)
       cpu.tails * mib, static_cast<unsigned long long>(cpu.octree()), gpu.octree() * mib,
       static_cast<unsigned long long>(gpu.octree()));
   }
-  const uint64_t samples = uint64_t(in.dims[0]) * uint64_t(in.dims[1]) * uint64_t(in.dims[2]);
   std::printf("RBFs per input sample: %.4g\n", samples ? double(tree.nodes.size()) / samples : 0.0);
   std::printf("fit: widths %s, threshold %g %% (%s), constant %s, blend %u, max levels %s\n",
     widthName(in.fit.widthMethod), 100.0 * in.fit.threshold, thresholdName(in.fit.thresholdMode),

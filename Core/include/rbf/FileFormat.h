@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The .rbf file: a 512-byte little-endian header (identification, geometry, value and bound
-// ranges, fit provenance, per-level node counts and CRC-32s) followed by the 32-byte nodes
-// in breadth-first order. Byte table in Docs/FileFormat.md.
+// The .rbf file: a little-endian header (identification, geometry, value and bound ranges,
+// fit provenance, per-level node counts and CRC-32s) followed by the nodes in breadth-first
+// order, level by level: version 1 the paper's 32-byte nodes, version 2 compact 12-byte nodes
+// (rbf/CompactNode.h) after a child bit mask per level. Byte tables in Docs/FileFormat.md.
 //
 // BFS order makes every prefix of levels a coarser octree, and each level has its own
 // checksum, so a reader can fetch, verify and use only the first levels (progressive
@@ -18,9 +19,16 @@
 namespace rbf
 {
 
+/// Version 1: the paper's 32-byte nodes (NodeEncoding::Paper32).
 constexpr uint32_t FileVersion = 1;
 constexpr uint32_t FileHeaderSize = 512;
 constexpr uint32_t FileNodeSize = 32;
+/// Version 2: compact nodes (NodeEncoding::Compact), a header with per-level weight scales.
+constexpr uint32_t FileVersionCompact = 2;
+constexpr uint32_t FileHeaderSizeCompact = 576;
+constexpr uint32_t FileNodeSizeCompact = 12;
+/// Enough bytes for the header of any version this reader reads.
+constexpr uint32_t MaxFileHeaderSize = 576;
 /// Written as a uint32 in little endian: the bytes 04 03 02 01.
 constexpr uint32_t FileEndianTag = 0x01020304u;
 /// 8 bytes: "\x89RBF\r\n\x1a\n" (PNG's idea: catches 7-bit and newline-translating copies).
@@ -30,19 +38,32 @@ extern const unsigned char FileMagic[8];
 struct FileSummary
 {
   uint32_t version = 0;
+  NodeEncoding encoding = NodeEncoding::Paper32;
+  uint32_t headerSize = 0;
+  uint32_t nodeSize = 0;  // bytes a node, without version 2's child bit
   uint64_t nodeCount = 0;
   std::vector<uint64_t> nodesPerLevel;
   uint32_t headerCrc = 0;
   std::vector<uint32_t> levelCrc;
+  std::vector<uint64_t> levelBytes; // bytes of each level's block (mask and nodes)
+  std::vector<int> w0Exp, w1Exp;    // version 2: the per-level weight exponents
   OctreeInfo info;
-  uint64_t fileBytes = 0; // header + all nodes
+  uint64_t fileBytes = 0; // header + all levels
 };
 
-/// Bytes of the file for this octree (header + 32 bytes per node).
+/// Bytes of the file for this octree in an encoding (default: tree.info.encoding).
 uint64_t fileSizeFor(const Octree& tree);
+uint64_t fileSizeFor(const Octree& tree, NodeEncoding encoding);
 
-/// The file's bytes (validates the octree first; empty vector and err on failure).
+/**
+ * The file's bytes (validates the octree first; empty vector and err on failure). Compact
+ * needs an octree on the compact lattice (compact::latticeProblem; the fitter's with
+ * FitParameters::encoding Compact, or rbf::quantizeOctree's): otherwise an error says so.
+ * Without an encoding: tree.info.encoding.
+ */
 std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err = nullptr);
+std::vector<unsigned char> serializeOctree(
+  const Octree& tree, NodeEncoding encoding, std::string* err = nullptr);
 
 /**
  * Write atomically: the bytes go to a temporary file in the target's folder, which is
@@ -51,6 +72,8 @@ std::vector<unsigned char> serializeOctree(const Octree& tree, std::string* err 
  * step fails; the temporary file is then removed.
  */
 bool writeOctree(const Octree& tree, const std::string& path, std::string* err = nullptr);
+bool writeOctree(const Octree& tree, const std::string& path, NodeEncoding encoding,
+  std::string* err = nullptr);
 
 /**
  * The atomic write behind writeOctree, for any bytes (header then body; either may be
@@ -65,7 +88,8 @@ bool writeFileAtomically(const std::string& path, const void* header, size_t hea
  * (their CRCs are checked, deeper levels are neither read nor checked) and makes the last
  * kept level's nodes leaves: the result equals Octree::truncateLevels(maxLevels) of the
  * full octree. maxLevels <= 0 reads everything. Every malformed input is rejected with a
- * message in err, before allocating anything sized by the file's counts.
+ * message in err, before allocating anything sized by the file's counts. Either version
+ * decodes to PackedNode; tree.info.encoding says which the file had.
  */
 bool readOctree(const std::string& path, Octree& tree, int maxLevels = 0, std::string* err = nullptr);
 
@@ -76,7 +100,8 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels = 0, std::s
 bool readOctreeFromMemory(
   const void* data, size_t size, Octree& tree, int maxLevels = 0, std::string* err = nullptr);
 
-/// Check and decode the header only (first FileHeaderSize bytes).
+/// Check and decode the header only (its first FileHeaderSize bytes say the version, and so
+/// the header's size: at most MaxFileHeaderSize).
 bool readFileHeader(const void* data, size_t size, FileSummary& summary, std::string* err = nullptr);
 
 } // namespace rbf

@@ -84,6 +84,23 @@ enum class ConstantMode : uint32_t
   Mean = 2
 };
 
+/**
+ * How node values are stored in a .rbf file (Docs/FileFormat.md):
+ *   Paper32: the paper's 32-byte node (format version 1): float32 weights and widths,
+ *            16-bit bound codes; any finite values.
+ *   Compact: 12 bytes and one child bit a node (format version 2): widths on a log lattice
+ *            relative to the node's cell, weights as 16-bit integers times a power of two per
+ *            level, 8-bit bound codes. Only octrees whose values lie on that lattice
+ *            (rbf/CompactNode.h) can be written so: the fitter's with this encoding, files
+ *            of version 2, or rbf::quantizeOctree's result.
+ * In memory every octree is PackedNode (32 bytes) either way; the renderers read that.
+ */
+enum class NodeEncoding : uint32_t
+{
+  Paper32 = 0,
+  Compact = 1
+};
+
 struct FitParameters
 {
   WidthMethod widthMethod = WidthMethod::MLE;
@@ -92,6 +109,11 @@ struct FitParameters
   uint32_t blend = 8;      // reconstruction the error was measured with: 1, 4 or 8
   double threshold = 0.02; // fraction of the value range (0.02 = 2 %)
   uint32_t maxLevels = 0;  // 0 = down to full resolution
+  /// Compact: widths and centres are put on the compact lattice before each node's weight
+  /// solve, each level's weights are rounded onto it after the solve, and the bounds onto
+  /// 8-bit codes, so the errors the fit measures are those of the stored function and the
+  /// octree writes as format version 2 without loss. Paper32: float32 values (version 1).
+  NodeEncoding encoding = NodeEncoding::Compact;
 };
 
 struct FitResults
@@ -111,6 +133,10 @@ struct OctreeInfo
   double boundLo = 0.0, boundHi = 0.0;   // quantisation range of node vmin/vmax
   FitParameters fit;
   FitResults results;
+  /// The lattice the node values lie on, and so how writeOctree stores them by default:
+  /// Compact after a fit with FitParameters::encoding Compact or a read of a version-2
+  /// file; Paper32 (any float values) otherwise, e.g. an octree built by hand.
+  NodeEncoding encoding = NodeEncoding::Paper32;
 };
 
 class Octree
