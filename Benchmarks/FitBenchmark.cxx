@@ -6,6 +6,10 @@
 //
 //   FitBenchmark [--data DIR] [--threads N] [--cases unc128,unc256,rm,syn512,syn1024,table1]
 //                [--node-rms X] [--rms X] [--write DIR] [--memory auto|low|recon]
+//                [--encoding compact|paper32]
+//
+// --encoding: rbf::FitParameters::encoding (default compact); the .rbf column is the file in
+// that encoding.
 //
 // --memory picks rbf::FitControl::Memory (default auto: low for syn512 and syn1024, 8-bit
 // and at least 2^26 samples; the running reconstruction for the UNC head and R-M); the last
@@ -237,6 +241,7 @@ int threads = 0;
 double nodeRms = -1, globalRms = -1;
 std::string writeDir; // --write DIR: each case's octree as DIR/<case>-<widths>.rbf
 rbf::FitControl::Memory memoryMode = rbf::FitControl::Memory::Auto;
+rbf::NodeEncoding encoding = rbf::NodeEncoding::Compact;
 
 Row runCase(const std::string& which, rbf::WidthMethod wm)
 {
@@ -278,6 +283,7 @@ Row runCase(const std::string& which, rbf::WidthMethod wm)
     in.dims[a] = v.dims[a];
   rbf::FitParameters p;
   p.widthMethod = wm;
+  p.encoding = encoding;
   if (globalRms > 0)
   {
     p.thresholdMode = rbf::ThresholdMode::GlobalRMS;
@@ -405,6 +411,16 @@ int main(int argc, char** argv)
       globalRms = std::atof(next().c_str()) / 100.0;
     else if (a == "--write")
       writeDir = next();
+    else if (a == "--encoding")
+    {
+      const std::string m = next();
+      if (m != "compact" && m != "paper32")
+      {
+        std::fprintf(stderr, "--encoding must be compact or paper32\n");
+        return 2;
+      }
+      encoding = m == "paper32" ? rbf::NodeEncoding::Paper32 : rbf::NodeEncoding::Compact;
+    }
     else if (a == "--memory")
     {
       const std::string m = next();
@@ -417,6 +433,7 @@ int main(int argc, char** argv)
         "usage: FitBenchmark [--data DIR] [--threads N] [--cases LIST] [--node-rms PCT | --rms PCT]\n"
         "                    [--write DIR]  (each case's octree as DIR/<case>-<widths>.rbf)\n"
         "                    [--memory auto|low|recon]  (rbf::FitControl::Memory)\n"
+        "                    [--encoding compact|paper32]  (rbf::FitParameters::encoding)\n"
         "  cases: unc128,unc256,rm,syn512,syn1024,table1 (default: all but syn1024)\n");
       return 2;
     }

@@ -11,6 +11,7 @@
 #include "vtkRBFOctreeSampler.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 #include "rbf/Crc32.h"
 #include "rbf/FileFormat.h"
 
@@ -94,6 +95,39 @@ rbf::Octree fullTree(int levels, unsigned seed)
   return t;
 }
 
+/// One table row: serialise, write, read (all and 4 levels), HTG both ways, in the octree's
+/// own encoding (info.encoding); false (with a message) if a step fails or a read differs.
+bool measureRow(const rbf::Octree& t, int levels, const std::string& path)
+{
+  const double mb = rbf::fileSizeFor(t) / 1e6;
+  std::vector<unsigned char> bytes;
+  double tSer = best(3, [&] { bytes = rbf::serializeOctree(t); });
+  volatile uint32_t sink = 0;
+  double tCrc = best(3, [&] { sink = sink + rbf::crc32(bytes.data(), bytes.size()); });
+  std::string err;
+  bool ok = !bytes.empty();
+  double tWrite = best(3, [&] { ok = ok && rbf::writeOctree(t, path, &err); });
+  rbf::Octree back;
+  double tRead = best(3, [&] { ok = ok && rbf::readOctree(path, back, 0, &err); });
+  ok = ok && back.nodes.size() == t.nodes.size() &&
+    std::memcmp(back.nodes.data(), t.nodes.data(), sizeof(rbf::PackedNode) * t.nodes.size()) == 0;
+  double tPrefix = best(3, [&] { ok = ok && rbf::readOctree(path, back, 4, &err); });
+  vtkNew<vtkHyperTreeGrid> htg;
+  double tTo = best(3, [&] { ok = ok && vtkRBFOctreeConverter::ToHyperTreeGrid(t, htg, &err); });
+  double tFrom = best(3, [&] { ok = ok && vtkRBFOctreeConverter::FromHyperTreeGrid(htg, back, &err); });
+  if (!ok)
+  {
+    std::fprintf(stderr, "failed: %s\n", err.c_str());
+    return false;
+  }
+  std::printf("| %d | %zu | %s | %.1f | %.2f | %.1f | %.1f | %.1f | %.2f | %.1f | %.1f |\n", levels,
+    t.nodes.size(), t.info.encoding == rbf::NodeEncoding::Compact ? "compact" : "32-byte", mb,
+    bytes.size() / tCrc / 1e9, 1e3 * tSer, 1e3 * tWrite, 1e3 * tRead, 1e3 * tPrefix, 1e3 * tTo,
+    1e3 * tFrom);
+  std::fflush(stdout);
+  return true;
+}
+
 } // namespace
 
 int main(int argc, char* argv[])
@@ -114,42 +148,24 @@ int main(int argc, char* argv[])
 #endif
   std::printf("RBFVolume format/VTK-layer benchmark (%d OpenMP threads; best of 3; temp files in %s)\n\n",
     threads, dir.c_str());
-  std::printf("| levels | nodes | MB | CRC-32 GB/s | serialise ms | write+fsync ms | read ms | read 4 levels ms "
-              "| to HTG ms | from HTG ms |\n");
-  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("| levels | nodes | encoding | MB | CRC-32 GB/s | serialise ms | write+fsync ms "
+              "| read ms | read 4 levels ms | to HTG ms | from HTG ms |\n");
+  std::printf("|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   const int maxLevels = quick ? 7 : 8;
   rbf::Octree sampleTree;
   for (int levels = 6; levels <= maxLevels; ++levels)
   {
-    rbf::Octree t = fullTree(levels, 5);
-    const double mb = rbf::fileSizeFor(t) / 1e6;
-    std::vector<unsigned char> bytes;
-    double tSer = best(3, [&] { bytes = rbf::serializeOctree(t); });
-    volatile uint32_t sink = 0;
-    double tCrc = best(3, [&] { sink = sink + rbf::crc32(bytes.data(), bytes.size()); });
-    std::string err;
-    bool ok = true;
-    double tWrite = best(3, [&] { ok = ok && rbf::writeOctree(t, path, &err); });
-    rbf::Octree back;
-    double tRead = best(3, [&] { ok = ok && rbf::readOctree(path, back, 0, &err); });
-    ok = ok && back.nodes.size() == t.nodes.size() &&
-      std::memcmp(back.nodes.data(), t.nodes.data(), 32 * t.nodes.size()) == 0;
-    double tPrefix = best(3, [&] { ok = ok && rbf::readOctree(path, back, 4, &err); });
-    vtkNew<vtkHyperTreeGrid> htg;
-    double tTo = best(3, [&] { ok = ok && vtkRBFOctreeConverter::ToHyperTreeGrid(t, htg, &err); });
-    double tFrom = best(3, [&] { ok = ok && vtkRBFOctreeConverter::FromHyperTreeGrid(htg, back, &err); });
-    if (!ok)
-    {
-      std::fprintf(stderr, "failed: %s\n", err.c_str());
-      unlink(path.c_str());
-      return 1;
-    }
-    std::printf("| %d | %zu | %.1f | %.2f | %.1f | %.1f | %.1f | %.2f | %.1f | %.1f |\n", levels,
-      t.nodes.size(), mb, bytes.size() / tCrc / 1e9, 1e3 * tSer, 1e3 * tWrite, 1e3 * tRead,
-      1e3 * tPrefix, 1e3 * tTo, 1e3 * tFrom);
-    std::fflush(stdout);
+    rbf::Octree paper = fullTree(levels, 5), compact = paper;
+    // The compact rows: the same octree put on the compact lattice (.rbf version 2).
+    rbf::quantizeOctree(compact);
+    for (const rbf::Octree* tp : { &paper, &compact })
+      if (!measureRow(*tp, levels, path))
+      {
+        unlink(path.c_str());
+        return 1;
+      }
     if (levels == 7)
-      sampleTree = t;
+      sampleTree = paper;
   }
   unlink(path.c_str());
 

@@ -261,7 +261,7 @@ public:
   vtkGetMacro(NumberOfLevels, int);
   vtkGetMacro(RMSErrorPercent, double);
   vtkGetMacro(MaxErrorPercent, double);
-  /// Size of the octree as a .rbf file (header + 32 bytes per node).
+  /// Size of the octree as a .rbf file in its NodeEncoding (rbf::fileSizeFor).
   vtkGetMacro(Bytes, vtkTypeInt64);
   vtkGetMacro(FitSeconds, double);
   ///@}

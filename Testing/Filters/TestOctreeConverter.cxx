@@ -23,6 +23,8 @@
 #include "vtkXMLHyperTreeGridWriter.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
+#include "rbf/FileFormat.h"
 
 #include <cstring>
 #include <string>
@@ -62,7 +64,8 @@ bool sameInfo(const rbf::OctreeInfo& a, const rbf::OctreeInfo& b)
     a.fit.thresholdMode == b.fit.thresholdMode && a.fit.constantMode == b.fit.constantMode &&
     a.fit.blend == b.fit.blend && a.fit.threshold == b.fit.threshold &&
     a.fit.maxLevels == b.fit.maxLevels && a.results.rmsPercent == b.results.rmsPercent &&
-    a.results.maxPercent == b.results.maxPercent && a.results.seconds == b.results.seconds;
+    a.results.maxPercent == b.results.maxPercent && a.results.seconds == b.results.seconds &&
+    a.encoding == b.encoding && a.fit.encoding == b.fit.encoding;
   for (int i = 0; i < 3; ++i)
     ok = ok && a.dims[i] == b.dims[i] && a.origin[i] == b.origin[i] && a.spacing[i] == b.spacing[i];
   return ok;
@@ -226,12 +229,34 @@ int main(int argc, char* argv[])
       fd->GetArray("RBFRenderMemoryBytes")->GetTuple1(0) == 32.0 * count + gridBytes);
   }
 
-  // 3. Bit-exact round trip.
+  // 3. Bit-exact round trip, for both file versions: .rbf -> HTG -> .rbf gives the same
+  //    bytes (the compact file's encoding travels as RBFNodeEncoding; its per-level weight
+  //    scales follow from the values). RBFNodeBytes is the nodes in memory (32 bytes each),
+  //    RBFFileBytes the file.
   {
     rbf::Octree back;
     RBF_CHECK(vtkRBFOctreeConverter::FromHyperTreeGrid(htg, back, &err));
     RBF_CHECK(sameNodes(tree, back));
     RBF_CHECK(sameInfo(tree.info, back.info));
+    rbf::Octree compactTree = tree;
+    RBF_CHECK(rbf::quantizeOctree(compactTree, &err));
+    for (const rbf::Octree* t : { &tree, &compactTree })
+    {
+      const std::vector<unsigned char> file = rbf::serializeOctree(*t, &err);
+      rbf::Octree read, again;
+      RBF_CHECK(rbf::readOctreeFromMemory(file.data(), file.size(), read, 0, &err));
+      vtkNew<vtkHyperTreeGrid> g;
+      RBF_CHECK(vtkRBFOctreeConverter::ToHyperTreeGrid(read, g, &err));
+      RBF_CHECK(vtkRBFOctreeConverter::FromHyperTreeGrid(g, again, &err));
+      RBF_CHECK(sameNodes(read, again) && sameInfo(read.info, again.info));
+      RBF_CHECK(rbf::serializeOctree(again, &err) == file);
+      vtkFieldData* gfd = g->GetFieldData();
+      RBF_CHECK(gfd->GetArray("RBFNodeEncoding")->GetTuple1(0) == static_cast<double>(t->info.encoding));
+      RBF_CHECK(gfd->GetArray("RBFFileBytes")->GetTuple1(0) == static_cast<double>(file.size()));
+      RBF_CHECK(gfd->GetArray("RBFNodeBytes")->GetTuple1(0) == 32.0 * read.nodes.size());
+      std::printf("%s file: %zu bytes, through the HTG and back byte for byte\n",
+        t->info.encoding == rbf::NodeEncoding::Compact ? "compact" : "32-byte", file.size());
+    }
   }
 
   // 4. Through VTK's XML HTG writer and reader (another numbering of the same tree may come

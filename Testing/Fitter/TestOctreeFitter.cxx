@@ -12,6 +12,7 @@
 #include "vtkRBFOctreeFitter.h"
 
 #include "rbf/Evaluate.h"
+#include "rbf/FileFormat.h"
 #include "rbf/Octree.h"
 
 #include <vtkCallbackCommand.h>
@@ -164,7 +165,11 @@ int main(int, char**)
     RBF_CHECK(independent(htg, img, a, 0, 8, rms, mx, t));
     RBF_CHECK(fit->GetNumberOfRBFs() == static_cast<vtkIdType>(t.nodes.size()));
     RBF_CHECK(fit->GetNumberOfLevels() == t.levels());
-    RBF_CHECK(fit->GetBytes() == 512 + 32 * fit->GetNumberOfRBFs());
+    // Bytes: the .rbf file of the fit, compact nodes by default (12 bytes and a child bit a
+    // node after the 576-byte header).
+    RBF_CHECK(t.info.encoding == rbf::NodeEncoding::Compact);
+    RBF_CHECK(fit->GetBytes() == static_cast<vtkTypeInt64>(rbf::fileSizeFor(t)));
+    RBF_CHECK(fit->GetBytes() < 576 + 13 * fit->GetNumberOfRBFs());
     RBF_CHECK_NEAR(fit->GetRMSErrorPercent(), rms, 1e-6);
     RBF_CHECK_NEAR(fit->GetMaxErrorPercent(), mx, 1e-5);
     RBF_CHECK(fit->GetRMSErrorPercent() <= 3.0);

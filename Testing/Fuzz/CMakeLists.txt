@@ -19,6 +19,8 @@ if(RBF_ENABLE_FUZZING)
   # instrumentation and ASan see them (rbfcore is built without them).
   add_executable(fuzzReadOctree FuzzReadOctree.cxx
     "${PROJECT_SOURCE_DIR}/Core/src/FileFormat.cxx"
+    "${PROJECT_SOURCE_DIR}/Core/src/FileFormatCompact.cxx"
+    "${PROJECT_SOURCE_DIR}/Core/src/CompactNode.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/Crc32.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/Octree.cxx")
   target_include_directories(fuzzReadOctree PRIVATE

@@ -226,7 +226,8 @@ def scene(name, image_source, array, fit_properties):
         os.remove(rbf_file)
     SaveData(rbf_file, proxy=fit)
     if mode != "client":
-        t.check(os.path.exists(rbf_file) and os.path.getsize(rbf_file) > 32 * count,
+        t.check(os.path.exists(rbf_file) and
+                os.path.getsize(rbf_file) == field(fit, "RBFFileBytes"),
                 "%s: SaveData wrote %s" % (name, rbf_file))
     reader = OpenDataFile(rbf_file)
     t.check(reader is not None and reader.GetXMLName() == "RBFOctreeReader",

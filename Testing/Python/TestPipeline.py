@@ -137,7 +137,9 @@ def case(name, image, truth=None, rms_target=1.0, min_foreground_psnr=28.0):
     writer = rbfvolume.vtkRBFOctreeWriter()
     writer.SetInputConnection(fitter.GetOutputPort())
     writer.SetFileName(rbf_path)
-    t.check(writer.Write() == 1 and os.path.getsize(rbf_path) >= 32 * count,
+    # The file holds compact nodes (the fitter's default encoding): RBFFileBytes says its size.
+    t.check(writer.Write() == 1 and os.path.getsize(rbf_path) == field(htg, "RBFFileBytes")
+            and os.path.getsize(rbf_path) < 576 + 13 * count,
             "%s: wrote %s (%d bytes)" % (name, rbf_path, os.path.getsize(rbf_path)))
     reader = rbfvolume.vtkRBFOctreeReader()
     reader.SetFileName(rbf_path)

@@ -7,6 +7,7 @@
 #include "Check.h"
 #include "RBFExpatWorkaround.h"
 
+#include "rbf/CompactNode.h"
 #include "rbf/FileFormat.h"
 
 #include <vtkImageData.h>
@@ -138,6 +139,34 @@ int main(int argc, char** argv)
     RBF_CHECK(run("'" + rawPath + "' -o '" + o2 +
                 "' --node-rms 2 --dims 40 36 30 --type uint16 --spacing 0.8 0.8 1.25") == 0);
     RBF_CHECK(slurp(o1) == slurp(o2));
+  }
+  // --encoding: compact (default, format version 2) and paper32 (version 1). The compact
+  // file is the compact fit's octree, on the lattice; rbf info says which it is and its
+  // bytes per node.
+  {
+    const std::string oc = dir + "/enc-compact.rbf", op = dir + "/enc-paper.rbf",
+                      od = dir + "/enc-default.rbf";
+    RBF_CHECK(run("'" + vti + "' -o '" + oc + "' --node-rms 2 --encoding compact") == 0);
+    RBF_CHECK(run("'" + vti + "' -o '" + op + "' --node-rms 2 --encoding paper32") == 0);
+    RBF_CHECK(run("'" + vti + "' -o '" + od + "' --node-rms 2") == 0);
+    RBF_CHECK(slurp(oc) == slurp(od));
+    rbf::Octree c, p;
+    std::string err;
+    RBF_CHECK(rbf::readOctree(oc, c, 0, &err) && rbf::readOctree(op, p, 0, &err));
+    RBF_CHECK(c.info.encoding == rbf::NodeEncoding::Compact && rbf::compact::latticeProblem(c).empty());
+    RBF_CHECK(p.info.encoding == rbf::NodeEncoding::Paper32);
+    RBF_CHECK(slurp(op).size() == 512 + 32 * p.nodes.size());
+    std::printf("--encoding: compact %zu nodes, %zu bytes, RMS %.4f %%; paper32 %zu nodes, %zu "
+                "bytes, RMS %.4f %%\n",
+      c.nodes.size(), slurp(oc).size(), c.info.results.rmsPercent, p.nodes.size(),
+      slurp(op).size(), p.info.results.rmsPercent);
+    RBF_CHECK(slurp(oc).size() < 576 + 13 * c.nodes.size());
+    const std::string info = capture("info", "'" + oc + "'");
+    RBF_CHECK(info.find("version 2, compact nodes") != std::string::npos);
+    RBF_CHECK(info.find("bits per input voxel") != std::string::npos);
+    RBF_CHECK(capture("info", "'" + op + "'").find("version 1, 32-byte nodes") != std::string::npos);
+    RBF_CHECK(run("'" + vti + "' -o '" + dir + "/enc-bad.rbf' --encoding zfp") == 2);
+    RBF_CHECK(!exists(dir + "/enc-bad.rbf"));
   }
   // Bad input: status != 0, no file.
   {

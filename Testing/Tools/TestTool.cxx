@@ -13,6 +13,7 @@
 #include "vtkXMLImageDataReader.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 #include "rbf/FileFormat.h"
 
 #include <cstdio>
@@ -107,6 +108,33 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, "at depth " + std::to_string(g.skipGridDepth) + ", tails 0.00; " +
       std::to_string(cpuBytes) + " bytes); with the CUDA backend"));
     RBF_CHECK(has(r.out, "(" + std::to_string(gpuBytes) + " bytes)"));
+  }
+  // 1b. rbf info of the same octree in compact nodes: version 2, each level's bytes (child
+  //     mask + 12 a node) and weight scales, the file's bytes per node; render memory is the
+  //     same (the renderer holds 32-byte nodes either way).
+  {
+    rbf::Octree c = t;
+    RBF_CHECK(rbf::quantizeOctree(c, &err));
+    const std::string cfile = tmp + "/tool-compact.rbf";
+    RBF_CHECK(rbf::writeOctree(c, cfile, &err));
+    Result r = run(rbfExe + " info '" + cfile + "'");
+    std::printf("%s", r.out.c_str());
+    RBF_CHECK(r.code == 0);
+    uint64_t bytes = 576;
+    for (size_t d = 0; d < perLevel.size(); ++d)
+    {
+      const uint64_t lb = (perLevel[d] + 7) / 8 + 12 * perLevel[d];
+      bytes += lb;
+      RBF_CHECK(has(r.out, "level " + std::to_string(d) + ": " + std::to_string(perLevel[d]) +
+        " nodes, " + std::to_string(lb) + " bytes, weight scales 2^"));
+    }
+    RBF_CHECK(has(r.out, "format: version 2, compact nodes, " + std::to_string(bytes) + " bytes"));
+    char line[128];
+    std::snprintf(line, sizeof(line), "file nodes: %.3f bytes per node",
+      double(bytes - 576) / double(c.nodes.size()));
+    RBF_CHECK(has(r.out, line));
+    RBF_CHECK(has(r.out, "results: unknown")); // quantised: the function changed
+    RBF_CHECK(has(r.out, std::to_string(32 * c.nodes.size()) + " in memory (32 bytes each)"));
   }
 
   // 2. rbf sample with every option, read back with VTK's reader, against the reference.
