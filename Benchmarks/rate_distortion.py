@@ -4,8 +4,9 @@
 For each volume and each RMS target the octree is fitted with ``rbf fit --rms``, evaluated on
 the input's grid by vtkRBFOctreeSampler (the exact evaluator), and its error measured against
 the input, in % of the input's value range. Its size is given two ways, in bits per input
-voxel: the nodes alone, and everything the renderer holds (``rbf info``'s render-memory line
-where the build prints one). Beside it ZFP 1.0 (``zfpy`` from PyPI, installed by this script
+voxel: the file's nodes (``rbf info``; compact nodes, the fitter's default encoding), and
+everything the renderer holds (``rbf info``'s render-memory line: the decoded 32-byte nodes
+and the skip grid). Beside it ZFP 1.0 (``zfpy`` from PyPI, installed by this script
 into a venv of its own) compresses the same float32 array at fixed rates.
 
 Run with Debian's Python (it sees vtkmodules) and a build of this project:
@@ -187,7 +188,7 @@ def measure_volume(name, args, rbf):
 
 
 def print_table(rows):
-    print("\n| volume | method | setting | bits/voxel (nodes) | bits/voxel (render memory) "
+    print("\n| volume | method | setting | bits/voxel (file nodes) | bits/voxel (render memory) "
           "| RMS % of range | max % of range |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
@@ -203,13 +204,16 @@ def plot(rows, path):
     vols = list(dict.fromkeys(r["volume"] for r in rows))
     fig, axes = plt.subplots(1, len(vols), figsize=(4 * len(vols), 3.4), squeeze=False)
     for ax, v in zip(axes[0], vols):
-        for method, style in (("RBF octree", "o-"), ("ZFP fixed rate", "s--")):
-            pts = sorted((r["render_bpv"] or r["bpv"], r["rms"]) for r in rows
-                         if r["volume"] == v and r["method"] == method)
+        curves = (("RBF octree", "bpv", "o-", "RBF octree, file (compact nodes)"),
+                  ("RBF octree", "render_bpv", "o:", "RBF octree, render memory"),
+                  ("ZFP fixed rate", "bpv", "s--", "ZFP fixed rate"))
+        for method, key, style, label in curves:
+            pts = sorted((r[key], r["rms"]) for r in rows
+                         if r["volume"] == v and r["method"] == method and r[key] is not None)
             if pts:
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=method)
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=label)
         ax.set_title(v)
-        ax.set_xlabel("bits per voxel (what the renderer holds)")
+        ax.set_xlabel("bits per voxel")
         ax.set_ylabel("RMS error, % of range")
         ax.set_xscale("log")
         ax.grid(True, alpha=0.3)

@@ -205,6 +205,9 @@ int main()
   // 4. Progress and abort of both bounds passes: fractions rise from 0 to 1 on the calling
   //    thread; a pass told to stop returns false and leaves the octree as it was.
   {
+    // The fit widened its bounds to the compact encoding's 8-bit codes; the passes below
+    // compute the full 16-bit ones, so compare with those.
+    RBF_CHECK(rbf::computeConservativeBounds(t) && rbf::computeTailBounds(t));
     const std::vector<uint32_t> tails = t.tails;
     const std::vector<rbf::PackedNode> nodes = t.nodes;
     for (int pass = 0; pass < 2; ++pass)

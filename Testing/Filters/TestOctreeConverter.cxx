@@ -65,7 +65,7 @@ bool sameInfo(const rbf::OctreeInfo& a, const rbf::OctreeInfo& b)
     a.fit.blend == b.fit.blend && a.fit.threshold == b.fit.threshold &&
     a.fit.maxLevels == b.fit.maxLevels && a.results.rmsPercent == b.results.rmsPercent &&
     a.results.maxPercent == b.results.maxPercent && a.results.seconds == b.results.seconds &&
-    a.encoding == b.encoding && a.fit.encoding == b.fit.encoding;
+    a.encoding == b.encoding;
   for (int i = 0; i < 3; ++i)
     ok = ok && a.dims[i] == b.dims[i] && a.origin[i] == b.origin[i] && a.spacing[i] == b.spacing[i];
   return ok;
@@ -240,7 +240,8 @@ int main(int argc, char* argv[])
     RBF_CHECK(sameInfo(tree.info, back.info));
     rbf::Octree compactTree = tree;
     RBF_CHECK(rbf::quantizeOctree(compactTree, &err));
-    for (const rbf::Octree* t : { &tree, &compactTree })
+    const rbf::Octree* both[2] = { &tree, &compactTree };
+    for (const rbf::Octree* t : both)
     {
       const std::vector<unsigned char> file = rbf::serializeOctree(*t, &err);
       rbf::Octree read, again;

@@ -201,7 +201,7 @@ int infoMain(int argc, char** argv)
     std::printf("results: RMS error %.4g %%, max error %.4g %% of the value range\n",
       in.results.rmsPercent, in.results.maxPercent);
   else
-    std::printf("results: unknown (not fitted by rbf fit)\n");
+    std::printf("results: unknown (not fitted, or changed after the fit: rbf::quantizeOctree)\n");
   return 0;
 }
 

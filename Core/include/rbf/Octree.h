@@ -113,6 +113,8 @@ struct FitParameters
   /// solve, each level's weights are rounded onto it after the solve, and the bounds onto
   /// 8-bit codes, so the errors the fit measures are those of the stored function and the
   /// octree writes as format version 2 without loss. Paper32: float32 values (version 1).
+  /// The file does not store it: its version gives OctreeInfo::encoding, and readers set
+  /// this to the same.
   NodeEncoding encoding = NodeEncoding::Compact;
 };
 
