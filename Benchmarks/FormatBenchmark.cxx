@@ -114,7 +114,8 @@ bool measureRow(const rbf::Octree& t, int levels, const std::string& path)
   double tPrefix = best(3, [&] { ok = ok && rbf::readOctree(path, back, 4, &err); });
   vtkNew<vtkHyperTreeGrid> htg;
   double tTo = best(3, [&] { ok = ok && vtkRBFOctreeConverter::ToHyperTreeGrid(t, htg, &err); });
-  double tFrom = best(3, [&] { ok = ok && vtkRBFOctreeConverter::FromHyperTreeGrid(htg, back, &err); });
+  double tFrom =
+    best(3, [&] { ok = ok && vtkRBFOctreeConverter::FromHyperTreeGrid(htg, back, &err); });
   if (!ok)
   {
     std::fprintf(stderr, "failed: %s\n", err.c_str());

@@ -74,7 +74,8 @@ void vtkRBFOctreeWriter::WriteData()
   this->UpdateProgress(0.5);
   const rbf::NodeEncoding encoding = this->NodeEncoding == ENCODING_COMPACT
     ? rbf::NodeEncoding::Compact
-    : this->NodeEncoding == ENCODING_PAPER32 ? rbf::NodeEncoding::Paper32 : tree.info.encoding;
+    : this->NodeEncoding == ENCODING_PAPER32 ? rbf::NodeEncoding::Paper32
+                                             : tree.info.encoding;
   if (!rbf::writeOctree(tree, this->FileName, encoding, &err))
   {
     vtkErrorMacro("Cannot write " << this->FileName << ": " << err);

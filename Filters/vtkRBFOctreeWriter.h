@@ -36,7 +36,7 @@ public:
 
   enum NodeEncodings
   {
-    ENCODING_AS_INPUT = 0, ///< as the octree's values are: compact when fitted so or read from a version-2 file
+    ENCODING_AS_INPUT = 0, ///< as the octree's values are (compact when fitted so)
     ENCODING_PAPER32 = 1,  ///< the paper's 32-byte node (version 1): any octree
     ENCODING_COMPACT = 2   ///< 12-byte nodes (version 2): octrees on the compact lattice only
   };

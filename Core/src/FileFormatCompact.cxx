@@ -29,8 +29,10 @@ void encodeCompactLevel(
     const PackedNode& node = nodes[i];
     if (node.firstChild)
       p[i >> 3] = static_cast<unsigned char>(p[i >> 3] | (1u << (i & 7)));
-    put16(q + 0, static_cast<uint16_t>(static_cast<int16_t>(compact::nearestWeightCode(node.w0, e0))));
-    put16(q + 2, static_cast<uint16_t>(static_cast<int16_t>(compact::nearestWeightCode(node.w1, e1))));
+    put16(
+      q + 0, static_cast<uint16_t>(static_cast<int16_t>(compact::nearestWeightCode(node.w0, e0))));
+    put16(
+      q + 2, static_cast<uint16_t>(static_cast<int16_t>(compact::nearestWeightCode(node.w1, e1))));
     for (int a = 0; a < 3; ++a)
     {
       q[4 + a] = node.mu[a];

@@ -5,9 +5,11 @@
 
 #include "rbf/FileFormat.h"
 
+#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <sstream>
 #include <string>
 
 namespace rbf
@@ -84,6 +86,14 @@ inline bool allZero(const unsigned char* p, size_t n)
     if (p[i])
       return false;
   return true;
+}
+
+/// "what 'path': strerror(errno)".
+inline std::string errnoText(const char* what, const std::string& path)
+{
+  std::ostringstream s;
+  s << what << " '" << path << "': " << std::strerror(errno);
+  return s.str();
 }
 
 /// Bytes of one level of n nodes in a file of this version: version 2 puts a child bit

@@ -22,7 +22,8 @@ bool quantizeOctree(Octree& tree, std::string* err)
     if (!compact::quantizeLevelWeights(q.nodes.data() + begin, end - begin))
     {
       if (err)
-        *err = "cannot quantise: level " + std::to_string(d) + " has weights beyond the compact "
+        *err = "cannot quantise: level " + std::to_string(d) +
+          " has weights beyond the compact "
           "lattice's range (32767 * 2^112)";
       return false;
     }

@@ -29,10 +29,17 @@ namespace cp = rbf::compact;
 
 uint32_t le32(const Bytes& b, size_t o)
 {
-  return uint32_t(b[o]) | uint32_t(b[o + 1]) << 8 | uint32_t(b[o + 2]) << 16 | uint32_t(b[o + 3]) << 24;
+  return uint32_t(b[o]) | uint32_t(b[o + 1]) << 8 | uint32_t(b[o + 2]) << 16 |
+    uint32_t(b[o + 3]) << 24;
 }
-uint64_t le64(const Bytes& b, size_t o) { return le32(b, o) | uint64_t(le32(b, o + 4)) << 32; }
-int16_t le16s(const Bytes& b, size_t o) { return static_cast<int16_t>(b[o] | (b[o + 1] << 8)); }
+uint64_t le64(const Bytes& b, size_t o)
+{
+  return le32(b, o) | uint64_t(le32(b, o + 4)) << 32;
+}
+int16_t le16s(const Bytes& b, size_t o)
+{
+  return static_cast<int16_t>(b[o] | (b[o + 1] << 8));
+}
 void set32(Bytes& b, size_t o, uint32_t v)
 {
   for (int i = 0; i < 4; ++i)
@@ -45,7 +52,10 @@ void set64(Bytes& b, size_t o, uint64_t v)
 }
 
 /// Level block sizes of a version-2 file from its header: mask bytes + 12 per node.
-uint64_t blockBytes(uint64_t n) { return (n + 7) / 8 + 12 * n; }
+uint64_t blockBytes(uint64_t n)
+{
+  return (n + 7) / 8 + 12 * n;
+}
 
 /// Recompute the level CRCs and the header CRC (at 572) from the documented layout.
 void reseal(Bytes& b)
@@ -127,7 +137,8 @@ int main()
     for (int i = 0; i < 20000; ++i)
     {
       const double s = std::ldexp(std::exp2(-3.0 + 5.0 * i / 20000.0), -5);
-      worst = std::max(worst, std::fabs(std::log2(cp::widthValue(cp::nearestWidthCode(s, 5), 5) / s)));
+      worst =
+        std::max(worst, std::fabs(std::log2(cp::widthValue(cp::nearestWidthCode(s, 5), 5) / s)));
     }
     std::printf("width lattice: %d bad codes, worst nearest-code error %.4f octaves\n", bad, worst);
     RBF_CHECK(bad == 0);
@@ -196,7 +207,9 @@ int main()
         for (int a = 0; a < 3; ++a)
         {
           badNodes += file[o + 4 + a] != n.mu[a];
-          badNodes += std::fabs(n.sigma[a] / std::ldexp(std::exp2(file[o + 7 + a] / 32.0 - 4.0), -d) - 1) > 1e-7;
+          badNodes +=
+            std::fabs(n.sigma[a] / std::ldexp(std::exp2(file[o + 7 + a] / 32.0 - 4.0), -d) - 1) >
+            1e-7;
         }
         badNodes += file[o + 10] * 257 != n.vmin || file[o + 11] * 257 != n.vmax;
       }
@@ -214,8 +227,8 @@ int main()
     RBF_CHECK(paper.size() == 512 + 32 * tree.nodes.size());
     rbf::Octree fromPaper;
     RBF_CHECK(rbf::readOctreeFromMemory(paper.data(), paper.size(), fromPaper, 0, &err));
-    RBF_CHECK(rbftest::sameNodes(fromPaper, tree) &&
-      fromPaper.info.encoding == rbf::NodeEncoding::Paper32);
+    RBF_CHECK(
+      rbftest::sameNodes(fromPaper, tree) && fromPaper.info.encoding == rbf::NodeEncoding::Paper32);
     std::printf("bytes: compact %zu (%.3f a node), 32-byte %zu\n", file.size(),
       double(file.size() - 576) / tree.nodes.size(), paper.size());
     for (int k = 1; k <= tree.levels(); ++k)
@@ -338,12 +351,15 @@ int main()
       rbf::Octree back;
       RBF_CHECK(rbf::readOctreeFromMemory(bytes.data(), bytes.size(), back, 0, &err));
       RBF_CHECK(sameBits(back, fc.tree));
-      RBF_CHECK(bytes.size() == 576 + 12 * back.nodes.size() + [&] {
-        uint64_t m = 0;
-        for (uint64_t k : back.nodesPerLevel())
-          m += (k + 7) / 8;
-        return m;
-      }());
+      RBF_CHECK(bytes.size() ==
+        576 + 12 * back.nodes.size() +
+          [&]
+          {
+            uint64_t m = 0;
+            for (uint64_t k : back.nodesPerLevel())
+              m += (k + 7) / 8;
+            return m;
+          }());
       double sse = 0, mx = 0, vmin = vol[0], vmax = vol[0];
       const double N = back.cubeSide();
       size_t i = 0;

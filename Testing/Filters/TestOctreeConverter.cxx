@@ -252,7 +252,8 @@ int main(int argc, char* argv[])
       RBF_CHECK(sameNodes(read, again) && sameInfo(read.info, again.info));
       RBF_CHECK(rbf::serializeOctree(again, &err) == file);
       vtkFieldData* gfd = g->GetFieldData();
-      RBF_CHECK(gfd->GetArray("RBFNodeEncoding")->GetTuple1(0) == static_cast<double>(t->info.encoding));
+      RBF_CHECK(gfd->GetArray("RBFNodeEncoding")->GetTuple1(0) ==
+        static_cast<double>(t->info.encoding));
       RBF_CHECK(gfd->GetArray("RBFFileBytes")->GetTuple1(0) == static_cast<double>(file.size()));
       RBF_CHECK(gfd->GetArray("RBFNodeBytes")->GetTuple1(0) == 32.0 * read.nodes.size());
       std::printf("%s file: %zu bytes, through the HTG and back byte for byte\n",

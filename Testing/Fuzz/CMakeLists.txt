@@ -20,6 +20,7 @@ if(RBF_ENABLE_FUZZING)
   add_executable(fuzzReadOctree FuzzReadOctree.cxx
     "${PROJECT_SOURCE_DIR}/Core/src/FileFormat.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/FileFormatCompact.cxx"
+    "${PROJECT_SOURCE_DIR}/Core/src/FileWrite.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/CompactNode.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/Crc32.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/Octree.cxx")

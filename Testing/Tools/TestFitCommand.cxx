@@ -153,7 +153,8 @@ int main(int argc, char** argv)
     rbf::Octree c, p;
     std::string err;
     RBF_CHECK(rbf::readOctree(oc, c, 0, &err) && rbf::readOctree(op, p, 0, &err));
-    RBF_CHECK(c.info.encoding == rbf::NodeEncoding::Compact && rbf::compact::latticeProblem(c).empty());
+    RBF_CHECK(c.info.encoding == rbf::NodeEncoding::Compact);
+    RBF_CHECK(rbf::compact::latticeProblem(c).empty());
     RBF_CHECK(p.info.encoding == rbf::NodeEncoding::Paper32);
     RBF_CHECK(slurp(op).size() == 512 + 32 * p.nodes.size());
     std::printf("--encoding: compact %zu nodes, %zu bytes, RMS %.4f %%; paper32 %zu nodes, %zu "
@@ -164,7 +165,8 @@ int main(int argc, char** argv)
     const std::string info = capture("info", "'" + oc + "'");
     RBF_CHECK(info.find("version 2, compact nodes") != std::string::npos);
     RBF_CHECK(info.find("bits per input voxel") != std::string::npos);
-    RBF_CHECK(capture("info", "'" + op + "'").find("version 1, 32-byte nodes") != std::string::npos);
+    const std::string infoPaper = capture("info", "'" + op + "'");
+    RBF_CHECK(infoPaper.find("version 1, 32-byte nodes") != std::string::npos);
     RBF_CHECK(run("'" + vti + "' -o '" + dir + "/enc-bad.rbf' --encoding zfp") == 2);
     RBF_CHECK(!exists(dir + "/enc-bad.rbf"));
   }

@@ -48,7 +48,10 @@ int32_t nearestWeightCode(double w, int e);
 /// Bounds: 8-bit codes; the 16-bit codes the renderers read are code8 * 257 (the same
 /// [boundLo, boundHi] mapping with 255 steps).
 constexpr uint16_t BoundStep = 257;
-inline uint8_t lowerBoundCode(uint16_t vmin) { return static_cast<uint8_t>(vmin / BoundStep); }
+inline uint8_t lowerBoundCode(uint16_t vmin)
+{
+  return static_cast<uint8_t>(vmin / BoundStep);
+}
 inline uint8_t upperBoundCode(uint16_t vmax)
 {
   return static_cast<uint8_t>((vmax + BoundStep - 1) / BoundStep);
