@@ -1,0 +1,321 @@
+"""MPI benchmark of RBF Octree Fit and the RBF Volume representation under pvbatch.
+
+  python3 Benchmarks/MPIBenchmark.py --plugin build/lib/paraview-5.11/plugins/RBFVolume/RBFVolume.so
+      [--size 512] [--ranks "1 2 4"] [--node-rms 2.5] [--image 1024] [--frames 3]
+      [--project 64] [--mpirun mpirun] [--pvbatch pvbatch] [--scratch DIR]
+
+Run under a display (xvfb-run -a -s "-screen 0 1280x1024x24 -noreset"). For each N in
+--ranks it runs `mpirun -np N [--oversubscribe] pvbatch MPIBenchmark.py --job ...` with one
+OpenMP thread per rank (OMP_NUM_THREADS=1) and OpenMPI's run-as-root variables: the volume is
+ParaView's Wavelet (vtkRTAnalyticSource) of --size^3 float samples, deterministic and
+generated per piece (every rank makes only its piece and ghosts); RBF Octree Fit at node RMS
+--node-rms % of the value range (the range reduced over the ranks); shown as RBF Volume at
+--image^2, coloured by RTData, with ordered compositing (ParaView's IceT). Per rank it reports,
+from ParaView's own timer log (vtkPVTimerInformation, gathered from every rank):
+  fit s       "Execute RBFOctreeFit1" (the filter's RequestData on that rank);
+  render s    ICET_RENDER_TIME, the rank's local frame (ray casting and drawing its image),
+              median over --frames frames after one warm-up frame;
+  composite s ICET_COMPOSITE_TIME of the rank (median), and, derived, the frame's wall time
+              on rank 0 minus the slowest rank's render time;
+and from the kernel: the rank's peak RSS (getrusage ru_maxrss) after the fit and after the
+frames (a Programmable Filter on every rank reads it; servermanager.Fetch gathers them).
+
+--project P (0: skip) fits the same volume as P pieces one after another in one process (one
+thread, the fitter's piece request, the whole volume's range as ReferenceRange, as P ranks
+would get from the reduction) and projects P ranks from the pieces' fit times: makespan =
+the slowest piece; speedup = the one-rank fit / makespan; balance = mean / max.
+"""
+import argparse
+import glob
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+HERE = os.path.abspath(__file__)
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--plugin", required=True)
+    p.add_argument("--size", type=int, default=512)
+    p.add_argument("--ranks", default="1 2 4")
+    p.add_argument("--node-rms", type=float, default=2.5)
+    p.add_argument("--image", type=int, default=1024)
+    p.add_argument("--frames", type=int, default=3)
+    p.add_argument("--project", type=int, default=64)
+    p.add_argument("--mpirun", default="mpirun")
+    p.add_argument("--pvbatch", default="pvbatch")
+    p.add_argument("--scratch", default="/tmp")
+    p.add_argument("--job", choices=["ranks", "project"], help=argparse.SUPPRESS)
+    p.add_argument("--out", help=argparse.SUPPRESS)
+    a = p.parse_args(argv)
+    if a.size < 16 or a.image < 16 or a.frames < 1 or a.project < 0 or a.node_rms <= 0:
+        p.error("need --size >= 16, --image >= 16, --frames >= 1, --project >= 0, --node-rms > 0")
+    return a
+
+
+# ---------------------------------------------------------------------------------------------
+# Inside pvbatch (rank 0 runs the script; ParaView drives the other ranks).
+
+PROBE = r"""
+import resource
+from vtkmodules.vtkCommonCore import vtkPoints, vtkDoubleArray
+from vtkmodules.vtkCommonExecutionModel import vtkStreamingDemandDrivenPipeline as sddp
+rank = self.GetOutputInformation(0).Get(sddp.UPDATE_PIECE_NUMBER())
+out = self.GetOutput()
+pts = vtkPoints()
+pts.InsertNextPoint(0.0, 0.0, 0.0)
+out.SetPoints(pts)
+for name, v in (("rank", rank), ("maxrss_kib",
+                resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)):
+    a = vtkDoubleArray()
+    a.SetName(name)
+    a.InsertNextValue(float(v))
+    out.GetPointData().AddArray(a)
+"""
+
+
+def peak_rss(pvs, sm, source):
+    """{rank: peak RSS in MiB} of every rank, read after `source` is up to date."""
+    probe = pvs.ProgrammableFilter(Input=source)
+    probe.OutputDataSetType = "vtkPolyData"
+    probe.Script = PROBE
+    probe.UpdatePipeline()
+    data = sm.Fetch(probe)
+    pd = data.GetPointData()
+    out = {}
+    for i in range(data.GetNumberOfPoints()):
+        out[int(pd.GetArray("rank").GetValue(i))] = pd.GetArray("maxrss_kib").GetValue(i) / 1024.0
+    pvs.Delete(probe)
+    return out
+
+
+def timer_logs(sm):
+    """{rank: [lines]} of ParaView's timer log, gathered from every rank."""
+    session = sm.ActiveConnection.Session
+    info = sm.vtkPVTimerInformation()
+    info.SetLogThreshold(0.0)
+    session.GatherInformation(session.CLIENT_AND_SERVERS, info, 0)
+    return {i: info.GetLog(i).split("\n") for i in range(info.GetNumberOfLogs())}
+
+
+def seconds(line):
+    return float(line.rsplit(",", 1)[1].split()[0])
+
+
+def parse_log(lines):
+    """Fit seconds and, per Still Render, the IceT render and composite seconds of one rank."""
+    fit, frames = None, []
+    for line in lines:
+        s = line.strip()
+        if s.startswith("Execute RBFOctreeFit1 ") and not s.startswith("Execute RBFOctreeFit1("):
+            fit = seconds(s)
+        elif s.startswith("Still Render,"):
+            frames.append({"render": 0.0, "composite": 0.0, "still": seconds(s)})
+        elif frames and s.startswith("ICET_RENDER_TIME,"):
+            frames[-1]["render"] += seconds(s)
+        elif frames and s.startswith("ICET_COMPOSITE_TIME,"):
+            frames[-1]["composite"] += seconds(s)
+    for f in frames:
+        if f["render"] == 0.0:  # one rank: no IceT, the still render is the local frame
+            f["render"] = f["still"]
+    return fit, frames
+
+
+def job_ranks(a):
+    import paraview.simple as pvs
+    from paraview import servermanager as sm
+    from paraview.benchmark import logbase
+    ns = globals()  # LoadPlugin adds the plugin's proxies (RBFOctreeFit) here
+    pvs.LoadPlugin(a.plugin, remote=False, ns=ns)
+    logbase.maximize_logs()
+    ranks = sm.ActiveConnection.GetNumberOfDataPartitions()
+    n = a.size
+    src = pvs.Wavelet(WholeExtent=[0, n - 1, 0, n - 1, 0, n - 1])
+    fit = ns["RBFOctreeFit"](Input=src)
+    fit.Scalars = ["POINTS", "RTData"]
+    fit.ThresholdMode = "Node RMS"
+    fit.Threshold = a.node_rms / 100.0
+    t0 = time.time()
+    fit.UpdatePipeline()
+    fit_wall = time.time() - t0
+    rss_fit = peak_rss(pvs, sm, fit)
+    rbfs = fit.GetDataInformation().GetNumberOfCells()
+
+    view = pvs.CreateView("RenderView")
+    view.ViewSize = [a.image, a.image]
+    view.OrientationAxesVisibility = 0
+    rep = pvs.Show(fit, view)
+    rep.SetRepresentationType("RBF Volume")
+    pvs.ColorBy(rep, ("POINTS", "RTData"))
+    lut = pvs.GetColorTransferFunction("RTData")
+    lut.ApplyPreset("Viridis (matplotlib)", True)
+    lo, hi = lut.RGBPoints[0], lut.RGBPoints[-4]
+    pvs.GetOpacityTransferFunction("RTData").Points = [
+        lo, 0.0, 0.5, 0.0, lo + 0.5 * (hi - lo), 0.0, 0.5, 0.0, hi, 0.6, 0.5, 0.0]
+    rep.Shade = 1
+    view.ResetCamera()
+    cam = pvs.GetActiveCamera()
+    cam.Azimuth(30)
+    cam.Elevation(25)
+    pvs.Render(view)  # warm-up: delivery, skip grid, transfer-function tables
+    walls = []
+    for f in range(a.frames):
+        cam.Azimuth(0.5)  # a changed camera: a full still render every frame
+        t0 = time.time()
+        pvs.Render(view)
+        walls.append(time.time() - t0)
+    logs = timer_logs(sm)  # before anything else renders: the last frames are the timed ones
+    rss_render = peak_rss(pvs, sm, fit)
+    pvs.SaveScreenshot(a.out + ".png", view, ImageResolution=[a.image, a.image])
+    with open(a.out + ".log", "w") as f:
+        for r, lines in logs.items():
+            f.write("=== rank %d\n%s\n" % (r, "\n".join(lines)))
+    per_rank = {}
+    for r, lines in logs.items():
+        fit_s, frames = parse_log(lines)
+        frames = frames[-a.frames:]
+        per_rank[r] = {"fit": fit_s, "render": [f["render"] for f in frames],
+                       "composite": [f["composite"] for f in frames],
+                       "rss_fit": rss_fit.get(r), "rss_render": rss_render.get(r)}
+    with open(a.out, "w") as f:
+        json.dump({"ranks": ranks, "rbfs": rbfs, "fit_wall": fit_wall, "frame_walls": walls,
+                   "per_rank": per_rank}, f)
+
+
+def job_project(a):
+    import paraview.simple as pvs
+    pvs.LoadPlugin(a.plugin, remote=False, ns=globals())
+    import rbfvolume
+    from vtkmodules.vtkImagingCore import vtkRTAnalyticSource
+    n = a.size
+    src = vtkRTAnalyticSource()
+    src.SetWholeExtent(0, n - 1, 0, n - 1, 0, n - 1)
+    src.Update()
+    rng = src.GetOutput().GetPointData().GetScalars().GetRange()
+    src.GetOutput().ReleaseData()
+    fit = rbfvolume.vtkRBFOctreeFitter()
+    fit.SetInputConnection(src.GetOutputPort())
+    fit.SetThresholdModeToNodeRMS()
+    fit.SetThreshold(a.node_rms / 100.0)
+    fit.SetNumberOfThreads(1)
+    fit.SetReferenceRange(*rng)
+    # The fitter's own RequestData only (StartEvent/EndEvent bracket it; the source's piece is
+    # generated before).
+    clock = {}
+    fit.AddObserver("StartEvent", lambda *_: clock.update(t0=time.time()))
+    fit.AddObserver("EndEvent", lambda *_: clock.update(t1=time.time()))
+    pieces = []
+    for p in range(a.project):
+        fit.UpdatePiece(p, a.project, 0)
+        pieces.append({"fit": clock["t1"] - clock["t0"],
+                       "rbfs": fit.GetOutput().GetNumberOfCells()})
+        print("piece %d/%d: %.2f s, %d RBFs" % (p + 1, a.project, pieces[-1]["fit"],
+                                               pieces[-1]["rbfs"]), flush=True)
+    with open(a.out, "w") as f:
+        json.dump({"range": list(rng), "pieces": pieces}, f)
+
+
+# ---------------------------------------------------------------------------------------------
+# The driver (any Python 3).
+
+def run_job(a, argv, np_=None):
+    env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1",
+               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    # The rbfvolume package of the same build (the projection job uses the fitter directly):
+    # <build>/lib/paraview-5.11/plugins/RBFVolume/RBFVolume.so -> <build>/lib/python3.*/site-packages
+    lib = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(a.plugin)))))
+    site = sorted(glob.glob(os.path.join(lib, "python3*", "site-packages")))
+    if site:
+        env["PYTHONPATH"] = os.pathsep.join([site[-1]] + [env.get("PYTHONPATH", "")]).rstrip(
+            os.pathsep)
+    cmd = [a.pvbatch, HERE] + argv
+    if np_ is not None:
+        cmd = [a.mpirun, "-np", str(np_)] + (["--oversubscribe"] if np_ > 2 else []) + cmd
+    t0 = time.time()
+    p = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       universal_newlines=True)
+    if p.returncode != 0:
+        sys.stderr.write(p.stdout[-4000:])
+        sys.exit("MPIBenchmark: %s exited with %d" % (" ".join(cmd), p.returncode))
+    return time.time() - t0
+
+
+def med(v):
+    return statistics.median(v) if v else float("nan")
+
+
+def main():
+    a = parse_args(sys.argv[1:])
+    if a.job == "ranks":
+        return job_ranks(a)
+    if a.job == "project":
+        return job_project(a)
+    common = ["--plugin", a.plugin, "--size", str(a.size), "--node-rms", str(a.node_rms),
+              "--image", str(a.image), "--frames", str(a.frames)]
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = float("nan")
+    print("volume: Wavelet %d^3 float32 (%.0f MiB), RBF Octree Fit node RMS %g %%, "
+          "RBF Volume at %d^2, %d frames, 1 OpenMP thread per rank, %d cores, load %.1f"
+          % (a.size, a.size ** 3 * 4 / 2.0 ** 20, a.node_rms, a.image, a.frames,
+             os.cpu_count(), load))
+    results = {}
+    for n in [int(x) for x in a.ranks.split()]:
+        out = os.path.join(a.scratch, "mpibench-%d.json" % n)
+        wall = run_job(a, ["--job", "ranks", "--out", out] + common, n)
+        with open(out) as f:
+            results[n] = json.load(f)
+        results[n]["wall"] = wall
+        print("  %d ranks done in %.0f s" % (n, wall), flush=True)
+
+    print("\n| ranks | rank | fit s | peak RSS after fit MiB | render s (median) | "
+          "composite s (IceT, median) | peak RSS after frames MiB |")
+    print("|---|---|---|---|---|---|---|")
+    for n, r in results.items():
+        for rank in sorted(r["per_rank"], key=int):
+            x = r["per_rank"][rank]
+            print("| %d | %s | %.1f | %.0f | %.3f | %.3f | %.0f |" % (
+                n, rank, x["fit"], x["rss_fit"], med(x["render"]), med(x["composite"]),
+                x["rss_render"]))
+    print("\n| ranks | RBFs | fit s (slowest rank) | fit speedup | peak RSS max MiB | "
+          "frame wall s (median) | slowest render s | frame - slowest render s |")
+    print("|---|---|---|---|---|---|---|---|")
+    base = None
+    for n, r in results.items():
+        pr = r["per_rank"].values()
+        fit = max(x["fit"] for x in pr)
+        base = base or (fit if n == 1 else None)
+        frame = med(r["frame_walls"])
+        slow = max(med(x["render"]) for x in pr)
+        print("| %d | %d | %.1f | %s | %.0f | %.3f | %.3f | %.3f |" % (
+            n, r["rbfs"], fit, ("%.2f" % (base / fit)) if base else "-",
+            max(x["rss_fit"] for x in pr), frame, slow, frame - slow))
+
+    if a.project:
+        out = os.path.join(a.scratch, "mpibench-project.json")
+        run_job(a, ["--job", "project", "--out", out, "--project", str(a.project)] + common)
+        with open(out) as f:
+            proj = json.load(f)
+        t = [p["fit"] for p in proj["pieces"]]
+        rbfs = [p["rbfs"] for p in proj["pieces"]]
+        mk, mean, tot = max(t), statistics.mean(t), sum(t)
+        print("\n%d pieces fitted one after another in one process (measured, 1 thread): "
+              "sum %.1f s, mean %.2f s, median %.2f s, max %.2f s, min %.2f s; "
+              "RBFs sum %d, max/mean %.2f" % (a.project, tot, mean, med(t), mk, min(t),
+                                               sum(rbfs), max(rbfs) / statistics.mean(rbfs)))
+        if base:
+            print("projected %d ranks: fit makespan %.2f s (slowest piece), speedup %.1f over "
+                  "the measured one-rank fit (%.1f s), efficiency %.2f, balance mean/max %.2f, "
+                  "piece work sum / one-rank fit %.2f" % (
+                      a.project, mk, base / mk, base, base / mk / a.project, mean / mk,
+                      tot / base))
+
+
+if __name__ == "__main__":
+    main()
