@@ -69,8 +69,9 @@ out = self.GetOutput()
 pts = vtkPoints()
 pts.InsertNextPoint(0.0, 0.0, 0.0)
 out.SetPoints(pts)
-for name, v in (("rank", rank), ("maxrss_kib",
-                resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)):
+use = resource.getrusage(resource.RUSAGE_SELF)
+for name, v in (("rank", rank), ("maxrss_kib", use.ru_maxrss),
+                ("cpu_s", use.ru_utime + use.ru_stime)):
     a = vtkDoubleArray()
     a.SetName(name)
     a.InsertNextValue(float(v))
@@ -78,8 +79,9 @@ for name, v in (("rank", rank), ("maxrss_kib",
 """
 
 
-def peak_rss(pvs, sm, source):
-    """{rank: peak RSS in MiB} of every rank, read after `source` is up to date."""
+def probe_ranks(pvs, sm, source):
+    """{rank: (peak RSS MiB, CPU seconds so far)} of every rank, read after `source` is up to
+    date."""
     probe = pvs.ProgrammableFilter(Input=source)
     probe.OutputDataSetType = "vtkPolyData"
     probe.Script = PROBE
@@ -88,7 +90,8 @@ def peak_rss(pvs, sm, source):
     pd = data.GetPointData()
     out = {}
     for i in range(data.GetNumberOfPoints()):
-        out[int(pd.GetArray("rank").GetValue(i))] = pd.GetArray("maxrss_kib").GetValue(i) / 1024.0
+        out[int(pd.GetArray("rank").GetValue(i))] = (
+            pd.GetArray("maxrss_kib").GetValue(i) / 1024.0, pd.GetArray("cpu_s").GetValue(i))
     pvs.Delete(probe)
     return out
 
@@ -139,10 +142,11 @@ def job_ranks(a):
     fit.Scalars = ["POINTS", "RTData"]
     fit.ThresholdMode = "Node RMS"
     fit.Threshold = a.node_rms / 100.0
+    before_fit = probe_ranks(pvs, sm, src)  # the source's pieces exist, the fit not yet
     t0 = time.time()
     fit.UpdatePipeline()
     fit_wall = time.time() - t0
-    rss_fit = peak_rss(pvs, sm, fit)
+    after_fit = probe_ranks(pvs, sm, fit)
     rbfs = fit.GetDataInformation().GetNumberOfCells()
 
     view = pvs.CreateView("RenderView")
@@ -162,6 +166,7 @@ def job_ranks(a):
     cam.Azimuth(30)
     cam.Elevation(25)
     pvs.Render(view)  # warm-up: delivery, skip grid, transfer-function tables
+    before_frames = probe_ranks(pvs, sm, fit)
     walls = []
     for f in range(a.frames):
         cam.Azimuth(0.5)  # a changed camera: a full still render every frame
@@ -169,7 +174,7 @@ def job_ranks(a):
         pvs.Render(view)
         walls.append(time.time() - t0)
     logs = timer_logs(sm)  # before anything else renders: the last frames are the timed ones
-    rss_render = peak_rss(pvs, sm, fit)
+    after_frames = probe_ranks(pvs, sm, fit)
     pvs.SaveScreenshot(a.out + ".png", view, ImageResolution=[a.image, a.image])
     with open(a.out + ".log", "w") as f:
         for r, lines in logs.items():
@@ -180,7 +185,9 @@ def job_ranks(a):
         frames = frames[-a.frames:]
         per_rank[r] = {"fit": fit_s, "render": [f["render"] for f in frames],
                        "composite": [f["composite"] for f in frames],
-                       "rss_fit": rss_fit.get(r), "rss_render": rss_render.get(r)}
+                       "rss_fit": after_fit[r][0], "rss_render": after_frames[r][0],
+                       "fit_cpu": after_fit[r][1] - before_fit[r][1],
+                       "frames_cpu": after_frames[r][1] - before_frames[r][1]}
     with open(a.out, "w") as f:
         json.dump({"ranks": ranks, "rbfs": rbfs, "fit_wall": fit_wall, "frame_walls": walls,
                    "per_rank": per_rank}, f)
@@ -206,15 +213,16 @@ def job_project(a):
     # The fitter's own RequestData only (StartEvent/EndEvent bracket it; the source's piece is
     # generated before).
     clock = {}
-    fit.AddObserver("StartEvent", lambda *_: clock.update(t0=time.time()))
-    fit.AddObserver("EndEvent", lambda *_: clock.update(t1=time.time()))
+    fit.AddObserver("StartEvent", lambda *_: clock.update(t0=time.time(), c0=time.process_time()))
+    fit.AddObserver("EndEvent", lambda *_: clock.update(t1=time.time(), c1=time.process_time()))
     pieces = []
     for p in range(a.project):
         fit.UpdatePiece(p, a.project, 0)
-        pieces.append({"fit": clock["t1"] - clock["t0"],
+        pieces.append({"fit": clock["t1"] - clock["t0"], "cpu": clock["c1"] - clock["c0"],
                        "rbfs": fit.GetOutput().GetNumberOfCells()})
-        print("piece %d/%d: %.2f s, %d RBFs" % (p + 1, a.project, pieces[-1]["fit"],
-                                               pieces[-1]["rbfs"]), flush=True)
+        print("piece %d/%d: %.2f s (CPU %.2f s), %d RBFs" % (
+            p + 1, a.project, pieces[-1]["fit"], pieces[-1]["cpu"], pieces[-1]["rbfs"]),
+            flush=True)
     with open(a.out, "w") as f:
         json.dump({"range": list(rng), "pieces": pieces}, f)
 
@@ -274,45 +282,48 @@ def main():
         results[n]["wall"] = wall
         print("  %d ranks done in %.0f s" % (n, wall), flush=True)
 
-    print("\n| ranks | rank | fit s | peak RSS after fit MiB | render s (median) | "
-          "composite s (IceT, median) | peak RSS after frames MiB |")
-    print("|---|---|---|---|---|---|---|")
+    print("\n| ranks | rank | fit s | fit CPU s | peak RSS after fit MiB | render s | "
+          "composite s (IceT) | CPU s per frame | peak RSS after frames MiB |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n, r in results.items():
         for rank in sorted(r["per_rank"], key=int):
             x = r["per_rank"][rank]
-            print("| %d | %s | %.1f | %.0f | %.3f | %.3f | %.0f |" % (
-                n, rank, x["fit"], x["rss_fit"], med(x["render"]), med(x["composite"]),
-                x["rss_render"]))
-    print("\n| ranks | RBFs | fit s (slowest rank) | fit speedup | peak RSS max MiB | "
-          "frame wall s (median) | slowest render s | frame - slowest render s |")
-    print("|---|---|---|---|---|---|---|---|")
+            print("| %d | %s | %.1f | %.1f | %.0f | %.3f | %.3f | %.3f | %.0f |" % (
+                n, rank, x["fit"], x["fit_cpu"], x["rss_fit"], med(x["render"]),
+                med(x["composite"]), x["frames_cpu"] / a.frames, x["rss_render"]))
+    print("\n| ranks | RBFs | fit s (slowest rank) | fit CPU s (slowest rank / sum) | "
+          "fit CPU speedup | peak RSS max MiB | frame s | slowest render s | "
+          "frame - slowest render s |")
+    print("|---|---|---|---|---|---|---|---|---|")
     base = None
     for n, r in results.items():
         pr = r["per_rank"].values()
-        fit = max(x["fit"] for x in pr)
-        base = base or (fit if n == 1 else None)
+        cpu = max(x["fit_cpu"] for x in pr)
+        if n == 1:
+            base = cpu
         frame = med(r["frame_walls"])
         slow = max(med(x["render"]) for x in pr)
-        print("| %d | %d | %.1f | %s | %.0f | %.3f | %.3f | %.3f |" % (
-            n, r["rbfs"], fit, ("%.2f" % (base / fit)) if base else "-",
-            max(x["rss_fit"] for x in pr), frame, slow, frame - slow))
+        print("| %d | %d | %.1f | %.1f / %.1f | %s | %.0f | %.3f | %.3f | %.3f |" % (
+            n, r["rbfs"], max(x["fit"] for x in pr), cpu, sum(x["fit_cpu"] for x in pr),
+            ("%.2f" % (base / cpu)) if base else "-", max(x["rss_fit"] for x in pr), frame,
+            slow, frame - slow))
 
     if a.project:
         out = os.path.join(a.scratch, "mpibench-project.json")
         run_job(a, ["--job", "project", "--out", out, "--project", str(a.project)] + common)
         with open(out) as f:
             proj = json.load(f)
-        t = [p["fit"] for p in proj["pieces"]]
+        t = [p["cpu"] for p in proj["pieces"]]
         rbfs = [p["rbfs"] for p in proj["pieces"]]
         mk, mean, tot = max(t), statistics.mean(t), sum(t)
-        print("\n%d pieces fitted one after another in one process (measured, 1 thread): "
-              "sum %.1f s, mean %.2f s, median %.2f s, max %.2f s, min %.2f s; "
+        print("\n%d pieces fitted one after another in one process (measured, 1 thread, "
+              "CPU s): sum %.1f s, mean %.2f s, median %.2f s, max %.2f s, min %.2f s; "
               "RBFs sum %d, max/mean %.2f" % (a.project, tot, mean, med(t), mk, min(t),
                                                sum(rbfs), max(rbfs) / statistics.mean(rbfs)))
         if base:
-            print("projected %d ranks: fit makespan %.2f s (slowest piece), speedup %.1f over "
-                  "the measured one-rank fit (%.1f s), efficiency %.2f, balance mean/max %.2f, "
-                  "piece work sum / one-rank fit %.2f" % (
+            print("projected %d ranks: fit makespan %.2f s (slowest piece), speedup %.1f "
+                  "over the measured one-rank fit (%.1f CPU s), efficiency %.2f, balance "
+                  "mean/max %.2f, piece work sum / one-rank fit %.2f" % (
                       a.project, mk, base / mk, base, base / mk / a.project, mean / mk,
                       tot / base))
 

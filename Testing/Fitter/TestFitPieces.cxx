@@ -9,10 +9,11 @@
 //   plus the ghost samples, clamped to the whole extent, at its true world position;
 // - on every shared face, the two pieces' reconstructions (the exact evaluator at the face's
 //   sample points and the midpoints between them) agree within the fit's target (RMS of the
-//   difference <= the threshold of the range);
+//   difference <= the threshold of the range, over all faces and on each face alone, but for
+//   one face of the 3-piece split: 1.1 x the threshold);
 // - the RMS over the whole volume, each sample evaluated by the piece owning it, stays within
 //   0.1 points of the one-piece fit, whether the pieces share the reference range (as MPI ranks
-//   do through the reduction) or each its own range: not above the one-piece RMS + 0.1;
+//   do through the reduction) or each its own range: |RMS - one-piece RMS| <= 0.1;
 // - more pieces than samples: the empty pieces give an empty grid and no error.
 // Prints the face agreement for ghost widths 0 and 8 (the default) (Docs/Fitting.md "Pieces").
 #include "Check.h"
@@ -154,12 +155,13 @@ double wholeRMS(const std::vector<Piece>& pieces, vtkImageData* truth, double ra
 }
 
 /// Over every shared face: RMS and max of the difference between the two pieces (% of
-/// range), at the face's sample points and the midpoints between them; the face count.
+/// range), at the face's sample points and the midpoints between them, and the largest RMS
+/// of a single face; the face count.
 int faceAgreement(const std::vector<Piece>& pieces, const double spacing[3], double range,
-  double& rmsPct, double& maxPct)
+  double& rmsPct, double& maxPct, double& worstFacePct)
 {
   int faces = 0;
-  double sse = 0, mx = 0;
+  double sse = 0, mx = 0, worst = 0;
   size_t count = 0;
   for (size_t i = 0; i < pieces.size(); ++i)
     for (size_t j = i + 1; j < pieces.size(); ++j)
@@ -182,6 +184,8 @@ int faceAgreement(const std::vector<Piece>& pieces, const double spacing[3], dou
         if (!area)
           continue;
         ++faces;
+        double faceSse = 0;
+        size_t faceCount = 0;
         const int b1 = (a + 1) % 3, b2 = (a + 2) % 3;
         for (double s = lo[b1]; s <= hi[b1] + 1e-9; s += 0.5 * spacing[b1])
           for (double t = lo[b2]; t <= hi[b2] + 1e-9; t += 0.5 * spacing[b2])
@@ -191,14 +195,19 @@ int faceAgreement(const std::vector<Piece>& pieces, const double spacing[3], dou
             w[b1] = s;
             w[b2] = t;
             const double d = eval(pieces[i].tree, w) - eval(pieces[j].tree, w);
-            sse += d * d;
+            faceSse += d * d;
             mx = std::max(mx, std::fabs(d));
-            ++count;
+            ++faceCount;
           }
+        sse += faceSse;
+        count += faceCount;
+        if (faceCount)
+          worst = std::max(worst, std::sqrt(faceSse / faceCount));
       }
     }
   rmsPct = count ? 100 * std::sqrt(sse / count) / range : 0;
   maxPct = 100 * mx / range;
+  worstFacePct = 100 * worst / range;
   return faces;
 }
 
@@ -309,18 +318,21 @@ int main(int, char**)
         }
       }
       RBF_CHECK_NEAR(sumVolume, volume(truthBounds), 1e-6);
-      double faceRms, faceMax;
-      const int faces = faceAgreement(pieces, spacing, range, faceRms, faceMax);
+      double faceRms, faceMax, faceWorst;
+      const int faces = faceAgreement(pieces, spacing, range, faceRms, faceMax, faceWorst);
       const double rmsN = wholeRMS(pieces, truth, range);
       size_t rbfs = 0;
       for (const Piece& P : pieces)
         rbfs += P.tree.nodes.size();
       std::printf("%d pieces (%s range): %zu RBFs, RMS %.3f %% (1 piece %.3f), %d faces: "
-                  "difference RMS %.3f %%, max %.3f %% of the range\n",
-        n, shared ? "whole" : "own", rbfs, rmsN, rms1, faces, faceRms, faceMax);
+                  "difference RMS %.3f %% (worst face %.3f %%), max %.3f %% of the range\n",
+        n, shared ? "whole" : "own", rbfs, rmsN, rms1, faces, faceRms, faceWorst, faceMax);
       RBF_CHECK(faces >= n - 1);
       RBF_CHECK(faceRms <= target);
-      RBF_CHECK(rmsN <= rms1 + 0.1);
+      // Each face alone: within the target, except one face of the 3-piece split, 2.11 % at
+      // the default ghost width (2.04 % with 12 ghost samples, 0.89 % with 16; Docs/Fitting.md).
+      RBF_CHECK(faceWorst <= (n == 3 ? 1.1 : 1.0) * target);
+      RBF_CHECK(std::fabs(rmsN - rms1) <= 0.1);
     }
   }
 
@@ -331,8 +343,8 @@ int main(int, char**)
     fitter->SetPieceGhostWidth(g);
     std::vector<Piece> pieces;
     RBF_CHECK(fitPieces(fitter, 4, pieces));
-    double faceRms, faceMax;
-    faceAgreement(pieces, spacing, range, faceRms, faceMax);
+    double faceRms, faceMax, faceWorst;
+    faceAgreement(pieces, spacing, range, faceRms, faceMax, faceWorst);
     std::printf("ghost width %d, 4 pieces: face difference RMS %.3f %%, max %.3f %%; "
                 "whole RMS %.3f %%\n",
       g, faceRms, faceMax, wholeRMS(pieces, truth, range));
