@@ -137,7 +137,10 @@ def job_ranks(a):
     logbase.maximize_logs()
     ranks = sm.ActiveConnection.GetNumberOfDataPartitions()
     n = a.size
-    src = pvs.Wavelet(WholeExtent=[0, n - 1, 0, n - 1, 0, n - 1])
+    # Centred: vtkRTAnalyticSource's Gaussian sits at Center, by default the corner sample of
+    # this extent, which would put every visible value into the first piece.
+    c = (n - 1) / 2.0
+    src = pvs.Wavelet(WholeExtent=[0, n - 1, 0, n - 1, 0, n - 1], Center=[c, c, c])
     fit = ns["RBFOctreeFit"](Input=src)
     fit.Scalars = ["POINTS", "RTData"]
     fit.ThresholdMode = "Node RMS"
@@ -201,6 +204,7 @@ def job_project(a):
     n = a.size
     src = vtkRTAnalyticSource()
     src.SetWholeExtent(0, n - 1, 0, n - 1, 0, n - 1)
+    src.SetCenter((n - 1) / 2.0, (n - 1) / 2.0, (n - 1) / 2.0)  # as the ranks job's Wavelet
     src.Update()
     rng = src.GetOutput().GetPointData().GetScalars().GetRange()
     src.GetOutput().ReleaseData()
@@ -215,16 +219,74 @@ def job_project(a):
     clock = {}
     fit.AddObserver("StartEvent", lambda *_: clock.update(t0=time.time(), c0=time.process_time()))
     fit.AddObserver("EndEvent", lambda *_: clock.update(t1=time.time(), c1=time.process_time()))
-    pieces = []
+    pieces, trees = [], []
     for p in range(a.project):
         fit.UpdatePiece(p, a.project, 0)
         pieces.append({"fit": clock["t1"] - clock["t0"], "cpu": clock["c1"] - clock["c0"],
                        "rbfs": fit.GetOutput().GetNumberOfCells()})
+        tree = fit.GetOutput().NewInstance()  # the class of the fitter's own wrapping
+        tree.ShallowCopy(fit.GetOutput())
+        trees.append(tree)
         print("piece %d/%d: %.2f s (CPU %.2f s), %d RBFs" % (
             p + 1, a.project, pieces[-1]["fit"], pieces[-1]["cpu"], pieces[-1]["rbfs"]),
             flush=True)
+    # Each piece's frame alone (the mapper crops to the piece's RBFPieceBounds, as on its
+    # rank), the ranks job's camera and transfer functions, one thread: the ray casting each of
+    # P ranks would do.
+    for p, tree in enumerate(trees):
+        pieces[p]["render"], pieces[p]["render_cpu"] = render_piece(a, rbfvolume, tree, rng)
     with open(a.out, "w") as f:
         json.dump({"range": list(rng), "pieces": pieces}, f)
+
+
+def render_piece(a, rbfvolume, tree, rng):
+    """Median seconds of the mapper's ray casting (LastRenderTime) for one piece's octree."""
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+    from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer,
+                                             vtkRenderWindow, vtkVolume, vtkVolumeProperty)
+    n = a.size
+    lo, hi = rng
+    opacity = vtkPiecewiseFunction()
+    for x, y in ((lo, 0.0), (lo + 0.5 * (hi - lo), 0.0), (hi, 0.6)):
+        opacity.AddPoint(x, y)
+    colour = vtkColorTransferFunction()
+    colour.AddRGBPoint(lo, 0.27, 0.0, 0.33)
+    colour.AddRGBPoint(hi, 0.99, 0.91, 0.14)
+    prop = vtkVolumeProperty()
+    prop.SetScalarOpacity(opacity)
+    prop.SetColor(colour)
+    prop.ShadeOn()
+    from vtkmodules.vtkCommonExecutionModel import vtkTrivialProducer
+    producer = vtkTrivialProducer()  # (SetInputData takes data sets; an HTG is none)
+    producer.SetOutput(tree)
+    mapper = rbfvolume.vtkRBFVolumeMapper()
+    mapper.SetInputConnection(producer.GetOutputPort())
+    vol = vtkVolume()
+    vol.SetMapper(mapper)
+    vol.SetProperty(prop)
+    ren = vtkRenderer()
+    ren.AddVolume(vol)
+    win = vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.AddRenderer(ren)
+    win.SetSize(a.image, a.image)
+    whole = [0, n - 1, 0, n - 1, 0, n - 1]
+    ren.ResetCamera(whole)
+    cam = ren.GetActiveCamera()
+    cam.Azimuth(30)
+    cam.Elevation(25)
+    cam.OrthogonalizeViewUp()
+    ren.ResetCameraClippingRange(whole)
+    win.Render()  # warm-up
+    times, cpus = [], []
+    for f in range(a.frames):
+        cam.Azimuth(0.5)
+        c0 = time.process_time()
+        win.Render()
+        cpus.append(time.process_time() - c0)
+        times.append(mapper.GetLastRenderTime())
+    win.Finalize()
+    return statistics.median(times), statistics.median(cpus)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -320,6 +382,12 @@ def main():
               "CPU s): sum %.1f s, mean %.2f s, median %.2f s, max %.2f s, min %.2f s; "
               "RBFs sum %d, max/mean %.2f" % (a.project, tot, mean, med(t), mk, min(t),
                                                sum(rbfs), max(rbfs) / statistics.mean(rbfs)))
+        rt = [p["render"] for p in proj["pieces"]]
+        print("%d pieces rendered one after another at %d^2 (measured, 1 thread, the mapper's "
+              "ray casting): sum %.2f s, mean %.3f s, max %.3f s, min %.3f s; projected %d "
+              "ranks: render makespan %.3f s, speedup %.1f over the sum, balance mean/max %.2f"
+              % (a.project, a.image, sum(rt), statistics.mean(rt), max(rt), min(rt), a.project,
+                 max(rt), sum(rt) / max(rt), statistics.mean(rt) / max(rt)))
         if base:
             print("projected %d ranks: fit makespan %.2f s (slowest piece), speedup %.1f "
                   "over the measured one-rank fit (%.1f CPU s), efficiency %.2f, balance "
