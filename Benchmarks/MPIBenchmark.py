@@ -2,28 +2,36 @@
 
   python3 Benchmarks/MPIBenchmark.py --plugin build/lib/paraview-5.11/plugins/RBFVolume/RBFVolume.so
       [--size 512] [--ranks "1 2 4"] [--node-rms 2.5] [--image 1024] [--frames 3]
-      [--project 64] [--mpirun mpirun] [--pvbatch pvbatch] [--scratch DIR]
+      [--project 64] [--mpirun mpirun] [--pvbatch pvbatch] [--scratch DIR] [--report]
 
 Run under a display (xvfb-run -a -s "-screen 0 1280x1024x24 -noreset"). For each N in
 --ranks it runs `mpirun -np N [--oversubscribe] pvbatch MPIBenchmark.py --job ...` with one
 OpenMP thread per rank (OMP_NUM_THREADS=1) and OpenMPI's run-as-root variables: the volume is
-ParaView's Wavelet (vtkRTAnalyticSource) of --size^3 float samples, deterministic and
+ParaView's Wavelet (vtkRTAnalyticSource, centred) of --size^3 float samples, deterministic and
 generated per piece (every rank makes only its piece and ghosts); RBF Octree Fit at node RMS
 --node-rms % of the value range (the range reduced over the ranks); shown as RBF Volume at
---image^2, coloured by RTData, with ordered compositing (ParaView's IceT). Per rank it reports,
-from ParaView's own timer log (vtkPVTimerInformation, gathered from every rank):
-  fit s       "Execute RBFOctreeFit1" (the filter's RequestData on that rank);
-  render s    ICET_RENDER_TIME, the rank's local frame (ray casting and drawing its image),
-              median over --frames frames after one warm-up frame;
-  composite s ICET_COMPOSITE_TIME of the rank (median), and, derived, the frame's wall time
-              on rank 0 minus the slowest rank's render time;
-and from the kernel: the rank's peak RSS (getrusage ru_maxrss) after the fit and after the
-frames (a Programmable Filter on every rank reads it; servermanager.Fetch gathers them).
+--image^2, coloured by RTData, with ordered compositing (ParaView's IceT). Per rank:
+  fit s       ParaView's timer log (vtkPVTimerInformation gathered from every rank),
+              "Execute RBFOctreeFit1": the filter's RequestData on that rank, wall clock;
+  fit CPU s   the rank's user + system CPU seconds across the fit (getrusage before and after;
+              with one thread per rank this is the fit's work, whatever else loads the machine);
+  render s    the timer log's ICET_RENDER_TIME, the rank's local frame (ray casting and drawing
+              its image; one rank: the still render), median over --frames frames after one
+              warm-up frame;
+  composite s the timer log's ICET_COMPOSITE_TIME (median; includes waiting for slower ranks);
+              the summary derives compositing as the frame's wall time on rank 0 minus the
+              slowest rank's render time;
+  CPU s per frame  over the timed frames (includes MPI's busy waiting);
+  peak RSS    getrusage ru_maxrss after the fit and after the frames (a Programmable Filter on
+              every rank reads it; servermanager.Fetch gathers them).
 
 --project P (0: skip) fits the same volume as P pieces one after another in one process (one
 thread, the fitter's piece request, the whole volume's range as ReferenceRange, as P ranks
-would get from the reduction) and projects P ranks from the pieces' fit times: makespan =
-the slowest piece; speedup = the one-rank fit / makespan; balance = mean / max.
+get from the reduction), then renders each piece alone (the mapper crops to the piece's box
+as on its rank; same camera and transfer functions; LastRenderTime and CPU seconds), and
+projects P ranks: makespan = the slowest piece; fit speedup = the one-rank fit CPU seconds /
+makespan; render speedup = the pieces' sum / makespan; balance = mean / max.
+The JSON files of every job stay in --scratch; --report prints the tables from them again.
 """
 import argparse
 import glob
@@ -49,6 +57,8 @@ def parse_args(argv):
     p.add_argument("--mpirun", default="mpirun")
     p.add_argument("--pvbatch", default="pvbatch")
     p.add_argument("--scratch", default="/tmp")
+    p.add_argument("--report", action="store_true",
+                   help="print the tables from the JSON files of an earlier run in --scratch")
     p.add_argument("--job", choices=["ranks", "project"], help=argparse.SUPPRESS)
     p.add_argument("--out", help=argparse.SUPPRESS)
     a = p.parse_args(argv)
@@ -325,25 +335,37 @@ def main():
         return job_ranks(a)
     if a.job == "project":
         return job_project(a)
-    common = ["--plugin", a.plugin, "--size", str(a.size), "--node-rms", str(a.node_rms),
-              "--image", str(a.image), "--frames", str(a.frames)]
-    try:
-        load = os.getloadavg()[0]
-    except OSError:
-        load = float("nan")
+    counts = [int(x) for x in a.ranks.split()]
+    if not a.report:
+        common = ["--plugin", a.plugin, "--size", str(a.size), "--node-rms", str(a.node_rms),
+                  "--image", str(a.image), "--frames", str(a.frames)]
+        for n in counts:
+            wall = run_job(a, ["--job", "ranks", "--out", rank_json(a, n)] + common, n)
+            print("  %d ranks done in %.0f s" % (n, wall), flush=True)
+        if a.project:
+            run_job(a, ["--job", "project", "--out", project_json(a), "--project",
+                        str(a.project)] + common)
+    report(a, counts)
+
+
+def rank_json(a, n):
+    return os.path.join(a.scratch, "mpibench-%d-%d.json" % (a.size, n))
+
+
+def project_json(a):
+    return os.path.join(a.scratch, "mpibench-%d-project%d.json" % (a.size, a.project))
+
+
+def report(a, counts):
+    """The tables, from the jobs' JSON files in --scratch."""
     print("volume: Wavelet %d^3 float32 (%.0f MiB), RBF Octree Fit node RMS %g %%, "
           "RBF Volume at %d^2, %d frames, 1 OpenMP thread per rank, %d cores, load %.1f"
           % (a.size, a.size ** 3 * 4 / 2.0 ** 20, a.node_rms, a.image, a.frames,
-             os.cpu_count(), load))
+             os.cpu_count(), os.getloadavg()[0]))
     results = {}
-    for n in [int(x) for x in a.ranks.split()]:
-        out = os.path.join(a.scratch, "mpibench-%d.json" % n)
-        wall = run_job(a, ["--job", "ranks", "--out", out] + common, n)
-        with open(out) as f:
+    for n in counts:
+        with open(rank_json(a, n)) as f:
             results[n] = json.load(f)
-        results[n]["wall"] = wall
-        print("  %d ranks done in %.0f s" % (n, wall), flush=True)
-
     print("\n| ranks | rank | fit s | fit CPU s | peak RSS after fit MiB | render s | "
           "composite s (IceT) | CPU s per frame | peak RSS after frames MiB |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -369,31 +391,27 @@ def main():
             n, r["rbfs"], max(x["fit"] for x in pr), cpu, sum(x["fit_cpu"] for x in pr),
             ("%.2f" % (base / cpu)) if base else "-", max(x["rss_fit"] for x in pr), frame,
             slow, frame - slow))
-
-    if a.project:
-        out = os.path.join(a.scratch, "mpibench-project.json")
-        run_job(a, ["--job", "project", "--out", out, "--project", str(a.project)] + common)
-        with open(out) as f:
-            proj = json.load(f)
-        t = [p["cpu"] for p in proj["pieces"]]
-        rbfs = [p["rbfs"] for p in proj["pieces"]]
-        mk, mean, tot = max(t), statistics.mean(t), sum(t)
-        print("\n%d pieces fitted one after another in one process (measured, 1 thread, "
-              "CPU s): sum %.1f s, mean %.2f s, median %.2f s, max %.2f s, min %.2f s; "
-              "RBFs sum %d, max/mean %.2f" % (a.project, tot, mean, med(t), mk, min(t),
-                                               sum(rbfs), max(rbfs) / statistics.mean(rbfs)))
-        rt = [p["render"] for p in proj["pieces"]]
-        print("%d pieces rendered one after another at %d^2 (measured, 1 thread, the mapper's "
-              "ray casting): sum %.2f s, mean %.3f s, max %.3f s, min %.3f s; projected %d "
-              "ranks: render makespan %.3f s, speedup %.1f over the sum, balance mean/max %.2f"
-              % (a.project, a.image, sum(rt), statistics.mean(rt), max(rt), min(rt), a.project,
-                 max(rt), sum(rt) / max(rt), statistics.mean(rt) / max(rt)))
-        if base:
-            print("projected %d ranks: fit makespan %.2f s (slowest piece), speedup %.1f "
-                  "over the measured one-rank fit (%.1f CPU s), efficiency %.2f, balance "
-                  "mean/max %.2f, piece work sum / one-rank fit %.2f" % (
-                      a.project, mk, base / mk, base, base / mk / a.project, mean / mk,
-                      tot / base))
+    if not a.project or not os.path.exists(project_json(a)):
+        return
+    with open(project_json(a)) as f:
+        pieces = json.load(f)["pieces"]
+    print("\n%d pieces, each fitted and then rendered alone in one process, 1 thread "
+          "(measured); %d ranks projected from them:\n" % (a.project, a.project))
+    print("| work | per piece s: min / median / mean / max | sum | projected makespan "
+          "(max) | speedup | balance mean/max |")
+    print("|---|---|---|---|---|---|")
+    for label, key, ref in (("fit", "cpu", base), ("ray casting (render_cpu)", "render_cpu", None),
+                            ("ray casting (LastRenderTime)", "render", None)):
+        t = [p[key] for p in pieces]
+        ref = ref or sum(t)
+        print("| %s | %.3f / %.3f / %.3f / %.3f | %.2f | %.3f | %.1f (vs %s %.2f s) | %.2f |" % (
+            label, min(t), med(t), statistics.mean(t), max(t), sum(t), max(t),
+            ref / max(t), "the one-rank fit" if key == "cpu" and base else "the sum", ref,
+            statistics.mean(t) / max(t)))
+    rbfs = [p["rbfs"] for p in pieces]
+    print("\nRBFs over the %d pieces: %d (one rank: %d), max/mean %.2f" % (
+        a.project, sum(rbfs), results[counts[0]]["rbfs"] if counts else 0,
+        max(rbfs) / statistics.mean(rbfs)))
 
 
 if __name__ == "__main__":
