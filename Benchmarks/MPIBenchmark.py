@@ -306,7 +306,7 @@ def run_job(a, argv, np_=None):
     env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1",
                OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     # The rbfvolume package of the same build (the projection job uses the fitter directly):
-    # <build>/lib/paraview-5.11/plugins/RBFVolume/RBFVolume.so -> <build>/lib/python3.*/site-packages
+    # <build>/lib/paraview-5.11/plugins/RBFVolume/RBFVolume.so -> <build>/lib/python3*/site-packages
     lib = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(
         os.path.abspath(a.plugin)))))
     site = sorted(glob.glob(os.path.join(lib, "python3*", "site-packages")))
@@ -366,6 +366,11 @@ def report(a, counts):
     for n in counts:
         with open(rank_json(a, n)) as f:
             results[n] = json.load(f)
+        r = results[n]
+        missing = [k for x in r["per_rank"].values() for k, v in x.items() if v in (None, [])]
+        if r["ranks"] != n or len(r["per_rank"]) != n or missing:
+            sys.exit("MPIBenchmark: the %d-rank job reported %d ranks, %d timer logs, missing "
+                     "%s" % (n, r["ranks"], len(r["per_rank"]), sorted(set(missing))))
     print("\n| ranks | rank | fit s | fit CPU s | peak RSS after fit MiB | render s | "
           "composite s (IceT) | CPU s per frame | peak RSS after frames MiB |")
     print("|---|---|---|---|---|---|---|---|---|")

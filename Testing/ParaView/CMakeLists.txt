@@ -86,6 +86,16 @@ if(RBF_PLUGIN_HAS_REPRESENTATION AND RBF_PVBATCH AND RBF_MPIRUN AND RBF_PYTHON_S
     set_tests_properties(paraview.MPI.${_name} PROPERTIES LABELS "paraview;render;mpi"
       TIMEOUT 600 SKIP_RETURN_CODE 125 ENVIRONMENT "${_rbf_mpi_env}" RUN_SERIAL ON)
   endforeach()
+  # Benchmarks/MPIBenchmark.py end to end on a tiny volume (1 and 2 ranks, 2 projected
+  # pieces): it exits non-zero unless every rank took part and every per-rank figure was
+  # found (Docs/ParaView.md, "Benchmark", has the real command; no timing is checked here).
+  add_test(NAME paraview.MPI.Benchmark
+    COMMAND ${_retry} "${RBF_PYTHON_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Benchmarks/MPIBenchmark.py"
+      --plugin "${RBF_PARAVIEW_PLUGIN_FILE}" --size 24 --ranks "1 2" --image 64 --frames 1
+      --project 2 --mpirun "${RBF_MPIRUN}" --pvbatch "${RBF_PVBATCH}"
+      --scratch "${RBF_PV_TEST_OUT}")
+  set_tests_properties(paraview.MPI.Benchmark PROPERTIES LABELS "paraview;render;mpi"
+    TIMEOUT 300 ENVIRONMENT "${_rbf_mpi_env}" RUN_SERIAL ON)
 endif()
 
 if("RBFOctreeFitter.xml" IN_LIST RBF_PLUGIN_XMLS AND "RBFOctreeReader.xml" IN_LIST RBF_PLUGIN_XMLS)
