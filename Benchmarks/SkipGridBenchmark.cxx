@@ -9,13 +9,16 @@
 // --scene: also render that recorded frame (RenderBenchmark --record DIR writes them; its
 //      octree must be FILE.rbf's, the first file) on the CPU backend with the grid of each
 //      depth (0: none), --reps times each, interleaved, and print the median wall and process
-//      CPU ms per frame and the CPU ratio to the first depth. The image must stay the same.
+//      CPU ms per frame and the CPU ratio to the first depth, and the share of the finest
+//      grid's cells that the frame's visible range lets a ray jump (composite frames; the
+//      skipping the grid buys). The image must stay the same.
 //
 // FILE.rbf: e.g. RenderBenchmark's cached fits (/tmp/rbf-bench/unc256.rbf). Threads: OpenMP's
 // default (OMP_NUM_THREADS). Prints the wall time and the process CPU time of each build.
 // VTK-free.
 #include "rbf/Bounds.h"
 #include "rbf/FileFormat.h"
+#include "rbf/RayMarch.h"
 #include "rbf/Render.h"
 #include "rbf/SceneRecord.h"
 
@@ -100,12 +103,31 @@ bool replayScene(
   std::printf("\n# %s (%dx%d, blend %d), median of %d frames per grid, interleaved\n",
     path.substr(path.find_last_of('/') + 1).c_str(), rec.params.width, rec.params.height,
     rec.params.blend, reps);
-  std::printf("| grid depth | grid MiB | wall ms | CPU ms | CPU ratio |\n|---|---|---|---|---|\n");
+  std::printf("| grid depth | grid KiB | wall ms | CPU ms | CPU ratio | finest cells jumpable |\n"
+              "|---|---|---|---|---|---|\n");
   const double base = median(cpu[0]);
   for (size_t i = 0; i < depths.size(); ++i)
-    std::printf("| %d | %.2f | %.0f | %.0f | %.3f |\n", trees[i].skipGridDepth,
-      trees[i].skipGrid.size() * 4 / 1048576.0, median(wall[i]), median(cpu[i]),
-      median(cpu[i]) / base);
+  {
+    const rbf::OctreeView v = trees[i].view();
+    double jumpable = 0.0;
+    if (v.skipGrid && rec.params.blendMode == rbf::BlendMode::Composite)
+    {
+      const int d = v.skipGridDepth, res = 1 << d;
+      const rbf::detail::CompositeSkip skip{ rec.params.visibleLo, rec.params.visibleHi };
+      long n = 0;
+      for (int z = 0; z < res; ++z)
+        for (int y = 0; y < res; ++y)
+          for (int x = 0; x < res; ++x)
+          {
+            const int c[3] = { x, y, z };
+            n += rbf::detail::gridCellSkippable(v, d, c, skip);
+          }
+      jumpable = static_cast<double>(n) / (static_cast<double>(res) * res * res);
+    }
+    std::printf("| %d | %.0f | %.0f | %.0f | %.3f | %.1f %% |\n", trees[i].skipGridDepth,
+      trees[i].skipGrid.size() * sizeof(uint16_t) / 1024.0, median(wall[i]), median(cpu[i]),
+      median(cpu[i]) / base, 100.0 * jumpable);
+  }
   std::printf("images the same with every grid: %s\n", same ? "yes" : "NO");
   return same;
 }
@@ -189,14 +211,15 @@ int main(int argc, char** argv)
       }
       std::sort(s.begin(), s.end());
       std::sort(cpu.begin(), cpu.end());
-      const double gridMiB = t.skipGrid.size() * sizeof(uint32_t) / 1048576.0;
+      const double gridMiB = t.skipGrid.size() * sizeof(uint16_t) / 1048576.0;
       const rbf::OctreeView v = t.view();
       const size_t first = rbf::skipGridOffset(d), cells = rbf::skipGridOffset(d + 1) - first;
       long invisible[3] = { 0, 0, 0 };
       const double fr[3] = { 0.05, 0.10, 0.20 };
       for (size_t c = 0; c < cells; ++c)
       {
-        const float hi = v.boundLo + static_cast<float>(t.skipGrid[first + c] >> 16) * v.boundScale;
+        const float hi =
+          v.boundLo + static_cast<float>((t.skipGrid[first + c] >> 8) * 257u) * v.boundScale;
         for (int k = 0; k < 3; ++k)
           invisible[k] +=
             hi < tree.info.valueMin + fr[k] * (tree.info.valueMax - tree.info.valueMin);

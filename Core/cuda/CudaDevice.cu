@@ -246,12 +246,12 @@ void CudaOctreeBuffer::uploadSkipGrid(const OctreeView& host)
   if (host.nodeCount == 0 || !host.skipGrid || host.skipGridDepth < 1 ||
     host.skipGridDepth > 10)
     return;
-  const std::size_t bytes = skipGridOffset(host.skipGridDepth + 1) * sizeof(uint32_t);
+  const std::size_t bytes = skipGridOffset(host.skipGridDepth + 1) * sizeof(uint16_t);
   this->SkipGrid = uploadOptional(host.skipGrid, bytes);
   if (!this->SkipGrid)
     return;
   this->SkipGridBytes = bytes;
-  this->View.skipGrid = static_cast<const uint32_t*>(this->SkipGrid);
+  this->View.skipGrid = static_cast<const uint16_t*>(this->SkipGrid);
   this->View.skipGridDepth = host.skipGridDepth;
 }
 

@@ -22,7 +22,8 @@ enum Flags : uint32_t
   HasRGBA8 = 4,
   HasDepth = 8,
   HasTails = 16,   // the view's tail bounds, after the nodes
-  HasSkipGrid = 32 // the view's skip-grid pyramid, after the tail bounds
+  HasSkipGrid = 32,  // a 16-bit-code skip-grid pyramid (4 bytes a cell), after the tails
+  HasSkipGrid8 = 64  // the view's skip-grid pyramid (8-bit codes, 2 bytes a cell), there
 };
 
 // Grids the renderers make stop at depth 8 (computeSkipGrid); OctreeView::skipGrid allows
@@ -73,7 +74,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   const uint64_t grid =
     p.tree.skipGrid && p.tree.nodeCount > 0 ? gridCells(p.tree.skipGridDepth) : 0;
   if (grid)
-    h.flags |= HasSkipGrid;
+    h.flags |= HasSkipGrid8;
   RenderParams q = p;
   q.tree.nodes = nullptr;
   q.tree.terms = nullptr; // a replay computes terms from the nodes (the same function)
@@ -98,7 +99,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
         static_cast<std::streamsize>(sizeof(uint32_t) * p.tree.nodeCount));
     if (grid)
       f.write(reinterpret_cast<const char*>(p.tree.skipGrid),
-        static_cast<std::streamsize>(sizeof(uint32_t) * grid));
+        static_cast<std::streamsize>(sizeof(uint16_t) * grid));
     if (p.depthLimit)
       f.write(reinterpret_cast<const char*>(p.depthLimit),
         static_cast<std::streamsize>(sizeof(float) * pixels));
@@ -186,12 +187,16 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
       rec.params.lightAmbient = rec.params.lightDiffuse = rec.params.lightSpecular =
         make_vec3(1.0f, 1.0f, 1.0f);
   }
-  const uint64_t grid = (h.flags & HasSkipGrid) ? gridCells(rec.params.tree.skipGridDepth) : 0;
-  if ((h.flags & HasSkipGrid) && grid == 0)
+  const uint32_t gridFlags = h.flags & (HasSkipGrid | HasSkipGrid8);
+  if (gridFlags == (HasSkipGrid | HasSkipGrid8))
+    return fail(err, path + ": two skip grids in the header");
+  const uint64_t grid = gridFlags ? gridCells(rec.params.tree.skipGridDepth) : 0;
+  const uint64_t cellBytes = (h.flags & HasSkipGrid) ? 4 : 2;
+  if (gridFlags && grid == 0)
     return fail(err, path + ": bad skip-grid depth " +
         std::to_string(rec.params.tree.skipGridDepth));
   const uint64_t need = sizeof(h) + h.paramsSize + uint64_t(h.nodeCount) * sizeof(PackedNode) +
-    ((h.flags & HasTails) ? 4 * uint64_t(h.nodeCount) : 0) + 4 * grid +
+    ((h.flags & HasTails) ? 4 * uint64_t(h.nodeCount) : 0) + cellBytes * grid +
     ((h.flags & HasDepthLimit) ? 4 * pixels : 0) + ((h.flags & HasRGBA) ? 16 * pixels : 0) +
     ((h.flags & HasRGBA8) ? 4 * pixels : 0) + ((h.flags & HasDepth) ? 4 * pixels : 0);
   if (need != size)
@@ -215,9 +220,19 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   else
     rec.params.tree.tailScale = 0.0f;
   rec.skipGrid.resize(grid);
-  if (grid)
+  if (grid && cellBytes == 2)
     f.read(reinterpret_cast<char*>(rec.skipGrid.data()),
-      static_cast<std::streamsize>(sizeof(uint32_t) * grid));
+      static_cast<std::streamsize>(sizeof(uint16_t) * grid));
+  else if (grid)
+  {
+    // Recorded with 16-bit codes: rounded outward to today's 8-bit ones (the same bounds
+    // computeSkipGrid would store, so a replay runs the jumps of a grid made today).
+    std::vector<uint32_t> wide(grid);
+    f.read(reinterpret_cast<char*>(wide.data()), static_cast<std::streamsize>(4 * grid));
+    for (uint64_t i = 0; i < grid; ++i)
+      rec.skipGrid[i] = static_cast<uint16_t>(
+        ((wide[i] & 0xFFFFu) / 257u) | ((((wide[i] >> 16) + 256u) / 257u) << 8));
+  }
   auto load = [&](uint32_t flag, auto& v, size_t n) {
     v.clear();
     if (h.flags & flag)

@@ -168,9 +168,13 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
             cell = lo | (hi << 16);
         }
   }
-  grid.resize(skipGridOffset(depth + 1));
-  grid.shrink_to_fit();
-  tree.skipGrid.swap(grid);
+  // Stored as 8-bit codes, rounded outward onto multiples of 257 of the 16-bit ones: half the
+  // memory, and a step of 1/255 of the bound range costs the frames nothing measurable
+  // (Docs/Rendering.md, "Skip grid depth and code width").
+  std::vector<uint16_t> codes(skipGridOffset(depth + 1));
+  for (size_t i = 0; i < codes.size(); ++i)
+    codes[i] = static_cast<uint16_t>(((grid[i] & 0xFFFFu) / 257u) | (((grid[i] >> 16) + 256u) / 257u) << 8);
+  tree.skipGrid.swap(codes);
   tree.skipGridDepth = depth;
   if (control.progress)
     control.progress(1.0);

@@ -133,7 +133,7 @@ void testRoundTrip(const std::string& dir)
     RBF_CHECK(rbf::readSceneRecord(bare, rb, &err));
     RBF_CHECK(rb.skipGrid.empty() && rb.params.tree.skipGrid == nullptr &&
       rb.params.tree.skipGridDepth == -1);
-    RBF_CHECK(readAll(path).size() == readAll(bare).size() + 4 * gridded.skipGrid.size());
+    RBF_CHECK(readAll(path).size() == readAll(bare).size() + 2 * gridded.skipGrid.size());
 
     if (blend != 4)
       continue;
@@ -185,6 +185,39 @@ void testRoundTrip(const std::string& dir)
       RBF_CHECK(ra.rgba8 == ga.rgba8 && ra.depth == ga.depth);
       std::printf("a record of %u-byte parameters replays: %s\n", oldSize,
         ra.rgba8 == ga.rgba8 && ra.depth == ga.depth ? "identical" : "DIFFERENT");
+      std::remove(old.c_str());
+    }
+    // A record of the 16-bit-code grid (flag 32, 4 bytes a cell; what records held before the
+    // 8-bit codes): read as the 8-bit codes rounded outward. Cells lo * 257 | hi * 257 << 16
+    // come back as this grid; one code off a multiple of 257 widens its bound by one step.
+    // Both grid flags at once are refused.
+    {
+      uint32_t flags;
+      std::memcpy(&flags, &bytes[28], sizeof flags);
+      const size_t gridAt = headerSize + sizeof(rbf::RenderParams) +
+        sizeof(rbf::PackedNode) * gridded.nodes.size() + ((flags & 16) ? 4 * gridded.nodes.size() : 0);
+      std::vector<char> b(bytes.begin(), bytes.begin() + static_cast<long>(gridAt));
+      std::vector<uint32_t> wide(gridded.skipGrid.size());
+      for (size_t i = 0; i < wide.size(); ++i)
+        wide[i] = (gridded.skipGrid[i] & 0xFFu) * 257u | ((gridded.skipGrid[i] >> 8) * 257u) << 16;
+      wide[0] = (wide[0] & 0xFFFFu) == 0 ? wide[0] : wide[0] - 1; // lo one code lower
+      const char* w = reinterpret_cast<const char*>(wide.data());
+      b.insert(b.end(), w, w + 4 * wide.size());
+      b.insert(b.end(), bytes.begin() + static_cast<long>(gridAt + 2 * wide.size()), bytes.end());
+      const uint32_t oldFlags = (flags & ~64u) | 32u;
+      std::memcpy(&b[28], &oldFlags, sizeof oldFlags);
+      const std::string old = dir + "/old16.rbfscene";
+      writeAll(old, b);
+      rbf::SceneRecord ro;
+      RBF_CHECK((flags & 64u) && rbf::readSceneRecord(old, ro, &err));
+      std::vector<uint16_t> expect = gridded.skipGrid;
+      if ((expect[0] & 0xFFu) != 0)
+        expect[0] = static_cast<uint16_t>(expect[0] - 1);
+      RBF_CHECK(ro.skipGrid == expect && ro.rgba8 == g.rgba8);
+      const uint32_t both = flags | 32u;
+      std::memcpy(&b[28], &both, sizeof both);
+      writeAll(old, b);
+      RBF_CHECK(refused(old, "two grid flags"));
       std::remove(old.c_str());
     }
     RBF_CHECK(refused(dir + "/missing.rbfscene", "missing"));

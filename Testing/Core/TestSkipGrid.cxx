@@ -10,7 +10,11 @@
 //  3. bookkeeping: new node bounds drop the grids, a truncation the finer ones, bad
 //     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid;
 //  4. the per-leaf axis memo changes nothing: the grid without it is the same bit for bit;
-//  5. rbf::renderMemory / plannedRenderMemory count the bytes the vectors hold.
+//  5. rbf::renderMemory / plannedRenderMemory count the bytes the vectors hold;
+//  6. the 8-bit codes, densely: on the fit, every cell of every grid depth holds F at a
+//     4^3 lattice inside it (faces included) for 1-, 4- and 8-sample blending truncated at
+//     the cell's depth and in full, exact evaluator; each cell's codes are ordered and decode
+//     as the node codes code * 257 do.
 #include "Check.h"
 #include "FitTestUtil.h"
 #include "HandBuilt.h"
@@ -67,6 +71,60 @@ long violations(const rbf::Octree& t, const std::vector<rbf::Vec3>& pts, long* c
         }
       }
     }
+  return bad;
+}
+
+/// Every cell of every depth of t's grid against F at n^3 points inside it (the lattice's
+/// outer points a hair inside the faces), blend 1/4/8, truncated at d and in full; also
+/// that each cell's 8-bit codes are ordered and decode to the node codes times 257.
+long denseViolations(const rbf::Octree& t, int n, long* checked)
+{
+  const rbf::OctreeView v = t.view();
+  long bad = 0;
+  for (int d = 1; d <= v.skipGridDepth; ++d)
+  {
+    const int res = 1 << d;
+    for (int z = 0; z < res; ++z)
+      for (int y = 0; y < res; ++y)
+        for (int x = 0; x < res; ++x)
+        {
+          const uint16_t q = v.skipGrid[rbf::skipGridOffset(d) + (size_t(z) * res + y) * res + x];
+          const float qlo = v.boundLo + static_cast<float>((q & 0xFF) * 257) * v.boundScale;
+          const float qhi = v.boundLo + static_cast<float>((q >> 8) * 257) * v.boundScale;
+          bad += (q & 0xFF) > (q >> 8);
+          for (int k = 0; k < n * n * n; ++k)
+          {
+            const int f[3] = { k % n, (k / n) % n, k / (n * n) };
+            float p[3];
+            const int c[3] = { x, y, z };
+            for (int a = 0; a < 3; ++a)
+              p[a] = (c[a] + 0.001f + 0.998f * f[a] / (n - 1)) / res;
+            const rbf::Vec3 u = rbf::make_vec3(p[0], p[1], p[2]);
+            float lo, hi;
+            int cell[3];
+            gridBound(v, d, u, &lo, &hi, cell);
+            if (cell[0] != x || cell[1] != y || cell[2] != z || lo != qlo || hi != qhi)
+            {
+              ++bad; // the caster must read this cell, decoded as a node's codes
+              continue;
+            }
+            for (int b : { 1, 4, 8 })
+              for (int L : { d, v.levels })
+              {
+                const float val = rbf::evaluate(v, u, L, b, nullptr);
+                ++*checked;
+                if (!(val >= lo && val <= hi))
+                {
+                  if (bad < 5)
+                    std::printf("  dense: grid %d cell (%d %d %d) u (%.6f %.6f %.6f) blend %d L "
+                                "%d: F %.9g outside [%.9g, %.9g]\n",
+                      d, x, y, z, u.x, u.y, u.z, b, L, val, lo, hi);
+                  ++bad;
+                }
+              }
+          }
+        }
+  }
   return bad;
 }
 
@@ -128,6 +186,14 @@ int main()
     RBF_CHECK(bad == 0);
   }
   {
+    long checked = 0;
+    const long bad = denseViolations(t, 4, &checked);
+    std::printf("fit, dense: %ld of %ld values (4^3 a cell, every depth 1..%d) outside their "
+                "cell's bound or badly coded\n",
+      bad, checked, g);
+    RBF_CHECK(bad == 0 && checked > 100000);
+  }
+  {
     // Per grid cell: its bound against the bound of the node holding it (the deepest node on
     // the cell centre's path down to the grid's depth), and who misses a visible range
     // starting at 5 % of the data range.
@@ -147,7 +213,12 @@ int main()
           RBF_CHECK(cell[0] == x && cell[1] == y && cell[2] == z);
           const rbf::CellHit h = rbf::locate(v, c, g);
           rbf::nodeBounds(v, h.node, &nlo, &nhi);
-          wider += lo < nlo || hi > nhi;
+          // The node's codes rounded outward to the grid's 8-bit ones: the widest it may be.
+          const rbf::PackedNode& n = t.nodes[h.node];
+          const float wlo = v.boundLo + static_cast<float>(n.vmin / 257 * 257) * v.boundScale;
+          const float whi =
+            v.boundLo + static_cast<float>((n.vmax + 256) / 257 * 257) * v.boundScale;
+          wider += lo < wlo || hi > whi;
           gridMisses += hi < visLo;
           nodeMisses += nhi < visLo;
           if (h.depth < g)
@@ -159,7 +230,7 @@ int main()
     std::printf("fit grid: %ld cells inside shallower leaves, %ld of them tighter than the leaf; "
                 "invisible below 5 %%: %ld cells by the grid, %ld by node bounds; %ld wider\n",
       inLeaves, tighter, gridMisses, nodeMisses, wider);
-    RBF_CHECK(wider == 0); // intersected with the node's bound
+    RBF_CHECK(wider == 0); // intersected with the node's bound, then rounded outward
     RBF_CHECK(inLeaves > 0 && tighter > 0);
     RBF_CHECK(gridMisses > nodeMisses);
   }
@@ -167,7 +238,7 @@ int main()
   // 3. Bookkeeping.
   {
     rbf::Octree a = t;
-    const std::vector<uint32_t> grid = a.skipGrid;
+    const std::vector<uint16_t> grid = a.skipGrid;
     RBF_CHECK(rbf::ensureSkipGrid(a) && a.skipGrid == grid); // already there: kept
     RBF_CHECK(a.view().skipGrid == a.skipGrid.data() && a.view().skipGridDepth == g);
     a.truncateLevels(g + 1); // keeps depth g: the grids bound that truncation too
@@ -229,12 +300,12 @@ int main()
     size_t cells = 0;
     for (int d = 1; d <= g; ++d)
       cells += size_t(1) << (3 * d);
-    RBF_CHECK(planned.skipGrid == 4 * cells && planned.tails == 4 * m.nodes.size());
+    RBF_CHECK(planned.skipGrid == 2 * cells && planned.tails == 4 * m.nodes.size());
     RBF_CHECK(rbf::ensureSkipGrid(m, g) && rbf::ensureTailBounds(m));
     const rbf::RenderMemory made = rbf::renderMemory(m);
     std::printf("render memory: %zu bytes planned, %zu held (nodes %zu, tails %zu, grid %zu)\n",
       planned.octree(), made.octree(), made.nodes, made.tails, made.skipGrid);
-    RBF_CHECK(made.octree() == planned.octree() && made.skipGrid == 4 * m.skipGrid.size());
+    RBF_CHECK(made.octree() == planned.octree() && made.skipGrid == 2 * m.skipGrid.size());
     RBF_CHECK(rbf::plannedRenderMemory(m, 0, false).octree() == bare.nodes);
     RBF_CHECK(!rbf::tailBoundsWanted(false, 12) && rbf::tailBoundsWanted(false, 13) &&
       rbf::tailBoundsWanted(true, 1));

@@ -102,10 +102,10 @@ def scene(name, image_source, array, fit_properties):
     t.check(count is not None and count >= 1, "%s: Information shows RBFCount" % name)
     t.check(nbytes == 32 * count, "%s: Information shows RBFNodeBytes = 32 x RBFCount" % name)
     # Render memory: the nodes and the mapper's skip grid at its default depth 6 (or log2N - 1
-    # if coarser): 4 bytes a cell over the grids 1..d, (8^(d+1) - 8) / 7 cells.
+    # if coarser): 2 bytes a cell over the grids 1..d, (8^(d+1) - 8) / 7 cells.
     log2n = field(fit, "RBFLog2N")
     d = min(6, int(log2n) - 1)
-    grid = 4 * (8 ** (d + 1) - 8) // 7 if d >= 1 else 0
+    grid = 2 * (8 ** (d + 1) - 8) // 7 if d >= 1 else 0
     rmem = field(fit, "RBFRenderMemoryBytes")
     print("%s: render memory %s bytes (skip grid %d)" % (name, rmem, grid))
     t.check(field(fit, "RBFSkipGridBytes") == grid,

@@ -334,7 +334,7 @@ int main(int argc, char* argv[])
     }
     const long long nodes = static_cast<long long>(t.nodes.size());
     const long long expected = nodes * static_cast<long long>(sizeof(rbf::PackedNode)) +
-      (rbf::cudaAvailable() ? 4 * nodes : 0) + 4 * static_cast<long long>(t.skipGrid.size());
+      (rbf::cudaAvailable() ? 4 * nodes : 0) + 2 * static_cast<long long>(t.skipGrid.size());
     const long long got = static_cast<long long>(mapper->GetVolumeMemorySize());
     std::printf("volume memory %lld bytes (%lld nodes, %zu grid cells; expected %lld)\n", got,
       nodes, t.skipGrid.size(), expected);

@@ -98,10 +98,10 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, "threshold 2.5 %"));
     RBF_CHECK(has(r.out, "RMS error 0.625 %, max error 7.5 %"));
     // Render memory: the nodes (32 bytes each) and the skip grid the mapper makes at its
-    // default depth (made here, 4 bytes a cell), plus 4 bytes a node of tail bounds with CUDA.
+    // default depth (made here, 2 bytes a cell), plus 4 bytes a node of tail bounds with CUDA.
     rbf::Octree g = t;
     RBF_CHECK(rbf::ensureSkipGrid(g) && !g.skipGrid.empty());
-    const unsigned long long cpuBytes = 32ull * t.nodes.size() + 4ull * g.skipGrid.size();
+    const unsigned long long cpuBytes = 32ull * t.nodes.size() + 2ull * g.skipGrid.size();
     const unsigned long long gpuBytes = cpuBytes + 4ull * t.nodes.size();
     RBF_CHECK(has(r.out, "render memory: "));
     RBF_CHECK(has(r.out, "at depth " + std::to_string(g.skipGridDepth) + ", tails 0.00; " +

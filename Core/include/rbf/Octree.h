@@ -44,13 +44,14 @@ struct OctreeView
   float tailScale;
   /// Optional: dense grids of conservative bounds of F, one per depth d = 1..skipGridDepth
   /// (a pyramid, depth 1 first: grid d starts at skipGridOffset(d)), one cell per cell of
-  /// depth d (x fastest), as node vmin/vmax codes (vmin | vmax << 16, dequantised with
-  /// boundLo/boundScale); grid d holds for F truncated at depth d or deeper, so a sample
+  /// depth d (x fastest), as 8-bit codes in the node bounds' quantisation (lo | hi << 8: the
+  /// bound is [lo * 257, hi * 257] in vmin/vmax codes, dequantised with boundLo/boundScale,
+  /// so a cell costs 2 bytes and decodes exactly as a node's codes do); grid d holds for F truncated at depth d or deeper, so a sample
   /// whose level of detail is L reads grid min(L, skipGridDepth). Finer than the node
   /// bounds where the octree stops early: a leaf's cell straddling air and a surface is
   /// bounded piecewise (computeSkipGrid), so empty-space skipping jumps over the air next to
   /// the surface. Null: skipping by node bounds only. Never changes the image.
-  const uint32_t* skipGrid;
+  const uint16_t* skipGrid;
   int32_t skipGridDepth;
   int32_t skipGridPad;
 };
@@ -125,7 +126,7 @@ public:
   /// OctreeView::skipGrid (computeSkipGrid, which renderers call; empty after a fit or a
   /// read, cleared with the node bounds); used by view() only while it has
   /// skipGridOffset(skipGridDepth + 1) cells.
-  std::vector<uint32_t> skipGrid;
+  std::vector<uint16_t> skipGrid;
   int32_t skipGridDepth = -1;
 
   int levels() const;                         // number of depths present

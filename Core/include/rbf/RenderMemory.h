@@ -15,7 +15,7 @@ struct RenderMemory
 {
   std::size_t nodes = 0;    // the node buffer (32 bytes a node)
   std::size_t tails = 0;    // tail bounds (4 bytes a node; computeTailBounds)
-  std::size_t skipGrid = 0; // the skip-grid pyramid (4 bytes a cell; computeSkipGrid)
+  std::size_t skipGrid = 0; // the skip-grid pyramid (2 bytes a cell; computeSkipGrid)
   std::size_t frame = 0;    // per-frame buffers of the caller (image, depth), 0 if none
   /// Nodes and acceleration structures: what the renderer needs for the octree itself.
   std::size_t octree() const { return this->nodes + this->tails + this->skipGrid; }

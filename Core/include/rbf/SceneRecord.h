@@ -20,7 +20,7 @@ struct SceneRecord
   RenderParams params; // pointers re-attached to the vectors below by readSceneRecord
   std::vector<PackedNode> nodes;
   std::vector<uint32_t> tails;   // the view's tail bounds (empty: recorded without)
-  std::vector<uint32_t> skipGrid; // the view's skip-grid pyramid (empty: recorded without)
+  std::vector<uint16_t> skipGrid; // the view's skip-grid pyramid (empty: recorded without)
   std::vector<float> depthLimit; // empty: none
   std::vector<float> rgba;       // recorded outputs (empty when the frame had none)
   std::vector<uint8_t> rgba8;
