@@ -218,8 +218,9 @@ int main(int argc, char** argv)
       const double fr[3] = { 0.05, 0.10, 0.20 };
       for (size_t c = 0; c < cells; ++c)
       {
-        const float hi =
-          v.boundLo + static_cast<float>((t.skipGrid[first + c] >> 8) * 257u) * v.boundScale;
+        uint32_t clo, chi;
+        rbf::skipGridCodes(v.skipGridWindow, t.skipGrid[first + c], &clo, &chi);
+        const float hi = v.boundLo + static_cast<float>(chi) * v.boundScale;
         for (int k = 0; k < 3; ++k)
           invisible[k] +=
             hi < tree.info.valueMin + fr[k] * (tree.info.valueMax - tree.info.valueMin);

@@ -127,6 +127,7 @@ uint64_t nodeFingerprint(const OctreeView& v)
   const void* side[2] = { v.skipGrid, v.tails };
   mix(side, sizeof side);
   mix(&v.skipGridDepth, sizeof v.skipGridDepth);
+  mix(&v.skipGridWindow, sizeof v.skipGridWindow);
   if (v.nodes && v.nodeCount)
   {
     const uint32_t samples = v.nodeCount < 4096u ? v.nodeCount : 4096u;

@@ -55,11 +55,11 @@ OctreeView Octree::view() const
   const bool tailed = !tails.empty() && tails.size() == nodes.size();
   v.tails = tailed ? tails.data() : nullptr;
   v.tailScale = tailed ? tailScale : 0.0f;
-  const bool gridded = skipGridDepth >= 0 && skipGridDepth < 11 &&
-    skipGridDepth >= 1 && skipGrid.size() == skipGridOffset(skipGridDepth + 1);
+  const bool gridded = skipGridDepth >= 0 && skipGridDepth < 11 && skipGridDepth >= 1 &&
+    skipGrid.size() == skipGridOffset(skipGridDepth + 1) && skipGridWindowValid(skipGridWindow);
   v.skipGrid = gridded ? skipGrid.data() : nullptr;
   v.skipGridDepth = gridded ? skipGridDepth : -1;
-  v.skipGridPad = 0;
+  v.skipGridWindow = gridded ? skipGridWindow : 0u;
   return v;
 }
 

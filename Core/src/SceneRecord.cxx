@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "rbf/SceneRecord.h"
 
+#include "rbf/Bounds.h"
+
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
@@ -192,6 +194,9 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     return fail(err, path + ": two skip grids in the header");
   const uint64_t grid = gridFlags ? gridCells(rec.params.tree.skipGridDepth) : 0;
   const uint64_t cellBytes = (h.flags & HasSkipGrid) ? 4 : 2;
+  if ((h.flags & HasSkipGrid8) && grid && !skipGridWindowValid(rec.params.tree.skipGridWindow))
+    return fail(err, path + ": bad skip-grid window " +
+        std::to_string(rec.params.tree.skipGridWindow));
   if (gridFlags && grid == 0)
     return fail(err, path + ": bad skip-grid depth " +
         std::to_string(rec.params.tree.skipGridDepth));
@@ -225,13 +230,14 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
       static_cast<std::streamsize>(sizeof(uint16_t) * grid));
   else if (grid)
   {
-    // Recorded with 16-bit codes: rounded outward to today's 8-bit ones (the same bounds
-    // computeSkipGrid would store, so a replay runs the jumps of a grid made today).
+    // Recorded with 16-bit codes: rounded outward to 8-bit ones.
+    // Such records kept 0 where the window is now: the whole code range, 257 codes a step.
     std::vector<uint32_t> wide(grid);
     f.read(reinterpret_cast<char*>(wide.data()), static_cast<std::streamsize>(4 * grid));
+    rec.params.tree.skipGridWindow = 257u << 16;
     for (uint64_t i = 0; i < grid; ++i)
-      rec.skipGrid[i] = static_cast<uint16_t>(
-        ((wide[i] & 0xFFFFu) / 257u) | ((((wide[i] >> 16) + 256u) / 257u) << 8));
+      rec.skipGrid[i] =
+        encodeSkipGridCell(rec.params.tree.skipGridWindow, wide[i] & 0xFFFFu, wide[i] >> 16);
   }
   auto load = [&](uint32_t flag, auto& v, size_t n) {
     v.clear();

@@ -12,6 +12,29 @@ namespace rbf
 
 using namespace bounds;
 
+uint32_t skipGridWindowFor(const Octree& tree)
+{
+  const double lo = tree.info.boundLo, hi = tree.info.boundHi;
+  const double vmin = tree.info.valueMin, vmax = tree.info.valueMax;
+  if (!(vmax > vmin) || !std::isfinite(vmin) || !std::isfinite(vmax) || !(hi > lo))
+    return 257u << 16; // the whole code range, 257 codes a step
+  const uint32_t base = quantizeLower(vmin, lo, hi), top = quantizeUpper(vmax, lo, hi);
+  uint32_t step = std::max<uint32_t>(1u, (top - std::min(top, base) + 253u) / 254u);
+  step = std::min(step, 257u);
+  const uint32_t b = std::min(base, 65535u - 255u * step);
+  return b | (step << 16);
+}
+
+uint16_t encodeSkipGridCell(uint32_t window, uint32_t lo, uint32_t hi)
+{
+  const uint32_t base = window & 0xFFFFu, step = window >> 16;
+  // lo: the largest code whose node code is <= lo (0 is node code 0, always below);
+  // hi: the smallest code whose node code is >= hi (255 is 65535, always above).
+  const uint32_t l = lo >= base ? std::min(255u, (lo - base) / step) : 0u;
+  const uint32_t h = hi <= base ? 0u : std::min(255u, (hi - base + step - 1u) / step);
+  return static_cast<uint16_t>(l | (h << 8));
+}
+
 bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
 {
   tree.skipGrid.clear();
@@ -168,13 +191,16 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
             cell = lo | (hi << 16);
         }
   }
-  // Stored as 8-bit codes, rounded outward onto multiples of 257 of the 16-bit ones: half the
-  // memory, and a step of 1/255 of the bound range costs the frames nothing measurable
-  // (Docs/Rendering.md, "Skip grid depth and code width").
+  // Stored as 8-bit codes, rounded outward: half the memory of 16-bit ones. Their 254 steps
+  // span the data's value range, which is what transfer functions, iso values and extrema
+  // are compared against (the bound range of the nodes is 3-5x wider on fits; bounds beyond
+  // the window go to its sentinels, the bound range's ends).
+  const uint32_t window = skipGridWindowFor(tree);
   std::vector<uint16_t> codes(skipGridOffset(depth + 1));
   for (size_t i = 0; i < codes.size(); ++i)
-    codes[i] = static_cast<uint16_t>(((grid[i] & 0xFFFFu) / 257u) | (((grid[i] >> 16) + 256u) / 257u) << 8);
+    codes[i] = encodeSkipGridCell(window, grid[i] & 0xFFFFu, grid[i] >> 16);
   tree.skipGrid.swap(codes);
+  tree.skipGridWindow = window;
   tree.skipGridDepth = depth;
   if (control.progress)
     control.progress(1.0);

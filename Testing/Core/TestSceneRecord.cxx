@@ -187,10 +187,10 @@ void testRoundTrip(const std::string& dir)
         ra.rgba8 == ga.rgba8 && ra.depth == ga.depth ? "identical" : "DIFFERENT");
       std::remove(old.c_str());
     }
-    // A record of the 16-bit-code grid (flag 32, 4 bytes a cell; what records held before the
-    // 8-bit codes): read as the 8-bit codes rounded outward. Cells lo * 257 | hi * 257 << 16
-    // come back as this grid; one code off a multiple of 257 widens its bound by one step.
-    // Both grid flags at once are refused.
+    // A record of a 16-bit-code grid (flag 32, 4 bytes a cell, no window): read as 8-bit codes
+    // rounded outward in the window of 257 codes a step. Cells lo * 257 | hi * 257 << 16 come
+    // back as those codes; one code off a multiple of 257 widens its bound by one step.
+    // Both grid flags at once, or an 8-bit grid with a bad window, are refused.
     {
       uint32_t flags;
       std::memcpy(&flags, &bytes[28], sizeof flags);
@@ -198,26 +198,40 @@ void testRoundTrip(const std::string& dir)
         sizeof(rbf::PackedNode) * gridded.nodes.size() + ((flags & 16) ? 4 * gridded.nodes.size() : 0);
       std::vector<char> b(bytes.begin(), bytes.begin() + static_cast<long>(gridAt));
       std::vector<uint32_t> wide(gridded.skipGrid.size());
+      std::vector<uint16_t> expect(wide.size());
       for (size_t i = 0; i < wide.size(); ++i)
-        wide[i] = (gridded.skipGrid[i] & 0xFFu) * 257u | ((gridded.skipGrid[i] >> 8) * 257u) << 16;
+      {
+        uint32_t lo, hi;
+        rbf::skipGridCodes(gridded.skipGridWindow, gridded.skipGrid[i], &lo, &hi);
+        wide[i] = lo | (hi << 16);
+      }
       wide[0] = (wide[0] & 0xFFFFu) == 0 ? wide[0] : wide[0] - 1; // lo one code lower
+      for (size_t i = 0; i < wide.size(); ++i)
+        expect[i] = static_cast<uint16_t>((wide[i] & 0xFFFFu) / 257 | (((wide[i] >> 16) + 256) / 257) << 8);
       const char* w = reinterpret_cast<const char*>(wide.data());
       b.insert(b.end(), w, w + 4 * wide.size());
       b.insert(b.end(), bytes.begin() + static_cast<long>(gridAt + 2 * wide.size()), bytes.end());
       const uint32_t oldFlags = (flags & ~64u) | 32u;
       std::memcpy(&b[28], &oldFlags, sizeof oldFlags);
+      const size_t windowAt = headerSize + offsetof(rbf::RenderParams, tree) +
+        offsetof(rbf::OctreeView, skipGridWindow);
+      const uint32_t none = 0;
+      std::memcpy(&b[windowAt], &none, sizeof none);
       const std::string old = dir + "/old16.rbfscene";
       writeAll(old, b);
       rbf::SceneRecord ro;
       RBF_CHECK((flags & 64u) && rbf::readSceneRecord(old, ro, &err));
-      std::vector<uint16_t> expect = gridded.skipGrid;
-      if ((expect[0] & 0xFFu) != 0)
-        expect[0] = static_cast<uint16_t>(expect[0] - 1);
-      RBF_CHECK(ro.skipGrid == expect && ro.rgba8 == g.rgba8);
+      RBF_CHECK(ro.skipGrid == expect && ro.rgba8 == g.rgba8 &&
+        ro.params.tree.skipGridWindow == 257u << 16);
       const uint32_t both = flags | 32u;
       std::memcpy(&b[28], &both, sizeof both);
       writeAll(old, b);
       RBF_CHECK(refused(old, "two grid flags"));
+      std::vector<char> bw = bytes;
+      const uint32_t badWindow = 0xFFFFu | (1u << 16); // base + 255 steps beyond 65535
+      std::memcpy(&bw[windowAt], &badWindow, sizeof badWindow);
+      writeAll(old, bw);
+      RBF_CHECK(refused(old, "bad window"));
       std::remove(old.c_str());
     }
     RBF_CHECK(refused(dir + "/missing.rbfscene", "missing"));

@@ -89,9 +89,13 @@ long denseViolations(const rbf::Octree& t, int n, long* checked)
         for (int x = 0; x < res; ++x)
         {
           const uint16_t q = v.skipGrid[rbf::skipGridOffset(d) + (size_t(z) * res + y) * res + x];
-          const float qlo = v.boundLo + static_cast<float>((q & 0xFF) * 257) * v.boundScale;
-          const float qhi = v.boundLo + static_cast<float>((q >> 8) * 257) * v.boundScale;
-          bad += (q & 0xFF) > (q >> 8);
+          // The window's decoding, written out: lo 0 and hi 255 are the code range's ends.
+          const uint32_t base = v.skipGridWindow & 0xFFFF, step = v.skipGridWindow >> 16;
+          const uint32_t cl = (q & 0xFF) == 0 ? 0 : base + (q & 0xFF) * step;
+          const uint32_t ch = (q >> 8) == 255 ? 65535 : base + (q >> 8) * step;
+          const float qlo = v.boundLo + static_cast<float>(cl) * v.boundScale;
+          const float qhi = v.boundLo + static_cast<float>(ch) * v.boundScale;
+          bad += (q & 0xFF) > (q >> 8) || ch > 65535;
           for (int k = 0; k < n * n * n; ++k)
           {
             const int f[3] = { k % n, (k / n) % n, k / (n * n) };
@@ -215,9 +219,11 @@ int main()
           rbf::nodeBounds(v, h.node, &nlo, &nhi);
           // The node's codes rounded outward to the grid's 8-bit ones: the widest it may be.
           const rbf::PackedNode& n = t.nodes[h.node];
-          const float wlo = v.boundLo + static_cast<float>(n.vmin / 257 * 257) * v.boundScale;
-          const float whi =
-            v.boundLo + static_cast<float>((n.vmax + 256) / 257 * 257) * v.boundScale;
+          uint32_t wl, wh;
+          rbf::skipGridCodes(v.skipGridWindow, rbf::encodeSkipGridCell(v.skipGridWindow, n.vmin, n.vmax), &wl, &wh);
+          RBF_CHECK(wl <= n.vmin && wh >= n.vmax);
+          const float wlo = v.boundLo + static_cast<float>(wl) * v.boundScale;
+          const float whi = v.boundLo + static_cast<float>(wh) * v.boundScale;
           wider += lo < wlo || hi > whi;
           gridMisses += hi < visLo;
           nodeMisses += nhi < visLo;
@@ -255,6 +261,34 @@ int main()
     RBF_CHECK(rbf::computeSkipGrid(b, 0) && b.skipGrid.empty());
     RBF_CHECK(rbf::computeSkipGrid(b, static_cast<int>(b.info.log2N)) && b.skipGrid.empty());
     RBF_CHECK(rbf::computeSkipGrid(b, -3) && b.skipGrid.empty());
+    // The window spans the value range in 254 steps (finer than 257 codes a step wherever
+    // the bound range is wider than the values); an invalid one makes no grid.
+    {
+      const uint32_t w = rbf::skipGridWindowFor(t);
+      const uint32_t base = w & 0xFFFF, step = w >> 16;
+      RBF_CHECK(rbf::skipGridWindowValid(w) && step >= 1 && step <= 257 &&
+        base <= rbf::quantizeLower(t.info.valueMin, t.info.boundLo, t.info.boundHi) &&
+        base + 254 * step >= rbf::quantizeUpper(t.info.valueMax, t.info.boundLo, t.info.boundHi));
+      RBF_CHECK(t.skipGridWindow == w);
+      // Every pair of node codes comes back no narrower; inside the window at most one step
+      // wider a side (outside it, at the sentinels or the window's ends).
+      long loose = 0;
+      for (uint32_t lo = 0; lo < 65536; lo += 97)
+        for (uint32_t hi = lo; hi < 65536; hi += 1013)
+        {
+          uint32_t a, b;
+          rbf::skipGridCodes(w, rbf::encodeSkipGridCell(w, lo, hi), &a, &b);
+          const bool loIn = lo >= base + step && lo < base + 255 * step;
+          const bool hiIn = hi > base && hi <= base + 254 * step;
+          loose += a > lo || b < hi || (loIn && lo - a >= step) || (hiIn && b - hi >= step);
+        }
+      RBF_CHECK(loose == 0);
+      rbf::Octree bad = t;
+      bad.skipGridWindow = 0;
+      RBF_CHECK(bad.view().skipGrid == nullptr);
+      bad.skipGridWindow = 0xFFFFu | (1u << 16);
+      RBF_CHECK(bad.view().skipGrid == nullptr);
+    }
     // A wrongly sized grid is not used.
     b.skipGrid.assign(7, 0u);
     b.skipGridDepth = 2;

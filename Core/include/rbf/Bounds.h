@@ -79,6 +79,15 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
  */
 bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl());
 
+/// The window (OctreeView::skipGridWindow) computeSkipGrid stores its codes in: the node
+/// codes of the data's value range [valueMin, valueMax] in 254 steps (257 codes a step over
+/// the whole code range where the value range is empty or not finite).
+uint32_t skipGridWindowFor(const Octree& tree);
+
+/// One cell's 8-bit codes under `window` for the node-code bound [lo, hi] (16-bit codes),
+/// rounded outward: skipGridCodes gives back lo' <= lo and hi' >= hi.
+uint16_t encodeSkipGridCell(uint32_t window, uint32_t lo, uint32_t hi);
+
 /// The grid depth a renderer gets when it asks for `wanted`: clamped to 1..8 and to
 /// log2N - 1 (the finest cells hold at least 2^3 samples), 0 where the tree is too shallow.
 inline int skipGridDepthFor(const Octree& tree, int wanted)

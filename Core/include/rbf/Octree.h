@@ -44,17 +44,36 @@ struct OctreeView
   float tailScale;
   /// Optional: dense grids of conservative bounds of F, one per depth d = 1..skipGridDepth
   /// (a pyramid, depth 1 first: grid d starts at skipGridOffset(d)), one cell per cell of
-  /// depth d (x fastest), as 8-bit codes in the node bounds' quantisation (lo | hi << 8: the
-  /// bound is [lo * 257, hi * 257] in vmin/vmax codes, dequantised with boundLo/boundScale,
-  /// so a cell costs 2 bytes and decodes exactly as a node's codes do); grid d holds for F truncated at depth d or deeper, so a sample
+  /// depth d (x fastest), as two 8-bit codes (lo | hi << 8, 2 bytes a cell) of the node
+  /// bounds' 16-bit codes within skipGridWindow (skipGridCodes), dequantised with
+  /// boundLo/boundScale exactly as a node's codes are; grid d holds for F truncated at depth d or deeper, so a sample
   /// whose level of detail is L reads grid min(L, skipGridDepth). Finer than the node
   /// bounds where the octree stops early: a leaf's cell straddling air and a surface is
   /// bounded piecewise (computeSkipGrid), so empty-space skipping jumps over the air next to
   /// the surface. Null: skipping by node bounds only. Never changes the image.
   const uint16_t* skipGrid;
   int32_t skipGridDepth;
-  int32_t skipGridPad;
+  /// The node codes the 8-bit codes span: base (low 16 bits) and step (high 16 bits), with
+  /// step >= 1 and base + 255 * step <= 65535 (computeSkipGrid puts the data's value range
+  /// in it: 254 steps over the values a transfer function sees, not over the bound range).
+  uint32_t skipGridWindow;
 };
+
+/// The 16-bit node codes of a skip-grid cell q under window w (OctreeView::skipGridWindow):
+/// lo code 0 is node code 0 (the bound range's floor: bounds below the window), hi code 255
+/// is 65535 (its ceiling); any other code c is base + c * step.
+RBF_HOSTDEV RBF_INLINE void skipGridCodes(uint32_t w, uint32_t q, uint32_t* lo, uint32_t* hi)
+{
+  const uint32_t base = w & 0xFFFFu, step = w >> 16, l = q & 0xFFu, h = (q >> 8) & 0xFFu;
+  *lo = l == 0u ? 0u : base + l * step;
+  *hi = h == 255u ? 65535u : base + h * step;
+}
+
+/// Whether w is a window skipGridCodes can decode within the 16-bit codes.
+RBF_HOSTDEV RBF_INLINE bool skipGridWindowValid(uint32_t w)
+{
+  return (w >> 16) >= 1u && (w & 0xFFFFu) + 255u * (w >> 16) <= 65535u;
+}
 
 /// Cells of the skip grids of depths 1..d-1, i.e. where grid d starts (OctreeView::skipGrid):
 /// 8 + 64 + ... + 8^(d-1) = (8^d - 8) / 7.
@@ -128,6 +147,7 @@ public:
   /// skipGridOffset(skipGridDepth + 1) cells.
   std::vector<uint16_t> skipGrid;
   int32_t skipGridDepth = -1;
+  uint32_t skipGridWindow = 0; // OctreeView::skipGridWindow
 
   int levels() const;                         // number of depths present
   std::vector<uint64_t> nodesPerLevel() const; // size levels()

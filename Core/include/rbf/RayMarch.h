@@ -172,9 +172,10 @@ RBF_HOSTDEV RBF_INLINE bool gridCellSkippable(
   const int res = 1 << d;
   const uint32_t q =
     tree.skipGrid[skipGridOffset(d) + (static_cast<size_t>(c[2]) * res + c[1]) * res + c[0]];
-  // The 16-bit node codes lo * 257 and hi * 257, dequantised as nodeBounds does.
-  const float lo = tree.boundLo + static_cast<float>((q & 0xFFu) * 257u) * tree.boundScale;
-  const float hi = tree.boundLo + static_cast<float>((q >> 8) * 257u) * tree.boundScale;
+  uint32_t cl, ch; // node codes, dequantised as nodeBounds does
+  skipGridCodes(tree.skipGridWindow, q, &cl, &ch);
+  const float lo = tree.boundLo + static_cast<float>(cl) * tree.boundScale;
+  const float hi = tree.boundLo + static_cast<float>(ch) * tree.boundScale;
   return pred(lo, hi);
 }
 
