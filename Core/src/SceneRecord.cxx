@@ -23,9 +23,9 @@ enum Flags : uint32_t
   HasRGBA = 2,
   HasRGBA8 = 4,
   HasDepth = 8,
-  HasTails = 16,   // the view's tail bounds, after the nodes
-  HasSkipGrid = 32,  // a 16-bit-code skip-grid pyramid (4 bytes a cell), after the tails
-  HasSkipGrid8 = 64  // the view's skip-grid pyramid (8-bit codes, 2 bytes a cell), there
+  HasTails = 16,    // the view's tail bounds, after the nodes
+  HasSkipGrid = 32, // a 16-bit-code skip-grid pyramid (4 bytes a cell), after the tails
+  HasSkipGrid8 = 64 // the view's skip-grid pyramid (8-bit codes, 2 bytes a cell), there
 };
 
 // Grids the renderers make stop at depth 8 (computeSkipGrid); OctreeView::skipGrid allows
@@ -195,8 +195,8 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   const uint64_t grid = gridFlags ? gridCells(rec.params.tree.skipGridDepth) : 0;
   const uint64_t cellBytes = (h.flags & HasSkipGrid) ? 4 : 2;
   if ((h.flags & HasSkipGrid8) && grid && !skipGridWindowValid(rec.params.tree.skipGridWindow))
-    return fail(err, path + ": bad skip-grid window " +
-        std::to_string(rec.params.tree.skipGridWindow));
+    return fail(
+      err, path + ": bad skip-grid window " + std::to_string(rec.params.tree.skipGridWindow));
   if (gridFlags && grid == 0)
     return fail(err, path + ": bad skip-grid depth " +
         std::to_string(rec.params.tree.skipGridDepth));

@@ -195,7 +195,8 @@ void testRoundTrip(const std::string& dir)
       uint32_t flags;
       std::memcpy(&flags, &bytes[28], sizeof flags);
       const size_t gridAt = headerSize + sizeof(rbf::RenderParams) +
-        sizeof(rbf::PackedNode) * gridded.nodes.size() + ((flags & 16) ? 4 * gridded.nodes.size() : 0);
+        sizeof(rbf::PackedNode) * gridded.nodes.size() +
+        ((flags & 16) ? 4 * gridded.nodes.size() : 0);
       std::vector<char> b(bytes.begin(), bytes.begin() + static_cast<long>(gridAt));
       std::vector<uint32_t> wide(gridded.skipGrid.size());
       std::vector<uint16_t> expect(wide.size());
@@ -207,14 +208,15 @@ void testRoundTrip(const std::string& dir)
       }
       wide[0] = (wide[0] & 0xFFFFu) == 0 ? wide[0] : wide[0] - 1; // lo one code lower
       for (size_t i = 0; i < wide.size(); ++i)
-        expect[i] = static_cast<uint16_t>((wide[i] & 0xFFFFu) / 257 | (((wide[i] >> 16) + 256) / 257) << 8);
+        expect[i] =
+          static_cast<uint16_t>((wide[i] & 0xFFFFu) / 257 | (((wide[i] >> 16) + 256) / 257) << 8);
       const char* w = reinterpret_cast<const char*>(wide.data());
       b.insert(b.end(), w, w + 4 * wide.size());
       b.insert(b.end(), bytes.begin() + static_cast<long>(gridAt + 2 * wide.size()), bytes.end());
       const uint32_t oldFlags = (flags & ~64u) | 32u;
       std::memcpy(&b[28], &oldFlags, sizeof oldFlags);
-      const size_t windowAt = headerSize + offsetof(rbf::RenderParams, tree) +
-        offsetof(rbf::OctreeView, skipGridWindow);
+      const size_t windowAt =
+        headerSize + offsetof(rbf::RenderParams, tree) + offsetof(rbf::OctreeView, skipGridWindow);
       const uint32_t none = 0;
       std::memcpy(&b[windowAt], &none, sizeof none);
       const std::string old = dir + "/old16.rbfscene";

@@ -220,7 +220,8 @@ int main()
           // The node's codes rounded outward to the grid's 8-bit ones: the widest it may be.
           const rbf::PackedNode& n = t.nodes[h.node];
           uint32_t wl, wh;
-          rbf::skipGridCodes(v.skipGridWindow, rbf::encodeSkipGridCell(v.skipGridWindow, n.vmin, n.vmax), &wl, &wh);
+          rbf::skipGridCodes(
+            v.skipGridWindow, rbf::encodeSkipGridCell(v.skipGridWindow, n.vmin, n.vmax), &wl, &wh);
           RBF_CHECK(wl <= n.vmin && wh >= n.vmax);
           const float wlo = v.boundLo + static_cast<float>(wl) * v.boundScale;
           const float whi = v.boundLo + static_cast<float>(wh) * v.boundScale;

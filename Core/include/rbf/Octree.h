@@ -46,9 +46,9 @@ struct OctreeView
   /// (a pyramid, depth 1 first: grid d starts at skipGridOffset(d)), one cell per cell of
   /// depth d (x fastest), as two 8-bit codes (lo | hi << 8, 2 bytes a cell) of the node
   /// bounds' 16-bit codes within skipGridWindow (skipGridCodes), dequantised with
-  /// boundLo/boundScale exactly as a node's codes are; grid d holds for F truncated at depth d or deeper, so a sample
-  /// whose level of detail is L reads grid min(L, skipGridDepth). Finer than the node
-  /// bounds where the octree stops early: a leaf's cell straddling air and a surface is
+  /// boundLo/boundScale exactly as a node's codes are; grid d holds for F truncated at depth d or
+  /// deeper, so a sample whose level of detail is L reads grid min(L, skipGridDepth). Finer than
+  /// the node bounds where the octree stops early: a leaf's cell straddling air and a surface is
   /// bounded piecewise (computeSkipGrid), so empty-space skipping jumps over the air next to
   /// the surface. Null: skipping by node bounds only. Never changes the image.
   const uint16_t* skipGrid;
