@@ -192,7 +192,7 @@ public:
   /**
    * Skip empty space with the skip grid too: 64^3 (and coarser, for reduced levels of
    * detail) conservative bounds of the reconstructed function (rbf::computeSkipGrid,
-   * 1.1 MiB, made once per input), finer than the node cells where the octree stops
+   * 585 KiB, made once per input), finer than the node cells where the octree stops
    * early, e.g. the air next to a surface inside a coarse leaf. Never changes the image;
    * off only to measure it (the grid is made either way). Initial value is 1 (on).
    */
@@ -218,9 +218,9 @@ public:
   /**
    * The skip grid's finest depth, 1..8: 2^depth cells per axis (never finer than 2 samples
    * of the octree's finest level per cell). Each step down keeps 8x fewer cells, so it is
-   * made about 8x faster and takes 8x less memory (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB), at
+   * made about 8x faster and takes 8x less memory (7: 4.6 MiB, 6: 585 KiB, 5: 73 KiB), at
    * some frame time where coarse leaves border visible matter (Docs/Rendering.md, "Skip
-   * grid depth"). Never changes the image. Changing it remakes the grid before the next
+   * grid depth and code width"). Never changes the image. Changing it remakes the grid before the next
    * frame. Initial value is 6.
    */
   vtkSetClampMacro(SkipGridDepth, int, 1, 8);

@@ -226,7 +226,7 @@
                          name="RBFSkipGridDepth" label="Skip Grid Depth"
                          number_of_elements="1" panel_visibility="advanced">
         <IntRangeDomain name="range" min="1" max="8" />
-        <Documentation>Finest depth of the empty-space skip grid (2^depth cells per axis): 6 takes 1.1 MiB, each step up 8x more memory and time to make it, at some frame time. Never changes the image.</Documentation>
+        <Documentation>Finest depth of the empty-space skip grid (2^depth cells per axis): 6 takes 585 KiB, each step up 8x more memory and time to make it, at some frame time. Never changes the image.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty command="SetShadingNormal" default_values="1"
                          name="RBFShadingNormal" label="Shading Normal"

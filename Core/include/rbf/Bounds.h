@@ -65,8 +65,9 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
 
 /**
  * Fill tree.skipGrid (OctreeView::skipGrid): for every depth d = 1..`depth` (`depth` in
- * 1..min(8, log2N - 1); 8/7 x 8^depth cells of 4 bytes in all), conservative bounds of F
- * over every cell of depth d, for 1-, 4- and 8-sample blending and F truncated at d or
+ * 1..min(8, log2N - 1); 8/7 x 8^depth cells of 2 bytes in all, 8-bit codes in
+ * skipGridWindowFor's window, tree.skipGridWindow), conservative bounds of F over every
+ * cell of depth d, for 1-, 4- and 8-sample blending and F truncated at d or
  * deeper. Under an octree node of depth d the cell's bound is the node's; inside a
  * shallower leaf the leaf's cell is split into virtual sub-cells where its bound is still
  * wide (over 2 % of the data range) and each part is bounded on its own (the node bounds'
@@ -99,8 +100,9 @@ inline int skipGridDepthFor(const Octree& tree, int wanted)
 }
 
 /// The finest grid depth renderers ask for unless told otherwise (vtkRBFVolumeMapper's
-/// SkipGridDepth): 64^3 cells, 1.1 MiB with the coarser grids (7 % of the UNC head's
-/// nodes), bounded from 128^3 boxes (Docs/Rendering.md, "Skip grid depth").
+/// SkipGridDepth): 64^3 cells, 585 KiB with the coarser grids (3.7 % of the UNC head's
+/// nodes at 499K RBFs, 9.8 % at 190.6K), bounded from 128^3 boxes (Docs/Rendering.md, "Skip
+/// grid depth and code width").
 constexpr int preferredSkipGridDepth = 6;
 
 /// The finest grid depth renderers use by default: preferredSkipGridDepth, at most
@@ -112,7 +114,7 @@ inline int defaultSkipGridDepth(const Octree& tree)
 
 /// computeSkipGrid at skipGridDepthFor(tree, depth) unless the tree already has that grid.
 /// The finest depth trades memory and the time to make the grid for frame time: each step
-/// down is 8x fewer cells (7: 9.1 MiB, 6: 1.1 MiB, 5: 146 KiB) made about 8x faster
+/// down is 8x fewer cells (7: 4.6 MiB, 6: 585 KiB, 5: 73 KiB) made about 8x faster
 /// (Docs/Rendering.md has the frame times).
 inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl())
 {
