@@ -104,8 +104,8 @@ int main(int, char*[])
         const rbfrender::ImageDiff g = rbfrender::compare(img[1], img[2]);
         const rbfrender::ImageDiff g3 = rbfrender::compare(img[1], img[3]);
         // The synthetic volume's octree spans 64 samples (log2N 6): the default grid stops at
-        // depth 5, so depth 3 drops depths 4 and 5, 8^4 + 8^5 cells of 4 bytes.
-        const vtkIdType dropped = (4096 + 32768) * 4;
+        // depth 5, so depth 3 drops depths 4 and 5, 8^4 + 8^5 cells of 2 bytes.
+        const vtkIdType dropped = (4096 + 32768) * 2;
         rbfrender::ImageDiff content;
         {
           vtkNew<vtkImageData> black;
