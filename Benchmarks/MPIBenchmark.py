@@ -337,6 +337,9 @@ def main():
         return job_project(a)
     counts = [int(x) for x in a.ranks.split()]
     if not a.report:
+        # The jobs write their JSON and logs here; VTK's writers report a missing folder as
+        # "out of disk space".
+        os.makedirs(a.scratch, exist_ok=True)
         common = ["--plugin", a.plugin, "--size", str(a.size), "--node-rms", str(a.node_rms),
                   "--image", str(a.image), "--frames", str(a.frames)]
         for n in counts:
