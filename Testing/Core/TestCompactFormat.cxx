@@ -8,6 +8,7 @@
 // function's, recomputed here in float64 against the input.
 #include "Check.h"
 #include "ErrorBudget.h"
+#include "FileBytes.h"
 #include "FitTestUtil.h"
 #include "HandBuilt.h"
 
@@ -24,52 +25,22 @@
 namespace
 {
 
-using Bytes = std::vector<unsigned char>;
+using rbftest::Bytes;
+using rbftest::le32;
+using rbftest::le64;
+using rbftest::reseal;
+using rbftest::set32;
+using rbftest::set64;
 namespace cp = rbf::compact;
 
-uint32_t le32(const Bytes& b, size_t o)
-{
-  return uint32_t(b[o]) | uint32_t(b[o + 1]) << 8 | uint32_t(b[o + 2]) << 16 |
-    uint32_t(b[o + 3]) << 24;
-}
-uint64_t le64(const Bytes& b, size_t o)
-{
-  return le32(b, o) | uint64_t(le32(b, o + 4)) << 32;
-}
 int16_t le16s(const Bytes& b, size_t o)
 {
   return static_cast<int16_t>(b[o] | (b[o + 1] << 8));
 }
-void set32(Bytes& b, size_t o, uint32_t v)
-{
-  for (int i = 0; i < 4; ++i)
-    b[o + i] = static_cast<unsigned char>(v >> (8 * i));
-}
-void set64(Bytes& b, size_t o, uint64_t v)
-{
-  set32(b, o, static_cast<uint32_t>(v));
-  set32(b, o + 4, static_cast<uint32_t>(v >> 32));
-}
-
 /// Level block sizes of a version-2 file from its header: mask bytes + 12 per node.
 uint64_t blockBytes(uint64_t n)
 {
   return (n + 7) / 8 + 12 * n;
-}
-
-/// Recompute the level CRCs and the header CRC (at 572) from the documented layout.
-void reseal(Bytes& b)
-{
-  const uint32_t levels = le32(b, 32);
-  uint64_t begin = 576;
-  for (uint32_t d = 0; d < levels && d < 24; ++d)
-  {
-    const uint64_t bytes = blockBytes(le64(b, 192 + 8 * d));
-    if (begin + bytes <= b.size())
-      set32(b, 384 + 4 * d, rbf::crc32(b.data() + begin, bytes));
-    begin += bytes;
-  }
-  set32(b, 572, rbf::crc32(b.data(), 572));
 }
 
 void expectReject(const Bytes& b, const char* what, const char* needle, int maxLevels = 0)

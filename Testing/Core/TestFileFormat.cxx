@@ -5,6 +5,7 @@
 // rejection of malformed files (each one built by editing a valid file and re-sealing its
 // checksums, so the check under test is the one that fires), and the atomic writer.
 #include "Check.h"
+#include "FileBytes.h"
 #include "HandBuilt.h"
 
 #include "rbf/Bounds.h"
@@ -23,13 +24,13 @@
 namespace
 {
 
-using Bytes = std::vector<unsigned char>;
+using rbftest::Bytes;
+using rbftest::le32;
+using rbftest::le64;
+using rbftest::reseal;
+using rbftest::set32;
+using rbftest::set64;
 
-uint32_t le32(const Bytes& b, size_t o)
-{
-  return uint32_t(b[o]) | uint32_t(b[o + 1]) << 8 | uint32_t(b[o + 2]) << 16 | uint32_t(b[o + 3]) << 24;
-}
-uint64_t le64(const Bytes& b, size_t o) { return le32(b, o) | uint64_t(le32(b, o + 4)) << 32; }
 double f64(const Bytes& b, size_t o)
 {
   uint64_t v = le64(b, o);
@@ -37,37 +38,11 @@ double f64(const Bytes& b, size_t o)
   std::memcpy(&d, &v, 8);
   return d;
 }
-void set32(Bytes& b, size_t o, uint32_t v)
-{
-  for (int i = 0; i < 4; ++i)
-    b[o + i] = static_cast<unsigned char>(v >> (8 * i));
-}
-void set64(Bytes& b, size_t o, uint64_t v)
-{
-  set32(b, o, static_cast<uint32_t>(v));
-  set32(b, o + 4, static_cast<uint32_t>(v >> 32));
-}
 void setF32(Bytes& b, size_t o, float f)
 {
   uint32_t v;
   std::memcpy(&v, &f, 4);
   set32(b, o, v);
-}
-
-// Recompute every level CRC and the header CRC from the documented layout, so that a test
-// edit reaches the structural check it targets instead of tripping a checksum.
-void reseal(Bytes& b)
-{
-  const uint32_t levels = le32(b, 32);
-  uint64_t begin = 0;
-  for (uint32_t d = 0; d < levels && d < 24; ++d)
-  {
-    uint64_t n = le64(b, 192 + 8 * d);
-    if (512 + 32 * (begin + n) <= b.size())
-      set32(b, 384 + 4 * d, rbf::crc32(b.data() + 512 + 32 * begin, 32 * n));
-    begin += n;
-  }
-  set32(b, 508, rbf::crc32(b.data(), 508));
 }
 
 bool readBytes(const std::string& path, Bytes& out)

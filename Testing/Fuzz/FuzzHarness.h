@@ -7,6 +7,8 @@
 // (checksums recomputed from the header's own counts) to reach the structural checks.
 #pragma once
 
+#include "../Core/FileBytes.h"
+
 #include "rbf/Crc32.h"
 #include "rbf/Evaluate.h"
 #include "rbf/FileFormat.h"
@@ -21,43 +23,7 @@
 namespace rbffuzz
 {
 
-inline uint32_t rd32(const unsigned char* p)
-{
-  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
-}
-inline uint64_t rd64(const unsigned char* p) { return rd32(p) | uint64_t(rd32(p + 4)) << 32; }
-inline void wr32(unsigned char* p, uint32_t v)
-{
-  for (int i = 0; i < 4; ++i)
-    p[i] = static_cast<unsigned char>(v >> (8 * i));
-}
-
-/// Recompute level and header CRCs in place where the header's counts fit the buffer:
-/// version 1 (512-byte header, 32 bytes a node) or 2 (576-byte header, levels of a child
-/// mask and 12 bytes a node; the header CRC in its last 4 bytes).
-inline void reseal(std::vector<unsigned char>& b)
-{
-  if (b.size() < 512)
-    return;
-  const bool v2 = rd32(b.data() + 8) == 2;
-  const uint64_t header = v2 ? 576 : 512;
-  if (b.size() < header)
-    return;
-  const uint32_t levels = rd32(b.data() + 32);
-  uint64_t begin = header;
-  for (uint32_t d = 0; d < levels && d < 24; ++d)
-  {
-    const uint64_t n = rd64(b.data() + 192 + 8 * d);
-    if (n > b.size())
-      break;
-    const uint64_t bytes = v2 ? (n + 7) / 8 + 12 * n : 32 * n;
-    if (begin + bytes > b.size())
-      break;
-    wr32(b.data() + 384 + 4 * d, rbf::crc32(b.data() + begin, bytes));
-    begin += bytes;
-  }
-  wr32(b.data() + header - 4, rbf::crc32(b.data(), header - 4));
-}
+using rbftest::reseal;
 
 [[noreturn]] inline void failure(const char* what)
 {

@@ -15,7 +15,7 @@
 namespace
 {
 
-using Bytes = std::vector<unsigned char>;
+using rbftest::Bytes;
 std::string outDir;
 
 void save(const std::string& name, const Bytes& b)
@@ -24,17 +24,13 @@ void save(const std::string& name, const Bytes& b)
   f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 
-void put32(Bytes& b, size_t o, uint32_t v) { rbffuzz::wr32(b.data() + o, v); }
-void put64(Bytes& b, size_t o, uint64_t v)
-{
-  put32(b, o, static_cast<uint32_t>(v));
-  put32(b, o + 4, static_cast<uint32_t>(v >> 32));
-}
+using rbftest::set32;
+using rbftest::set64;
 void putF32(Bytes& b, size_t o, float f)
 {
   uint32_t v;
   std::memcpy(&v, &f, 4);
-  put32(b, o, v);
+  set32(b, o, v);
 }
 void sealed(const std::string& name, Bytes b)
 {
@@ -88,17 +84,17 @@ int main(int argc, char* argv[])
   }
   {
     Bytes b = g;
-    put32(b, 8, 7);
+    set32(b, 8, 7);
     sealed("bad-version.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, 12, 0x04030201u);
+    set32(b, 12, 0x04030201u);
     sealed("bad-big-endian.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, 16, 64);
+    set32(b, 16, 64);
     sealed("bad-header-size.rbf", b);
   }
   {
@@ -113,48 +109,48 @@ int main(int argc, char* argv[])
   }
   {
     Bytes b = g;
-    put64(b, 24, 0xFFFFFFFFull);
+    set64(b, 24, 0xFFFFFFFFull);
     sealed("bad-huge-node-count.rbf", b);
   }
   {
     // Consistent counts for 1.2e9 nodes: must be refused from the file size, not allocated.
     Bytes b(g.begin(), g.begin() + 512);
-    put32(b, 32, 11);
-    put32(b, 36, 24);
+    set32(b, 32, 11);
+    set32(b, 36, 24);
     uint64_t total = 0, n = 1;
     for (int k = 0; k < 24; ++k)
     {
-      put64(b, 192 + 8 * k, k < 11 ? n : 0);
-      put32(b, 384 + 4 * k, 0);
+      set64(b, 192 + 8 * k, k < 11 ? n : 0);
+      set32(b, 384 + 4 * k, 0);
       total += k < 11 ? n : 0;
       n *= 8;
     }
-    put64(b, 24, total);
+    set64(b, 24, total);
     sealed("bad-huge-consistent-counts.rbf", b);
   }
   {
     Bytes b = g;
-    put64(b, 192 + 8, 16);
+    set64(b, 192 + 8, 16);
     sealed("bad-level-count-mismatch.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, 32, 0);
+    set32(b, 32, 0);
     sealed("bad-zero-levels.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, 512, 2);
+    set32(b, 512, 2);
     sealed("bad-child-offset.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, 512 + 32 * (t.nodes.size() - 1), 1); // deepest node points back at level 1
+    set32(b, 512 + 32 * (t.nodes.size() - 1), 1); // deepest node points back at level 1
     sealed("bad-cycle.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, node, 0); // parent loses its children: the rest is orphaned
+    set32(b, node, 0); // parent loses its children: the rest is orphaned
     sealed("bad-orphans.rbf", b);
   }
   {
@@ -189,7 +185,7 @@ int main(int argc, char* argv[])
   }
   {
     Bytes b = g;
-    put32(b, node + 4, 0x0000FFFFu); // vmax 65535 -> 0 and vmin 0 -> ... swapped order
+    set32(b, node + 4, 0x0000FFFFu); // vmax 65535 -> 0 and vmin 0 -> ... swapped order
     b[node + 4] = 0;
     b[node + 5] = 0;
     b[node + 6] = 1;
@@ -197,17 +193,17 @@ int main(int argc, char* argv[])
   }
   {
     Bytes b = g;
-    put64(b, 80, 0x7FF8000000000000ull);
+    set64(b, 80, 0x7FF8000000000000ull);
     sealed("bad-nan-spacing.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, 40, 1000);
+    set32(b, 40, 1000);
     sealed("bad-dims.rbf", b);
   }
   {
     Bytes b = g;
-    put32(b, 148, 5);
+    set32(b, 148, 5);
     sealed("bad-blend.rbf", b);
   }
   {
@@ -217,7 +213,7 @@ int main(int argc, char* argv[])
   }
   {
     Bytes b = r;
-    put32(b, 36, 0);
+    set32(b, 36, 0);
     sealed("bad-log2n-zero.rbf", b);
   }
   // Version 2 (compact nodes): valid files and one per kind of malformation of its own.
@@ -275,7 +271,7 @@ int main(int argc, char* argv[])
     }
     {
       Bytes b = v;
-      put32(b, 20, 32);
+      set32(b, 20, 32);
       sealed("bad-compact-node-size.rbf", b);
     }
     {
