@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The bounds' machinery shared by NodeBounds.cxx (node and tail bounds) and SkipGrid.cxx:
-// intervals, the path frames of the post-order walk, the axis memo and the Bounder, which
+// intervals, the path frames of the post-order walk, a node's Gaussian over a box, the
+// depth terms' bound forms and the Bounder, which
 // bounds F over a node's cell or a virtual sub-box of it. The method and its derivation are
 // in Docs/Reconstruction.md ("Bounds for empty-space skipping"). Private to Core/src.
 #pragma once
@@ -74,86 +75,125 @@ struct AxisFactor
   float eMin, eMax, e1;
 };
 
-/**
- * The axis factors of the nodes met while one leaf's virtual sub-boxes are bounded: boxes of
- * one depth in a row share their intervals on two axes, so most factors repeat (7x on the
- * UNC head). Keyed by node, axis, box depth and the box's cell on that axis (what the
- * interval is made of), valid for one leaf (reset between leaves; the generation stamp
- * makes that O(1)).
- */
-class AxisMemo
-{
-public:
-  void reset()
-  {
-    if (++Gen == 0)
-    {
-      for (Entry& e : Table)
-        e.gen = 0;
-      Gen = 1;
-    }
-    Used = 0;
-  }
-  /// The entry of key: found true with its factor, or a fresh one to fill in.
-  AxisFactor* find(uint64_t key, bool* found)
-  {
-    if (2 * (Used + 1) > Table.size())
-      grow();
-    const size_t mask = Table.size() - 1;
-    for (size_t i = hash(key) & mask;; i = (i + 1) & mask)
-    {
-      Entry& e = Table[i];
-      if (e.gen != Gen)
-      {
-        e.gen = Gen;
-        e.key = key;
-        ++Used;
-        *found = false;
-        return &e.f;
-      }
-      if (e.key == key)
-      {
-        *found = true;
-        return &e.f;
-      }
-    }
-  }
-  /// leak: the interval is the box's clipped to a leaking node's support (leakDepths).
-  /// vd < MaxLevels = 24, so a cell index (< 2^vd) fits its 24 bits.
-  static uint64_t key(uint32_t node, int axis, int vd, int cell, bool leak)
-  {
-    return (static_cast<uint64_t>(node) << 32) | (static_cast<uint64_t>(axis) << 30) |
-      (static_cast<uint64_t>(leak) << 29) | (static_cast<uint64_t>(vd) << 24) |
-      static_cast<uint64_t>(cell);
-  }
+/// One axis of node n's Gaussian over [lo, hi] (the node's cell starts at cellLo, of size
+/// cellSize): single precision, see NodeBounds.cxx.
+AxisFactor axisFactor(
+  const PackedNode& n, int a, double cellLo, double cellSize, double lo, double hi);
 
-private:
-  struct Entry
-  {
-    uint64_t key;
-    uint32_t gen;
-    AxisFactor f;
-  };
-  static size_t hash(uint64_t k) { return static_cast<size_t>((k * 0x9E3779B97F4A7C15ull) >> 20); }
-  void grow()
-  {
-    std::vector<Entry> old;
-    old.swap(Table);
-    Table.assign(std::max<size_t>(1024, 2 * old.size()), Entry{ 0, 0, {} });
-    const size_t mask = Table.size() - 1;
-    for (const Entry& e : old)
-      if (e.gen == Gen)
-        for (size_t i = hash(e.key) & mask;; i = (i + 1) & mask)
-          if (Table[i].gen != Gen)
-          {
-            Table[i] = e;
-            break;
-          }
-  }
-  std::vector<Entry> Table;
-  uint32_t Gen = 1;
-  size_t Used = 0;
+/// g = w0 + w1 phi over the box whose three axes' factors are f.
+inline NodeOverBox combineAxes(const PackedNode& n, const AxisFactor f[3])
+{
+  NodeOverBox r;
+  const double w0 = n.w0, w1 = n.w1, aw = std::fabs(w1);
+  const double phiLo = static_cast<double>(f[0].eMin) * f[1].eMin * f[2].eMin;
+  const double phiHi = static_cast<double>(f[0].eMax) * f[1].eMax * f[2].eMax;
+  r.value =
+    Interval{ w0 + std::min(w1 * phiLo, w1 * phiHi), w0 + std::max(w1 * phiLo, w1 * phiHi) };
+  r.d1[0] = aw * f[0].e1 * f[1].eMax * f[2].eMax;
+  r.d1[1] = aw * f[0].eMax * f[1].e1 * f[2].eMax;
+  r.d1[2] = aw * f[0].eMax * f[1].eMax * f[2].e1;
+  return r;
+}
+
+/// The slots of depth j on a box: their hull, the own node's range, derivative bounds, and
+/// (boxes finer than depth j) each slot's range and neighbour axes (bits x, y, z).
+struct SlotScan
+{
+  Interval hull = Empty, own = Empty;
+  double slope[3] = { 0, 0, 0 }, ownSlope[3] = { 0, 0, 0 };
+  double mag = 0.0;
+  Interval slotValue[8];
+  int slotAxes[8];
+  int slots = 0;
 };
+
+/// Where a box lies against the cells of depth j: its half sizes, the farthest distance
+/// tMax (in depth-j cells, at most 1/2) of its points from the own cell's centre per axis,
+/// depth j's resolution, and whether the box is finer than depth j's cells.
+struct DepthGeometry
+{
+  double half[3], tMax[3], res;
+  bool finer;
+};
+
+/**
+ * T_j over the box per blend mode (1, 4, 8) from its slots (scan) and geometry; centre(b)
+ * gives T_j at the box centre for blend mode index b (called only where the mean-value form
+ * can tighten the hull). The derivation is at Bounder::depthTerm (NodeBounds.cxx).
+ */
+template <typename Centre>
+void finishDepthTerm(const SlotScan& sc, const DepthGeometry& geo, const Centre& centre,
+  Interval out[3])
+{
+  const Interval hull = sc.hull, own = sc.own;
+  const double* half = geo.half;
+  const double* tMax = geo.tMax;
+  out[0] = own;
+  {
+    double w = 0.0;
+    for (int a = 0; a < 3; ++a)
+      w += half[a] * sc.ownSlope[a];
+    if (2.0 * w < own.width())
+    {
+      const double v = centre(0);
+      out[0].intersect(Interval{ v - w, v + w });
+    }
+  }
+  // Weighted form (box inside one half of the depth-j cell per axis): with the partition of
+  // unity, T_j = g_own + sum_{s != own} b_s (g_s - g_own), and 0 <= b_s <= bmax_s on the box:
+  // 8-sample b_s <= prod over s's neighbour axes of s(t_max), 4-sample (face slots only, the
+  // weights' sum >= 1/2) b_s <= 2 s(t_max).
+  Interval weighted[2] = { Empty, Empty };
+  if (geo.finer && !own.empty())
+  {
+    double sMax[3];
+    for (int a = 0; a < 3; ++a)
+      sMax[a] = 2.0 * tMax[a] * tMax[a];
+    for (int b = 0; b < 2; ++b)
+    {
+      Interval w = own;
+      for (int k = 0; k < sc.slots; ++k)
+      {
+        const int axes = sc.slotAxes[k];
+        const int count = (axes & 1) + ((axes >> 1) & 1) + ((axes >> 2) & 1);
+        double bmax;
+        if (b == 0)
+        {
+          if (count != 1)
+            continue; // not a slot of the 4-sample scheme
+          bmax = std::min(1.0, 2.0 * sMax[axes == 1 ? 0 : (axes == 2 ? 1 : 2)]);
+        }
+        else
+        {
+          bmax = 1.0;
+          for (int a = 0; a < 3; ++a)
+            if (axes & (1 << a))
+              bmax *= sMax[a];
+        }
+        const double dlo = sc.slotValue[k].lo - own.hi, dhi = sc.slotValue[k].hi - own.lo;
+        w.lo += std::min(0.0, bmax * dlo);
+        w.hi += std::max(0.0, bmax * dhi);
+      }
+      weighted[b] = w;
+    }
+  }
+  const double r = 0.5 * hull.width();
+  for (int b = 1; b < 3; ++b)
+  {
+    out[b] = hull;
+    if (!weighted[b - 1].empty())
+      out[b].intersect(weighted[b - 1]);
+    const double factor = BlendModes[b] == 8 ? 2.0 : 8.0;
+    double w = 0.0;
+    for (int a = 0; a < 3; ++a)
+      w += half[a] * (factor * 4.0 * tMax[a] * geo.res * r + sc.slope[a]);
+    if (2.0 * w < out[b].width())
+    {
+      const double v = centre(b);
+      out[b].intersect(Interval{ v - w, v + w });
+    }
+  }
+}
 
 /// A box inside a node's cell: the cell itself (vd == the node's depth) or one of its
 /// virtual sub-cells at depth vd, refined where the cell's bound is still wide.
@@ -170,8 +210,6 @@ struct LeakNode
   int depth;
   int cell[3];
 };
-
-struct SlotScan;
 
 class Bounder
 {
@@ -230,34 +268,22 @@ public:
     return all;
   }
 
-  /// Every truncation L >= depth of F over a virtual sub-box of the leaf path[depth] (all
-  /// blend modes); leaks from leafLeaks.
-  /// meeting (if non-null) gets the leaks whose support meets the box: all its sub-boxes
-  /// need (the bounds take the hull of what meets, so a subset that holds those is exact).
-  Interval leafBoxBound(const Frame* path, int depth, const Box& box,
-    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo,
-    std::vector<LeakNode>* meeting) const
-  {
-    return boxBound(path, depth, box, leaks, magnitude, memo, meeting);
-  }
+  /// The nodes deeper than the leaf path[depth] whose blending support meets its cell.
   void leafLeaks(const Frame* path, int depth, std::vector<LeakNode>* out) const
   {
     collectLeaks(path[depth], depth, out);
   }
 
 private:
-  void leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[],
-    AxisMemo* memo = nullptr, std::vector<LeakNode>* meeting = nullptr) const;
+  void leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const;
   Interval refine(const Frame* path, int depth, const Box& box, const std::vector<LeakNode>& leaks,
     double* magnitude, int* budget) const;
   Interval boxBound(const Frame* path, int depth, const Box& box,
-    const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo = nullptr,
-    std::vector<LeakNode>* meeting = nullptr) const;
-  void depthTerm(const Frame* path, const Box& box, int j, Interval out[3], double* magnitude,
-    AxisMemo* memo = nullptr) const;
+    const std::vector<LeakNode>& leaks, double* magnitude) const;
+  void depthTerm(const Frame* path, const Box& box, int j, Interval out[3], double* magnitude) const;
   void collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* out) const;
 
-  void scanSlots(const Frame* path, const Box& box, int j, SlotScan* out, AxisMemo* memo) const;
+  void scanSlots(const Frame* path, const Box& box, int j, SlotScan* out) const;
 
   const Octree& Tree;
   OctreeView View;

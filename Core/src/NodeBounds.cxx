@@ -60,26 +60,6 @@ AxisFactor axisFinish(const AxisArgs& x, float expNear, float expFar)
   return f;
 }
 
-AxisFactor axisFactor(const PackedNode& n, int a, double cellLo, double cellSize, double lo, double hi)
-{
-  const AxisArgs x = axisArgs(n, a, cellLo, cellSize, lo, hi);
-  return axisFinish(x, detail::expNonPositive(x.argNear), detail::expNonPositive(x.argFar));
-}
-
-NodeOverBox combineAxes(const PackedNode& n, const AxisFactor f[3])
-{
-  NodeOverBox r;
-  const double w0 = n.w0, w1 = n.w1, aw = std::fabs(w1);
-  const double phiLo = static_cast<double>(f[0].eMin) * f[1].eMin * f[2].eMin;
-  const double phiHi = static_cast<double>(f[0].eMax) * f[1].eMax * f[2].eMax;
-  r.value =
-    Interval{ w0 + std::min(w1 * phiLo, w1 * phiHi), w0 + std::max(w1 * phiLo, w1 * phiHi) };
-  r.d1[0] = aw * f[0].e1 * f[1].eMax * f[2].eMax;
-  r.d1[1] = aw * f[0].eMax * f[1].e1 * f[2].eMax;
-  r.d1[2] = aw * f[0].eMax * f[1].eMax * f[2].e1;
-  return r;
-}
-
 NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cellSize,
   const double lo[3], const double hi[3])
 {
@@ -99,26 +79,13 @@ NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cell
   return combineAxes(n, f);
 }
 
-/// nodeOverBox through the memo (if any) of the box (vd, cell) it is bounded on.
-NodeOverBox nodeOverBoxMemo(AxisMemo* memo, uint32_t node, const PackedNode& n,
-  const double cellLo[3], double cellSize, const double lo[3], const double hi[3], int vd,
-  const int cell[3], bool leak)
-{
-  if (!memo)
-    return nodeOverBox(n, cellLo, cellSize, lo, hi);
-  AxisFactor f[3];
-  for (int a = 0; a < 3; ++a)
-  {
-    bool found;
-    AxisFactor* e = memo->find(AxisMemo::key(node, a, vd, cell[a], leak), &found);
-    if (!found)
-      *e = axisFactor(n, a, cellLo[a], cellSize, lo[a], hi[a]);
-    f[a] = *e;
-  }
-  return combineAxes(n, f);
-}
-
 } // namespace
+
+AxisFactor axisFactor(const PackedNode& n, int a, double cellLo, double cellSize, double lo, double hi)
+{
+  const AxisArgs x = axisArgs(n, a, cellLo, cellSize, lo, hi);
+  return axisFinish(x, detail::expNonPositive(x.argNear), detail::expNonPositive(x.argFar));
+}
 
 /**
  * Depth j's term T_j (j <= the node's depth) over a box, per blend mode (1, 4, 8).
@@ -131,19 +98,7 @@ NodeOverBox nodeOverBoxMemo(AxisMemo* memo, uint32_t node, const PackedNode& n,
  * renormalised 4-sample ones at most 8|s'_k| (their sum is >= 1/2), with |s'_k| = 4 t res_j at
  * distance t (in depth-j cells) from the cell centre; 1-sample has the own node only.
  */
-/// The slots of depth j on a box: their hull, the own node's range, derivative bounds.
-struct SlotScan
-{
-  Interval hull = Empty, own = Empty;
-  double slope[3] = { 0, 0, 0 }, ownSlope[3] = { 0, 0, 0 };
-  double mag = 0.0;
-  Interval slotValue[8];
-  int slotAxes[8];
-  int slots = 0;
-};
-
-void Bounder::scanSlots(
-  const Frame* path, const Box& box, int j, SlotScan* out, AxisMemo* memo) const
+void Bounder::scanSlots(const Frame* path, const Box& box, int j, SlotScan* out) const
 {
   const Frame& at = path[j];
   const double size = 1.0 / static_cast<double>(1 << box.vd);
@@ -187,8 +142,7 @@ void Bounder::scanSlots(
         }
         const double cl[3] = { (at.cell[0] + dx) * cellSize, (at.cell[1] + dy) * cellSize,
           (at.cell[2] + dz) * cellSize };
-        const NodeOverBox g =
-          nodeOverBoxMemo(memo, m, Tree.nodes[m], cl, cellSize, lo, hi, box.vd, box.cell, false);
+        const NodeOverBox g = nodeOverBox(Tree.nodes[m], cl, cellSize, lo, hi);
         hull.include(g.value);
         if (j < box.vd && axes != 0)
         {
@@ -207,108 +161,37 @@ void Bounder::scanSlots(
       }
 }
 
-void Bounder::depthTerm(const Frame* path, const Box& box, int j, Interval out[3],
-  double* magnitude, AxisMemo* memo) const
+void Bounder::depthTerm(
+  const Frame* path, const Box& box, int j, Interval out[3], double* magnitude) const
 {
   const Frame& at = path[j];
   const double res = static_cast<double>(1 << j);
   const double size = 1.0 / static_cast<double>(1 << box.vd);
   const double cellSize = 1.0 / res;
-  double lo[3], hi[3], centre[3], half[3];
+  DepthGeometry geo;
+  geo.res = res;
+  geo.finer = j < box.vd;
+  double centre[3];
   for (int a = 0; a < 3; ++a)
   {
-    lo[a] = box.cell[a] * size;
-    hi[a] = lo[a] + size;
-    centre[a] = lo[a] + 0.5 * size;
-    half[a] = 0.5 * size;
-  }
-  // Slots that can carry weight on the box: the own cell and, per axis, the neighbour on the
-  // box's side of the depth-j cell centre; both sides when the box is the depth-j cell.
-  double tMax[3];
-  for (int a = 0; a < 3; ++a)
-  {
+    const double lo = box.cell[a] * size, hi = lo + size;
+    centre[a] = lo + 0.5 * size;
+    geo.half[a] = 0.5 * size;
+    // Slots that can carry weight on the box: the own cell and, per axis, the neighbour on
+    // the box's side of the depth-j cell centre; both sides when the box is the depth-j cell.
     const double c0 = (at.cell[a] + 0.5) * cellSize;
-    tMax[a] = j == box.vd
+    geo.tMax[a] = j == box.vd
       ? 0.5
-      : std::min(0.5, std::max(std::fabs(lo[a] - c0), std::fabs(hi[a] - c0)) * res);
+      : std::min(0.5, std::max(std::fabs(lo - c0), std::fabs(hi - c0)) * res);
   }
   const Vec3 u = make_vec3(
     static_cast<float>(centre[0]), static_cast<float>(centre[1]), static_cast<float>(centre[2]));
   SlotScan sc;
-  scanSlots(path, box, j, &sc, memo);
-  const Interval hull = sc.hull, own = sc.own;
-  const double* slope = sc.slope;
-  const double* ownSlope = sc.ownSlope;
-  const double mag = sc.mag;
-  const Interval* slotValue = sc.slotValue;
-  const int* slotAxes = sc.slotAxes;
-  const int slots = sc.slots;
-  *magnitude += mag;
-  out[0] = own;
-  {
-    double w = 0.0;
-    for (int a = 0; a < 3; ++a)
-      w += half[a] * ownSlope[a];
-    if (2.0 * w < own.width())
-    {
-      const double v = evaluateRange(View, u, j, j, 1, nullptr);
-      out[0].intersect(Interval{ v - w, v + w });
-    }
-  }
-  // Weighted form (box inside one half of the depth-j cell per axis): with the partition of
-  // unity, T_j = g_own + sum_{s != own} b_s (g_s - g_own), and 0 <= b_s <= bmax_s on the box:
-  // 8-sample b_s <= prod over s's neighbour axes of s(t_max), 4-sample (face slots only, the
-  // weights' sum >= 1/2) b_s <= 2 s(t_max).
-  Interval weighted[2] = { Empty, Empty };
-  if (j < box.vd && !own.empty())
-  {
-    double sMax[3];
-    for (int a = 0; a < 3; ++a)
-      sMax[a] = 2.0 * tMax[a] * tMax[a];
-    for (int b = 0; b < 2; ++b)
-    {
-      Interval w = own;
-      for (int k = 0; k < slots; ++k)
-      {
-        const int axes = slotAxes[k];
-        const int count = (axes & 1) + ((axes >> 1) & 1) + ((axes >> 2) & 1);
-        double bmax;
-        if (b == 0)
-        {
-          if (count != 1)
-            continue; // not a slot of the 4-sample scheme
-          bmax = std::min(1.0, 2.0 * sMax[axes == 1 ? 0 : (axes == 2 ? 1 : 2)]);
-        }
-        else
-        {
-          bmax = 1.0;
-          for (int a = 0; a < 3; ++a)
-            if (axes & (1 << a))
-              bmax *= sMax[a];
-        }
-        const double dlo = slotValue[k].lo - own.hi, dhi = slotValue[k].hi - own.lo;
-        w.lo += std::min(0.0, bmax * dlo);
-        w.hi += std::max(0.0, bmax * dhi);
-      }
-      weighted[b] = w;
-    }
-  }
-  const double r = 0.5 * hull.width();
-  for (int b = 1; b < 3; ++b)
-  {
-    out[b] = hull;
-    if (!weighted[b - 1].empty())
-      out[b].intersect(weighted[b - 1]);
-    const double factor = BlendModes[b] == 8 ? 2.0 : 8.0;
-    double w = 0.0;
-    for (int a = 0; a < 3; ++a)
-      w += half[a] * (factor * 4.0 * tMax[a] * res * r + slope[a]);
-    if (2.0 * w < out[b].width())
-    {
-      const double v = evaluateRange(View, u, j, j, BlendModes[b], nullptr);
-      out[b].intersect(Interval{ v - w, v + w });
-    }
-  }
+  scanSlots(path, box, j, &sc);
+  *magnitude += sc.mag;
+  finishDepthTerm(
+    sc, geo, [&](int b) { return static_cast<double>(evaluateRange(View, u, j, j, BlendModes[b], nullptr)); },
+    out);
 }
 
 /**
@@ -360,8 +243,7 @@ void Bounder::collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* o
 
 /// Per depth below a leaf, the hull of 0 and the leaking nodes' g over the box: the box's
 /// own slot is missing there, so each deeper T_j lies in it.
-void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[],
-  AxisMemo* memo, std::vector<LeakNode>* meeting) const
+void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const
 {
   const double size = 1.0 / static_cast<double>(1 << box.vd);
   double lo[3], hi[3];
@@ -386,10 +268,7 @@ void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Int
     }
     if (!meets)
       continue;
-    if (meeting)
-      meeting->push_back(m);
-    const NodeOverBox g =
-      nodeOverBoxMemo(memo, m.node, Tree.nodes[m.node], cl, cs, slo, shi, box.vd, box.cell, true);
+    const NodeOverBox g = nodeOverBox(Tree.nodes[m.node], cl, cs, slo, shi);
     deeper[m.depth].include(g.value);
     deeper[m.depth].include(0.0);
   }
@@ -401,15 +280,14 @@ void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Int
  * slot is missing there, so each deeper T_j lies in the hull of 0 and their g over the box.
  */
 Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
-  const std::vector<LeakNode>& leaks, double* magnitude, AxisMemo* memo,
-  std::vector<LeakNode>* meeting) const
+  const std::vector<LeakNode>& leaks, double* magnitude) const
 {
   Interval sum[3] = { { 0, 0 }, { 0, 0 }, { 0, 0 } };
   double mag = 0.0;
   for (int j = 0; j <= depth; ++j)
   {
     Interval t[3];
-    depthTerm(path, box, j, t, &mag, memo);
+    depthTerm(path, box, j, t, &mag);
     for (int b = 0; b < 3; ++b)
     {
       sum[b].lo += t[b].lo;
@@ -422,7 +300,7 @@ Interval Bounder::boxBound(const Frame* path, int depth, const Box& box,
   if (!leaks.empty())
   {
     Interval deeper[MaxLevels];
-    leakDepths(box, leaks, deeper, memo, meeting);
+    leakDepths(box, leaks, deeper);
     for (int b = 1; b < 3; ++b)
     {
       Interval s = sum[b];

@@ -9,9 +9,8 @@
 //     strictly inside their leaf's, and more cells miss a visible range than leaves do;
 //  3. bookkeeping: new node bounds drop the grids, a truncation the finer ones, bad
 //     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid;
-//  4. the per-leaf axis memo changes nothing: the grid without it is the same bit for bit;
-//  5. rbf::renderMemory / plannedRenderMemory count the bytes the vectors hold;
-//  6. the 8-bit codes, densely: on the fit, every cell of every grid depth holds F at a
+//  4. rbf::renderMemory / plannedRenderMemory count the bytes the vectors hold;
+//  5. the 8-bit codes, densely: on the fit, every cell of every grid depth holds F at a
 //     4^3 lattice inside it (faces included) for 1-, 4- and 8-sample blending truncated at
 //     the cell's depth and in full, exact evaluator; each cell's codes are ordered and decode
 //     as the node codes code * 257 do.
@@ -132,16 +131,6 @@ long denseViolations(const rbf::Octree& t, int n, long* checked)
   return bad;
 }
 
-/// The grid of depth g made afresh without the axis memo equals t's (made with it).
-bool sameWithoutMemo(const rbf::Octree& t, int g)
-{
-  rbf::Octree c = t;
-  rbf::BoundsControl plain;
-  plain.memoise = false;
-  return rbf::computeSkipGrid(c, g, plain) && c.skipGridDepth == t.skipGridDepth &&
-    c.skipGrid == t.skipGrid;
-}
-
 } // namespace
 
 int main()
@@ -149,7 +138,6 @@ int main()
   // 1 on random octrees, every grid depth the cube allows.
   {
     long bad = 0, checked = 0;
-    int memoSame = 0, memoRuns = 0;
     for (unsigned seed = 1; seed <= 3; ++seed)
       for (double p : { 0.3, 0.8 })
       {
@@ -160,16 +148,11 @@ int main()
         {
           RBF_CHECK(rbf::computeSkipGrid(t, g));
           RBF_CHECK(t.skipGridDepth == g && t.skipGrid.size() == rbf::skipGridOffset(g + 1));
-          memoSame += sameWithoutMemo(t, g);
-          ++memoRuns;
           bad += violations(t, rbftest::samplePoints(t, seed * 7 + g, 300, 1), &checked);
         }
       }
-    std::printf("random trees: %ld of %ld values outside their grid cell's bound; %d of %d "
-                "grids the same without the axis memo\n",
-      bad, checked, memoSame, memoRuns);
+    std::printf("random trees: %ld of %ld values outside their grid cell's bound\n", bad, checked);
     RBF_CHECK(bad == 0);
-    RBF_CHECK(memoSame == memoRuns);
     RBF_CHECK(checked > 10000);
   }
 
@@ -180,7 +163,6 @@ int main()
   RBF_CHECK(rbf::ensureSkipGrid(t));
   const int g = t.skipGridDepth;
   RBF_CHECK(g == rbf::defaultSkipGridDepth(t) && g >= 2);
-  RBF_CHECK(sameWithoutMemo(t, g)); // the fit has shallow leaves: the memo is used
   {
     long checked = 0;
     const long bad = violations(t, rbftest::samplePoints(t, 5, 4000, 1), &checked);
@@ -322,7 +304,7 @@ int main()
     RBF_CHECK(monotone && calls >= 2 && last == 1.0);
   }
 
-  // 5. Render memory: what the tree holds, and what a renderer will hold before the
+  // 4. Render memory: what the tree holds, and what a renderer will hold before the
   // structures are made, against byte counts of the vectors and the pyramid's cell count.
   {
     rbf::Octree m = t;

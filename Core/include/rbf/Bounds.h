@@ -18,11 +18,6 @@ namespace rbf
 struct BoundsControl
 {
   std::function<bool(double fraction)> progress;
-  /// computeSkipGrid: reuse the per-axis Gaussian factors that a leaf's sub-boxes share
-  /// (the same grid bit for bit; about 15 % less time on the UNC head, one thread 5.3 ->
-  /// 4.4 s). Default true; false computes each afresh (what core.TestSkipGrid compares
-  /// against).
-  bool memoise = true;
 };
 
 /**
