@@ -6,6 +6,12 @@
 //
 //   SkipGridBenchmark FILE.rbf... [--depths 5,6,7] [--reps N] [--scene REC.rbfscene]
 //
+// First, per file, what a renderer makes when it loads the octree (vtkRBFVolumeMapper's
+// UpdateOctree and the first frame): reading the file (the compact nodes decoded), the skip
+// grid at the default depth (both backends), and what the CUDA backend adds on the host: the
+// tail bounds and the node terms it uploads (the CPU backend makes tails only for octrees
+// deeper than its descent cache). Median wall and process CPU seconds of --reps runs.
+//
 // --scene: also render that recorded frame (RenderBenchmark --record DIR writes them; its
 //      octree must be FILE.rbf's, the first file) on the CPU backend with the grid of each
 //      depth (0: none), --reps times each, interleaved, and print the median wall and process
@@ -17,9 +23,11 @@
 // default (OMP_NUM_THREADS). Prints the wall time and the process CPU time of each build.
 // VTK-free.
 #include "rbf/Bounds.h"
+#include "rbf/Evaluate.h"
 #include "rbf/FileFormat.h"
 #include "rbf/RayMarch.h"
 #include "rbf/Render.h"
+#include "rbf/RenderMemory.h"
 #include "rbf/SceneRecord.h"
 
 #include <algorithm>
@@ -27,6 +35,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,6 +59,81 @@ double median(std::vector<double> v)
 {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
+}
+// The machine's load average over the last minute (the VM is shared): /proc/loadavg.
+std::string loadAverage()
+{
+  std::string s = "unknown";
+  if (FILE* f = std::fopen("/proc/loadavg", "r"))
+  {
+    char buf[64] = { 0 };
+    if (std::fscanf(f, "%63s", buf) == 1)
+      s = buf;
+    std::fclose(f);
+  }
+  return s;
+}
+
+/// Median wall and CPU seconds of reps runs of f (setup() before each, untimed).
+void timeRuns(int reps, const std::function<void()>& setup, const std::function<bool()>& f,
+  double* wall, double* cpu, bool* ok)
+{
+  std::vector<double> w, c;
+  for (int r = 0; r < reps; ++r)
+  {
+    setup();
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpuSeconds();
+    *ok = f() && *ok;
+    c.push_back(cpuSeconds() - c0);
+    w.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  *wall = median(w);
+  *cpu = median(c);
+}
+
+/// The load table's rows for one file (see the header).
+void loadTable(const std::string& path, int reps)
+{
+  const std::string name = path.substr(path.find_last_of('/') + 1);
+  rbf::Octree tree;
+  std::string err;
+  bool ok = true;
+  double rw, rc;
+  timeRuns(reps, [&]() { tree = rbf::Octree(); },
+    [&]() { return rbf::readOctree(path, tree, 0, &err); }, &rw, &rc, &ok);
+  if (!ok)
+  {
+    std::printf("| %s | skipped: %s | | | |\n", name.c_str(), err.c_str());
+    return;
+  }
+  const int levels = tree.levels();
+  double gw, gc, tw, tc, nw, nc;
+  rbf::Octree t = tree;
+  timeRuns(reps, [&]() { t.skipGrid.clear(); t.skipGridDepth = -1; },
+    [&]() { return rbf::ensureSkipGrid(t); }, &gw, &gc, &ok);
+  timeRuns(reps, [&]() { t.tails.clear(); }, [&]() { return rbf::ensureTailBounds(t); }, &tw,
+    &tc, &ok);
+  std::vector<rbf::NodeTerm> terms(tree.nodes.size());
+  const rbf::OctreeView view = t.view();
+  timeRuns(reps, []() {}, [&]() { rbf::computeNodeTerms(view, terms.data()); return true; }, &nw,
+    &nc, &ok);
+  const bool cpuTails = rbf::tailBoundsWanted(false, levels);
+  auto row = [&](const char* part, double w, double c) {
+    std::printf("| %s | %s | %.3f | %.3f |\n", name.c_str(), part, w, c);
+  };
+  row("read (decode nodes)", rw, rc);
+  char grid[64];
+  std::snprintf(grid, sizeof grid, "skip grid, depth %d", t.skipGridDepth);
+  row(grid, gw, gc);
+  row(cpuTails ? "tail bounds (both backends)" : "tail bounds (CUDA only)", tw, tc);
+  row("node terms (CUDA only)", nw, nc);
+  row("CPU backend, in all", rw + gw + (cpuTails ? tw : 0.0), rc + gc + (cpuTails ? tc : 0.0));
+  row("CUDA backend, host, in all", rw + gw + tw + nw, rc + gc + tc + nc);
+  std::printf("(%zu nodes, %d levels, load average %s)\n", tree.nodes.size(), levels,
+    loadAverage().c_str());
+  if (!ok)
+    std::printf("a pass failed: %s\n", err.c_str());
 }
 
 bool replayScene(
@@ -176,7 +260,11 @@ int main(int argc, char** argv)
 #else
   const int threads = 1;
 #endif
-  std::printf("# SkipGridBenchmark: median of %d builds, %d threads\n", reps, threads);
+  std::printf("# SkipGridBenchmark: load, median of %d runs, %d threads\n", reps, threads);
+  std::printf("| octree | part | wall s | CPU s |\n|---|---|---|---|\n");
+  for (const std::string& path : files)
+    loadTable(path, reps);
+  std::printf("\n# grids: median of %d builds, %d threads\n", reps, threads);
   std::printf(
     "| octree | nodes | node MiB | depth | build s (wall) | build CPU s | grid MiB | %% of nodes | "
     "finest cells invisible above 5 / 10 / 20 %% |\n|---|---|---|---|---|---|---|---|---|\n");
