@@ -64,14 +64,19 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
  * skipGridWindowFor's window, tree.skipGridWindow), conservative bounds of F over every
  * cell of depth d, for 1-, 4- and 8-sample blending and F truncated at d or
  * deeper. Under an octree node of depth d the cell's bound is the node's; inside a
- * shallower leaf the leaf's cell is split into virtual sub-cells where its bound is still
- * wide (over 2 % of the data range) and each part is bounded on its own (the node bounds'
- * machinery) and intersected with the leaf's bound, down to one depth below the finest
- * grid (where the cube allows, at most 8); such a cell keeps the hull of its eight halves'
- * bounds where that is tighter (8x the memory stays unspent for most of the gain). A
+ * shallower leaf every box one depth below the finest grid (where the cube allows, at most
+ * 8) is bounded on its own by the node bounds' forms (per depth the slots' hull, the
+ * weighted and the mean-value forms, plus the deeper nodes that leak in) and intersected
+ * with the leaf's bound, and each coarser cell inside the leaf keeps the hull of its eight
+ * halves where that is tighter than the leaf's (8x the memory of the boxes stays unspent
+ * for most of the gain). The boxes' Gaussian factors come from per-node tables over the
+ * columns of the box lattice (each Gaussian is separable): no exponential per box. A
  * renderer's acceleration, not part of the file: the mapper calls ensureSkipGrid once per
  * input after the node bounds (computeConservativeBounds clears it). Progress and stop as
- * for the other passes; stopped, the tree has no grid.
+ * for the other passes; stopped, the tree has no grid. Work memory: 16 bytes per cell of
+ * the pyramid down to the box depth (34 MiB for a grid of depth 6) and per column that a
+ * node of depth j above the box depth reaches (6 x 2^(box depth - j) of them; 27 MiB for
+ * the UNC head's 190.6K RBFs).
  */
 bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl());
 
@@ -96,8 +101,8 @@ inline int skipGridDepthFor(const Octree& tree, int wanted)
 
 /// The finest grid depth renderers ask for unless told otherwise (vtkRBFVolumeMapper's
 /// SkipGridDepth): 64^3 cells, 585 KiB with the coarser grids (3.7 % of the UNC head's
-/// nodes at 499K RBFs, 9.8 % at 190.6K), bounded from 128^3 boxes (Docs/Rendering.md, "Skip
-/// grid depth and code width").
+/// 32-byte nodes at 499K RBFs, 9.8 % at 190.6K), bounded from 128^3 boxes
+/// (Docs/Rendering.md, "Skip grid depth and code width").
 constexpr int preferredSkipGridDepth = 6;
 
 /// The finest grid depth renderers use by default: preferredSkipGridDepth, at most
@@ -109,8 +114,8 @@ inline int defaultSkipGridDepth(const Octree& tree)
 
 /// computeSkipGrid at skipGridDepthFor(tree, depth) unless the tree already has that grid.
 /// The finest depth trades memory and the time to make the grid for frame time: each step
-/// down is 8x fewer cells (7: 4.6 MiB, 6: 585 KiB, 5: 73 KiB) made about 8x faster
-/// (Docs/Rendering.md has the frame times).
+/// down is 8x fewer cells (7: 4.6 MiB, 6: 585 KiB, 5: 73 KiB) made 3.5-7x faster
+/// (Docs/Rendering.md has the times).
 inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl())
 {
   const int d = skipGridDepthFor(tree, depth);
