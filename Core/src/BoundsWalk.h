@@ -280,7 +280,8 @@ private:
     double* magnitude, int* budget) const;
   Interval boxBound(const Frame* path, int depth, const Box& box,
     const std::vector<LeakNode>& leaks, double* magnitude) const;
-  void depthTerm(const Frame* path, const Box& box, int j, Interval out[3], double* magnitude) const;
+  void depthTerm(
+    const Frame* path, const Box& box, int j, Interval out[3], double* magnitude) const;
   void collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* out) const;
 
   void scanSlots(const Frame* path, const Box& box, int j, SlotScan* out) const;

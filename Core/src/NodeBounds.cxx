@@ -81,7 +81,8 @@ NodeOverBox nodeOverBox(const PackedNode& n, const double cellLo[3], double cell
 
 } // namespace
 
-AxisFactor axisFactor(const PackedNode& n, int a, double cellLo, double cellSize, double lo, double hi)
+AxisFactor axisFactor(
+  const PackedNode& n, int a, double cellLo, double cellSize, double lo, double hi)
 {
   const AxisArgs x = axisArgs(n, a, cellLo, cellSize, lo, hi);
   return axisFinish(x, detail::expNonPositive(x.argNear), detail::expNonPositive(x.argFar));
@@ -189,9 +190,9 @@ void Bounder::depthTerm(
   SlotScan sc;
   scanSlots(path, box, j, &sc);
   *magnitude += sc.mag;
-  finishDepthTerm(
-    sc, geo, [&](int b) { return static_cast<double>(evaluateRange(View, u, j, j, BlendModes[b], nullptr)); },
-    out);
+  auto centreValue = [&](int b)
+  { return static_cast<double>(evaluateRange(View, u, j, j, BlendModes[b], nullptr)); };
+  finishDepthTerm(sc, geo, centreValue, out);
 }
 
 /**
@@ -243,7 +244,8 @@ void Bounder::collectLeaks(const Frame& own, int depth, std::vector<LeakNode>* o
 
 /// Per depth below a leaf, the hull of 0 and the leaking nodes' g over the box: the box's
 /// own slot is missing there, so each deeper T_j lies in it.
-void Bounder::leakDepths(const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const
+void Bounder::leakDepths(
+  const Box& box, const std::vector<LeakNode>& leaks, Interval deeper[]) const
 {
   const double size = 1.0 / static_cast<double>(1 << box.vd);
   double lo[3], hi[3];

@@ -109,7 +109,6 @@ public:
       start(i, a);
   }
   const Column* data() const { return Columns.data(); }
-  size_t bytes() const { return Columns.size() * sizeof(Column); }
 
 private:
   size_t span(int j) const { return size_t(2) << (G - j); }
@@ -248,7 +247,8 @@ LeafBoxes::LeafBoxes(const Octree& t, const NodeColumns& c, const Bounder& bound
       {
         const double lo = static_cast<double>(origin[a] + x) * size, hi = lo + size;
         const double slo = std::max(lo, cl - 0.5 * cs), shi = std::min(hi, cl + 1.5 * cs);
-        LeakColumn& lc = leakColumns[(3 * k + static_cast<size_t>(a)) * un + static_cast<size_t>(x)];
+        LeakColumn& lc =
+          leakColumns[(3 * k + static_cast<size_t>(a)) * un + static_cast<size_t>(x)];
         lc.meets = slo < shi;
         if (lc.meets)
           lc.f = axisFactor(tree.nodes[m.node], a, cl, cs, slo, shi);

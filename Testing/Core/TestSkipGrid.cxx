@@ -9,8 +9,10 @@
 //     strictly inside their leaf's, and more cells miss a visible range than leaves do;
 //  3. bookkeeping: new node bounds drop the grids, a truncation the finer ones, bad
 //     depths give none, ensureSkipGrid is idempotent, a stopped pass leaves no grid;
-//  4. rbf::renderMemory / plannedRenderMemory count the bytes the vectors hold;
-//  5. the 8-bit codes, densely: on the fit, every cell of every grid depth holds F at a
+//  4. composed bottom-up: on the fit, a cell of a coarser grid inside a shallower leaf lies
+//     within the hull of its eight halves (the finest boxes are what is bounded);
+//  5. rbf::renderMemory / plannedRenderMemory count the bytes the vectors hold;
+//  6. the 8-bit codes, densely: on the fit, every cell of every grid depth holds F at a
 //     4^3 lattice inside it (faces included) for 1-, 4- and 8-sample blending truncated at
 //     the cell's depth and in full, exact evaluator; each cell's codes are ordered and decode
 //     as the node codes code * 257 do.
@@ -224,6 +226,45 @@ int main()
     RBF_CHECK(gridMisses > nodeMisses);
   }
 
+  // 4. Coarser cells inside shallower leaves: within the hull of their halves.
+  {
+    const rbf::OctreeView v = t.view();
+    long composed = 0, outside = 0;
+    for (int d = 1; d < g; ++d)
+    {
+      const int res = 1 << d;
+      auto code = [&](int depth, int x, int y, int z) {
+        const size_t r = size_t(1) << depth;
+        return v.skipGrid[rbf::skipGridOffset(depth) + (size_t(z) * r + size_t(y)) * r +
+          size_t(x)];
+      };
+      for (int z = 0; z < res; ++z)
+        for (int y = 0; y < res; ++y)
+          for (int x = 0; x < res; ++x)
+          {
+            const rbf::Vec3 c =
+              rbf::make_vec3((x + 0.5f) / res, (y + 0.5f) / res, (z + 0.5f) / res);
+            if (rbf::locate(v, c, d).depth >= d)
+              continue; // under a node of this depth: the node's codes
+            int lo = 255, hi = 0;
+            for (int k = 0; k < 8; ++k)
+            {
+              const uint16_t q =
+                code(d + 1, 2 * x + (k & 1), 2 * y + ((k >> 1) & 1), 2 * z + (k >> 2));
+              lo = std::min(lo, q & 0xFF);
+              hi = std::max(hi, q >> 8);
+            }
+            const uint16_t q = code(d, x, y, z);
+            ++composed;
+            outside += (q & 0xFF) < lo || (q >> 8) > hi;
+          }
+    }
+    std::printf("fit grid: %ld coarser cells inside shallower leaves, %ld outside their halves' "
+                "hull\n",
+      composed, outside);
+    RBF_CHECK(composed > 0 && outside == 0);
+  }
+
   // 3. Bookkeeping.
   {
     rbf::Octree a = t;
@@ -304,7 +345,7 @@ int main()
     RBF_CHECK(monotone && calls >= 2 && last == 1.0);
   }
 
-  // 4. Render memory: what the tree holds, and what a renderer will hold before the
+  // 5. Render memory: what the tree holds, and what a renderer will hold before the
   // structures are made, against byte counts of the vectors and the pyramid's cell count.
   {
     rbf::Octree m = t;
