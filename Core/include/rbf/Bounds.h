@@ -114,7 +114,7 @@ inline int defaultSkipGridDepth(const Octree& tree)
 
 /// computeSkipGrid at skipGridDepthFor(tree, depth) unless the tree already has that grid.
 /// The finest depth trades memory and the time to make the grid for frame time: each step
-/// down is 8x fewer cells (7: 4.6 MiB, 6: 585 KiB, 5: 73 KiB) made 3.5-7x faster
+/// down is 8x fewer cells (7: 4.6 MiB, 6: 585 KiB, 5: 73 KiB) made 4-6x faster
 /// (Docs/Rendering.md has the times).
 inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control = BoundsControl())
 {
