@@ -116,6 +116,11 @@ bool quantizeLevelWeights(PackedNode* nodes, size_t count)
 {
   double m0, m1;
   maxWeights(nodes, count, m0, m1);
+  return quantizeLevelWeights(nodes, count, m0, m1);
+}
+
+bool quantizeLevelWeights(PackedNode* nodes, size_t count, double m0, double m1)
+{
   const int e0 = weightExponent(m0), e1 = weightExponent(m1);
   if (e0 > WeightExpMax || e1 > WeightExpMax)
     return false;

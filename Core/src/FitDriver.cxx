@@ -59,7 +59,8 @@ void subdivide(const Setup& S, const Rule& rule, int d, const std::vector<NodeEr
         continue;
       if (!rule(nodeErr[i], d))
       {
-        out.saturated = false;
+        if (anchoredHere(S, ps.cells[i], d))
+          out.saturated = false;
         continue;
       }
       tree.nodes[ps.levelBegin + i].firstChild =
@@ -74,6 +75,109 @@ void subdivide(const Setup& S, const Rule& rule, int d, const std::vector<NodeEr
   tree.nodes.resize(tree.nodes.size() + next.size(), PackedNode{});
   ps.cells.swap(next);
   ps.pend.swap(nextPend);
+}
+
+/// Puts the depth's weights on the compact lattice: each level's exponents are those of
+/// its largest weights (a distributed piece reduces them over the nodes the pieces count,
+/// so that every piece uses the whole fit's). False when they are beyond the lattice.
+bool quantizeLevel(const Setup& S, int d, Octree& tree, const PassState& ps, bool failed)
+{
+  PackedNode* nodes = tree.nodes.data() + ps.levelBegin;
+  const size_t count = ps.cells.size();
+  if (!S.dist || d < S.firstLocal)
+    return failed || compact::quantizeLevelWeights(nodes, count);
+  double m[2] = { 0, 0 };
+  for (size_t i = 0; i < count && !failed; ++i)
+    if (anchoredHere(S, ps.cells[i], d))
+    {
+      m[0] = std::max(m[0], std::fabs(static_cast<double>(nodes[i].w0)));
+      m[1] = std::max(m[1], std::fabs(static_cast<double>(nodes[i].w1)));
+    }
+  if (!reduce(S, m, 2, FitControl::ReduceOp::Max))
+    return false;
+  return failed || compact::quantizeLevelWeights(nodes, count, m[0], m[1]);
+}
+
+/**
+ * Steps 1-3 of depth d: residuals, node fits, error pass. A distributed piece that failed
+ * (`failed`, or failing here) skips the work but still takes part in the depth's
+ * reductions; false (with *err) only without pieces, or when a reduction failed.
+ */
+bool fitLevel(const Setup& S, const Rule& rule, const Bracket& bracket, int d, double rootConst,
+  Octree& tree, PassState& ps, LevelCells& lc, std::vector<float>& recon,
+  std::vector<NodeError>& nodeErr, bool& failed, std::string* err)
+{
+  if (!failed)
+  {
+    markCells(S, ps.cells, d, lc);
+    // 1. Residuals at this level's sample positions: pyramid - F_{<d}.
+    computeResiduals(S, tree, lc);
+    // 2. Fit every node of this depth (independent: deterministic for any thread count).
+    failed = !fitLevelNodes(S, ps, lc, recon, rootConst, tree);
+    if (failed && !S.dist)
+      return false;
+  }
+  // Compact: the level's weights onto the lattice before anything measures or builds on
+  // them, so every error below (and every finer level's residual) is the stored function's.
+  if (S.params.encoding == NodeEncoding::Compact && !quantizeLevel(S, d, tree, ps, failed))
+  {
+    if (err)
+      *err = "weights beyond the compact encoding's range (32767 * 2^112): fit with the "
+             "32-byte encoding";
+    if (!S.dist)
+      return false;
+    failed = true;
+  }
+  // 3. Error pass on the full-resolution samples.
+  if (!failed && !levelErrorPass(S, rule, bracket, tree, lc, ps, recon, nodeErr))
+  {
+    if (!S.dist)
+      return false;
+    failed = true;
+  }
+  if (S.dist && d < S.firstLocal)
+  {
+    // The shallow depths' decisions are every piece's: the error sums over the owned boxes.
+    const size_t n = ps.cells.size();
+    nodeErr.resize(n);
+    std::vector<double> sums(2 * n), mx(n);
+    for (size_t i = 0; i < n; ++i)
+    {
+      sums[2 * i] = nodeErr[i].sse;
+      sums[2 * i + 1] = nodeErr[i].count;
+      mx[i] = nodeErr[i].maxAbs;
+    }
+    if (!reduce(S, sums.data(), sums.size(), FitControl::ReduceOp::Sum) ||
+      !reduce(S, mx.data(), n, FitControl::ReduceOp::Max))
+      return false;
+    for (size_t i = 0; i < n; ++i)
+      nodeErr[i] = NodeError{ sums[2 * i], mx[i], sums[2 * i + 1] };
+  }
+  return true;
+}
+
+/**
+ * The end of a distributed piece's depth d: one reduction of whether any piece failed,
+ * whether any decision depended on lambda's place in the bracket, the new depth's nodes
+ * and whether a node could still have been subdivided; false (with *err) when any failed.
+ */
+bool syncDepth(const Setup& S, int d, const PassState& ps, bool failed, bool unstable,
+  bool& stable, PassResult& out, std::string* err)
+{
+  const bool shared = d + 1 < S.firstLocal; // every piece has all the new nodes
+  double v[4] = { failed ? 1.0 : 0.0, unstable ? 1.0 : 0.0, 0.0, out.saturated ? 0.0 : 1.0 };
+  for (size_t i = 0; i < ps.cells.size() && !shared; ++i)
+    v[2] += anchoredHere(S, ps.cells[i], d + 1) ? 1.0 : 0.0;
+  if (!reduce(S, v, 4, FitControl::ReduceOp::Sum) || v[0] > 0)
+  {
+    if (err && err->empty())
+      *err = failed ? "aborted" : "another piece of the distributed fit failed";
+    return false;
+  }
+  stable = stable && v[1] == 0;
+  out.nodes += shared ? ps.cells.size() : static_cast<uint64_t>(v[2]);
+  out.saturated = v[3] == 0;
+  return true;
 }
 
 } // namespace
@@ -104,47 +208,30 @@ bool fitPass(const Setup& S, const Rule& rule, PassResult& out, std::vector<floa
     firstDepth = resume->depth;
     ps.pend = resume->pend;
     ps.postponed = resume->postponed;
+    out.nodes = resume->wholeNodes;
   }
   else
   {
     tree.nodes.push_back(PackedNode{});
     if (!S.lowMemory)
       std::fill(recon.begin(), recon.end(), 0.0f);
+    out.nodes = 1;
   }
   bool stable = true; // no decision so far depends on where in the bracket lambda is
   LevelCells lc;
-  for (int d = firstDepth; d <= maxDepth && !ps.cells.empty(); ++d)
+  // A distributed fit visits every depth on every piece (each depth ends in a reduction).
+  for (int d = firstDepth; d <= maxDepth && (S.dist || !ps.cells.empty()); ++d)
   {
-    if (aborted(S))
+    bool failed = aborted(S);
+    if (failed && !S.dist)
       return false;
     if (S.control && S.control->progress)
       S.control->progress(progressLo + (progressHi - progressLo) * d / (maxDepth + 1.0), "fit");
     std::vector<NodeError> nodeErr;
     if (resumed && d == firstDepth)
       nodeErr = resume->nodeErr;
-    else
-    {
-      markCells(S, ps.cells, d, lc);
-      // 1. Residuals at this level's sample positions: pyramid - F_{<d}.
-      computeResiduals(S, tree, lc);
-      // 2. Fit every node of this depth (independent: deterministic for any thread count).
-      if (!fitLevelNodes(S, ps, lc, recon, rootConst, tree))
-        return false;
-      // Compact: the level's weights onto the lattice before anything measures or builds
-      // on them, so every error below (and every finer level's residual) is the stored
-      // function's.
-      if (S.params.encoding == NodeEncoding::Compact &&
-        !compact::quantizeLevelWeights(tree.nodes.data() + ps.levelBegin, ps.cells.size()))
-      {
-        if (err)
-          *err = "weights beyond the compact encoding's range (32767 * 2^112): fit with the "
-                 "32-byte encoding";
-        return false;
-      }
-      // 3. Error pass on the full-resolution samples.
-      if (!levelErrorPass(S, rule, bracket, tree, lc, ps, recon, nodeErr))
-        return false;
-    }
+    else if (!fitLevel(S, rule, bracket, d, rootConst, tree, ps, lc, recon, nodeErr, failed, err))
+      return false;
     if (save && stable)
     {
       save->valid = true;
@@ -157,18 +244,28 @@ bool fitPass(const Setup& S, const Rule& rule, PassResult& out, std::vector<floa
       save->nodeErr = nodeErr;
       save->pend = ps.pend;
       save->postponed = ps.postponed;
+      save->wholeNodes = out.nodes;
     }
-    for (size_t i = 0; i < nodeErr.size() && stable; ++i)
-      if (nodeErr[i].count > 0 && bracket.unstable(nodeErr[i]))
-        stable = false;
+    bool unstable = false;
+    for (size_t i = 0; i < nodeErr.size() && !unstable; ++i)
+      unstable = nodeErr[i].count > 0 && bracket.unstable(nodeErr[i]) &&
+        anchoredHere(S, ps.cells[i], d);
     // 4. Subdivide.
-    subdivide(S, rule, d, nodeErr, tree, ps, out);
-    if (maxNodes > 0 && tree.nodes.size() > maxNodes)
+    if (!failed)
+      subdivide(S, rule, d, nodeErr, tree, ps, out);
+    if (!S.dist)
+    {
+      stable = stable && !unstable;
+      out.nodes = tree.nodes.size();
+    }
+    else if (!syncDepth(S, d, ps, failed, unstable, stable, out, err))
+      return false;
+    if (maxNodes > 0 && out.nodes > maxNodes)
     {
       out.ok = false;
       return true; // abandoned, not an error
     }
-    if (tree.nodes.size() >= 0xFFFFFFF0ull)
+    if (out.nodes >= 0xFFFFFFF0ull)
     {
       if (err)
         *err = "the octree would exceed 2^32 nodes";
@@ -188,14 +285,55 @@ namespace
 
 using namespace fit;
 
+/// Why a piece of a distributed fit (FitInput::wholeDims) is inconsistent; empty when not.
+std::string checkPiece(const FitInput& in)
+{
+  bool ownedEmpty = false;
+  for (int a = 0; a < 3; ++a)
+  {
+    if (in.wholeDims[a] < 1)
+      return "a piece's whole dimensions must be >= 1";
+    ownedEmpty = ownedEmpty || in.ownedLo[a] >= in.ownedHi[a];
+  }
+  if (ownedEmpty)
+    return std::string(); // takes part in the reductions only
+  if (!in.data)
+    return "no input samples";
+  for (int a = 0; a < 3; ++a)
+  {
+    if (in.dims[a] < 1 || in.offset[a] < 0 || in.offset[a] + in.dims[a] > in.wholeDims[a])
+      return "the piece's samples lie outside the whole volume";
+    if (in.ownedLo[a] < 0 || in.ownedHi[a] > in.wholeDims[a])
+      return "the piece's owned box lies outside the whole volume";
+    // The ghost samples the piece's fine depths read beyond each inner face.
+    const int lo = in.ownedLo[a] > 0 ? in.ownedLo[a] - DistributedGhostWidth : 0;
+    const int hi = in.ownedHi[a] < in.wholeDims[a]
+      ? in.ownedHi[a] + DistributedGhostWidth
+      : in.wholeDims[a];
+    if (in.offset[a] > std::max(lo, 0) || in.offset[a] + in.dims[a] < std::min(hi, in.wholeDims[a]))
+      return "the piece's samples must cover its owned box plus " +
+        std::to_string(DistributedGhostWidth) + " ghost samples beyond every inner face";
+  }
+  return std::string();
+}
+
 /// Why the input or the parameters cannot be fitted; empty when they can.
 std::string checkInput(const FitInput& input, const FitParameters& params)
 {
-  if (!input.data)
-    return "no input samples";
-  for (int a = 0; a < 3; ++a)
-    if (input.dims[a] < 1)
-      return "the input is empty (a dimension is < 1)";
+  if (input.wholeDims[0] != 0)
+  {
+    const std::string w = checkPiece(input);
+    if (!w.empty())
+      return w;
+  }
+  else
+  {
+    if (!input.data)
+      return "no input samples";
+    for (int a = 0; a < 3; ++a)
+      if (input.dims[a] < 1)
+        return "the input is empty (a dimension is < 1)";
+  }
   if (input.components < 1 || input.component < 0 || input.component >= input.components)
     return "component index outside the tuple";
   for (int a = 0; a < 3; ++a)
@@ -251,13 +389,33 @@ bool makeSetup(const FitInput& input, const FitParameters& params, const FitCont
 #else
   S.threads = 1;
 #endif
+  S.dist = input.wholeDims[0] != 0;
   for (int a = 0; a < 3; ++a)
-    S.dims[a] = input.dims[a];
+  {
+    S.dims[a] = S.dist ? input.wholeDims[a] : input.dims[a];
+    S.dataLo[a] = S.dist ? input.offset[a] : 0;
+    S.dataHi[a] = S.dataLo[a] + input.dims[a];
+    S.ownLo[a] = S.dist ? input.ownedLo[a] : 0;
+    S.ownHi[a] = S.dist ? input.ownedHi[a] : input.dims[a];
+  }
   S.L = static_cast<int>(cubeLog2ForDims(S.dims));
   if (S.L > MaxLevels)
     return false;
   S.N = 1 << S.L;
   S.count = static_cast<size_t>(S.dims[0]) * S.dims[1] * S.dims[2];
+  if (S.dist)
+  {
+    // Depths of cells of 4 and 2 samples come from the piece's own samples; the pyramid
+    // levels above them are stored, reduced whole (Docs/Fitting.md "Pieces and streaming").
+    S.firstLocal = S.L - 2;
+    for (int a = 0; a < 3; ++a)
+      if (S.ownLo[a] >= S.ownHi[a])
+        for (int b = 0; b < 3; ++b)
+          S.dataLo[b] = S.dataHi[b] = S.ownLo[b] = S.ownHi[b] = 0; // no samples here
+    S.lowMemory = true;
+    S.subsetProofs = false;
+    return true;
+  }
   // Auto: without the running reconstruction where it would be larger than the input
   // (samples of fewer than 4 bytes) and at least AutoLowSamples floats; smaller or wider
   // inputs keep the faster running reconstruction (Docs/Fitting.md "Memory").
@@ -266,6 +424,47 @@ bool makeSetup(const FitInput& input, const FitParameters& params, const FitCont
       S.count >= FitControl::AutoLowSamples);
   S.subsetProofs = control.subsetProofs;
   return true;
+}
+
+/**
+ * A distributed piece's octree without the fine depths' nodes beyond its input: children
+ * of depth firstLocal whose parent's cell does not meet the input are dropped (the
+ * parent becomes a leaf). Neither the nodes that reach the owned box nor their function
+ * there change; BFS order is kept.
+ */
+void pruneToData(const Setup& S, Octree& tree)
+{
+  if (tree.nodes.empty())
+    return;
+  struct Item
+  {
+    uint32_t old;
+    Cell c;
+    int d;
+  };
+  std::vector<Item> queue;
+  std::vector<PackedNode> kept;
+  queue.push_back(Item{ 0, Cell{ 0, 0, 0 }, 0 });
+  kept.push_back(tree.nodes[0]);
+  for (size_t q = 0; q < queue.size(); ++q)
+  {
+    const Item it = queue[q];
+    const uint32_t fc = tree.nodes[it.old].firstChild;
+    const int cs = S.N >> it.d;
+    const int p[3] = { static_cast<int>(it.c.x) * cs, static_cast<int>(it.c.y) * cs,
+      static_cast<int>(it.c.z) * cs };
+    const bool keep =
+      fc != 0 && (it.d + 1 < S.firstLocal || boxesMeet(p, cs, S.dataLo, S.dataHi));
+    kept[q].firstChild = keep ? static_cast<uint32_t>(kept.size()) : 0u;
+    for (int k = 0; keep && k < 8; ++k)
+    {
+      queue.push_back(Item{ fc + k,
+        Cell{ 2 * it.c.x + (k & 1), 2 * it.c.y + ((k >> 1) & 1), 2 * it.c.z + (k >> 2) },
+        it.d + 1 });
+      kept.push_back(tree.nodes[fc + k]);
+    }
+  }
+  tree.nodes.swap(kept);
 }
 
 /// A constant volume: one node reproduces it exactly; no fitting can improve on it.
@@ -284,6 +483,7 @@ void fitConstant(const Setup& S, PassResult& best)
   const double e = static_cast<double>(best.tree.nodes[0].w0) - S.vmin;
   best.sse = e * e * static_cast<double>(S.count);
   best.maxAbs = std::fabs(e);
+  best.nodes = 1;
   best.ok = true;
 }
 
@@ -426,10 +626,10 @@ bool fitGlobalRMS(const Setup& S, double range, std::vector<float>& recon, PassR
     }
     else if (pr.sse <= ls.target)
     {
-      if (!bestNodes || pr.tree.nodes.size() <= bestNodes)
+      if (!bestNodes || pr.nodes <= bestNodes)
       {
         best = std::move(pr);
-        bestNodes = best.tree.nodes.size();
+        bestNodes = best.nodes;
         rep.nodeThreshold = lam / (range * range);
       }
       if (std::isnan(ls.lo) || lam >= ls.lo)
@@ -485,12 +685,25 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     out = Octree();
     return false;
   };
-  const std::string bad = checkInput(input, params);
-  if (!bad.empty())
-    return fail(bad);
+  const bool dist = input.wholeDims[0] != 0;
+  if (dist && !control.reduce)
+    return fail("a piece of a distributed fit needs FitControl::reduce");
+  std::string bad = checkInput(input, params);
   Setup S;
-  if (!makeSetup(input, params, control, S))
-    return fail("the input is too large for the octree's depth limit");
+  if (bad.empty() && !makeSetup(input, params, control, S))
+    bad = "the input is too large for the octree's depth limit";
+  if (dist)
+  {
+    // Every piece gets here: a piece's bad input fails every piece's fit.
+    if (bad.empty() && S.L < 3)
+      bad = "a distributed fit needs more than 4 samples along the longest axis";
+    S.control = &control;
+    S.dist = true;
+    if (anyPiece(S, !bad.empty()))
+      return fail(bad.empty() ? "another piece of the distributed fit cannot be fitted" : bad);
+  }
+  else if (!bad.empty())
+    return fail(bad);
   if (control.progress)
     control.progress(0.0, "scan");
   if (!scanInput(S, err))
@@ -498,7 +711,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
     out = Octree();
     return false;
   }
-  if (aborted(S))
+  if (anyPiece(S, aborted(S)))
     return fail("aborted");
   const std::string unfit = unrepresentable(S);
   if (!unfit.empty())
@@ -508,8 +721,8 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   OctreeInfo info;
   for (int a = 0; a < 3; ++a)
   {
-    info.dims[a] = input.dims[a];
-    info.origin[a] = input.origin[a];
+    info.dims[a] = S.dims[a];
+    info.origin[a] = input.origin[a] - (dist ? input.offset[a] * input.spacing[a] : 0.0);
     info.spacing[a] = input.spacing[a];
   }
   info.log2N = static_cast<uint32_t>(S.L);
@@ -530,8 +743,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   {
     if (control.progress)
       control.progress(0.02, "pyramid");
-    buildPyramid(S);
-    if (aborted(S))
+    if (!buildPyramid(S) || anyPiece(S, aborted(S)))
       return fail("aborted");
     std::vector<float> recon(S.lowMemory ? 0 : S.count);
     std::string perr;
@@ -551,6 +763,8 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   }
 
   out.nodes = std::move(best.tree.nodes);
+  if (dist)
+    pruneToData(S, out);
   out.info = info;
   const double rms = std::sqrt(best.sse / static_cast<double>(S.count));
   out.info.results.rmsPercent = range > 0 ? 100.0 * rms / range : 0.0;
@@ -575,6 +789,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   // count and run; the time is in the report.
   out.info.results.seconds = 0.0;
   rep.rbfs = out.nodes.size();
+  rep.wholeRbfs = dist ? best.nodes : out.nodes.size();
   rep.levels = out.levels();
   rep.rmsAbsolute = rms;
   rep.lowMemory = S.lowMemory;

@@ -80,14 +80,14 @@ __attribute__((flatten)) int subsetRow(const OctreeView& v, int minLevel, int d,
  * same sum, in the same order, as the reconstruction mode's per-slice loop over recon.
  */
 template <int Blend>
-__attribute__((flatten)) void finalRow(const OctreeView& v, float invN, float uy, float uz, int nx,
-  float* vals)
+__attribute__((flatten)) void finalRow(const OctreeView& v, float invN, float uy, float uz, int x0,
+  int x1, float* vals)
 {
   SlotCache<Blend, true> cache;
   cache.reset();
   const int all = v.levels > 0 ? v.levels - 1 : 0;
-  for (int x = 0; x < nx; ++x)
-    vals[x] = evaluateBlendRangeCached<Blend, true>(
+  for (int x = x0; x < x1; ++x)
+    vals[x - x0] = evaluateBlendRangeCached<Blend, true>(
       v, make_vec3((x + 0.5f) * invN, uy, uz), 0, all, nullptr, cache);
 }
 
@@ -170,6 +170,32 @@ struct Pieces
   std::vector<double> cellCount; // samples of each active node's cell (within the input)
 };
 
+/**
+ * The samples of cell c at depth d that this piece measures, [box[0], box[1]) x [box[2],
+ * box[3]) x [box[4], box[5]): the cell within the volume; in a distributed fit only its
+ * owned samples at the depths decided by every piece (their sums are reduced), its
+ * samples in the input at the finer ones. False when there are none.
+ */
+bool measureBox(const Setup& S, int d, int cs, const Cell& c, int box[6])
+{
+  const int p[3] = { static_cast<int>(c.x) * cs, static_cast<int>(c.y) * cs,
+    static_cast<int>(c.z) * cs };
+  const bool owned = d < S.firstLocal;
+  for (int a = 0; a < 3; ++a)
+  {
+    box[2 * a] = p[a];
+    box[2 * a + 1] = std::min(p[a] + cs, S.dims[a]);
+    if (S.dist)
+    {
+      box[2 * a] = std::max(box[2 * a], owned ? S.ownLo[a] : S.dataLo[a]);
+      box[2 * a + 1] = std::min(box[2 * a + 1], owned ? S.ownHi[a] : S.dataHi[a]);
+    }
+    if (box[2 * a] >= box[2 * a + 1])
+      return false;
+  }
+  return true;
+}
+
 void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Pieces& P)
 {
   const std::vector<Cell>& cells = ps.cells;
@@ -179,9 +205,10 @@ void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Piece
   const uint32_t rowLen = static_cast<uint32_t>(std::min(cs, S.dims[0]));
   const uint64_t target = 16384;
   auto addPieces = [&](uint32_t item, const Cell& c) {
-    int ry = std::min(cs, S.dims[1] - static_cast<int>(c.y) * cs);
-    int rz = std::min(cs, S.dims[2] - static_cast<int>(c.z) * cs);
-    uint32_t rows = static_cast<uint32_t>(ry * rz);
+    int box[6];
+    if (!measureBox(S, lc.d, cs, c, box))
+      return;
+    uint32_t rows = static_cast<uint32_t>((box[3] - box[2]) * (box[5] - box[4]));
     uint32_t per = static_cast<uint32_t>(std::max<uint64_t>(1, target / std::max<uint32_t>(rowLen, 1)));
     for (uint32_t r0 = 0; r0 < rows; r0 += per)
       pieces.push_back(Piece{ item, r0, std::min(rows, r0 + per) });
@@ -198,9 +225,10 @@ void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Piece
   P.cellCount.assign(count, 0.0);
   for (size_t p = 0; p < P.active; ++p)
   {
-    const Cell& c = cells[pieces[p].item];
-    P.cellCount[pieces[p].item] += static_cast<double>(pieces[p].row1 - pieces[p].row0) *
-      (std::min(static_cast<int>(c.x) * cs + cs, S.dims[0]) - static_cast<int>(c.x) * cs);
+    int box[6];
+    measureBox(S, lc.d, cs, cells[pieces[p].item], box);
+    P.cellCount[pieces[p].item] +=
+      static_cast<double>(pieces[p].row1 - pieces[p].row0) * (box[1] - box[0]);
   }
 }
 
@@ -369,9 +397,10 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
     // Ring cells belong to leaves of earlier depths: never postponed, so current.
     const int ml = isActive ? ps.pend[pc.item] : d;
     const Cell c = isActive ? ps.cells[pc.item] : lc.ringList[pc.item - count];
-    const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
-    const int x1 = std::min(x0 + cs, S.dims[0]);
-    const int ry = std::min(cs, S.dims[1] - y0);
+    int box[6];
+    measureBox(S, d, cs, c, box);
+    const int x0 = box[0], y0 = box[2], z0 = box[4], x1 = box[1], ry = box[3] - box[2];
+    const int cy0 = static_cast<int>(c.y) * cs, cz0 = static_cast<int>(c.z) * cs;
     NodeError e;
     bool octant[8] = { true, true, true, true, true, true, true, true };
     if (!isActive)
@@ -387,7 +416,7 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
       }
       const int y = y0 + static_cast<int>(row % ry), z = z0 + static_cast<int>(row / ry);
       const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-      const int oyz = (y - y0 >= half ? 2 : 0) | (z - z0 >= half ? 4 : 0);
+      const int oyz = (y - cy0 >= half ? 2 : 0) | (z - cz0 >= half ? 4 : 0);
       if (!isActive && !octant[oyz] && !octant[oyz | 1])
         continue;
       const size_t j = sampleIndex(S, x0, y, z);
@@ -495,39 +524,54 @@ bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double pr
     // order, exactly as the loop over recon below (the same sum, bit for bit).
     if (S.control && S.control->progress)
       S.control->progress(progressHi - 0.02 * (progressHi - progressLo), "error");
-    const int nz = S.dims[2];
+    // A distributed piece measures its owned box; the sums are reduced below.
+    const int lo[3] = { S.dist ? S.ownLo[0] : 0, S.dist ? S.ownLo[1] : 0, S.dist ? S.ownLo[2] : 0 };
+    const int hi[3] = { S.dist ? S.ownHi[0] : nx, S.dist ? S.ownHi[1] : ny,
+      S.dist ? S.ownHi[2] : S.dims[2] };
+    const int nz = std::max(hi[2] - lo[2], 0);
     std::vector<double> sse(nz), mx(nz);
     const OctreeView v = tree.view();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
-    for (int z = 0; z < nz; ++z)
+    for (int k = 0; k < nz; ++k)
     {
+      const int z = lo[2] + k;
       double a = 0, m = 0;
-      std::vector<float> vals(static_cast<size_t>(nx));
+      std::vector<float> vals(static_cast<size_t>(std::max(hi[0] - lo[0], 1)));
       if (!aborted(S))
-        for (int y = 0; y < ny; ++y)
+        for (int y = lo[1]; y < hi[1]; ++y)
         {
           const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-          const size_t base = sampleIndex(S, 0, y, z);
+          const size_t base = sampleIndex(S, lo[0], y, z);
           if (blend == 1)
-            finalRow<1>(v, invN, uy, uz, nx, vals.data());
+            finalRow<1>(v, invN, uy, uz, lo[0], hi[0], vals.data());
           else if (blend == 4)
-            finalRow<4>(v, invN, uy, uz, nx, vals.data());
+            finalRow<4>(v, invN, uy, uz, lo[0], hi[0], vals.data());
           else
-            finalRow<8>(v, invN, uy, uz, nx, vals.data());
-          addRowError(S.in, vals.data(), nx, base, 1, a, m);
+            finalRow<8>(v, invN, uy, uz, lo[0], hi[0], vals.data());
+          addRowError(S.in, vals.data(), hi[0] - lo[0], base, 1, a, m);
         }
-      sse[z] = a;
-      mx[z] = m;
+      sse[k] = a;
+      mx[k] = m;
     }
-    if (aborted(S))
-      return false;
     out.sse = 0;
     out.maxAbs = 0;
-    for (int z = 0; z < nz; ++z)
+    for (int k = 0; k < nz; ++k)
     {
-      out.sse += sse[z];
-      out.maxAbs = std::max(out.maxAbs, mx[z]);
+      out.sse += sse[k];
+      out.maxAbs = std::max(out.maxAbs, mx[k]);
     }
+    if (S.dist)
+    {
+      double m[2] = { out.maxAbs, aborted(S) ? 1.0 : 0.0 };
+      if (!reduce(S, &out.sse, 1, FitControl::ReduceOp::Sum) ||
+        !reduce(S, m, 2, FitControl::ReduceOp::Max))
+        return false;
+      out.maxAbs = m[0];
+      if (m[1] > 0)
+        return false;
+    }
+    else if (aborted(S))
+      return false;
   }
   else
   {

@@ -130,6 +130,15 @@ struct Setup
   std::vector<std::vector<float>> pyr;
   std::vector<std::array<int, 3>> pext;
   const FitControl* control = nullptr;
+  // Distributed (FitInput::wholeDims): dims, count and the cells are the whole volume's;
+  // the input holds the data box [dataLo, dataHi) (whole-volume indices), the piece answers
+  // for [ownLo, ownHi). Depths below firstLocal are decided by every piece alike (the
+  // pyramid levels they read reduced whole, their error sums reduced over the owned
+  // boxes); depths from firstLocal on are fitted from the data box alone.
+  bool dist = false;
+  int dataLo[3] = { 0, 0, 0 }, dataHi[3] = { 0, 0, 0 };
+  int ownLo[3] = { 0, 0, 0 }, ownHi[3] = { 0, 0, 0 };
+  int firstLocal = 0;
 };
 
 /// Full-resolution samples of a level-d sample j along an axis of n input samples.
@@ -204,6 +213,7 @@ struct PassResult
 {
   Octree tree;
   double sse = 0, maxAbs = 0;
+  uint64_t nodes = 0; // nodes of the whole volume's octree (tree.nodes.size() without pieces)
   bool ok = false;
   bool saturated = true; // every node that could be subdivided was: more refinement is impossible
 };
@@ -221,6 +231,7 @@ struct Snapshot
   std::vector<NodeError> nodeErr;
   std::vector<uint8_t> pend;      // per node of `depth`: first depth its samples lack
   std::vector<uint8_t> postponed; // per node of `depth`: its increment was postponed
+  uint64_t wholeNodes = 0;        // PassResult::nodes at the snapshot
 };
 
 /// What one pass carries from level to level: the nodes of the current depth are
@@ -258,11 +269,66 @@ struct LevelCells
   }
 };
 
-/// Index of input sample (x, y, z).
+/// Index in the input of (whole-volume) sample (x, y, z).
 inline size_t sampleIndex(const Setup& S, int x, int y, int z)
 {
-  return static_cast<size_t>(x) +
-    static_cast<size_t>(S.dims[0]) * (y + static_cast<size_t>(S.dims[1]) * z);
+  const size_t nx = static_cast<size_t>(S.dataHi[0] - S.dataLo[0]),
+               ny = static_cast<size_t>(S.dataHi[1] - S.dataLo[1]);
+  return static_cast<size_t>(x - S.dataLo[0]) +
+    nx * (static_cast<size_t>(y - S.dataLo[1]) + ny * static_cast<size_t>(z - S.dataLo[2]));
+}
+
+/// Whether sample (x, y, z) is in the input (always, without pieces).
+inline bool inData(const Setup& S, int x, int y, int z)
+{
+  return x >= S.dataLo[0] && y >= S.dataLo[1] && z >= S.dataLo[2] && x < S.dataHi[0] &&
+    y < S.dataHi[1] && z < S.dataHi[2];
+}
+
+/// Whether the box [lo, lo + size) meets the box [blo, bhi) on every axis.
+inline bool boxesMeet(const int lo[3], int size, const int blo[3], const int bhi[3])
+{
+  for (int a = 0; a < 3; ++a)
+    if (lo[a] + size <= blo[a] || lo[a] >= bhi[a])
+      return false;
+  return true;
+}
+
+/// Whether a depth-d node of cell c is counted by this piece: without pieces every node; in a
+/// distributed fit the shallow depths' nodes (every piece has them all) or, from firstLocal
+/// on, the nodes whose cell's first sample is owned here (the owned boxes tile the volume,
+/// so each node of the whole fit is counted by one piece).
+inline bool anchoredHere(const Setup& S, const Cell& c, int d)
+{
+  if (!S.dist || d < S.firstLocal)
+    return true;
+  // Cells beyond the volume (padding children) count where the volume's last sample does.
+  const int cs = S.N >> d;
+  const int p[3] = { static_cast<int>(c.x) * cs, static_cast<int>(c.y) * cs,
+    static_cast<int>(c.z) * cs };
+  for (int a = 0; a < 3; ++a)
+  {
+    const int q = std::min(p[a], S.dims[a] - 1);
+    if (q < S.ownLo[a] || q >= S.ownHi[a])
+      return false;
+  }
+  return true;
+}
+
+/// A distributed fit's reduction (FitControl::reduce); false when it failed.
+inline bool reduce(const Setup& S, double* v, size_t n, FitControl::ReduceOp op)
+{
+  return S.control->reduce(v, n, op);
+}
+
+/// Whether this piece or (distributed) any piece reports `mine`: a reduction every piece
+/// calls at the same point.
+inline bool anyPiece(const Setup& S, bool mine)
+{
+  if (!S.dist)
+    return mine;
+  double v = mine ? 1.0 : 0.0;
+  return !reduce(S, &v, 1, FitControl::ReduceOp::Max) || v > 0;
 }
 
 /// Blend count of the fit as the templates take it.
@@ -295,7 +361,9 @@ inline float boxMean(const Setup& S, int d, int x, int y, int z, const Fine& fin
       continue;
     double w =
       axisCount(fx, sf, S.dims[0]) * axisCount(fy, sf, S.dims[1]) * axisCount(fz, sf, S.dims[2]);
-    if (w <= 0)
+    // A distributed piece's level-(L-1) samples outside its input are left out (the value
+    // is then not the whole fit's: only read where no node of the owned box depends on it).
+    if (w <= 0 || (S.dist && d == S.L - 2 && !inData(S, fx, fy, fz)))
       continue;
     sw += w;
     sv += w * fine(fx, fy, fz);
@@ -308,15 +376,15 @@ inline float boxMean(const Setup& S, int d, int x, int y, int z, const Fine& fin
 template <class Rd>
 inline float finestLevelValue(const Setup& S, const Rd& rd, int x, int y, int z)
 {
-  return boxMean(S, S.L - 2, x, y, z, [&](int fx, int fy, int fz) {
-    return rd(fx + static_cast<size_t>(S.dims[0]) * (fy + static_cast<size_t>(S.dims[1]) * fz));
-  });
+  return boxMean(
+    S, S.L - 2, x, y, z, [&](int fx, int fy, int fz) { return rd(sampleIndex(S, fx, fy, fz)); });
 }
 
 // FitPyramid.cxx
 /// Value range and mean of the input into S; false (and *err) on NaN/Inf samples.
 bool scanInput(Setup& S, std::string* err);
-void buildPyramid(Setup& S);
+/// False when a distributed fit's reduction failed.
+bool buildPyramid(Setup& S);
 /// Marks the depth's active and needed cells and lists the needed and ring cells.
 void markCells(const Setup& S, const std::vector<Cell>& cells, int d, LevelCells& lc);
 /// Residuals at the level's sample positions of the needed cells: pyramid - F_{<d}; at full

@@ -225,7 +225,12 @@ bool fitLevelNodes(const Setup& S, const PassState& ps, const LevelCells& lc,
       const Cell c = cells[i];
       Block b;
       b.n = 0;
-      if (lc.active.inside(c.x, c.y, c.z))
+      // A distributed piece fits its fine depths' nodes where its input reaches (the others
+      // are the neutral node); the shallow depths' nodes all, as every piece does.
+      const int cp[3] = { static_cast<int>(c.x) * lc.cs, static_cast<int>(c.y) * lc.cs,
+        static_cast<int>(c.z) * lc.cs };
+      const bool here = !S.dist || d < S.firstLocal || boxesMeet(cp, lc.cs, S.dataLo, S.dataHi);
+      if (here && lc.active.inside(c.x, c.y, c.z))
       {
         int lo[3] = { 2 * static_cast<int>(c.x) - 1, 2 * static_cast<int>(c.y) - 1,
           2 * static_cast<int>(c.z) - 1 };
@@ -235,7 +240,7 @@ bool fitLevelNodes(const Setup& S, const PassState& ps, const LevelCells& lc,
             {
               double w = axisCount(x, s, S.dims[0]) * axisCount(y, s, S.dims[1]) *
                 axisCount(z, s, S.dims[2]);
-              if (w <= 0)
+              if (w <= 0 || (S.dist && fullRes && !inData(S, x, y, z)))
                 continue;
               double r;
               if (fullResF)

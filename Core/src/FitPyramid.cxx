@@ -9,8 +9,91 @@ namespace rbf
 namespace fit
 {
 
+namespace
+{
+
+/// A distributed piece's scan: range and sum over its owned box, reduced over the pieces.
+bool scanPiece(Setup& S, std::string* err)
+{
+  double l = std::numeric_limits<double>::infinity(), h = -l, s = 0;
+  bool bad = false;
+  withReader(S.in, [&](auto rd) {
+    for (int z = S.ownLo[2]; z < S.ownHi[2] && !bad; ++z)
+      for (int y = S.ownLo[1]; y < S.ownHi[1] && !bad; ++y)
+        for (int x = S.ownLo[0]; x < S.ownHi[0]; ++x)
+        {
+          const double v = rd(sampleIndex(S, x, y, z));
+          if (!std::isfinite(v))
+          {
+            bad = true;
+            break;
+          }
+          l = std::min(l, v);
+          h = std::max(h, v);
+          s += v;
+        }
+  });
+  double mx[3] = { -l, h, bad ? 1.0 : 0.0 };
+  const bool ok = reduce(S, mx, 3, FitControl::ReduceOp::Max) &&
+    reduce(S, &s, 1, FitControl::ReduceOp::Sum);
+  if (!ok || mx[2] > 0)
+  {
+    if (err)
+      *err = !ok ? "the reduction over the pieces failed"
+                 : (bad ? "the input has NaN or infinite samples"
+                        : "another piece's input has NaN or infinite samples");
+    return false;
+  }
+  S.vmin = -mx[0];
+  S.vmax = mx[1];
+  S.mean = s / static_cast<double>(S.count);
+  return true;
+}
+
+/**
+ * A distributed piece's level d = L-3 (samples of 4^3 input samples): each piece computes
+ * the samples whose first input sample it owns (their 4^3 samples lie in its input), the
+ * rest are -inf, and a max over the pieces gives every piece the whole level, bit for bit
+ * the single fit's (the same float operations on the same samples). The coarser levels are
+ * then made from it as in a single fit.
+ */
+bool reducedLevel(Setup& S, int d)
+{
+  const std::array<int, 3> e = S.pext[d];
+  const int s = S.N >> (d + 1);
+  const size_t n = static_cast<size_t>(e[0]) * e[1] * e[2];
+  std::vector<double> v(n, -std::numeric_limits<double>::infinity());
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = (S.ownLo[a] + s - 1) / s; // first sample whose first input sample is owned
+    hi[a] = std::min(e[a], (S.ownHi[a] + s - 1) / s);
+  }
+  withReader(S.in, [&](auto rd) {
+    auto fine = [&](int x, int y, int z) {
+      return static_cast<double>(finestLevelValue(S, rd, x, y, z));
+    };
+#pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
+    for (int z = lo[2]; z < hi[2]; ++z)
+      for (int y = lo[1]; y < hi[1]; ++y)
+        for (int x = lo[0]; x < hi[0]; ++x)
+          v[x + static_cast<size_t>(e[0]) * (y + static_cast<size_t>(e[1]) * z)] =
+            boxMean(S, d, x, y, z, fine);
+  });
+  if (!reduce(S, v.data(), n, FitControl::ReduceOp::Max))
+    return false;
+  float* out = S.pyr[d].data();
+  for (size_t i = 0; i < n; ++i)
+    out[i] = static_cast<float>(v[i]);
+  return true;
+}
+
+} // namespace
+
 bool scanInput(Setup& S, std::string* err)
 {
+  if (S.dist)
+    return scanPiece(S, err);
   const int nz = S.dims[2];
   std::vector<double> lo(nz), hi(nz), sum(nz);
   std::vector<char> bad(nz, 0);
@@ -57,7 +140,7 @@ bool scanInput(Setup& S, std::string* err)
   return true;
 }
 
-void buildPyramid(Setup& S)
+bool buildPyramid(Setup& S)
 {
   const int L = S.L;
   S.pyr.assign(std::max(L - 1, 0), std::vector<float>());
@@ -77,6 +160,12 @@ void buildPyramid(Setup& S)
     const std::array<int, 3> f = S.pext[d + 1];
     S.pyr[d].assign(static_cast<size_t>(e[0]) * e[1] * e[2], 0.0f);
     float* out = S.pyr[d].data();
+    if (S.dist && d == L - 3)
+    {
+      if (!reducedLevel(S, d))
+        return false;
+      continue;
+    }
     auto reduce = [&](auto fine) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
       for (int z = 0; z < e[2]; ++z)
@@ -100,6 +189,7 @@ void buildPyramid(Setup& S)
       });
     }
   }
+  return true;
 }
 
 void markCells(const Setup& S, const std::vector<Cell>& cells, int d, LevelCells& lc)
@@ -206,6 +296,10 @@ void computeResiduals(const Setup& S, const Octree& tree, LevelCells& lc)
     for (long i = 0; i < nn; ++i)
     {
       const Cell c = neededList[i];
+      const int cp[3] = { static_cast<int>(c.x) * lc.cs, static_cast<int>(c.y) * lc.cs,
+        static_cast<int>(c.z) * lc.cs };
+      if (S.dist && d >= S.firstLocal && !boxesMeet(cp, lc.cs, S.dataLo, S.dataHi))
+        continue; // beyond a piece's input: no node it fits reads it
       for (int k = 0; k < 8; ++k)
       {
         int x = 2 * c.x + (k & 1), y = 2 * c.y + ((k >> 1) & 1), z = 2 * c.z + (k >> 2);

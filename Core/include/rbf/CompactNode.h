@@ -71,6 +71,9 @@ LevelExponents levelExponents(const Octree& tree);
  * exponents. False when a weight is too large for any exponent (the nodes are unchanged).
  */
 bool quantizeLevelWeights(PackedNode* nodes, size_t count);
+/// The same with the level's exponents those of weight magnitudes up to maxW0 and maxW1
+/// (a level of which `nodes` is a part: a piece of a distributed fit).
+bool quantizeLevelWeights(PackedNode* nodes, size_t count, double maxW0, double maxW1);
 
 /// Widen every node's bounds to the 8-bit codes (still conservative).
 void coarsenBounds(Octree& tree);

@@ -46,7 +46,31 @@ struct FitInput
   int dims[3] = { 0, 0, 0 };
   double origin[3] = { 0, 0, 0 };
   double spacing[3] = { 1, 1, 1 };
+  /**
+   * One piece of a volume that several processes fit together into the octree a single
+   * fit of the whole volume gives (FitControl::reduce; Docs/Fitting.md "Pieces and
+   * streaming"). wholeDims[0] == 0 (the default): the input is the whole volume.
+   * Otherwise wholeDims are the whole volume's samples per axis, offset the whole-volume
+   * index of the input's first sample (origin is that sample's world position), and
+   * ownedLo/ownedHi (whole-volume indices, half open) the samples this piece answers for:
+   * the pieces' owned boxes tile the whole volume, each sample in exactly one. The input
+   * holds the owned box plus at least DistributedGhostWidth samples beyond every face that
+   * is not the whole volume's. A piece with an empty owned box (and no data) still takes part
+   * in every reduction.
+   */
+  int wholeDims[3] = { 0, 0, 0 };
+  int offset[3] = { 0, 0, 0 };
+  int ownedLo[3] = { 0, 0, 0 };
+  int ownedHi[3] = { 0, 0, 0 };
 };
+
+/**
+ * Ghost samples a piece of a distributed fit needs beyond its owned box: the depths
+ * finer than the cells of 8 samples are fitted from the piece's own samples, and a node of
+ * those depths, its subdivision and its neighbours' terms at the owned box depend on
+ * samples up to 15 away (Docs/Fitting.md "Pieces and streaming").
+ */
+constexpr int DistributedGhostWidth = 16;
 
 /// Threads, progress and abort for a long fit.
 struct FitControl
@@ -95,6 +119,21 @@ struct FitControl
    * tests compare against). Default true.
    */
   bool resumeSearch = true;
+  /// The operation of a reduction over the pieces of a distributed fit.
+  enum class ReduceOp
+  {
+    Sum,
+    Max,
+    Min
+  };
+  /**
+   * Distributed fit (FitInput::wholeDims set): combines v[0..n) element-wise over all
+   * pieces with op and leaves the result in v on every piece (MPI_Allreduce). Every piece
+   * calls it the same number of times in the same order, also a piece that failed or was
+   * aborted (failures and aborts are reduced too: then every piece's fit returns false).
+   * Returns false when the communication failed. Unused without pieces.
+   */
+  std::function<bool(double* v, size_t n, ReduceOp op)> reduce;
 };
 
 /// Statistics of a finished fit (besides tree.info.results).
@@ -109,6 +148,7 @@ struct FitReport
   int passes = 1;           // full fits run (GlobalRMS bisects, MaxAbsolute may tighten)
   bool lowMemory = false;   // the error passes ran without the whole-volume reconstruction
   double nodeThreshold = 0; // the per-node threshold actually used, fraction of the range
+  uint64_t wholeRbfs = 0;   // nodes of the whole volume's octree (a piece's out has fewer)
 };
 
 /**
@@ -128,6 +168,12 @@ struct FitReport
  * cannot hold (magnitudes or a range beyond float32's largest value, or a variation of fewer
  * than 8 float32 steps at the values' magnitude), abort, or an unreachable max-error bound
  * (then `out` is left empty).
+ *
+ * Distributed (FitInput::wholeDims and FitControl::reduce set): every piece returns the
+ * octree of the whole volume (its geometry, value range, results and shallow depths are
+ * those of one fit of the whole volume, to the rounding of the reductions' summation
+ * order) with the finer depths only where the piece's input reaches; inside the owned box
+ * its function is the whole fit's. The memory mode is Low and subsetProofs is off there.
  */
 bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   std::string* err, const FitControl& control = FitControl(), FitReport* report = nullptr);
