@@ -39,6 +39,7 @@
 #include <atomic>
 #include <cmath>
 #include <string>
+#include <vector>
 
 vtkStandardNewMacro(vtkRBFOctreeFitter);
 
@@ -130,6 +131,23 @@ double OwnSamplesRMS(const rbf::Octree& tree, vtkImageData* input, vtkDataArray*
   const double n = double(ext[1] - ext[0] + 1) * (ext[3] - ext[2] + 1) * (ext[5] - ext[4] + 1);
   return std::sqrt(sse / n);
 }
+/// The global controller when piece `piece` of `pieces` is this process's share of a
+/// distributed fit (one piece per MPI process, ParaView's own controller); else null.
+vtkMultiProcessController* DistributedController(int piece, int pieces)
+{
+  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
+  return pieces > 1 && c && c->GetNumberOfProcesses() == pieces && c->GetLocalProcessId() == piece
+    ? c
+    : nullptr;
+}
+
+/// Whether every process reports ok (a reduction all processes call at the same point).
+bool AllProcesses(vtkMultiProcessController* c, bool ok)
+{
+  int mine = ok ? 1 : 0, all = 0;
+  return c->AllReduce(&mine, &all, 1, vtkCommunicator::MIN_OP) != 0 && all == 1;
+}
+
 /// The input's problems as an error on self: empty, not covering the piece's own extent
 /// (own: null for one piece), no array, not point data.
 bool CheckInput(vtkObject* self, vtkImageData* input, const int* own, int piece, int pieces,
@@ -280,7 +298,9 @@ bool vtkRBFOctreeFitter::GetPieceRequest(
   std::copy(r.own, r.own + 6, r.fitted);
   if (r.pieces > 1 && !r.empty)
   {
-    const int g = std::max(this->PieceGhostWidth, std::max(0, r.ghosts));
+    // A distributed fit's fine depths read DistributedGhostWidth samples beyond the faces.
+    const int dist = DistributedController(r.piece, r.pieces) ? rbf::DistributedGhostWidth : 0;
+    const int g = std::max(std::max(this->PieceGhostWidth, dist), std::max(0, r.ghosts));
     for (int a = 0; a < 3; ++a)
     {
       r.fitted[2 * a] = std::max(r.whole[2 * a], r.own[2 * a] - g);
@@ -322,19 +342,18 @@ int vtkRBFOctreeFitter::RequestUpdateExtent(
 
 //------------------------------------------------------------------------------
 void vtkRBFOctreeFitter::ReferenceRangeFor(
-  const PieceRequest& r, const double pieceRange[2], double ref[2])
+  const PieceRequest& r, const double pieceRange[2], double ref[2], double global[2])
 {
-  ref[0] = pieceRange[0];
-  ref[1] = pieceRange[1];
-  if (this->ReferenceRange[1] > this->ReferenceRange[0])
+  ref[0] = global[0] = pieceRange[0];
+  ref[1] = global[1] = pieceRange[1];
+  const bool user = this->ReferenceRange[1] > this->ReferenceRange[0];
+  if (user)
   {
     ref[0] = this->ReferenceRange[0];
     ref[1] = this->ReferenceRange[1];
-    return;
   }
-  vtkMultiProcessController* c = vtkMultiProcessController::GetGlobalController();
-  if (r.pieces < 2 || !c || c->GetNumberOfProcesses() != r.pieces ||
-    c->GetLocalProcessId() != r.piece)
+  vtkMultiProcessController* c = DistributedController(r.piece, r.pieces);
+  if (!c)
     return;
   // Every process reaches this call once per fit (RequestData calls it before any return),
   // so the reduction never waits for a process that gave up on its piece.
@@ -344,8 +363,13 @@ void vtkRBFOctreeFitter::ReferenceRangeFor(
   c->AllReduce(mine, all, 2, vtkCommunicator::MAX_OP);
   if (all[1] >= -all[0])
   {
-    ref[0] = -all[0];
-    ref[1] = all[1];
+    global[0] = -all[0];
+    global[1] = all[1];
+    if (!user)
+    {
+      ref[0] = global[0];
+      ref[1] = global[1];
+    }
   }
 }
 //------------------------------------------------------------------------------
@@ -375,27 +399,51 @@ int vtkRBFOctreeFitter::RequestData(
   if (array && association == vtkDataObject::FIELD_ASSOCIATION_POINTS && !r.empty &&
     this->Component < array->GetNumberOfComponents() && array->GetNumberOfTuples() > 0)
     array->GetRange(pieceRange, this->Component);
-  double ref[2];
-  this->ReferenceRangeFor(r, pieceRange, ref);
+  double ref[2], global[2];
+  this->ReferenceRangeFor(r, pieceRange, ref, global);
+  // One piece per MPI process: the processes fit the whole image's octree together, every
+  // process each piece's share (an empty piece too: it takes part in the reductions).
+  vtkMultiProcessController* dist = DistributedController(r.piece, r.pieces);
 
-  if (!input || !output)
-  {
+  bool ready = input && output;
+  if (!ready)
     vtkErrorMacro("missing input image or output grid");
-    return 0;
-  }
-  if (r.empty)
-    return 1; // more pieces than the extent can be split into: this one has no samples
-  if (!CheckInput(this, input, r.pieces > 1 ? r.own : nullptr, r.piece, r.pieces, array,
-        association))
-    return 0;
+  if (!dist && (!ready || r.empty))
+    return ready ? 1 : 0; // empty: more pieces than the extent can be split into
+  ready = ready &&
+    (r.empty ||
+      CheckInput(this, input, r.pieces > 1 ? r.own : nullptr, r.piece, r.pieces, array,
+        association));
   rbfvtk::ImageInput imageInput;
   std::string err;
-  if (!imageInput.Set(input, array, this->Component, &err))
+  if (ready && !r.empty && !imageInput.Set(input, array, this->Component, &err))
   {
     vtkErrorMacro(<< err);
+    ready = false;
+  }
+  if (dist && !AllProcesses(dist, ready))
+  {
+    if (ready)
+      vtkErrorMacro("another process of the distributed fit cannot fit its piece");
     return 0;
   }
-  const rbf::FitInput& in = imageInput.Get();
+  if (!ready)
+    return 0;
+  rbf::FitInput in = r.empty ? rbf::FitInput() : imageInput.Get();
+  if (dist)
+  {
+    // The owned samples: the piece's extent without the plane it shares with the next piece.
+    const int* e = r.empty ? r.whole : input->GetExtent();
+    for (int a = 0; a < 3; ++a)
+    {
+      in.wholeDims[a] = r.whole[2 * a + 1] - r.whole[2 * a] + 1;
+      in.offset[a] = e[2 * a] - r.whole[2 * a];
+      in.ownedLo[a] = r.empty ? 0 : r.own[2 * a] - r.whole[2 * a];
+      in.ownedHi[a] = r.empty ? 0
+                              : r.own[2 * a + 1] - r.whole[2 * a] +
+          (r.own[2 * a + 1] == r.whole[2 * a + 1] ? 1 : 0);
+    }
+  }
 
   rbf::FitParameters p;
   p.thresholdMode = static_cast<rbf::ThresholdMode>(this->ThresholdMode);
@@ -406,10 +454,11 @@ int vtkRBFOctreeFitter::RequestData(
   p.blend = static_cast<uint32_t>(this->Blend);
   p.threshold = this->Threshold;
   // Threshold is a fraction of the reference range; the core measures fractions of the
-  // piece's own range.
+  // piece's own range (a distributed fit's: the whole image's).
   const double own = pieceRange[1] - pieceRange[0], whole = ref[1] - ref[0];
-  if (own > 0 && whole > 0 && std::isfinite(own) && std::isfinite(whole))
-    p.threshold = this->Threshold * whole / own;
+  const double fitRange = dist ? global[1] - global[0] : own;
+  if (fitRange > 0 && whole > 0 && std::isfinite(fitRange) && std::isfinite(whole))
+    p.threshold = this->Threshold * whole / fitRange;
   p.maxLevels = static_cast<uint32_t>(this->MaximumLevels);
 
   std::atomic<bool> abortFlag(false);
@@ -419,9 +468,21 @@ int vtkRBFOctreeFitter::RequestData(
     : this->MemoryMode == MEMORY_RECONSTRUCTION   ? rbf::FitControl::Memory::Reconstruction
                                                   : rbf::FitControl::Memory::Auto;
   control.abort = &abortFlag;
+  if (dist)
+    control.reduce = [dist](double* v, size_t n, rbf::FitControl::ReduceOp op) {
+      const int vop = op == rbf::FitControl::ReduceOp::Sum
+        ? vtkCommunicator::SUM_OP
+        : (op == rbf::FitControl::ReduceOp::Max ? vtkCommunicator::MAX_OP
+                                                : vtkCommunicator::MIN_OP);
+      std::vector<double> all(n);
+      if (!dist->AllReduce(v, all.data(), static_cast<vtkIdType>(n), vop))
+        return false;
+      std::copy(all.begin(), all.end(), v);
+      return true;
+    };
   // A piece's global-RMS fit may be repeated (below): the first fit takes the first half
   // of the progress, the repeats the second.
-  const bool pieceSearch = r.pieces > 1 && this->ThresholdMode == GLOBAL_RMS;
+  const bool pieceSearch = r.pieces > 1 && !dist && this->ThresholdMode == GLOBAL_RMS;
   double progressLo = 0.0, progressSpan = pieceSearch ? 0.5 : 1.0;
   control.progress = [this, &abortFlag, &progressLo, &progressSpan](double f, const char*) {
     this->UpdateProgress(progressLo + progressSpan * f);
@@ -429,7 +490,7 @@ int vtkRBFOctreeFitter::RequestData(
       abortFlag = true;
   };
   this->UpdateProgress(0.0);
-  if (this->GetAbortExecute())
+  if (this->GetAbortExecute() && !dist) // (distributed: the core reduces the abort)
     return 1;
 
   rbf::Octree tree;
@@ -441,6 +502,8 @@ int vtkRBFOctreeFitter::RequestData(
     vtkErrorMacro("fit failed: " << err);
     return 0;
   }
+  if (r.empty)
+    return 1; // a distributed fit's empty piece: it took part, it has no samples to show
   // The global-RMS search meets its target over every fitted sample, ghosts included; the
   // piece answers for its own samples only, where the error can be higher (its ghosts hold
   // its domain boundary). Tighten the target by the measured ratio and refit, at most twice,

@@ -302,7 +302,8 @@ private:
   /// Piece p of n requested on the output, its own extent and the fitted (ghosted) extent.
   struct PieceRequest;
   bool GetPieceRequest(vtkInformation* inInfo, vtkInformation* outInfo, PieceRequest& r) const;
-  void ReferenceRangeFor(const PieceRequest& r, const double pieceRange[2], double ref[2]);
+  void ReferenceRangeFor(
+    const PieceRequest& r, const double pieceRange[2], double ref[2], double global[2]);
   void AddPieceFieldData(vtkHyperTreeGrid* output, const rbf::Octree& tree, vtkImageData* input,
     const PieceRequest& r, const double ref[2], const char* arrayName);
 #endif

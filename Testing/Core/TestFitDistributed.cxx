@@ -77,7 +77,9 @@ private:
   long Generation = 0;
 };
 
-const int Dims[3] = { 44, 38, 41 };
+// Long in z, so that the pieces of the z splits hold much less than the volume (their
+// ghosts end inside it) and the fine depths really come from each piece's own samples.
+const int Dims[3] = { 22, 19, 84 };
 
 /// A smooth field with a sharp ridge and blobs (float64 truth), x fastest.
 std::vector<float> makeVolume()
@@ -92,8 +94,8 @@ std::vector<float> makeVolume()
           const double dx = x - cx, dy = y - cy, dz = z - cz;
           return std::exp(-(dx * dx + dy * dy + dz * dz) / (2 * s * s));
         };
-        const double ridge = std::exp(-std::pow((x + 0.6 * y - 0.3 * z - 25.0) / 2.0, 2));
-        v[i] = static_cast<float>(80 * g(12, 14, 20, 4) + 50 * g(30, 25, 21, 2.5) + 40 * ridge +
+        const double ridge = std::exp(-std::pow((x + 0.6 * y - 0.3 * z + 5.0) / 2.0, 2));
+        v[i] = static_cast<float>(80 * g(10, 9, 40, 4) + 50 * g(14, 10, 62, 2.5) + 40 * ridge +
           10 * std::sin(0.3 * x) * std::cos(0.2 * z));
       }
   return v;
@@ -104,8 +106,7 @@ struct Split
   int lo[3], hi[3]; // owned box
 };
 
-/// K pieces: along z (K = 2), along y (3), 2 x 2 in y and z (4); the last case of K = 3
-/// leaves piece 1 empty.
+/// K pieces: along z (K = 2, 3), 2 x 2 in y and z (4); withEmpty leaves piece 1 empty.
 std::vector<Split> makeSplits(int k, bool withEmpty)
 {
   std::vector<Split> s;
@@ -118,15 +119,10 @@ std::vector<Split> makeSplits(int k, bool withEmpty)
       b.lo[a] = 0;
       b.hi[a] = Dims[a];
     }
-    if (k == 2)
+    if (k < 4)
     {
-      b.lo[2] = cut(Dims[2], 2, p);
-      b.hi[2] = cut(Dims[2], 2, p + 1);
-    }
-    else if (k == 3)
-    {
-      b.lo[1] = cut(Dims[1], 3, p);
-      b.hi[1] = cut(Dims[1], 3, p + 1);
+      b.lo[2] = cut(Dims[2], k, p);
+      b.hi[2] = cut(Dims[2], k, p + 1);
     }
     else
     {
@@ -139,8 +135,8 @@ std::vector<Split> makeSplits(int k, bool withEmpty)
   }
   if (withEmpty) // piece 1 gives its samples to piece 0
   {
-    s[0].hi[1] = s[1].hi[1];
-    s[1].lo[1] = s[1].hi[1] = 0;
+    s[0].hi[2] = s[1].hi[2];
+    s[1].lo[2] = s[1].hi[2] = 0;
   }
   return s;
 }
@@ -284,10 +280,12 @@ int main()
     const char* name;
     rbf::ThresholdMode mode;
     double threshold;
+    std::vector<int> pieces;
   };
-  const Mode modes[] = { { "NodeRMS 2 %", rbf::ThresholdMode::NodeRMS, 0.02 },
-    { "GlobalRMS 1 %", rbf::ThresholdMode::GlobalRMS, 0.01 },
-    { "MaxAbsolute 12 %", rbf::ThresholdMode::MaxAbsolute, 0.12 } };
+  // Every split in the paper's mode; one each in the modes that search over whole fits.
+  const Mode modes[] = { { "NodeRMS 2 %", rbf::ThresholdMode::NodeRMS, 0.02, { 2, 3, 4 } },
+    { "GlobalRMS 1 %", rbf::ThresholdMode::GlobalRMS, 0.01, { 3 } },
+    { "MaxAbsolute 12 %", rbf::ThresholdMode::MaxAbsolute, 0.12, { 4 } } };
   for (const Mode& m : modes)
   {
     rbf::FitParameters par;
@@ -299,7 +297,7 @@ int main()
     rbf::FitControl c;
     c.threads = 1;
     RBF_CHECK(rbf::fitOctree(in, par, whole, &err, c, &rep));
-    for (int k : { 2, 3, 4 })
+    for (int k : m.pieces)
     {
       const std::vector<Split> splits = makeSplits(k, false);
       compare(m.name, whole, rep, splits, fitPieces(vol, splits, par, false));
