@@ -27,7 +27,13 @@
  * (UPDATE_PIECE_NUMBER, UPDATE_NUMBER_OF_PIECES, UPDATE_NUMBER_OF_GHOST_LEVELS), the filter
  * asks upstream for the piece's extent from the image's extent translator (PieceExtent)
  * grown by max(PieceGhostWidth, the requested ghost levels) samples on every side, clamped
- * to the whole extent, and fits that (at its true world position). The output's field data
+ * to the whole extent. With one piece per process of ParaView's global controller (MPI ranks
+ * of pvbatch / pvserver) the processes fit the octree of the whole image together
+ * (vtkMultiProcessController::AllReduce; at least rbf::DistributedGhostWidth ghost samples):
+ * every piece's octree has the whole image's geometry and, inside its own box, the function a
+ * single process would fit, so the pieces meet without seams. Otherwise (streaming pieces in
+ * one process) each piece is an independent fit of its ghosted extent at its true world
+ * position. The output's field data
  * then says which region the piece is authoritative for: RBFPieceBounds (6 doubles, world,
  * the piece's own extent without ghosts; the boxes of all pieces tile RBFWholeBounds and
  * meet on shared sample planes), RBFWholeBounds, RBFPieceExtent and RBFWholeExtent (6 ints
@@ -232,7 +238,8 @@ public:
    * fitted on unclipped blocks, so on a shared face both pieces reconstruct the same data
    * with interior nodes; coarser levels are refined down to those where the face needs it.
    * Testing/Fitter/TestFitPieces measures the faces for 0 and 8 (Docs/Fitting.md "Pieces and
-   * streaming").
+   * streaming"). A distributed fit (one piece per MPI process) asks for at least
+   * rbf::DistributedGhostWidth (16): what its two finest depths depend on.
    */
   vtkSetClampMacro(PieceGhostWidth, int, 0, 1024);
   vtkGetMacro(PieceGhostWidth, int);

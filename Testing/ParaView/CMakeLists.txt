@@ -64,16 +64,16 @@ if(RBF_PLUGIN_HAS_REPRESENTATION AND RBF_PVBATCH AND RBF_MPIRUN AND RBF_PYTHON_S
   # "whole": every rank holds the octree of the whole volume and renders its box only, so the
   # images may differ by the rendering and the compositing alone (measured 65.4 dB / 2/255 at
   # 2 ranks, 62.3 dB / 3/255 at 4): issue 32's 45 dB, 8/255 along the boundaries ("whole2":
-  # two pieces per rank, ordered within the rank too). "pieces": RBF Octree Fit fits each
-  # rank's piece; two fits of the same data differ by up to 4-8 % of the range, as much as
-  # each fit's own maximum error (measured 51.3 dB / 13/255 at 2 ranks, 47.8 dB / 17/255 at
-  # 4), hence 45 dB and 20/255.
+  # two pieces per rank, ordered within the rank too). "pieces": RBF Octree Fit on N ranks
+  # fits the octree of the whole volume together (Docs/Fitting.md "Pieces and streaming"):
+  # inside its box each rank's function is the 1-rank fit's, so again only the rendering and
+  # the compositing differ (measured 65.4 dB / 2/255 at 2 ranks, 62.3 dB / 3/255 at 4).
   # name|mode|min PSNR|max band|rank counts
   set(_rbf_mpi_cases "Compositing|whole|45|8|2 4" "Partitions|whole2|45|8|1 2"
-    "Pieces|pieces|45|20|2 4")
+    "Pieces|pieces|45|8|2 4")
   if(RBF_PVSERVER)
     # A pvpython client of mpirun -np 2 pvserver on loopback: connect, fit, show, screenshot.
-    list(APPEND _rbf_mpi_cases "ClientServer|pieces@server|45|20|2")
+    list(APPEND _rbf_mpi_cases "ClientServer|pieces@server|45|8|2")
   endif()
   foreach(_case IN LISTS _rbf_mpi_cases)
     string(REPLACE "|" ";" _case "${_case}")
