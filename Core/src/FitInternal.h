@@ -419,6 +419,19 @@ bool levelErrorPass(const Setup& S, const Rule& rule, const Bracket& bracket, co
 bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double progressLo,
   double progressHi, PassResult& out);
 
+// FitDistributed.cxx
+/// Why a piece of a distributed fit (FitInput::wholeDims) is inconsistent; empty when not.
+std::string checkPiece(const FitInput& in);
+/// Puts depth d's weights on the compact lattice (a distributed piece: with the exponents of
+/// the whole level, reduced); false when they are beyond it.
+bool quantizeLevel(const Setup& S, int d, Octree& tree, const PassState& ps, bool failed);
+/// The end of a distributed piece's depth d (one reduction); false (with *err) when any
+/// piece failed.
+bool syncDepth(const Setup& S, int d, const PassState& ps, bool failed, bool unstable,
+  bool& stable, PassResult& out, std::string* err);
+/// A distributed piece's octree without the fine depths' nodes beyond its input.
+void pruneToData(const Setup& S, Octree& tree);
+
 // FitDriver.cxx
 /**
  * One complete fit with a fixed subdivision rule. Builds the octree level by level in BFS

@@ -184,7 +184,8 @@ std::vector<PieceResult> fitPieces(const std::vector<float>& vol, const std::vec
         for (int z = lo[2]; z < hi[2]; ++z)
           for (int y = lo[1]; y < hi[1]; ++y)
             for (int x = lo[0]; x < hi[0]; ++x)
-              d.push_back(vol[x + static_cast<size_t>(Dims[0]) * (y + static_cast<size_t>(Dims[1]) * z)]);
+              d.push_back(
+                vol[x + static_cast<size_t>(Dims[0]) * (y + static_cast<size_t>(Dims[1]) * z)]);
         if (poison && p == 0)
           d[d.size() / 2] = std::nanf("");
         in.data = d.data();
