@@ -335,17 +335,18 @@ bool makeSetup(const FitInput& input, const FitParameters& params, const FitCont
       if (S.ownLo[a] >= S.ownHi[a])
         for (int b = 0; b < 3; ++b)
           S.dataLo[b] = S.dataHi[b] = S.ownLo[b] = S.ownHi[b] = 0; // no samples here
-    S.lowMemory = true;
+    // A subset's sum would have to be reduced as well.
     S.subsetProofs = false;
-    return true;
   }
+  S.dataCount = static_cast<size_t>(S.dataHi[0] - S.dataLo[0]) * (S.dataHi[1] - S.dataLo[1]) *
+    static_cast<size_t>(S.dataHi[2] - S.dataLo[2]);
   // Auto: without the running reconstruction where it would be larger than the input
   // (samples of fewer than 4 bytes) and at least AutoLowSamples floats; smaller or wider
   // inputs keep the faster running reconstruction (Docs/Fitting.md "Memory").
   S.lowMemory = control.memory == FitControl::Memory::Low ||
     (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) < 4 &&
-      S.count >= FitControl::AutoLowSamples);
-  S.subsetProofs = control.subsetProofs;
+      S.dataCount >= FitControl::AutoLowSamples);
+  S.subsetProofs = S.subsetProofs && control.subsetProofs;
   return true;
 }
 
@@ -627,7 +628,7 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
       control.progress(0.02, "pyramid");
     if (!buildPyramid(S) || anyPiece(S, aborted(S)))
       return fail("aborted");
-    std::vector<float> recon(S.lowMemory ? 0 : S.count);
+    std::vector<float> recon(S.lowMemory ? 0 : S.dataCount);
     std::string perr;
     bool ok;
     if (params.thresholdMode == ThresholdMode::NodeRMS)

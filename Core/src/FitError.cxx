@@ -171,16 +171,18 @@ struct Pieces
 };
 
 /**
- * The samples of cell c at depth d that this piece measures, [box[0], box[1]) x [box[2],
- * box[3]) x [box[4], box[5]): the cell within the volume; in a distributed fit only its
- * owned samples at the depths decided by every piece (their sums are reduced), its
- * samples in the input at the finer ones. False when there are none.
+ * The samples of cell c at depth d that this piece visits (sums = false) or adds to the
+ * node's error sums (true), [box[0], box[1]) x [box[2], box[3]) x [box[4], box[5]): the cell
+ * within the volume. In a distributed fit, at the depths decided by every piece the sums
+ * are over the owned samples (they are reduced), and the visit too in the low-memory mode
+ * (the Reconstruction mode keeps its running reconstruction current over the whole input);
+ * at the finer depths both are the cell's samples in the input. False when there are none.
  */
-bool measureBox(const Setup& S, int d, int cs, const Cell& c, int box[6])
+bool measureBox(const Setup& S, int d, int cs, const Cell& c, bool sums, int box[6])
 {
   const int p[3] = { static_cast<int>(c.x) * cs, static_cast<int>(c.y) * cs,
     static_cast<int>(c.z) * cs };
-  const bool owned = d < S.firstLocal;
+  const bool owned = d < S.firstLocal && (sums || S.lowMemory);
   for (int a = 0; a < 3; ++a)
   {
     box[2 * a] = p[a];
@@ -206,7 +208,7 @@ void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Piece
   const uint64_t target = 16384;
   auto addPieces = [&](uint32_t item, const Cell& c) {
     int box[6];
-    if (!measureBox(S, lc.d, cs, c, box))
+    if (!measureBox(S, lc.d, cs, c, false, box))
       return;
     uint32_t rows = static_cast<uint32_t>((box[3] - box[2]) * (box[5] - box[4]));
     uint32_t per = static_cast<uint32_t>(std::max<uint64_t>(1, target / std::max<uint32_t>(rowLen, 1)));
@@ -223,10 +225,11 @@ void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Piece
     for (size_t i = 0; i < lc.ringList.size(); ++i)
       addPieces(static_cast<uint32_t>(count + i), lc.ringList[i]);
   P.cellCount.assign(count, 0.0);
+  // (Subset proofs only, never in a distributed fit: the pieces' rows are the sums' rows.)
   for (size_t p = 0; p < P.active; ++p)
   {
     int box[6];
-    measureBox(S, lc.d, cs, cells[pieces[p].item], box);
+    measureBox(S, lc.d, cs, cells[pieces[p].item], false, box);
     P.cellCount[pieces[p].item] +=
       static_cast<double>(pieces[p].row1 - pieces[p].row0) * (box[1] - box[0]);
   }
@@ -397,9 +400,12 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
     // Ring cells belong to leaves of earlier depths: never postponed, so current.
     const int ml = isActive ? ps.pend[pc.item] : d;
     const Cell c = isActive ? ps.cells[pc.item] : lc.ringList[pc.item - count];
-    int box[6];
-    measureBox(S, d, cs, c, box);
+    int box[6], sb[6];
+    measureBox(S, d, cs, c, false, box);
+    if (!measureBox(S, d, cs, c, true, sb))
+      sb[0] = sb[1] = sb[2] = sb[3] = sb[4] = sb[5] = 0; // visited, nothing summed
     const int x0 = box[0], y0 = box[2], z0 = box[4], x1 = box[1], ry = box[3] - box[2];
+    double sampleCount = 0;
     const int cy0 = static_cast<int>(c.y) * cs, cz0 = static_cast<int>(c.z) * cs;
     NodeError e;
     bool octant[8] = { true, true, true, true, true, true, true, true };
@@ -446,7 +452,13 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
       else if (isActive)
       {
         errorRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0, x1, j, rc, all, vals.data());
-        addRowError(S.in, vals.data(), x1 - x0, j, 1, e.sse, e.maxAbs);
+        // The summed part of the row (all of it but in a distributed fit's ghosts).
+        if (y >= sb[2] && y < sb[3] && z >= sb[4] && z < sb[5])
+        {
+          addRowError(S.in, vals.data() + (sb[0] - x0), sb[1] - sb[0],
+            j + static_cast<size_t>(sb[0] - x0), 1, e.sse, e.maxAbs);
+          sampleCount += sb[1] - sb[0];
+        }
       }
       else if (blend == 4) // ring cells: only kept current, not measured
         errorRow<4, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, ring, vals.data());
@@ -460,7 +472,7 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
     }
     if (isActive)
     {
-      e.count = static_cast<double>(pc.row1 - pc.row0) * (x1 - x0);
+      e.count = S.lowMemory ? static_cast<double>(pc.row1 - pc.row0) * (x1 - x0) : sampleCount;
       pieceErr[p] = e;
     }
   }
@@ -572,6 +584,42 @@ bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double pr
     }
     else if (aborted(S))
       return false;
+  }
+  else if (S.dist)
+  {
+    // The owned box's samples of the reconstruction, reduced over the pieces.
+    const int nz = std::max(S.ownHi[2] - S.ownLo[2], 0);
+    std::vector<double> sse(nz), mx(nz);
+    withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(static) num_threads(S.threads)
+      for (int k = 0; k < nz; ++k)
+      {
+        double a = 0, m = 0;
+        for (int y = S.ownLo[1]; y < S.ownHi[1]; ++y)
+          for (size_t i = sampleIndex(S, S.ownLo[0], y, S.ownLo[2] + k),
+                      e = i + static_cast<size_t>(S.ownHi[0] - S.ownLo[0]);
+               i < e; ++i)
+          {
+            double ev = static_cast<double>(recon[i]) - rd(i);
+            a += ev * ev;
+            m = std::max(m, std::fabs(ev));
+          }
+        sse[k] = a;
+        mx[k] = m;
+      }
+    });
+    out.sse = 0;
+    out.maxAbs = 0;
+    for (int k = 0; k < nz; ++k)
+    {
+      out.sse += sse[k];
+      out.maxAbs = std::max(out.maxAbs, mx[k]);
+    }
+    double m[2] = { out.maxAbs, aborted(S) ? 1.0 : 0.0 };
+    if (!reduce(S, &out.sse, 1, FitControl::ReduceOp::Sum) ||
+      !reduce(S, m, 2, FitControl::ReduceOp::Max) || m[1] > 0)
+      return false;
+    out.maxAbs = m[0];
   }
   else
   {

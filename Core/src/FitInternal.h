@@ -123,7 +123,8 @@ struct Setup
   int L = 1;      // log2N: number of possible levels
   int N = 2;      // cube side
   int dims[3];
-  size_t count = 0; // input samples
+  size_t count = 0;     // the volume's samples
+  size_t dataCount = 0; // the input's (count without pieces)
   double vmin = 0, vmax = 0, mean = 0;
   // pyr[d] for d <= L-3: level d box-averaged over valid samples, extents pext[d] (level L-2
   // is made from the input where needed: finestLevelValue).

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The distributed fit (FitInput::wholeDims + FitControl::reduce) against one fit of the
 // whole volume: K = 2, 3, 4 pieces fitted in K threads that reduce through a barrier, in
-// every threshold mode. Each piece's octree, evaluated with the exact evaluator on the
+// every threshold mode and both memory modes. Each piece's octree, evaluated with the exact evaluator on the
 // samples it owns, must give the whole fit's values; the shallow depths' node counts, the
 // whole octree's node count and the whole-volume RMS must be the whole fit's. Also: an
 // empty piece takes part, and a piece with a NaN sample fails every piece's fit.
@@ -151,7 +151,8 @@ struct PieceResult
 
 /// Fits the pieces in K threads; poison: a NaN in piece 0's owned box.
 std::vector<PieceResult> fitPieces(const std::vector<float>& vol, const std::vector<Split>& splits,
-  const rbf::FitParameters& par, bool poison)
+  const rbf::FitParameters& par, bool poison,
+  rbf::FitControl::Memory memory = rbf::FitControl::Memory::Auto)
 {
   const int k = static_cast<int>(splits.size());
   Reducer reducer(k);
@@ -192,6 +193,7 @@ std::vector<PieceResult> fitPieces(const std::vector<float>& vol, const std::vec
       }
       rbf::FitControl c;
       c.threads = 1;
+      c.memory = memory;
       c.reduce = [&reducer, p](double* v, size_t n, rbf::FitControl::ReduceOp op) {
         return reducer.Reduce(p, v, n, op);
       };
@@ -307,6 +309,9 @@ int main()
     {
       const std::vector<Split> splits = makeSplits(3, true);
       compare("NodeRMS 2 %, one empty", whole, rep, splits, fitPieces(vol, splits, par, false));
+      // (The float input's Auto mode is the running reconstruction; the low-memory mode too.)
+      compare("NodeRMS 2 %, low memory", whole, rep, makeSplits(4, false),
+        fitPieces(vol, makeSplits(4, false), par, false, rbf::FitControl::Memory::Low));
       // A NaN in one piece: every piece's fit fails, none hangs.
       const std::vector<PieceResult> bad = fitPieces(vol, makeSplits(2, false), par, true);
       for (const PieceResult& r : bad)
