@@ -108,7 +108,7 @@ bool fitLevel(const Setup& S, const Rule& rule, const Bracket& bracket, int d, d
     failed = true;
   }
   // 3. Error pass on the full-resolution samples.
-  if (!failed && !levelErrorPass(S, rule, bracket, tree, lc, ps, recon, nodeErr))
+  if (!levelErrorPass(S, rule, bracket, tree, lc, ps, recon, nodeErr, d, failed))
   {
     if (!S.dist)
       return false;
@@ -335,8 +335,6 @@ bool makeSetup(const FitInput& input, const FitParameters& params, const FitCont
       if (S.ownLo[a] >= S.ownHi[a])
         for (int b = 0; b < 3; ++b)
           S.dataLo[b] = S.dataHi[b] = S.ownLo[b] = S.ownHi[b] = 0; // no samples here
-    // A subset's sum would have to be reduced as well.
-    S.subsetProofs = false;
   }
   S.dataCount = static_cast<size_t>(S.dataHi[0] - S.dataLo[0]) * (S.dataHi[1] - S.dataLo[1]) *
     static_cast<size_t>(S.dataHi[2] - S.dataLo[2]);
@@ -346,7 +344,7 @@ bool makeSetup(const FitInput& input, const FitParameters& params, const FitCont
   S.lowMemory = control.memory == FitControl::Memory::Low ||
     (control.memory == FitControl::Memory::Auto && scalarKindSize(input.kind) < 4 &&
       S.dataCount >= FitControl::AutoLowSamples);
-  S.subsetProofs = S.subsetProofs && control.subsetProofs;
+  S.subsetProofs = control.subsetProofs;
   return true;
 }
 

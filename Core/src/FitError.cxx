@@ -225,14 +225,46 @@ void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Piece
     for (size_t i = 0; i < lc.ringList.size(); ++i)
       addPieces(static_cast<uint32_t>(count + i), lc.ringList[i]);
   P.cellCount.assign(count, 0.0);
-  // (Subset proofs only, never in a distributed fit: the pieces' rows are the sums' rows.)
-  for (size_t p = 0; p < P.active; ++p)
+  // The cell's samples in the whole volume (what the subset proofs' rules divide by).
+  for (size_t i = 0; i < count; ++i)
   {
-    int box[6];
-    measureBox(S, lc.d, cs, cells[pieces[p].item], false, box);
-    P.cellCount[pieces[p].item] +=
-      static_cast<double>(pieces[p].row1 - pieces[p].row0) * (box[1] - box[0]);
+    double n = 1;
+    const uint32_t q[3] = { cells[i].x, cells[i].y, cells[i].z };
+    for (int a = 0; a < 3; ++a)
+    {
+      const int lo = static_cast<int>(q[a]) * cs;
+      n *= std::max(std::min(lo + cs, S.dims[a]) - lo, 0);
+    }
+    P.cellCount[i] = lc.active.inside(cells[i].x, cells[i].y, cells[i].z) ? n : 0.0;
   }
+}
+
+/**
+ * A distributed fit's subset sums of one step, reduced over the pieces (sum of squared
+ * errors, max of the maximum), with whether any piece failed; false when one did. Without
+ * pieces: !failed.
+ */
+bool reduceSubsets(const Setup& S, std::vector<NodeError>& sub, bool failed)
+{
+  if (!S.dist)
+    return !failed;
+  const size_t n = sub.size();
+  std::vector<double> sums(n), mx(n + 1);
+  for (size_t i = 0; i < n; ++i)
+  {
+    sums[i] = sub[i].sse;
+    mx[i] = sub[i].maxAbs;
+  }
+  mx[n] = failed ? 1.0 : 0.0;
+  if (!reduce(S, sums.data(), n, FitControl::ReduceOp::Sum) ||
+    !reduce(S, mx.data(), n + 1, FitControl::ReduceOp::Max) || mx[n] > 0)
+    return false;
+  for (size_t i = 0; i < n; ++i)
+  {
+    sub[i].sse = sums[i];
+    sub[i].maxAbs = mx[i];
+  }
+  return true;
 }
 
 /**
@@ -277,30 +309,37 @@ bool subsetProofs(const Setup& S, const Rule& rule, const Bracket& bracket, cons
         continue;
       }
       const Cell c = cells[pc.item];
-      const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
-      const int x1 = std::min(x0 + cs, S.dims[0]);
-      const int ry = std::min(cs, S.dims[1] - y0);
+      // The piece's rows are those of the visited box; the subset lies on the cell's own
+      // lattice (every step-th sample from off), within the summed box (a distributed
+      // piece's owned samples: the pieces' subset sums add up to the cell's).
+      int box[6], sb[6];
+      measureBox(S, d, cs, c, false, box);
+      const bool any = measureBox(S, d, cs, c, true, sb);
+      const int cx0 = static_cast<int>(c.x) * cs, cy0 = static_cast<int>(c.y) * cs,
+                cz0 = static_cast<int>(c.z) * cs;
+      const int ry = box[3] - box[2];
       const int off = step / 2, ml = S.lowMemory ? 0 : ps.pend[pc.item];
-      std::vector<float> vals(static_cast<size_t>(std::max(x1 - x0, 1)));
-      for (uint32_t row = pc.row0; row < pc.row1; ++row)
+      const int xs = cx0 + off + (std::max(sb[0] - cx0 - off, 0) + step - 1) / step * step;
+      const int x1 = sb[1];
+      std::vector<float> vals(static_cast<size_t>(std::max(cs, 1)));
+      for (uint32_t row = pc.row0; row < pc.row1 && any && xs < x1; ++row)
       {
-        const int ly = static_cast<int>(row % ry), lz = static_cast<int>(row / ry);
-        if (ly % step != off || lz % step != off)
+        const int y = box[2] + static_cast<int>(row % ry), z = box[4] + static_cast<int>(row / ry);
+        if ((y - cy0) % step != off || (z - cz0) % step != off || y < sb[2] || y >= sb[3] ||
+          z < sb[4] || z >= sb[5])
           continue;
-        const int y = y0 + ly, z = z0 + lz;
         const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-        const size_t base = sampleIndex(S, 0, y, z);
+        // (Unsigned: base + x is sample x's index even where base alone wraps.)
+        const size_t base = sampleIndex(S, xs, y, z) - static_cast<size_t>(xs);
         const float* rc = recon.data();
         float* out = vals.data();
         const int k = S.lowMemory
-          ? subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, out)
-          : subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, out);
-        addRowError(S.in, out, k, base + static_cast<size_t>(x0 + off), step, e.sse, e.maxAbs);
+          ? subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, xs, x1, step, base, rc, out)
+          : subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, xs, x1, step, base, rc, out);
+        addRowError(S.in, out, k, base + static_cast<size_t>(xs), step, e.sse, e.maxAbs);
       }
       stageErr[p] = e;
     }
-    if (aborted(S))
-      return false;
     std::vector<NodeError> sub(count);
     for (size_t p = 0; p < activePieces; ++p)
     {
@@ -308,6 +347,8 @@ bool subsetProofs(const Setup& S, const Rule& rule, const Bracket& bracket, cons
       ne.sse += stageErr[p].sse;
       ne.maxAbs = std::max(ne.maxAbs, stageErr[p].maxAbs);
     }
+    if (!reduceSubsets(S, sub, aborted(S)))
+      return false;
     for (size_t i = 0; i < count; ++i)
     {
       if (!tryNode[i])
@@ -481,22 +522,33 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
 } // namespace
 
 bool levelErrorPass(const Setup& S, const Rule& rule, const Bracket& bracket, const Octree& tree,
-  const LevelCells& lc, PassState& ps, std::vector<float>& recon, std::vector<NodeError>& nodeErr)
+  const LevelCells& lc, PassState& ps, std::vector<float>& recon, std::vector<NodeError>& nodeErr,
+  int d, bool failed)
 {
-  const int d = lc.d, cs = lc.cs;
+  const int cs = S.N >> d;
   const int maxDepth = maxDepthOf(S);
   const size_t count = ps.cells.size();
   nodeErr.assign(count, NodeError());
+  // Not at depth L-2 and deeper: the full-resolution fit reads recon.
+  const bool subsets = S.subsetProofs && d < maxDepth && d < S.L - 2 && cs >= 8;
+  if (failed)
+  {
+    // A distributed piece that failed still takes part in the first subset reduction,
+    // which tells every piece to stop.
+    std::vector<NodeError> none(count);
+    if (subsets)
+      reduceSubsets(S, none, true);
+    return false;
+  }
   const OctreeView v2 = tree.view();
   Pieces P;
   makePieces(S, ps, lc, P);
-  // Not at depth L-2 and deeper: the full-resolution fit reads recon.
   ps.postponed.assign(count, 0);
-  if (S.subsetProofs && d < maxDepth && d < S.L - 2 && cs >= 8 &&
-    !subsetProofs(S, rule, bracket, v2, lc, P, ps, recon, nodeErr))
+  if (subsets && !subsetProofs(S, rule, bracket, v2, lc, P, ps, recon, nodeErr))
     return false;
+  // (Not in a distributed fit: a piece's rows prove nothing about the others'.)
   EarlyStop es;
-  if (S.lowMemory && S.subsetProofs && d < maxDepth && cs >= 8)
+  if (S.lowMemory && S.subsetProofs && !S.dist && d < maxDepth && cs >= 8)
     es.reset(count);
   std::vector<NodeError> pieceErr(P.active);
   measurePieces(S, rule, bracket, v2, lc, P, ps, recon, es, pieceErr);

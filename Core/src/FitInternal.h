@@ -411,10 +411,12 @@ bool fitLevelNodes(const Setup& S, const PassState& ps, const LevelCells& lc,
  * The error pass of depth d: adds the depth's terms onto the running reconstruction
  * (Reconstruction mode) and measures every node's error on its cell's full-resolution
  * samples into nodeErr; sets ps.postponed for nodes whose subdivision a subset of their
- * samples proved. False when aborted.
+ * samples proved. False when aborted; `failed` (a distributed piece that failed at this
+ * depth): only takes part in the pass's reductions and returns false.
  */
 bool levelErrorPass(const Setup& S, const Rule& rule, const Bracket& bracket, const Octree& tree,
-  const LevelCells& lc, PassState& ps, std::vector<float>& recon, std::vector<NodeError>& nodeErr);
+  const LevelCells& lc, PassState& ps, std::vector<float>& recon, std::vector<NodeError>& nodeErr,
+  int d, bool failed);
 /// Whole-volume squared-error sum and max |error| of the finished tree into out; false when
 /// aborted.
 bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double progressLo,

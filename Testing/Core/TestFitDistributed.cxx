@@ -4,13 +4,14 @@
 // every threshold mode and both memory modes. Each piece's octree, evaluated with the exact evaluator on the
 // samples it owns, must give the whole fit's values; the shallow depths' node counts, the
 // whole octree's node count and the whole-volume RMS must be the whole fit's. Also: an
-// empty piece takes part, and a piece with a NaN sample fails every piece's fit.
+// empty piece takes part, and a piece with a NaN sample or an abort fails every piece's fit.
 #include "Check.h"
 
 #include "rbf/Evaluate.h"
 #include "rbf/Fit.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -149,10 +150,11 @@ struct PieceResult
   rbf::FitReport report;
 };
 
-/// Fits the pieces in K threads; poison: a NaN in piece 0's owned box.
+/// Fits the pieces in K threads; poison: a NaN in piece 0's owned box; abortAt > 0: piece 0
+/// alone is aborted once its progress passes that fraction.
 std::vector<PieceResult> fitPieces(const std::vector<float>& vol, const std::vector<Split>& splits,
   const rbf::FitParameters& par, bool poison,
-  rbf::FitControl::Memory memory = rbf::FitControl::Memory::Auto)
+  rbf::FitControl::Memory memory = rbf::FitControl::Memory::Auto, double abortAt = 0)
 {
   const int k = static_cast<int>(splits.size());
   Reducer reducer(k);
@@ -194,6 +196,15 @@ std::vector<PieceResult> fitPieces(const std::vector<float>& vol, const std::vec
       rbf::FitControl c;
       c.threads = 1;
       c.memory = memory;
+      std::atomic<bool> stop(false);
+      if (p == 0 && abortAt > 0)
+      {
+        c.abort = &stop;
+        c.progress = [&stop, abortAt](double f, const char*) {
+          if (f > abortAt)
+            stop = true;
+        };
+      }
       c.reduce = [&reducer, p](double* v, size_t n, rbf::FitControl::ReduceOp op) {
         return reducer.Reduce(p, v, n, op);
       };
@@ -318,6 +329,14 @@ int main()
       {
         RBF_CHECK(!r.ok && !r.err.empty());
         std::printf("NaN in piece 0: %s\n", r.err.c_str());
+      }
+      // Piece 0 aborted in the middle of a depth: every piece's fit stops, none hangs.
+      const std::vector<PieceResult> stopped = fitPieces(
+        vol, makeSplits(3, false), par, false, rbf::FitControl::Memory::Auto, 0.4);
+      for (const PieceResult& r : stopped)
+      {
+        RBF_CHECK(!r.ok && !r.err.empty());
+        std::printf("piece 0 aborted: %s\n", r.err.c_str());
       }
     }
   }
