@@ -173,7 +173,8 @@ struct FitReport
  * octree of the whole volume (its geometry, value range, results and shallow depths are
  * those of one fit of the whole volume, to the rounding of the reductions' summation
  * order) with the finer depths only where the piece's input reaches; inside the owned box
- * its function is the whole fit's. The memory mode is Low and subsetProofs is off there.
+ * its function is the whole fit's. The memory mode is chosen by the size of the piece's
+ * input.
  */
 bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   std::string* err, const FitControl& control = FitControl(), FitReport* report = nullptr);
