@@ -38,6 +38,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -146,6 +147,38 @@ bool AllProcesses(vtkMultiProcessController* c, bool ok)
 {
   int mine = ok ? 1 : 0, all = 0;
   return c->AllReduce(&mine, &all, 1, vtkCommunicator::MIN_OP) != 0 && all == 1;
+}
+
+/// FitControl::reduce over the processes of c.
+std::function<bool(double*, size_t, rbf::FitControl::ReduceOp)> AllReduceOf(
+  vtkMultiProcessController* c)
+{
+  return [c](double* v, size_t n, rbf::FitControl::ReduceOp op) {
+    const int vop = op == rbf::FitControl::ReduceOp::Sum
+      ? vtkCommunicator::SUM_OP
+      : (op == rbf::FitControl::ReduceOp::Max ? vtkCommunicator::MAX_OP : vtkCommunicator::MIN_OP);
+    std::vector<double> all(n);
+    if (!c->AllReduce(v, all.data(), static_cast<vtkIdType>(n), vop))
+      return false;
+    std::copy(all.begin(), all.end(), v);
+    return true;
+  };
+}
+
+/// A distributed piece's place in the whole image (extents: whole, own without ghosts, the
+/// input's): the owned samples are the own extent without the plane it shares with the next
+/// piece, so that the owned boxes tile the image.
+void SetPieceGeometry(
+  const int whole[6], const int own[6], const int input[6], bool empty, rbf::FitInput& in)
+{
+  for (int a = 0; a < 3; ++a)
+  {
+    in.wholeDims[a] = whole[2 * a + 1] - whole[2 * a] + 1;
+    in.offset[a] = input[2 * a] - whole[2 * a];
+    in.ownedLo[a] = empty ? 0 : own[2 * a] - whole[2 * a];
+    in.ownedHi[a] =
+      empty ? 0 : own[2 * a + 1] - whole[2 * a] + (own[2 * a + 1] == whole[2 * a + 1] ? 1 : 0);
+  }
 }
 
 /// The input's problems as an error on self: empty, not covering the piece's own extent
@@ -411,9 +444,8 @@ int vtkRBFOctreeFitter::RequestData(
   if (!dist && (!ready || r.empty))
     return ready ? 1 : 0; // empty: more pieces than the extent can be split into
   ready = ready &&
-    (r.empty ||
-      CheckInput(this, input, r.pieces > 1 ? r.own : nullptr, r.piece, r.pieces, array,
-        association));
+    (r.empty || CheckInput(this, input, r.pieces > 1 ? r.own : nullptr, r.piece, r.pieces, array,
+                  association));
   rbfvtk::ImageInput imageInput;
   std::string err;
   if (ready && !r.empty && !imageInput.Set(input, array, this->Component, &err))
@@ -431,19 +463,7 @@ int vtkRBFOctreeFitter::RequestData(
     return 0;
   rbf::FitInput in = r.empty ? rbf::FitInput() : imageInput.Get();
   if (dist)
-  {
-    // The owned samples: the piece's extent without the plane it shares with the next piece.
-    const int* e = r.empty ? r.whole : input->GetExtent();
-    for (int a = 0; a < 3; ++a)
-    {
-      in.wholeDims[a] = r.whole[2 * a + 1] - r.whole[2 * a] + 1;
-      in.offset[a] = e[2 * a] - r.whole[2 * a];
-      in.ownedLo[a] = r.empty ? 0 : r.own[2 * a] - r.whole[2 * a];
-      in.ownedHi[a] = r.empty ? 0
-                              : r.own[2 * a + 1] - r.whole[2 * a] +
-          (r.own[2 * a + 1] == r.whole[2 * a + 1] ? 1 : 0);
-    }
-  }
+    SetPieceGeometry(r.whole, r.own, r.empty ? r.whole : input->GetExtent(), r.empty, in);
 
   rbf::FitParameters p;
   p.thresholdMode = static_cast<rbf::ThresholdMode>(this->ThresholdMode);
@@ -469,17 +489,7 @@ int vtkRBFOctreeFitter::RequestData(
                                                   : rbf::FitControl::Memory::Auto;
   control.abort = &abortFlag;
   if (dist)
-    control.reduce = [dist](double* v, size_t n, rbf::FitControl::ReduceOp op) {
-      const int vop = op == rbf::FitControl::ReduceOp::Sum
-        ? vtkCommunicator::SUM_OP
-        : (op == rbf::FitControl::ReduceOp::Max ? vtkCommunicator::MAX_OP
-                                                : vtkCommunicator::MIN_OP);
-      std::vector<double> all(n);
-      if (!dist->AllReduce(v, all.data(), static_cast<vtkIdType>(n), vop))
-        return false;
-      std::copy(all.begin(), all.end(), v);
-      return true;
-    };
+    control.reduce = AllReduceOf(dist);
   // A piece's global-RMS fit may be repeated (below): the first fit takes the first half
   // of the progress, the repeats the second.
   const bool pieceSearch = r.pieces > 1 && !dist && this->ThresholdMode == GLOBAL_RMS;

@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The distributed fit (FitInput::wholeDims + FitControl::reduce) against one fit of the
 // whole volume: K = 2, 3, 4 pieces fitted in K threads that reduce through a barrier, in
-// every threshold mode and both memory modes. Each piece's octree, evaluated with the exact evaluator on the
-// samples it owns, must give the whole fit's values; the shallow depths' node counts, the
-// whole octree's node count and the whole-volume RMS must be the whole fit's. Also: an
-// empty piece takes part, and a piece with a NaN sample or an abort fails every piece's fit.
+// every threshold mode and both memory modes. Each piece's octree, evaluated with the exact
+// evaluator on the samples it owns, must give the whole fit's values; the shallow depths'
+// node counts, the whole octree's node count and the whole-volume RMS must be the whole
+// fit's. Also: an empty piece takes part, and a piece with a NaN sample or an abort fails
+// every piece's fit.
 #include "Check.h"
 
 #include "rbf/Evaluate.h"
