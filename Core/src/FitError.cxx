@@ -80,14 +80,14 @@ __attribute__((flatten)) int subsetRow(const OctreeView& v, int minLevel, int d,
  * same sum, in the same order, as the reconstruction mode's per-slice loop over recon.
  */
 template <int Blend>
-__attribute__((flatten)) void finalRow(const OctreeView& v, float invN, float uy, float uz, int nx,
-  float* vals)
+__attribute__((flatten)) void finalRow(const OctreeView& v, float invN, float uy, float uz, int x0,
+  int x1, float* vals)
 {
   SlotCache<Blend, true> cache;
   cache.reset();
   const int all = v.levels > 0 ? v.levels - 1 : 0;
-  for (int x = 0; x < nx; ++x)
-    vals[x] = evaluateBlendRangeCached<Blend, true>(
+  for (int x = x0; x < x1; ++x)
+    vals[x - x0] = evaluateBlendRangeCached<Blend, true>(
       v, make_vec3((x + 0.5f) * invN, uy, uz), 0, all, nullptr, cache);
 }
 
@@ -170,6 +170,34 @@ struct Pieces
   std::vector<double> cellCount; // samples of each active node's cell (within the input)
 };
 
+/**
+ * The samples of cell c at depth d that this piece visits (sums = false) or adds to the
+ * node's error sums (true), [box[0], box[1]) x [box[2], box[3]) x [box[4], box[5]): the cell
+ * within the volume. In a distributed fit, at the depths decided by every piece the sums
+ * are over the owned samples (they are reduced), and the visit too in the low-memory mode
+ * (the Reconstruction mode keeps its running reconstruction current over the whole input);
+ * at the finer depths both are the cell's samples in the input. False when there are none.
+ */
+bool measureBox(const Setup& S, int d, int cs, const Cell& c, bool sums, int box[6])
+{
+  const int p[3] = { static_cast<int>(c.x) * cs, static_cast<int>(c.y) * cs,
+    static_cast<int>(c.z) * cs };
+  const bool owned = d < S.firstLocal && (sums || S.lowMemory);
+  for (int a = 0; a < 3; ++a)
+  {
+    box[2 * a] = p[a];
+    box[2 * a + 1] = std::min(p[a] + cs, S.dims[a]);
+    if (S.dist)
+    {
+      box[2 * a] = std::max(box[2 * a], owned ? S.ownLo[a] : S.dataLo[a]);
+      box[2 * a + 1] = std::min(box[2 * a + 1], owned ? S.ownHi[a] : S.dataHi[a]);
+    }
+    if (box[2 * a] >= box[2 * a + 1])
+      return false;
+  }
+  return true;
+}
+
 void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Pieces& P)
 {
   const std::vector<Cell>& cells = ps.cells;
@@ -179,9 +207,10 @@ void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Piece
   const uint32_t rowLen = static_cast<uint32_t>(std::min(cs, S.dims[0]));
   const uint64_t target = 16384;
   auto addPieces = [&](uint32_t item, const Cell& c) {
-    int ry = std::min(cs, S.dims[1] - static_cast<int>(c.y) * cs);
-    int rz = std::min(cs, S.dims[2] - static_cast<int>(c.z) * cs);
-    uint32_t rows = static_cast<uint32_t>(ry * rz);
+    int box[6];
+    if (!measureBox(S, lc.d, cs, c, false, box))
+      return;
+    uint32_t rows = static_cast<uint32_t>((box[3] - box[2]) * (box[5] - box[4]));
     uint32_t per = static_cast<uint32_t>(std::max<uint64_t>(1, target / std::max<uint32_t>(rowLen, 1)));
     for (uint32_t r0 = 0; r0 < rows; r0 += per)
       pieces.push_back(Piece{ item, r0, std::min(rows, r0 + per) });
@@ -196,12 +225,46 @@ void makePieces(const Setup& S, const PassState& ps, const LevelCells& lc, Piece
     for (size_t i = 0; i < lc.ringList.size(); ++i)
       addPieces(static_cast<uint32_t>(count + i), lc.ringList[i]);
   P.cellCount.assign(count, 0.0);
-  for (size_t p = 0; p < P.active; ++p)
+  // The cell's samples in the whole volume (what the subset proofs' rules divide by).
+  for (size_t i = 0; i < count; ++i)
   {
-    const Cell& c = cells[pieces[p].item];
-    P.cellCount[pieces[p].item] += static_cast<double>(pieces[p].row1 - pieces[p].row0) *
-      (std::min(static_cast<int>(c.x) * cs + cs, S.dims[0]) - static_cast<int>(c.x) * cs);
+    double n = 1;
+    const uint32_t q[3] = { cells[i].x, cells[i].y, cells[i].z };
+    for (int a = 0; a < 3; ++a)
+    {
+      const int lo = static_cast<int>(q[a]) * cs;
+      n *= std::max(std::min(lo + cs, S.dims[a]) - lo, 0);
+    }
+    P.cellCount[i] = lc.active.inside(cells[i].x, cells[i].y, cells[i].z) ? n : 0.0;
   }
+}
+
+/**
+ * A distributed fit's subset sums of one step, reduced over the pieces (sum of squared
+ * errors, max of the maximum), with whether any piece failed; false when one did. Without
+ * pieces: !failed.
+ */
+bool reduceSubsets(const Setup& S, std::vector<NodeError>& sub, bool failed)
+{
+  if (!S.dist)
+    return !failed;
+  const size_t n = sub.size();
+  std::vector<double> sums(n), mx(n + 1);
+  for (size_t i = 0; i < n; ++i)
+  {
+    sums[i] = sub[i].sse;
+    mx[i] = sub[i].maxAbs;
+  }
+  mx[n] = failed ? 1.0 : 0.0;
+  if (!reduce(S, sums.data(), n, FitControl::ReduceOp::Sum) ||
+    !reduce(S, mx.data(), n + 1, FitControl::ReduceOp::Max) || mx[n] > 0)
+    return false;
+  for (size_t i = 0; i < n; ++i)
+  {
+    sub[i].sse = sums[i];
+    sub[i].maxAbs = mx[i];
+  }
+  return true;
 }
 
 /**
@@ -246,30 +309,37 @@ bool subsetProofs(const Setup& S, const Rule& rule, const Bracket& bracket, cons
         continue;
       }
       const Cell c = cells[pc.item];
-      const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
-      const int x1 = std::min(x0 + cs, S.dims[0]);
-      const int ry = std::min(cs, S.dims[1] - y0);
+      // The piece's rows are those of the visited box; the subset lies on the cell's own
+      // lattice (every step-th sample from off), within the summed box (a distributed
+      // piece's owned samples: the pieces' subset sums add up to the cell's).
+      int box[6], sb[6];
+      measureBox(S, d, cs, c, false, box);
+      const bool any = measureBox(S, d, cs, c, true, sb);
+      const int cx0 = static_cast<int>(c.x) * cs, cy0 = static_cast<int>(c.y) * cs,
+                cz0 = static_cast<int>(c.z) * cs;
+      const int ry = box[3] - box[2];
       const int off = step / 2, ml = S.lowMemory ? 0 : ps.pend[pc.item];
-      std::vector<float> vals(static_cast<size_t>(std::max(x1 - x0, 1)));
-      for (uint32_t row = pc.row0; row < pc.row1; ++row)
+      const int xs = cx0 + off + (std::max(sb[0] - cx0 - off, 0) + step - 1) / step * step;
+      const int x1 = sb[1];
+      std::vector<float> vals(static_cast<size_t>(std::max(cs, 1)));
+      for (uint32_t row = pc.row0; row < pc.row1 && any && xs < x1; ++row)
       {
-        const int ly = static_cast<int>(row % ry), lz = static_cast<int>(row / ry);
-        if (ly % step != off || lz % step != off)
+        const int y = box[2] + static_cast<int>(row % ry), z = box[4] + static_cast<int>(row / ry);
+        if ((y - cy0) % step != off || (z - cz0) % step != off || y < sb[2] || y >= sb[3] ||
+          z < sb[4] || z >= sb[5])
           continue;
-        const int y = y0 + ly, z = z0 + lz;
         const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-        const size_t base = sampleIndex(S, 0, y, z);
+        // (Unsigned: base + x is sample x's index even where base alone wraps.)
+        const size_t base = sampleIndex(S, xs, y, z) - static_cast<size_t>(xs);
         const float* rc = recon.data();
         float* out = vals.data();
         const int k = S.lowMemory
-          ? subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, x0 + off, x1, step, base, rc, out)
-          : subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0 + off, x1, step, base, rc, out);
-        addRowError(S.in, out, k, base + static_cast<size_t>(x0 + off), step, e.sse, e.maxAbs);
+          ? subsetRowAny<false>(blend, v2, 0, d, invN, uy, uz, xs, x1, step, base, rc, out)
+          : subsetRowAny<true>(blend, v2, ml, d, invN, uy, uz, xs, x1, step, base, rc, out);
+        addRowError(S.in, out, k, base + static_cast<size_t>(xs), step, e.sse, e.maxAbs);
       }
       stageErr[p] = e;
     }
-    if (aborted(S))
-      return false;
     std::vector<NodeError> sub(count);
     for (size_t p = 0; p < activePieces; ++p)
     {
@@ -277,6 +347,8 @@ bool subsetProofs(const Setup& S, const Rule& rule, const Bracket& bracket, cons
       ne.sse += stageErr[p].sse;
       ne.maxAbs = std::max(ne.maxAbs, stageErr[p].maxAbs);
     }
+    if (!reduceSubsets(S, sub, aborted(S)))
+      return false;
     for (size_t i = 0; i < count; ++i)
     {
       if (!tryNode[i])
@@ -369,9 +441,13 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
     // Ring cells belong to leaves of earlier depths: never postponed, so current.
     const int ml = isActive ? ps.pend[pc.item] : d;
     const Cell c = isActive ? ps.cells[pc.item] : lc.ringList[pc.item - count];
-    const int x0 = c.x * cs, y0 = c.y * cs, z0 = c.z * cs;
-    const int x1 = std::min(x0 + cs, S.dims[0]);
-    const int ry = std::min(cs, S.dims[1] - y0);
+    int box[6], sb[6];
+    measureBox(S, d, cs, c, false, box);
+    if (!measureBox(S, d, cs, c, true, sb))
+      sb[0] = sb[1] = sb[2] = sb[3] = sb[4] = sb[5] = 0; // visited, nothing summed
+    const int x0 = box[0], y0 = box[2], z0 = box[4], x1 = box[1], ry = box[3] - box[2];
+    double sampleCount = 0;
+    const int cy0 = static_cast<int>(c.y) * cs, cz0 = static_cast<int>(c.z) * cs;
     NodeError e;
     bool octant[8] = { true, true, true, true, true, true, true, true };
     if (!isActive)
@@ -387,7 +463,7 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
       }
       const int y = y0 + static_cast<int>(row % ry), z = z0 + static_cast<int>(row / ry);
       const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-      const int oyz = (y - y0 >= half ? 2 : 0) | (z - z0 >= half ? 4 : 0);
+      const int oyz = (y - cy0 >= half ? 2 : 0) | (z - cz0 >= half ? 4 : 0);
       if (!isActive && !octant[oyz] && !octant[oyz | 1])
         continue;
       const size_t j = sampleIndex(S, x0, y, z);
@@ -417,7 +493,13 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
       else if (isActive)
       {
         errorRowAny<true>(blend, v2, ml, d, invN, uy, uz, x0, x1, j, rc, all, vals.data());
-        addRowError(S.in, vals.data(), x1 - x0, j, 1, e.sse, e.maxAbs);
+        // The summed part of the row (all of it but in a distributed fit's ghosts).
+        if (y >= sb[2] && y < sb[3] && z >= sb[4] && z < sb[5])
+        {
+          addRowError(S.in, vals.data() + (sb[0] - x0), sb[1] - sb[0],
+            j + static_cast<size_t>(sb[0] - x0), 1, e.sse, e.maxAbs);
+          sampleCount += sb[1] - sb[0];
+        }
       }
       else if (blend == 4) // ring cells: only kept current, not measured
         errorRow<4, true>(v2, ml, d, invN, uy, uz, x0, x1, j, rc, ring, vals.data());
@@ -431,7 +513,7 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
     }
     if (isActive)
     {
-      e.count = static_cast<double>(pc.row1 - pc.row0) * (x1 - x0);
+      e.count = S.lowMemory ? static_cast<double>(pc.row1 - pc.row0) * (x1 - x0) : sampleCount;
       pieceErr[p] = e;
     }
   }
@@ -440,22 +522,33 @@ void measurePieces(const Setup& S, const Rule& rule, const Bracket& bracket,
 } // namespace
 
 bool levelErrorPass(const Setup& S, const Rule& rule, const Bracket& bracket, const Octree& tree,
-  const LevelCells& lc, PassState& ps, std::vector<float>& recon, std::vector<NodeError>& nodeErr)
+  const LevelCells& lc, PassState& ps, std::vector<float>& recon, std::vector<NodeError>& nodeErr,
+  int d, bool failed)
 {
-  const int d = lc.d, cs = lc.cs;
+  const int cs = S.N >> d;
   const int maxDepth = maxDepthOf(S);
   const size_t count = ps.cells.size();
   nodeErr.assign(count, NodeError());
+  // Not at depth L-2 and deeper: the full-resolution fit reads recon.
+  const bool subsets = S.subsetProofs && d < maxDepth && d < S.L - 2 && cs >= 8;
+  if (failed)
+  {
+    // A distributed piece that failed still takes part in the first subset reduction,
+    // which tells every piece to stop.
+    std::vector<NodeError> none(count);
+    if (subsets)
+      reduceSubsets(S, none, true);
+    return false;
+  }
   const OctreeView v2 = tree.view();
   Pieces P;
   makePieces(S, ps, lc, P);
-  // Not at depth L-2 and deeper: the full-resolution fit reads recon.
   ps.postponed.assign(count, 0);
-  if (S.subsetProofs && d < maxDepth && d < S.L - 2 && cs >= 8 &&
-    !subsetProofs(S, rule, bracket, v2, lc, P, ps, recon, nodeErr))
+  if (subsets && !subsetProofs(S, rule, bracket, v2, lc, P, ps, recon, nodeErr))
     return false;
+  // (Not in a distributed fit: a piece's rows prove nothing about the others'.)
   EarlyStop es;
-  if (S.lowMemory && S.subsetProofs && d < maxDepth && cs >= 8)
+  if (S.lowMemory && S.subsetProofs && !S.dist && d < maxDepth && cs >= 8)
     es.reset(count);
   std::vector<NodeError> pieceErr(P.active);
   measurePieces(S, rule, bracket, v2, lc, P, ps, recon, es, pieceErr);
@@ -495,39 +588,90 @@ bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double pr
     // order, exactly as the loop over recon below (the same sum, bit for bit).
     if (S.control && S.control->progress)
       S.control->progress(progressHi - 0.02 * (progressHi - progressLo), "error");
-    const int nz = S.dims[2];
+    // A distributed piece measures its owned box; the sums are reduced below.
+    const int lo[3] = { S.dist ? S.ownLo[0] : 0, S.dist ? S.ownLo[1] : 0, S.dist ? S.ownLo[2] : 0 };
+    const int hi[3] = { S.dist ? S.ownHi[0] : nx, S.dist ? S.ownHi[1] : ny,
+      S.dist ? S.ownHi[2] : S.dims[2] };
+    const int nz = std::max(hi[2] - lo[2], 0);
     std::vector<double> sse(nz), mx(nz);
     const OctreeView v = tree.view();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(S.threads)
-    for (int z = 0; z < nz; ++z)
+    for (int k = 0; k < nz; ++k)
     {
+      const int z = lo[2] + k;
       double a = 0, m = 0;
-      std::vector<float> vals(static_cast<size_t>(nx));
+      std::vector<float> vals(static_cast<size_t>(std::max(hi[0] - lo[0], 1)));
       if (!aborted(S))
-        for (int y = 0; y < ny; ++y)
+        for (int y = lo[1]; y < hi[1]; ++y)
         {
           const float uy = (y + 0.5f) * invN, uz = (z + 0.5f) * invN;
-          const size_t base = sampleIndex(S, 0, y, z);
+          const size_t base = sampleIndex(S, lo[0], y, z);
           if (blend == 1)
-            finalRow<1>(v, invN, uy, uz, nx, vals.data());
+            finalRow<1>(v, invN, uy, uz, lo[0], hi[0], vals.data());
           else if (blend == 4)
-            finalRow<4>(v, invN, uy, uz, nx, vals.data());
+            finalRow<4>(v, invN, uy, uz, lo[0], hi[0], vals.data());
           else
-            finalRow<8>(v, invN, uy, uz, nx, vals.data());
-          addRowError(S.in, vals.data(), nx, base, 1, a, m);
+            finalRow<8>(v, invN, uy, uz, lo[0], hi[0], vals.data());
+          addRowError(S.in, vals.data(), hi[0] - lo[0], base, 1, a, m);
         }
-      sse[z] = a;
-      mx[z] = m;
+      sse[k] = a;
+      mx[k] = m;
     }
-    if (aborted(S))
-      return false;
     out.sse = 0;
     out.maxAbs = 0;
-    for (int z = 0; z < nz; ++z)
+    for (int k = 0; k < nz; ++k)
     {
-      out.sse += sse[z];
-      out.maxAbs = std::max(out.maxAbs, mx[z]);
+      out.sse += sse[k];
+      out.maxAbs = std::max(out.maxAbs, mx[k]);
     }
+    if (S.dist)
+    {
+      double m[2] = { out.maxAbs, aborted(S) ? 1.0 : 0.0 };
+      if (!reduce(S, &out.sse, 1, FitControl::ReduceOp::Sum) ||
+        !reduce(S, m, 2, FitControl::ReduceOp::Max))
+        return false;
+      out.maxAbs = m[0];
+      if (m[1] > 0)
+        return false;
+    }
+    else if (aborted(S))
+      return false;
+  }
+  else if (S.dist)
+  {
+    // The owned box's samples of the reconstruction, reduced over the pieces.
+    const int nz = std::max(S.ownHi[2] - S.ownLo[2], 0);
+    std::vector<double> sse(nz), mx(nz);
+    withReader(S.in, [&](auto rd) {
+#pragma omp parallel for schedule(static) num_threads(S.threads)
+      for (int k = 0; k < nz; ++k)
+      {
+        double a = 0, m = 0;
+        for (int y = S.ownLo[1]; y < S.ownHi[1]; ++y)
+          for (size_t i = sampleIndex(S, S.ownLo[0], y, S.ownLo[2] + k),
+                      e = i + static_cast<size_t>(S.ownHi[0] - S.ownLo[0]);
+               i < e; ++i)
+          {
+            double ev = static_cast<double>(recon[i]) - rd(i);
+            a += ev * ev;
+            m = std::max(m, std::fabs(ev));
+          }
+        sse[k] = a;
+        mx[k] = m;
+      }
+    });
+    out.sse = 0;
+    out.maxAbs = 0;
+    for (int k = 0; k < nz; ++k)
+    {
+      out.sse += sse[k];
+      out.maxAbs = std::max(out.maxAbs, mx[k]);
+    }
+    double m[2] = { out.maxAbs, aborted(S) ? 1.0 : 0.0 };
+    if (!reduce(S, &out.sse, 1, FitControl::ReduceOp::Sum) ||
+      !reduce(S, m, 2, FitControl::ReduceOp::Max) || m[1] > 0)
+      return false;
+    out.maxAbs = m[0];
   }
   else
   {
