@@ -71,6 +71,7 @@ void setDefaultParams(RenderParams& p)
   p.lightAmbient = make_vec3(1.0f, 1.0f, 1.0f);
   p.lightDiffuse = make_vec3(1.0f, 1.0f, 1.0f);
   p.lightSpecular = make_vec3(1.0f, 1.0f, 1.0f);
+  p.moreLightCount = 0;
 }
 
 void setOctree(RenderParams& p, const Octree& tree)

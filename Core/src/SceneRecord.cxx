@@ -156,10 +156,13 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   constexpr size_t ExactBytes = sizeof(RenderParams) - offsetof(RenderParams, exactEvaluation);
   // Records made before the shading normal end before it (it loads as Analytic, 0).
   constexpr size_t NormalBytes = sizeof(RenderParams) - offsetof(RenderParams, normal);
-  static_assert(NormalBytes < ExactBytes && ExactBytes < PieceBytes && PieceBytes < GradientBytes,
+  // Records made before the further lights end before them (they load with none).
+  constexpr size_t LightsBytes = sizeof(RenderParams) - offsetof(RenderParams, moreLightCount);
+  static_assert(LightsBytes < NormalBytes && NormalBytes < ExactBytes && ExactBytes < PieceBytes &&
+      PieceBytes < GradientBytes,
     "appended in this order");
   size_t viewBytes = 0, tailBytes = 0;
-  for (size_t tail : { size_t(0), NormalBytes, ExactBytes, PieceBytes, GradientBytes })
+  for (size_t tail : { size_t(0), LightsBytes, NormalBytes, ExactBytes, PieceBytes, GradientBytes })
     for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
       if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
       {

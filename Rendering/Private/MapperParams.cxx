@@ -325,69 +325,103 @@ void setShading(vtkVolumeProperty* prop, const rbf::Octree& tree, rbf::RenderPar
 }
 
 //------------------------------------------------------------------------------
-void setLightDirection(const FrameView& v, rbf::RenderParams& p)
+/// A direction in world coordinates as a unit direction in data coordinates.
+rbf::Vec3 dataDirection(const FrameView& v, const double world[3])
 {
-  double ldir[3] = { 0, 0, 0 };
-  bool haveLight = false;
-  // A light's colours times its intensity, as VTK's volume mappers weight the property's
-  // coefficients; the fallback headlight is vtkLight's default (black ambient colour).
-  double la[3] = { 0, 0, 0 }, ld[3] = { 1, 1, 1 }, ls[3] = { 1, 1, 1 };
-  if (vtkLightCollection* lights = v.Renderer ? v.Renderer->GetLights() : nullptr)
+  double o[3] = { 0, 0, 0 }, o2[3], e[3], d[3];
+  transformPoint(v.WorldToData, o, o2);
+  transformPoint(v.WorldToData, world, e);
+  for (int a = 0; a < 3; ++a)
   {
-    lights->InitTraversal();
-    for (vtkLight* l = lights->GetNextItem(); l; l = lights->GetNextItem())
-    {
-      if (!l->GetSwitch())
-      {
-        continue;
-      }
-      double lp[3], lf[3];
-      l->GetTransformedPosition(lp);
-      l->GetTransformedFocalPoint(lf);
-      for (int a = 0; a < 3; ++a)
-      {
-        ldir[a] = lp[a] - lf[a];
-      }
-      haveLight = vtkMath::Norm(ldir) > 0.0;
-      l->GetAmbientColor(la);
-      l->GetDiffuseColor(ld);
-      l->GetSpecularColor(ls);
-      for (int a = 0; a < 3; ++a)
-      {
-        la[a] *= l->GetIntensity();
-        ld[a] *= l->GetIntensity();
-        ls[a] *= l->GetIntensity();
-      }
-      break;
-    }
+    d[a] = e[a] - o2[a];
   }
-  if (!haveLight)
+  vtkMath::Normalize(d);
+  return rbf::make_vec3(
+    static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2]));
+}
+
+//------------------------------------------------------------------------------
+rbf::Vec3 scaledColor(const double c[3], double s)
+{
+  return rbf::make_vec3(
+    static_cast<float>(c[0] * s), static_cast<float>(c[1] * s), static_cast<float>(c[2] * s));
+}
+
+//------------------------------------------------------------------------------
+void setLights(vtkRBFVolumeMapper* self, const FrameView& v, rbf::RenderParams& p)
+{
+  // Every switched-on light counts, as vtkEncodedGradientShader sums them for VTK's CPU ray
+  // casters (ParaView's light kit has five), each taken as directional (position to focal
+  // point) and its colours weighted by its intensity. Without a usable light: a headlight
+  // with vtkLight's default colours (black ambient).
+  int count = 0;
+  bool dropped = false;
+  rbf::Vec3 ambient = rbf::make_vec3(0.0f, 0.0f, 0.0f);
+  vtkLightCollection* lights = v.Renderer ? v.Renderer->GetLights() : nullptr;
+  vtkCollectionSimpleIterator it;
+  if (lights)
   {
-    double dop[3];
+    lights->InitTraversal(it);
+  }
+  for (vtkLight* l = lights ? lights->GetNextLight(it) : nullptr; l; l = lights->GetNextLight(it))
+  {
+    double lp[3], lf[3], ldir[3], c[3];
+    l->GetTransformedPosition(lp);
+    l->GetTransformedFocalPoint(lf);
+    for (int a = 0; a < 3; ++a)
+    {
+      ldir[a] = lp[a] - lf[a];
+    }
+    if (!l->GetSwitch() || !(vtkMath::Norm(ldir) > 0.0))
+    {
+      continue;
+    }
+    if (count == rbf::MaxLights)
+    {
+      dropped = true;
+      continue;
+    }
+    const double s = l->GetIntensity();
+    l->GetAmbientColor(c);
+    ambient = ambient + scaledColor(c, s);
+    rbf::Vec3 dir = dataDirection(v, ldir), diffuse, specular;
+    l->GetDiffuseColor(c);
+    diffuse = scaledColor(c, s);
+    l->GetSpecularColor(c);
+    specular = scaledColor(c, s);
+    if (count == 0)
+    {
+      p.lightDirection = dir;
+      p.lightDiffuse = diffuse;
+      p.lightSpecular = specular;
+    }
+    else
+    {
+      p.moreLights[count - 1] = { dir, diffuse, specular };
+    }
+    ++count;
+  }
+  if (dropped)
+  {
+    vtkWarningWithObjectMacro(self,
+      "the renderer has more than "
+        << rbf::MaxLights << " lights switched on; shading uses the first " << rbf::MaxLights);
+  }
+  if (count == 0)
+  {
+    double dop[3], toEye[3];
     v.Camera->GetDirectionOfProjection(dop);
     for (int a = 0; a < 3; ++a)
     {
-      ldir[a] = -dop[a];
+      toEye[a] = -dop[a];
     }
+    const double white[3] = { 1, 1, 1 };
+    p.lightDirection = dataDirection(v, toEye);
+    p.lightDiffuse = p.lightSpecular = scaledColor(white, 1.0);
+    count = 1;
   }
-  // A direction: the difference of two mapped points.
-  double o[3] = { 0, 0, 0 }, o2[3], e[3];
-  transformPoint(v.WorldToData, o, o2);
-  transformPoint(v.WorldToData, ldir, e);
-  for (int a = 0; a < 3; ++a)
-  {
-    ldir[a] = e[a] - o2[a];
-  }
-  vtkMath::Normalize(ldir);
-  p.lightDirection = rbf::make_vec3(
-    static_cast<float>(ldir[0]), static_cast<float>(ldir[1]), static_cast<float>(ldir[2]));
-  const auto f3 = [](const double c[3]) {
-    return rbf::make_vec3(
-      static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]));
-  };
-  p.lightAmbient = f3(la);
-  p.lightDiffuse = f3(ld);
-  p.lightSpecular = f3(ls);
+  p.lightAmbient = ambient;
+  p.moreLightCount = count - 1;
 }
 
 //------------------------------------------------------------------------------
@@ -516,7 +550,7 @@ bool buildParams(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, const rbf::O
   rbf::updateVisibleInterval(p);
   setShading(prop, tree, p);
   p.normal = static_cast<rbf::NormalMode>(self->GetShadingNormal());
-  setLightDirection(v, p);
+  setLights(self, v, p);
   setLevels(self, tree, v.Scale, p);
   setCropping(self, tree, p);
   setClipping(self, tree, v.WorldToData, p);

@@ -74,9 +74,9 @@ bool setBlendMode(vtkRBFVolumeMapper* self, vtkVolumeProperty* prop, rbf::Render
 /// Shading flag, gradient opacity table and the property's lighting coefficients.
 void setShading(vtkVolumeProperty* prop, const rbf::Octree& tree, rbf::RenderParams& p);
 
-/// The renderer's first light that is on (a headlight without one), in data coordinates,
-/// and its colours times its intensity.
-void setLightDirection(const FrameView& v, rbf::RenderParams& p);
+/// The renderer's lights that are on (up to rbf::MaxLights; a headlight without one), as
+/// directions in data coordinates with their colours times their intensities.
+void setLights(vtkRBFVolumeMapper* self, const FrameView& v, rbf::RenderParams& p);
 
 /// Blend count, depth limits, view-dependent LOD, early termination, skipping, jitter.
 void setLevels(

@@ -3,7 +3,8 @@
 // vtkFixedPointVolumeRayCastMapper from the raw samples, and by vtkRBFVolumeMapper from its
 // fit with 8-sample blending; same window, camera, transfer function and sample distance.
 // The PSNR of ours against VTK's must be at least 30 dB (printed); again with a gradient
-// opacity function on the property.
+// opacity function on the property; again shaded under a vtkLightKit (five lights, as in
+// ParaView's views), which VTK's mapper sums light by light.
 #include "RBFExpatWorkaround.h"
 #include "RenderTestUtil.h"
 
@@ -12,6 +13,8 @@
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
+#include "vtkLightCollection.h"
+#include "vtkLightKit.h"
 #include "vtkPNGWriter.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkRenderer.h"
@@ -147,9 +150,28 @@ int main(int argc, char* argv[])
               "(RMSE %.4f, max %.3f); our image without it %.2f dB; VTK's images with and "
               "without it %.2f dB apart\n",
     dg.psnr(), dg.rmse, dg.maxDiff, without.psnr(), change.psnr());
+
+  // Shaded under ParaView's lighting: a light kit's key, fill, head and two back lights, each
+  // with its own intensity, instead of the default light (shading with the first light alone
+  // gives about 17 dB).
+  prop->SetGradientOpacity(nullptr);
+  prop->ShadeOn();
+  vtkNew<vtkLightKit> kit;
+  ren->RemoveAllLights();
+  kit->AddLightsToRenderer(ren);
+  vtkSmartPointer<vtkImageData> refKit, imgKit;
+  renderBoth("-lightkit", &refKit, &imgKit);
+  rbfrender::ImageDiff dk = rbfrender::compare(imgKit, refKit);
+  std::printf("shaded, light kit (%d lights): PSNR %.2f dB against "
+              "vtkFixedPointVolumeRayCastMapper (RMSE %.4f, max %.3f)\n",
+    ren->GetLights()->GetNumberOfItems(), dk.psnr(), dk.rmse, dk.maxDiff);
+  const bool kitOk = dk.psnr() >= 30.0;
+  if (!kitOk)
+    std::fprintf(stderr, "shading under a light kit does not match VTK's\n");
+
   const bool plainOk = d.psnr() >= 30.0;
   const bool goOk = dg.psnr() >= 30.0 && dg.psnr() >= without.psnr() + 6.0 && change.psnr() < 25.0;
   if (!goOk)
     std::fprintf(stderr, "gradient opacity does not match VTK's\n");
-  return plainOk && goOk && budgetOk && budgetGoOk ? 0 : 1;
+  return plainOk && goOk && kitOk && budgetOk && budgetGoOk ? 0 : 1;
 }

@@ -16,40 +16,56 @@ struct RayShade
   Vec3 viewWorld; // unit, towards the eye
 };
 
+/// One light's diffuse (kd) and specular (ks) factors at unit normal n, as
+/// vtkEncodedGradientShader computes them: n.l where positive, (n.h)^power where also n.h > 0.001.
+RBF_HOSTDEV RBF_INLINE void lightFactors(
+  const RenderParams& p, Vec3 n, Vec3 view, Vec3 light, float* kd, float* ks)
+{
+  *kd = 0.0f;
+  *ks = 0.0f;
+  const float nl = dot(n, light);
+  if (nl > 0.0f)
+  {
+    *kd = nl;
+    const Vec3 h = light + view;
+    const float hl = vlength(h);
+    const float nh = hl > 0.0f ? dot(n, h) / hl : 0.0f;
+    if (nh > 0.001f && p.specular > 0.0f)
+      *ks = powf(nh, p.specularPower);
+  }
+}
+
 /**
  * Phong shading of colour c as VTK's volume mappers shade (vtkEncodedGradientShader, two-sided
- * lighting): the normal is turned towards the viewer, then colour x (ambient la + diffuse ld
- * max(n.l, 0)) + specular ls (n.h)^power where n.l > 0 and n.h > 0.001; a zero gradient gets
- * the ambient term alone.
+ * lighting): the normal is turned towards the viewer, then colour x (ambient la + the sum over
+ * the lights of diffuse ld max(n.l, 0)) + the sum of specular ls (n.h)^power where n.l > 0 and
+ * n.h > 0.001; a zero gradient gets the ambient term alone.
  */
 RBF_HOSTDEV RBF_INLINE void shadeColor(const RenderParams& p, Vec3 gradOct, Vec3 view, float* r,
   float* g, float* b)
 {
   Vec3 n = make_vec3(gradOct.x * p.octreeScale.x, gradOct.y * p.octreeScale.y,
     gradOct.z * p.octreeScale.z);
-  float len = vlength(n);
-  float kd = 0.0f, ks = 0.0f;
+  const float len = vlength(n);
+  Vec3 dsum = make_vec3(0.0f, 0.0f, 0.0f), ssum = dsum;
   if (len > 0.0f)
   {
     n = n * ((dot(n, view) < 0.0f ? -1.0f : 1.0f) / len);
-    const float nl = dot(n, p.lightDirection);
-    Vec3 h = p.lightDirection + view;
-    const float hl = vlength(h);
-    if (nl > 0.0f)
+    float kd, ks;
+    lightFactors(p, n, view, p.lightDirection, &kd, &ks);
+    dsum = p.lightDiffuse * kd;
+    ssum = p.lightSpecular * ks;
+    for (int i = 0; i < p.moreLightCount; ++i)
     {
-      kd = nl;
-      const float nh = hl > 0.0f ? dot(n, h) / hl : 0.0f;
-      if (nh > 0.001f && p.specular > 0.0f)
-        ks = powf(nh, p.specularPower);
+      const RenderParams::Light& l = p.moreLights[i];
+      lightFactors(p, n, view, l.direction, &kd, &ks);
+      dsum = dsum + l.diffuse * kd;
+      ssum = ssum + l.specular * ks;
     }
   }
-  const float d = p.diffuse * kd, sp = p.specular * ks;
-  const float outR =
-    *r * (p.ambient * p.lightAmbient.x + d * p.lightDiffuse.x) + sp * p.lightSpecular.x;
-  const float outG =
-    *g * (p.ambient * p.lightAmbient.y + d * p.lightDiffuse.y) + sp * p.lightSpecular.y;
-  const float outB =
-    *b * (p.ambient * p.lightAmbient.z + d * p.lightDiffuse.z) + sp * p.lightSpecular.z;
+  const float outR = *r * (p.ambient * p.lightAmbient.x + p.diffuse * dsum.x) + p.specular * ssum.x;
+  const float outG = *g * (p.ambient * p.lightAmbient.y + p.diffuse * dsum.y) + p.specular * ssum.y;
+  const float outB = *b * (p.ambient * p.lightAmbient.z + p.diffuse * dsum.z) + p.specular * ssum.z;
   *r = outR > 1.0f ? 1.0f : outR;
   *g = outG > 1.0f ? 1.0f : outG;
   *b = outB > 1.0f ? 1.0f : outB;

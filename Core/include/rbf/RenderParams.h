@@ -19,6 +19,10 @@ enum class BlendMode : int32_t
 };
 
 constexpr int MaxClipPlanes = 6;
+/// Lights a frame is shaded with: the first in lightDirection/lightDiffuse/lightSpecular, the
+/// others in RenderParams::moreLights (a VTK renderer may hold several: ParaView's light kit
+/// has five).
+constexpr int MaxLights = 8;
 constexpr int MaxIsoValues = 8;
 /// Entries of the gradient-opacity table (RenderParams::gradientOpacityTable).
 constexpr int GradientTableSize = 256;
@@ -157,10 +161,23 @@ struct RenderParams
   NormalMode normal;
   Vec3 normalStep;
 
-  /// The light's colours times its intensity (vtkLight's ambient, diffuse and specular
-  /// colours; VTK's default light has a black ambient colour, so `ambient` then adds
-  /// nothing, as in VTK's own mappers). Appended: older scene records load them as white.
+  /// The first light's diffuse and specular colours times its intensity, and the ambient
+  /// colours times intensity summed over all lights (vtkLight's; VTK's default light has a
+  /// black ambient colour, so `ambient` then adds nothing, as in VTK's own mappers).
+  /// Appended: older scene records load them as white.
   Vec3 lightAmbient, lightDiffuse, lightSpecular;
+
+  /// Lights after the first (moreLightCount of them, <= MaxLights - 1), each adding its
+  /// diffuse and specular terms as vtkEncodedGradientShader sums a renderer's lights; every
+  /// light is directional, as in VTK's CPU ray casters. Appended: older scene records load
+  /// with none.
+  struct Light
+  {
+    Vec3 direction; // as lightDirection
+    Vec3 diffuse, specular;
+  };
+  int32_t moreLightCount;
+  Light moreLights[MaxLights - 1];
 };
 
 } // namespace rbf
