@@ -294,7 +294,13 @@ bool vtkRBFOctreeFitter::GetPieceRequest(
 int vtkRBFOctreeFitter::RequestInformation(
   vtkInformation*, vtkInformationVector**, vtkInformationVector* outputVector)
 {
-  outputVector->GetInformationObject(0)->Set(CAN_HANDLE_PIECE_REQUEST(), 1);
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  outInfo->Set(CAN_HANDLE_PIECE_REQUEST(), 1);
+  // The executive copies the image's WHOLE_EXTENT onto the output. The output is a one-tree
+  // grid (extent 0..1), which never contains that extent as the update extent, so every
+  // Update would fit again (ParaView updates many times per picture). Pieces and ghost
+  // levels still decide when it must.
+  outInfo->Remove(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT());
   return 1;
 }
 
