@@ -28,6 +28,9 @@ fit.Threshold = 0.01
 view = GetActiveViewOrCreate("RenderView")
 view.ViewSize = [512, 512]
 view.OrientationAxesVisibility = 0
+# FXAA (on by default) smooths the composited picture of several ranks but a single rank's
+# picture before its volumes are drawn: off, N ranks give the one-rank picture.
+view.UseFXAA = 0
 rep = Show(fit, view)
 rep.SetRepresentationType("RBF Volume")
 ColorBy(rep, ("POINTS", "RTData"))        # the fitted array, its range over all ranks
