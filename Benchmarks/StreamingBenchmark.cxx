@@ -9,7 +9,7 @@
 //                      [--memory low|auto|recon] [--max-levels L] [--threads T]
 //                      [--dir SCRATCH] [--rbf TOOL]
 //
-// Prints one row per K: wall time, the range pass, the fit time per piece (median and
+// Prints one row per K: wall time, CPU seconds (user + system), the range pass, the fit time per piece (median and
 // slowest), RBFs, peak RSS and its ratio to K = 1 (the first K given).
 #include <algorithm>
 #include <chrono>
@@ -93,7 +93,7 @@ bool writeVolume(const Options& o, const std::string& path)
 struct Run
 {
   int pieces = 0;
-  double wall = 0, rangePass = 0, peakMB = 0, medianFit = 0, maxFit = 0;
+  double wall = 0, cpu = 0, rangePass = 0, peakMB = 0, medianFit = 0, maxFit = 0;
   long long rbfs = 0;
   bool ok = false;
 };
@@ -138,6 +138,9 @@ Run runOnce(const Options& o, const std::string& raw, int k)
     return r;
   r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.peakMB = ru.ru_maxrss / 1024.0;
+  // User + system seconds of the child: its work, whatever else loads the machine.
+  r.cpu = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+    1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   r.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
   std::ifstream f(log);
   std::string line;
@@ -234,8 +237,8 @@ int main(int argc, char** argv)
   }
   std::remove(raw.c_str());
   std::printf(
-    "\n| K | wall s | range pass s | fit per piece s (median / max) | RBFs | peak RSS MiB | "
-    "peak / volume | peak / K=%d |\n|---|---|---|---|---|---|---|---|\n",
+    "\n| K | wall s | CPU s | range pass s | fit per piece s (median / max) | RBFs | peak RSS MiB | "
+    "peak / volume | peak / K=%d |\n|---|---|---|---|---|---|---|---|---|\n",
     runs[0].pieces);
   for (const Run& r : runs)
   {
@@ -245,8 +248,8 @@ int main(int argc, char** argv)
         "| %d | failed (see %s/streaming_k%d.log) |\n", r.pieces, o.dir.c_str(), r.pieces);
       continue;
     }
-    std::printf("| %d | %.1f | %.1f | %.1f / %.1f | %lld | %.0f | %.2f | %.2f |\n", r.pieces,
-      r.wall, r.rangePass, r.medianFit, r.maxFit, r.rbfs, r.peakMB, r.peakMB / volumeMB,
+    std::printf("| %d | %.1f | %.1f | %.1f | %.1f / %.1f | %lld | %.0f | %.2f | %.2f |\n",
+      r.pieces, r.wall, r.cpu, r.rangePass, r.medianFit, r.maxFit, r.rbfs, r.peakMB, r.peakMB / volumeMB,
       r.peakMB / runs[0].peakMB);
   }
   return 0;
