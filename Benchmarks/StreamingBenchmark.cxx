@@ -9,8 +9,8 @@
 //                      [--memory low|auto|recon] [--max-levels L] [--threads T]
 //                      [--dir SCRATCH] [--rbf TOOL]
 //
-// Prints one row per K: wall time, CPU seconds (user + system), the range pass, the fit time per piece (median and
-// slowest), RBFs, peak RSS and its ratio to K = 1 (the first K given).
+// Prints one row per K: wall time, CPU seconds (user + system), the range pass, the fit time
+// per piece (median and slowest), RBFs, peak RSS and its ratio to K = 1 (the first K given).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
