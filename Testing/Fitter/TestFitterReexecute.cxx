@@ -13,6 +13,7 @@
 #include "vtkRBFOctreeFitter.h"
 
 #include <vtkCommand.h>
+#include <vtkHyperTree.h>
 #include <vtkHyperTreeGrid.h>
 #include <vtkNew.h>
 #include <vtkRTAnalyticSource.h>
@@ -87,6 +88,7 @@ int main(int, char**)
   fit->Update();
   RBF_CHECK(runs->count == 6);
   vtkHyperTreeGrid* htg = vtkHyperTreeGrid::SafeDownCast(fit->GetOutputDataObject(0));
-  RBF_CHECK(htg && htg->GetNumberOfCells() == fit->GetNumberOfRBFs());
+  RBF_CHECK(htg && htg->GetTree(0) &&
+    htg->GetTree(0)->GetNumberOfVertices() == fit->GetNumberOfRBFs());
   return RBF_TEST_RESULT();
 }
