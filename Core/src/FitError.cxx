@@ -573,6 +573,32 @@ bool levelErrorPass(const Setup& S, const Rule& rule, const Bracket& bracket, co
   return true;
 }
 
+namespace
+{
+/// out.sse and out.maxAbs from per-slice partials, summed in slice order (deterministic); a
+/// distributed piece then reduces them with the other pieces', and fails with them when any
+/// piece was aborted.
+bool sumSliceErrors(
+  const Setup& S, const std::vector<double>& sse, const std::vector<double>& mx, PassResult& out)
+{
+  out.sse = 0;
+  out.maxAbs = 0;
+  for (size_t k = 0; k < sse.size(); ++k)
+  {
+    out.sse += sse[k];
+    out.maxAbs = std::max(out.maxAbs, mx[k]);
+  }
+  if (!S.dist)
+    return true;
+  double m[2] = { out.maxAbs, aborted(S) ? 1.0 : 0.0 };
+  if (!reduce(S, &out.sse, 1, FitControl::ReduceOp::Sum) ||
+    !reduce(S, m, 2, FitControl::ReduceOp::Max) || m[1] > 0)
+    return false;
+  out.maxAbs = m[0];
+  return true;
+}
+} // namespace
+
 bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double progressLo,
   double progressHi, PassResult& out)
 {
@@ -617,24 +643,7 @@ bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double pr
       sse[k] = a;
       mx[k] = m;
     }
-    out.sse = 0;
-    out.maxAbs = 0;
-    for (int k = 0; k < nz; ++k)
-    {
-      out.sse += sse[k];
-      out.maxAbs = std::max(out.maxAbs, mx[k]);
-    }
-    if (S.dist)
-    {
-      double m[2] = { out.maxAbs, aborted(S) ? 1.0 : 0.0 };
-      if (!reduce(S, &out.sse, 1, FitControl::ReduceOp::Sum) ||
-        !reduce(S, m, 2, FitControl::ReduceOp::Max))
-        return false;
-      out.maxAbs = m[0];
-      if (m[1] > 0)
-        return false;
-    }
-    else if (aborted(S))
+    if (!sumSliceErrors(S, sse, mx, out) || (!S.dist && aborted(S)))
       return false;
   }
   else if (S.dist)
@@ -660,18 +669,8 @@ bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double pr
         mx[k] = m;
       }
     });
-    out.sse = 0;
-    out.maxAbs = 0;
-    for (int k = 0; k < nz; ++k)
-    {
-      out.sse += sse[k];
-      out.maxAbs = std::max(out.maxAbs, mx[k]);
-    }
-    double m[2] = { out.maxAbs, aborted(S) ? 1.0 : 0.0 };
-    if (!reduce(S, &out.sse, 1, FitControl::ReduceOp::Sum) ||
-      !reduce(S, m, 2, FitControl::ReduceOp::Max) || m[1] > 0)
+    if (!sumSliceErrors(S, sse, mx, out))
       return false;
-    out.maxAbs = m[0];
   }
   else
   {
@@ -693,13 +692,7 @@ bool wholeVolumeError(const Setup& S, const std::vector<float>& recon, double pr
         mx[z] = m;
       }
     });
-    out.sse = 0;
-    out.maxAbs = 0;
-    for (int z = 0; z < nz; ++z)
-    {
-      out.sse += sse[z];
-      out.maxAbs = std::max(out.maxAbs, mx[z]);
-    }
+    sumSliceErrors(S, sse, mx, out); // not distributed: nothing to reduce, cannot fail
   }
   out.ok = true;
   return true;
