@@ -420,6 +420,7 @@ int vtkRBFOctreeFitter::RequestData(
   if (output)
     output->Initialize();
   this->NumberOfRBFs = 0;
+  this->NumberOfWholeRBFs = 0;
   this->NumberOfLevels = 0;
   this->RMSErrorPercent = -1.0;
   this->MaxErrorPercent = -1.0;
@@ -557,6 +558,11 @@ int vtkRBFOctreeFitter::RequestData(
   }
   this->AddPieceFieldData(output, tree, input, r, ref, array->GetName());
   this->NumberOfRBFs = static_cast<vtkIdType>(tree.nodes.size());
+  this->NumberOfWholeRBFs = static_cast<vtkIdType>(dist ? report.wholeRbfs : tree.nodes.size());
+  vtkNew<vtkDoubleArray> wholeCount;
+  wholeCount->SetName("RBFWholeCount");
+  wholeCount->InsertNextValue(static_cast<double>(this->NumberOfWholeRBFs));
+  output->GetFieldData()->AddArray(wholeCount);
   this->NumberOfLevels = report.levels;
   this->RMSErrorPercent = tree.info.results.rmsPercent;
   this->MaxErrorPercent = tree.info.results.maxPercent;
@@ -613,6 +619,7 @@ void vtkRBFOctreeFitter::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "ReferenceRange: " << this->ReferenceRange[0] << " " << this->ReferenceRange[1]
      << (this->ReferenceRange[1] > this->ReferenceRange[0] ? "\n" : " (unset)\n");
   os << indent << "NumberOfRBFs: " << this->NumberOfRBFs << "\n";
+  os << indent << "NumberOfWholeRBFs: " << this->NumberOfWholeRBFs << "\n";
   os << indent << "NumberOfLevels: " << this->NumberOfLevels << "\n";
   os << indent << "RMSErrorPercent: " << this->RMSErrorPercent << "\n";
   os << indent << "MaxErrorPercent: " << this->MaxErrorPercent << "\n";

@@ -265,6 +265,14 @@ public:
    * octree, errors as % of the piece's own value range).
    */
   vtkGetMacro(NumberOfRBFs, vtkIdType);
+  /**
+   * RBFs of the whole image's octree: under a distributed fit (several ranks fitting one
+   * image) each rank's output repeats the depths the ranks share and holds the two finest
+   * only near its piece, so NumberOfRBFs summed over the ranks overcounts; this is the
+   * count of the one octree they fitted together (field data `RBFWholeCount`). Equal to
+   * NumberOfRBFs otherwise. 0 before a fit.
+   */
+  vtkGetMacro(NumberOfWholeRBFs, vtkIdType);
   vtkGetMacro(NumberOfLevels, int);
   vtkGetMacro(RMSErrorPercent, double);
   vtkGetMacro(MaxErrorPercent, double);
@@ -298,6 +306,7 @@ protected:
   double ReferenceRange[2] = { 0.0, 0.0 };
 
   vtkIdType NumberOfRBFs = 0;
+  vtkIdType NumberOfWholeRBFs = 0;
   int NumberOfLevels = 0;
   double RMSErrorPercent = -1.0;
   double MaxErrorPercent = -1.0;

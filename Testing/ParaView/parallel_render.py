@@ -187,6 +187,25 @@ def to_pixels(view, pts):
 
 
 ranks = sm.ActiveConnection.GetNumberOfDataPartitions()
+if mode == "pieces":
+    # Every rank reports the one octree they fitted together (RBFWholeCount, the same on all
+    # ranks: the data information's range over them), and it is the octree a single process
+    # fits from the whole Wavelet here, with the same parameters.
+    import rbfvolume
+    from vtkmodules.vtkImagingCore import vtkRTAnalyticSource
+    src = vtkRTAnalyticSource()
+    src.SetWholeExtent(*WHOLE)
+    alone = rbfvolume.vtkRBFOctreeFitter()
+    alone.SetInputConnection(src.GetOutputPort())
+    alone.SetThresholdModeToGlobalRMS()
+    alone.SetThreshold(THRESHOLD)
+    alone.Update()
+    whole = fit.GetFieldDataInformation().GetArray("RBFWholeCount")
+    counts = whole.GetRange() if whole else None
+    if counts is None or counts[0] != counts[1] or counts[0] != alone.GetNumberOfRBFs():
+        sys.exit("FAIL: RBFWholeCount over the ranks %s, one process fits %d RBFs"
+                 % (counts, alone.GetNumberOfRBFs()))
+    print("RBFWholeCount %d on every rank, as one process fits" % counts[0])
 faces = [to_pixels(view, f) for f in shared_faces(piece_extents(ranks * PER_RANK))]
 with open(faces_json, "w") as f:
     json.dump({"ranks": ranks, "faces": faces, "range": list(rng)}, f)
