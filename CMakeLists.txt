@@ -39,6 +39,9 @@ if(RBF_ENABLE_CUDA)
 endif()
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# xz (Debian's liblzma-dev, which VTK's own build uses too) for the .rbf file's skip-grid
+# section.
+find_package(LibLZMA REQUIRED)
 find_package(glm QUIET CONFIG)
 
 include(GNUInstallDirs)

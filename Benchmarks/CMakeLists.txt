@@ -14,6 +14,10 @@ endforeach()
 # Skip grid build time and size of fitted octrees (VTK-free); Docs/Rendering.md has the table.
 add_executable(SkipGridBenchmark SkipGridBenchmark.cxx)
 target_link_libraries(SkipGridBenchmark PRIVATE rbfcore)
+# The file's skip-grid section: load time with and without it, and its codecs' bytes.
+find_package(ZLIB REQUIRED)
+add_executable(SkipGridFileBenchmark SkipGridFileBenchmark.cxx)
+target_link_libraries(SkipGridFileBenchmark PRIVATE rbfcore LibLZMA::LibLZMA ZLIB::ZLIB)
 
 # CUDA ray caster (VTK-free: links only rbfcore, so the GPU pack needs no VTK libraries);
 # Docs/CUDA.md has the command lines and the table.

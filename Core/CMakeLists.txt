@@ -12,6 +12,8 @@ target_include_directories(rbfcore PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbfvolume>)
 target_link_libraries(rbfcore PUBLIC OpenMP::OpenMP_CXX)
+# xz for the .rbf file's skip-grid section (FileFormatGrid.cxx; found at the top level).
+target_link_libraries(rbfcore PRIVATE LibLZMA::LibLZMA)
 # A second copy of the CPU ray caster for CPUs with AVX2, picked at run time (RenderCPU.cxx):
 # -fno-weak keeps its template instances out of the baseline copy's way (RenderCPUAVX2.cxx);
 # without FMA (-mno-fma, contraction off) it computes the baseline's bits.

@@ -460,12 +460,26 @@ bool vtkRBFOctreeConverter::ToHyperTreeGrid(const rbf::Octree& tree, vtkHyperTre
          gridBytes = static_cast<double>(rm.skipGrid);
   addDoubles(fd, "RBFRenderMemoryBytes", &renderBytes, 1);
   addDoubles(fd, "RBFSkipGridBytes", &gridBytes, 1);
+  // The skip grid, where the octree has one, as the file's section (compressed, with the key
+  // of the nodes it belongs to), so that it travels to the writer and the mapper.
+  if (rbf::hasSkipGrid(tree))
+  {
+    const std::vector<unsigned char> section = rbf::encodeSkipGridSection(tree, err);
+    if (section.empty())
+      return false;
+    vtkNew<vtkUnsignedCharArray> a;
+    a->SetName("RBFSkipGrid");
+    a->SetNumberOfValues(static_cast<vtkIdType>(section.size()));
+    std::copy(section.begin(), section.end(), a->GetPointer(0));
+    fd->AddArray(a);
+  }
   htg->Modified();
   return true;
 }
 
 //------------------------------------------------------------------------------
-bool vtkRBFOctreeConverter::FromHyperTreeGrid(vtkHyperTreeGrid* htg, rbf::Octree& tree, std::string* err)
+bool vtkRBFOctreeConverter::FromHyperTreeGrid(
+  vtkHyperTreeGrid* htg, rbf::Octree& tree, std::string* err, std::string* gridProblem)
 {
   if (!htg)
     return fail(err, "no input grid");
@@ -546,6 +560,20 @@ bool vtkRBFOctreeConverter::FromHyperTreeGrid(vtkHyperTreeGrid* htg, rbf::Octree
   std::string problem = out.validate();
   if (!problem.empty())
     return fail(err, "invalid RBF octree: " + problem);
+  // A stored grid is taken only where it belongs to exactly these nodes (a filter upstream
+  // may have changed them); otherwise the octree goes on without one.
+  vtkUnsignedCharArray* grid =
+    vtkUnsignedCharArray::SafeDownCast(htg->GetFieldData()->GetAbstractArray("RBFSkipGrid"));
+  std::string why;
+  if (grid && grid->GetNumberOfComponents() == 1 &&
+    !rbf::decodeSkipGridSection(
+      grid->GetPointer(0), static_cast<size_t>(grid->GetNumberOfValues()), out, &why))
+  {
+    if (gridProblem)
+      *gridProblem = why;
+  }
+  else if (htg->GetFieldData()->GetAbstractArray("RBFSkipGrid") && !grid && gridProblem)
+    *gridProblem = "field data RBFSkipGrid is not an unsigned char array";
   tree = std::move(out);
   return true;
 }

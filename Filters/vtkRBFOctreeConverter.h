@@ -19,8 +19,9 @@
  *   octree units): the exact stored values, so HyperTreeGrid -> Octree is bit exact.
  *
  * Field data carries the OctreeInfo (RBFDimensions, RBFOrigin, RBFSpacing, RBFLog2N,
- * RBFValueRange, RBFBoundRange, fit parameters and results, RBFCount, RBFNodeBytes) and a
- * human-readable RBFDescription string.
+ * RBFValueRange, RBFBoundRange, fit parameters and results, RBFCount, RBFNodeBytes), a
+ * human-readable RBFDescription string and, where the octree has a skip grid (the fitter's,
+ * or a file's skip-grid section), the grid as RBFSkipGrid (uint8: the section's bytes).
  *
  * FromHyperTreeGrid reads only the exact arrays and the field data, rebuilds the breadth-
  * first buffer from the tree's structure (so it also accepts grids whose global indices
@@ -92,8 +93,13 @@ public:
   /**
    * Rebuild the octree from a grid written by ToHyperTreeGrid (or any grid with the same
    * arrays and field data). Returns false with a message in err for anything malformed.
+   * The field data's skip grid (RBFSkipGrid, the .rbf file's skip-grid section) is kept
+   * only where it checks out for the rebuilt nodes (rbf::decodeSkipGridSection: checksums,
+   * depth, window, the key of the nodes); otherwise the octree has no grid and gridProblem
+   * says why (empty when there was none or it was kept).
    */
-  static bool FromHyperTreeGrid(vtkHyperTreeGrid* htg, rbf::Octree& tree, std::string* err = nullptr);
+  static bool FromHyperTreeGrid(vtkHyperTreeGrid* htg, rbf::Octree& tree,
+    std::string* err = nullptr, std::string* gridProblem = nullptr);
 
   /// Write / read only the OctreeInfo as field data arrays.
   static void InfoToFieldData(const rbf::OctreeInfo& info, vtkFieldData* fd);

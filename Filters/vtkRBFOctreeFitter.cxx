@@ -8,6 +8,7 @@
 #include "vtkRBFOctreeConverter.h"
 
 #include "rbf/Blend.h"
+#include "rbf/Bounds.h"
 #include "rbf/Evaluate.h"
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
@@ -96,6 +97,11 @@ bool vtkRBFOctreeFitter::ScalarKindFor(int vtkType, rbf::ScalarKind* out)
 //------------------------------------------------------------------------------
 namespace
 {
+
+/// The share of the progress that the skip grid at the end of a fit takes (it costs a few
+/// percent of the fit's time on the volumes of Docs/Rendering.md).
+constexpr double GridShare = 0.05;
+
 /// RMS (data units) of the octree against the input over the samples of ext.
 double OwnSamplesRMS(const rbf::Octree& tree, vtkImageData* input, vtkDataArray* array,
   int component, const int ext[6], int threads)
@@ -500,8 +506,11 @@ int vtkRBFOctreeFitter::RequestData(
   // of the progress, the repeats the second.
   const bool pieceSearch = r.pieces > 1 && !dist && this->ThresholdMode == GLOBAL_RMS;
   double progressLo = 0.0, progressSpan = pieceSearch ? 0.5 : 1.0;
-  control.progress = [this, &abortFlag, &progressLo, &progressSpan](double f, const char*) {
-    this->UpdateProgress(progressLo + progressSpan * f);
+  // The skip grid at the end takes the last GridShare of the progress.
+  const double fitShare = this->SkipGridDepth > 0 ? 1.0 - GridShare : 1.0;
+  control.progress = [this, &abortFlag, &progressLo, &progressSpan, fitShare](
+                       double f, const char*) {
+    this->UpdateProgress(fitShare * (progressLo + progressSpan * f));
     if (this->GetAbortExecute())
       abortFlag = true;
   };
@@ -547,7 +556,7 @@ int vtkRBFOctreeFitter::RequestData(
     tree = std::move(refit);
     report = refitReport;
   }
-  if (this->GetAbortExecute())
+  if (this->GetAbortExecute() || !this->MakeSkipGrid(tree))
     return 1;
   if (!vtkRBFOctreeConverter::ToHyperTreeGrid(tree, output, &err))
   {
@@ -564,6 +573,40 @@ int vtkRBFOctreeFitter::RequestData(
   this->FitSeconds = report.seconds;
   this->UpdateProgress(1.0);
   return 1;
+}
+
+//------------------------------------------------------------------------------
+bool vtkRBFOctreeFitter::MakeSkipGrid(rbf::Octree& tree)
+{
+  const int depth = rbf::skipGridDepthFor(tree, this->SkipGridDepth);
+  if (this->SkipGridDepth < 1 || depth < 1)
+    return true;
+  const double base = 1.0 - GridShare;
+  rbf::BoundsControl bounds;
+  bounds.progress = [this, base](double f) {
+    this->UpdateProgress(base + GridShare * 0.9 * f);
+    return this->GetAbortExecute() != 0;
+  };
+#ifdef _OPENMP
+  const int threadsBefore = omp_get_max_threads();
+  if (this->NumberOfThreads > 0)
+    omp_set_num_threads(this->NumberOfThreads);
+#endif
+  const bool made = rbf::computeSkipGrid(tree, depth, bounds);
+#ifdef _OPENMP
+  omp_set_num_threads(threadsBefore);
+#endif
+  if (!made)
+    return false; // aborted: empty output, as for an aborted fit
+  // Compressed once here; the converter, the writer and the file reuse the bytes.
+  std::string err;
+  if (!rbf::packSkipGrid(tree, &err))
+  {
+    vtkWarningMacro("skip grid not stored (renderers will make it): " << err);
+    tree.skipGrid.clear();
+    tree.skipGridDepth = -1;
+  }
+  return !this->GetAbortExecute();
 }
 
 //------------------------------------------------------------------------------
@@ -598,6 +641,7 @@ void vtkRBFOctreeFitter::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "Threshold: " << this->Threshold << " (fraction of the value range)\n";
   os << indent << "WidthMethod: " << widths[this->WidthMethod] << "\n";
   os << indent << "ConstantMode: " << consts[this->ConstantMode] << "\n";
+  os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
   os << indent << "NodeEncoding: "
      << (this->NodeEncoding == ENCODING_COMPACT ? "Compact" : "Paper32") << "\n";
   os << indent << "Blend: " << this->Blend << "\n";

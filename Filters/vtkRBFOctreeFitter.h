@@ -198,6 +198,19 @@ public:
 
   ///@{
   /**
+   * Finest depth of the skip grid (the renderers' empty-space grid, rbf::computeSkipGrid)
+   * made at the end of the fit and carried with the output (field data RBFSkipGrid, the
+   * .rbf file's skip-grid section), so that vtkRBFVolumeMapper loads it instead of making
+   * it (1-2 CPU s for the UNC head). Clamped to the octree as the mapper's SkipGridDepth is
+   * (rbf::skipGridDepthFor); 0 makes none. Initial value is rbf::preferredSkipGridDepth (6),
+   * the mapper's default.
+   */
+  vtkSetClampMacro(SkipGridDepth, int, 0, 8);
+  vtkGetMacro(SkipGridDepth, int);
+  ///@}
+
+  ///@{
+  /**
    * Component of the input array to fit. Initial value is 0.
    */
   vtkSetClampMacro(Component, int, 0, VTK_INT_MAX);
@@ -291,6 +304,7 @@ protected:
   int NodeEncoding = ENCODING_COMPACT;
   int Blend = 8;
   int MaximumLevels = 0;
+  int SkipGridDepth = 6; // rbf::preferredSkipGridDepth
   int Component = 0;
   int NumberOfThreads = 0;
   int MemoryMode = MEMORY_AUTO;
@@ -311,6 +325,8 @@ private:
   bool GetPieceRequest(vtkInformation* inInfo, vtkInformation* outInfo, PieceRequest& r) const;
   void ReferenceRangeFor(
     const PieceRequest& r, const double pieceRange[2], double ref[2], double global[2]);
+  /// The skip grid at SkipGridDepth, compressed for the output; false when aborted.
+  bool MakeSkipGrid(rbf::Octree& tree);
   void AddPieceFieldData(vtkHyperTreeGrid* output, const rbf::Octree& tree, vtkImageData* input,
     const PieceRequest& r, const double ref[2], const char* arrayName);
 #endif

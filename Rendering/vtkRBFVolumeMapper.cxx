@@ -220,18 +220,24 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
     *err = std::string("unsupported input type ") + obj->GetClassName();
     return false;
   }
-  if (!vtkRBFOctreeConverter::FromHyperTreeGrid(htg, in.Tree, err))
+  std::string gridProblem;
+  if (!vtkRBFOctreeConverter::FromHyperTreeGrid(htg, in.Tree, err, &gridProblem))
   {
     *err = "input hyper tree grid is not an RBF octree: " + *err;
     return false;
+  }
+  if (!gridProblem.empty())
+  {
+    vtkWarningMacro("the input's stored skip grid is not used (" << gridProblem
+                                                                << "); making one");
   }
   if (in.Tree.nodes.empty())
   {
     *err = "the octree is empty";
     return false;
   }
-  // The fine empty-space grid (a hyper tree grid or a file carries only the node bounds)
-  // and, where a frame may use them, the tail bounds: about a minute for 16M nodes on two
+  // The fine empty-space grid (unless the input carries it: the fitter's, a file's) and,
+  // where a frame may use them, the tail bounds: about a minute for 16M nodes on two
   // cores, so they show progress (with tails: tails 0-60 %, grid 60-100 %). Aborted, the
   // octree renders without them (the same image, slower).
   in.TailsTried = false;

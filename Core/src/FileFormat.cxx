@@ -304,9 +304,12 @@ std::vector<unsigned char> serializeOctree(
   std::vector<uint64_t> perLevel;
   if (!checkWritable(tree, encoding, perLevel, err))
     return out;
+  const std::vector<unsigned char> grid = encodeSkipGridSection(tree, err);
+  if (hasSkipGrid(tree) && grid.empty())
+    return out;
   try
   {
-    out.assign(fileSizeFor(tree, encoding), 0);
+    out.assign(fileSizeFor(tree, encoding) + grid.size(), 0);
   }
   catch (const std::bad_alloc&)
   {
@@ -333,6 +336,7 @@ std::vector<unsigned char> serializeOctree(
     encodeNodes(body, tree.nodes);
     fillHeader(out.data(), tree, perLevel, levelCrcs(version, body, perLevel), nullptr);
   }
+  std::copy(grid.begin(), grid.end(), out.end() - grid.size());
   return out;
 }
 
@@ -538,12 +542,15 @@ bool planRead(const FileSummary& s, uint64_t available, int maxLevels, int& keep
       << needed;
     return fail(err, m.str());
   }
-  if (available > s.fileBytes)
+  // Anything after the last level is the skip-grid section (checked once read).
+  if (available > s.fileBytes &&
+    ((keep == levels && available - s.fileBytes < SkipGridSectionHeader + 4) ||
+      available - s.fileBytes > MaxSkipGridSectionBytes))
   {
     m << (available - s.fileBytes) << " unexpected bytes after the last node";
     return fail(err, m.str());
   }
-  if (keep == levels && available != s.fileBytes)
+  if (keep == levels && available < s.fileBytes)
   {
     m << "file is truncated: " << available << " bytes, the octree needs " << s.fileBytes;
     return fail(err, m.str());
@@ -607,7 +614,9 @@ bool allocateNodes(Octree& out, uint64_t count, std::string* err)
 }
 
 // Checks on the decoded nodes of the first `keep` levels, then the prefix becomes a tree.
-bool finishRead(const FileSummary& s, int keep, Octree& out, Octree& tree, std::string* err)
+// trailing: the bytes after the last level (total of them; `have` read: all for a full read).
+bool finishRead(const FileSummary& s, int keep, Octree& out, Octree& tree, std::string* err,
+  const unsigned char* trailing = nullptr, size_t have = 0, uint64_t total = 0)
 {
   std::ostringstream m;
   const int levels = static_cast<int>(s.nodesPerLevel.size());
@@ -643,6 +652,8 @@ bool finishRead(const FileSummary& s, int keep, Octree& out, Octree& tree, std::
   if (perLevel.size() != static_cast<size_t>(keep) ||
     !std::equal(perLevel.begin(), perLevel.end(), s.nodesPerLevel.begin()))
     return fail(err, "the nodes' structure does not match the header's per-level counts");
+  if (total > 0 && !readTrailingSection(trailing, have, total, keep == levels, out, err))
+    return false;
   tree = std::move(out);
   return true;
 }
@@ -668,7 +679,9 @@ bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLe
     return false;
   if (!decodeBody(s, body, keep, out, err))
     return false;
-  return finishRead(s, keep, out, tree, err);
+  const uint64_t trailing = size > s.fileBytes ? size - s.fileBytes : 0;
+  return finishRead(s, keep, out, tree, err, static_cast<const unsigned char*>(data) + s.fileBytes,
+    static_cast<size_t>(trailing), trailing);
 }
 
 //------------------------------------------------------------------------------
@@ -744,7 +757,20 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
       *err = path + ": " + *err;
     return false;
   }
-  if (!finishRead(s, keep, out, tree, err))
+  // The skip-grid section (bounded by planRead): all of it for a full read, its fixed part
+  // for a prefix read, which leaves the grid out.
+  std::vector<unsigned char> trailing;
+  const uint64_t trailingBytes = fileSize - std::min(fileSize, s.fileBytes);
+  if (trailingBytes > 0)
+  {
+    trailing.resize(keep == static_cast<int>(s.nodesPerLevel.size())
+        ? static_cast<size_t>(trailingBytes)
+        : static_cast<size_t>(std::min<uint64_t>(trailingBytes, SkipGridSectionHeader)));
+    if (::lseek(fd, static_cast<off_t>(s.fileBytes), SEEK_SET) < 0 ||
+      !readAll(fd, trailing.data(), trailing.size()))
+      return fail(err, errnoText("cannot read the skip grid section of", path));
+  }
+  if (!finishRead(s, keep, out, tree, err, trailing.data(), trailing.size(), trailingBytes))
   {
     if (err)
       *err = path + ": " + *err;
@@ -773,7 +799,7 @@ bool writeOctree(
     return false;
   // Where the node memory already is the file's node bytes (little endian, zero padding),
   // write it as it is; otherwise serialise a copy.
-  bool direct = BulkNodes;
+  bool direct = BulkNodes && !hasSkipGrid(tree);
   for (size_t i = 0; direct && i < tree.nodes.size(); ++i)
     direct = tree.nodes[i].pad == 0;
   std::vector<unsigned char> bytes;
@@ -792,8 +818,8 @@ bool writeOctree(
     std::memcpy(header, bytes.data(), FileHeaderSize);
     body = bytes.data() + FileHeaderSize;
   }
-  return writeFileAtomically(
-    path, header, FileHeaderSize, body, FileNodeSize * tree.nodes.size(), err);
+  return writeFileAtomically(path, header, FileHeaderSize, body,
+    direct ? FileNodeSize * tree.nodes.size() : bytes.size() - FileHeaderSize, err);
 }
 
 } // namespace rbf

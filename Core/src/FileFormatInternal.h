@@ -118,5 +118,15 @@ void encodeCompactLevel(
 bool decodeCompactLevel(const unsigned char* p, PackedNode* nodes, size_t n, int depth, int e0,
   int e1, uint64_t& childIndex, std::string* err);
 
+// FileFormatGrid.cxx
+/**
+ * The bytes after a file's last level (`total` of them, the first `have` at p): a full read
+ * (full) decodes them as the skip-grid section into tree (decodeSkipGridSection), a prefix
+ * read checks only that they are one section (its tag and size; have >= the fixed part) and
+ * leaves the grid out: it was made for the deeper octree.
+ */
+bool readTrailingSection(const unsigned char* p, size_t have, uint64_t total, bool full,
+  Octree& tree, std::string* err);
+
 } // namespace fileio
 } // namespace rbf

@@ -13,6 +13,9 @@ foreach(_src IN LISTS _rbf_core_tests)
     ENVIRONMENT "RBF_TEST_DATA_DIR=${RBF_TEST_DATA_DIR}")
 endforeach()
 
+# The skip-grid section's layout test decodes the payload with liblzma itself.
+target_link_libraries(coreTestSkipGridFile PRIVATE LibLZMA::LibLZMA)
+
 # The fast evaluation's value budget reads Data/headsq.vti (zlib-compressed appended data).
 find_package(ZLIB QUIET)
 if(ZLIB_FOUND)

@@ -3,6 +3,7 @@
 #include "Command.h"
 
 #include "rbf/Blend.h"
+#include "rbf/Bounds.h"
 #include "rbf/FileFormat.h"
 #include "rbf/Fit.h"
 #include "RBFImageInput.h"
@@ -27,6 +28,10 @@
 #include <vtkSmartPointer.h>
 #include <vtkStructuredPointsReader.h>
 #include <vtkXMLImageDataReader.h>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include <atomic>
 #include <cctype>
@@ -69,6 +74,9 @@ void usage()
     "                   version 2; the fit's values are put on their lattice, so the\n"
     "                   reported errors are the file's) or the paper's 32-byte node\n"
     "                   (version 1) (default compact)\n"
+    "  --skip-grid-depth D   store the renderers' skip grid of depth D (0-8) in the file,\n"
+    "                   made after the fit, so renderers load it instead of making it\n"
+    "                   (default 6, the renderers' default; 0: none)\n"
     "  --threads N      OpenMP threads (default all; the output is the same for any N)\n"
     "  --memory auto|low|recon   error passes without (low) or with (recon) a float copy\n"
     "                   of the volume; same octree, low ~2x the time (default auto: low for\n"
@@ -154,6 +162,7 @@ struct FitOptions
   bool bigEndian = false;
   int modes = 0;
   int pieces = 0; // --pieces K: stream K pieces into a parallel octree (0: one .rbf)
+  int skipGridDepth = rbf::preferredSkipGridDepth; // --skip-grid-depth D (0: none)
   FitOptions()
   {
     p.thresholdMode = rbf::ThresholdMode::GlobalRMS;
@@ -214,6 +223,16 @@ int parseFitOption(FitOptions& o, int argc, char** argv, int& i)
       p.widthMethod = rbf::WidthMethod::Isotropic;
     else
       return bad(argv[i]);
+  }
+  else if (a == "--skip-grid-depth")
+  {
+    if (!need(1))
+      return 2;
+    char* end = nullptr;
+    const long d = std::strtol(argv[++i], &end, 10);
+    if (!end || *end || d < 0 || d > 8)
+      return bad(argv[i]);
+    o.skipGridDepth = static_cast<int>(d);
   }
   else if (a == "--encoding")
   {
@@ -561,6 +580,42 @@ void printReport(const FitOptions& o, const rbf::FitInput& in, double dataBytes,
     tree.info.results.maxPercent);
 }
 
+/// The skip grid for the file (--skip-grid-depth), with progress; false when interrupted.
+bool makeSkipGrid(const FitOptions& o, rbf::Octree& tree, double& seconds)
+{
+  const int depth = rbf::skipGridDepthFor(tree, o.skipGridDepth);
+  if (o.skipGridDepth < 1 || depth < 1)
+    return true;
+  const auto t0 = std::chrono::steady_clock::now();
+  rbf::BoundsControl control;
+  control.progress = [](double f) {
+    rbf::tool::progressLine("skip grid", f);
+    return interrupted != 0;
+  };
+  std::signal(SIGINT, onSigint);
+#ifdef _OPENMP
+  if (o.threads > 0)
+    omp_set_num_threads(o.threads);
+#endif
+  const bool made = rbf::computeSkipGrid(tree, depth, control);
+  rbf::tool::progressDone();
+  std::signal(SIGINT, SIG_DFL);
+  if (!made)
+  {
+    std::fprintf(stderr, "rbf fit: interrupted, nothing written\n");
+    return false;
+  }
+  std::string err;
+  if (!rbf::packSkipGrid(tree, &err))
+  {
+    std::fprintf(stderr, "rbf fit: note: skip grid not stored (%s)\n", err.c_str());
+    tree.skipGrid.clear();
+    tree.skipGridDepth = -1;
+  }
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
 /**
  * --pieces K: the reader streams piece after piece into vtkRBFOctreeFitter, whose output
  * vtkRBFParallelOctreeWriter writes (index + K .rbf files). A first pass over the pieces
@@ -615,6 +670,7 @@ int fitPieces(const FitOptions& o, vtkAlgorithm* reader)
   fitter->SetMaximumLevels(static_cast<int>(o.p.maxLevels));
   fitter->SetComponent(o.component);
   fitter->SetNumberOfThreads(o.threads);
+  fitter->SetSkipGridDepth(o.skipGridDepth);
   fitter->SetMemoryMode(o.memory == rbf::FitControl::Memory::Low ? vtkRBFOctreeFitter::MEMORY_LOW
       : o.memory == rbf::FitControl::Memory::Reconstruction
       ? vtkRBFOctreeFitter::MEMORY_RECONSTRUCTION
@@ -718,12 +774,20 @@ int fitMain(int argc, char** argv)
     tree.info.results.rmsPercent > 100.0 * o.p.threshold)
     std::fprintf(stderr, "rbf fit: note: the RMS target %.3g%% is not reachable; wrote the most refined fit\n",
       100.0 * o.p.threshold);
+  double gridSeconds = 0.0;
+  if (!makeSkipGrid(o, tree, gridSeconds))
+    return 130;
   if (!rbf::writeOctree(tree, o.output, &err))
   {
     std::fprintf(stderr, "rbf fit: cannot write '%s': %s\n", o.output.c_str(), err.c_str());
     return 1;
   }
   printReport(o, in, dataBytes, tree, rep);
+  if (rbf::hasSkipGrid(tree))
+    std::printf("skip grid: depth %d, made in %.2f s, stored in %s (%.1f%% of the node bytes)\n",
+      tree.skipGridDepth, gridSeconds, human(static_cast<double>(tree.skipGridSection.size())).c_str(),
+      100.0 * static_cast<double>(tree.skipGridSection.size()) /
+        static_cast<double>(rbf::fileSizeFor(tree)));
   return 0;
 }
 

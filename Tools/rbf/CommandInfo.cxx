@@ -147,6 +147,15 @@ int infoMain(int argc, char** argv)
     tree.nodes.empty() ? 0.0 : double(nodeBytes) / double(tree.nodes.size()),
     samples ? 8.0 * double(nodeBytes) / double(samples) : 0.0);
   std::printf("checksums: header 0x%08x, %zu levels verified\n", s.headerCrc, perLevel.size());
+  if (rbf::hasSkipGrid(tree))
+    std::printf("skip grid: stored, depth %d, %llu bytes after the nodes (%.1f %% of the node "
+                "bytes; %zu bytes decoded), checksums and node key verified\n",
+      tree.skipGridDepth, static_cast<unsigned long long>(tree.skipGridSection.size()),
+      nodeBytes ? 100.0 * double(tree.skipGridSection.size()) / double(nodeBytes) : 0.0,
+      2 * tree.skipGrid.size());
+  else
+    std::printf("skip grid: none in the file (renderers make one at load, depth %d)\n",
+      rbf::defaultSkipGridDepth(tree));
   std::printf("volume: %d x %d x %d samples, origin %g %g %g, spacing %g %g %g\n", in.dims[0],
     in.dims[1], in.dims[2], in.origin[0], in.origin[1], in.origin[2], in.spacing[0], in.spacing[1],
     in.spacing[2]);

@@ -48,7 +48,7 @@ struct FileSummary
   std::vector<uint64_t> levelBytes; // bytes of each level's block (mask and nodes)
   std::vector<int> w0Exp, w1Exp;    // version 2: the per-level weight exponents
   OctreeInfo info;
-  uint64_t fileBytes = 0; // header + all levels
+  uint64_t fileBytes = 0; // header + all levels (without the skip-grid section)
 };
 
 /// Bytes of the file for this octree in an encoding (default: tree.info.encoding).
@@ -99,6 +99,45 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels = 0, std::s
  */
 bool readOctreeFromMemory(
   const void* data, size_t size, Octree& tree, int maxLevels = 0, std::string* err = nullptr);
+
+/**
+ * The optional skip-grid section after the last level (Docs/FileFormat.md, "Skip grid
+ * section"): the octree's skip grid (OctreeView::skipGrid, computeSkipGrid) compressed, with
+ * the depth, window, a key of the nodes it was made for and checksums, so a renderer loads
+ * it instead of making it. serializeOctree / writeOctree append it when the tree has a grid
+ * (hasSkipGrid), for either node encoding; a full read checks it (its CRC, sizes bounded
+ * before allocating, depth and window valid for the octree, the key equal to the nodes')
+ * and rejects the file with a message if any check fails. A prefix read of fewer levels
+ * leaves the grid out (it bounds F of the deeper octree): the renderer makes one.
+ */
+constexpr uint32_t SkipGridSectionTag = 0x44495247u; // the bytes "GRID"
+constexpr uint32_t SkipGridSectionHeader = 40;       // fixed part before the payload
+/// Codec 1: xz (LZMA2, check none) of the grid's two 8-bit code planes, lo then hi.
+constexpr uint32_t SkipGridCodecXZPlanes = 1;
+/// The most bytes a section may have (a depth-8 grid, 38 MB decoded, plus xz's overhead).
+constexpr uint64_t MaxSkipGridSectionBytes = 48ull << 20;
+
+/// Whether tree has a complete skip grid (depth >= 1, skipGridOffset(depth + 1) cells).
+bool hasSkipGrid(const Octree& tree);
+
+/// CRC-32 of what a skip grid depends on (log2N, the value and bound ranges, every node's
+/// 32-byte file encoding): the section records it, readers and renderers compare it with the
+/// nodes they hold so that a grid made for other nodes is never used. About 5 ms per 1M
+/// nodes (Benchmarks/SkipGridBenchmark --load).
+uint32_t skipGridKey(const Octree& tree);
+
+/// tree.skipGridSection for tree's grid: kept where it already holds this grid for these
+/// nodes, else compressed anew (0.1-0.3 s for a depth-6 grid); cleared without a grid.
+bool packSkipGrid(Octree& tree, std::string* err = nullptr);
+
+/// The section's bytes for tree's grid (tree.skipGridSection where it matches, else a fresh
+/// encoding); empty without a grid.
+std::vector<unsigned char> encodeSkipGridSection(const Octree& tree, std::string* err = nullptr);
+
+/// Check a section against tree (its nodes and info) and, on success, set tree.skipGrid,
+/// skipGridDepth, skipGridWindow and skipGridSection. False with a message (tree's grid
+/// untouched) for anything malformed or made for other nodes.
+bool decodeSkipGridSection(const void* data, size_t size, Octree& tree, std::string* err = nullptr);
 
 /// Check and decode the header only (its first FileHeaderSize bytes say the version, and so
 /// the header's size: at most MaxFileHeaderSize).

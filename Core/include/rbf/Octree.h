@@ -176,6 +176,10 @@ public:
   std::vector<uint16_t> skipGrid;
   int32_t skipGridDepth = -1;
   uint32_t skipGridWindow = 0; // OctreeView::skipGridWindow
+  /// The .rbf file's skip-grid section that skipGrid was read from or last packed into
+  /// (packSkipGrid, rbf/FileFormat.h); written again byte for byte while it still holds this
+  /// grid for these nodes, so a read file re-serialises to the same bytes.
+  std::vector<unsigned char> skipGridSection;
 
   int levels() const;                         // number of depths present
   std::vector<uint64_t> nodesPerLevel() const; // size levels()
