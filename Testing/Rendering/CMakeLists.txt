@@ -58,3 +58,6 @@ set_tests_properties(render.MapperDisplay PROPERTIES LABELS "vtk;render" TIMEOUT
 # Two RBF volumes in one renderer: removing one leaves the other's frames as they were.
 add_test(NAME render.TwoVolumes COMMAND renderTestTwoVolumes)
 set_tests_properties(render.TwoVolumes PROPERTIES LABELS "vtk;render" TIMEOUT 300)
+# The fitter's skip grid through the writer, the reader and the mapper (no display).
+add_test(NAME render.StoredSkipGrid COMMAND renderTestStoredSkipGrid "${_rbf_render_tmp}")
+set_tests_properties(render.StoredSkipGrid PROPERTIES LABELS "vtk;render" TIMEOUT 300)
