@@ -20,6 +20,7 @@ if(RBF_ENABLE_FUZZING)
   add_executable(fuzzReadOctree FuzzReadOctree.cxx
     "${PROJECT_SOURCE_DIR}/Core/src/FileFormat.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/FileFormatCompact.cxx"
+    "${PROJECT_SOURCE_DIR}/Core/src/FileFormatGrid.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/FileWrite.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/CompactNode.cxx"
     "${PROJECT_SOURCE_DIR}/Core/src/Crc32.cxx"
@@ -29,4 +30,6 @@ if(RBF_ENABLE_FUZZING)
   target_compile_options(fuzzReadOctree PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
     -fno-sanitize-recover=undefined)
   target_link_options(fuzzReadOctree PRIVATE -fsanitize=fuzzer,address,undefined)
+  # The skip-grid section's xz, and the grid's code window (SkipGrid.cxx) from the library.
+  target_link_libraries(fuzzReadOctree PRIVATE LibLZMA::LibLZMA rbfcore)
 endif()

@@ -8,6 +8,8 @@
 
 #include "rbf/Bounds.h"
 #include "rbf/CompactNode.h"
+#include "rbf/Crc32.h"
+#include "rbf/FileFormat.h"
 
 #include <cmath>
 #include <fstream>
@@ -278,6 +280,60 @@ int main(int argc, char* argv[])
       Bytes b = v;
       b[568] = 1;
       sealed("bad-compact-reserved.rbf", b);
+    }
+  }
+  // The skip-grid section after the last level (either version): valid files, and one
+  // per check of the section; edits behind its CRC re-seal it.
+  {
+    rbf::Octree gt = t;
+    rbf::ensureSkipGrid(gt);
+    const Bytes v1 = rbf::serializeOctree(gt);
+    save("good-grid-3levels.rbf", v1);
+    rbf::Octree gc = t;
+    rbf::quantizeOctree(gc);
+    rbf::ensureSkipGrid(gc);
+    save("good-grid-compact.rbf", rbf::serializeOctree(gc));
+    const size_t at = g.size(); // the section starts where the file without it ends
+    auto resealGrid = [at](Bytes& b) {
+      set32(b, b.size() - 4, rbf::crc32(b.data() + at, b.size() - 4 - at));
+    };
+    auto gridCase = [&](const char* name, size_t offset, uint32_t value) {
+      Bytes b = v1;
+      set32(b, at + offset, value);
+      resealGrid(b);
+      save(name, b);
+    };
+    {
+      Bytes b = v1;
+      b[at + 46] ^= 0x04;
+      save("bad-grid-crc.rbf", b);
+    }
+    save("bad-grid-truncated.rbf", Bytes(v1.begin(), v1.end() - 5));
+    {
+      Bytes b = g;
+      b.insert(b.end(), 20, 0x47);
+      save("bad-grid-short.rbf", b);
+    }
+    {
+      Bytes b = v1;
+      set64(b, at + 24, 1ull << 40);
+      resealGrid(b);
+      save("bad-grid-huge-decoded.rbf", b);
+    }
+    gridCase("bad-grid-tag.rbf", 0, 0x47524944u);
+    gridCase("bad-grid-size-field.rbf", 4, static_cast<uint32_t>(v1.size() - at + 8));
+    gridCase("bad-grid-codec.rbf", 8, 7);
+    gridCase("bad-grid-depth.rbf", 12, gt.info.log2N);
+    gridCase("bad-grid-window.rbf", 16, 0x00010000u);
+    gridCase("bad-grid-key.rbf", 20, rbf::skipGridKey(gt) ^ 0x100u);
+    gridCase("bad-grid-grid-crc.rbf", 32, 0x12345678u);
+    gridCase("bad-grid-reserved.rbf", 36, 1);
+    {
+      Bytes b = v1;
+      for (size_t i = at + 44; i + 4 < b.size(); i += 3)
+        b[i] ^= 0xA5;
+      resealGrid(b);
+      save("bad-grid-payload.rbf", b);
     }
   }
   std::printf("wrote the hand-made corpus to %s (%zu levels in the 3-level file: %llu %llu %llu nodes)\n",
