@@ -63,6 +63,11 @@
         <IntRangeDomain name="range" min="0" max="24" />
         <Documentation>Levels of the octree at most (1 = the root only); 0 refines down to the full resolution.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="SkipGridDepth" command="SetSkipGridDepth" default_values="6"
+                         number_of_elements="1" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="8" />
+        <Documentation>Finest depth of the renderers' skip grid, made at the end of the fit and carried with the octree (field data RBFSkipGrid, the .rbf file's skip-grid section) so that the RBF volume representation loads it instead of making it; 0 makes none. Default 6, the representation's default.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="WidthMethod" command="SetWidthMethod" default_values="0"
                          number_of_elements="1" panel_visibility="advanced">
         <EnumerationDomain name="enum">

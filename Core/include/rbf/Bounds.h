@@ -70,9 +70,10 @@ inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = Bounds
  * with the leaf's bound, and each coarser cell inside the leaf keeps the hull of its eight
  * halves where that is tighter than the leaf's (8x the memory of the boxes stays unspent
  * for most of the gain). The boxes' Gaussian factors come from per-node tables over the
- * columns of the box lattice (each Gaussian is separable): no exponential per box. A
- * renderer's acceleration, not part of the file: the mapper calls ensureSkipGrid once per
- * input after the node bounds (computeConservativeBounds clears it). Progress and stop as
+ * columns of the box lattice (each Gaussian is separable): no exponential per box. The
+ * fitter makes it at the end of a fit and the .rbf file may store it (its skip-grid section,
+ * rbf/FileFormat.h); the mapper calls ensureSkipGrid once per input, which makes it where
+ * the input has none (computeConservativeBounds clears it). Progress and stop as
  * for the other passes; stopped, the tree has no grid. Work memory: 16 bytes per cell of
  * the pyramid down to the box depth (34 MiB for a grid of depth 6) and per column that a
  * node of depth j above the box depth reaches (6 x 2^(box depth - j) of them; 27 MiB for

@@ -122,12 +122,12 @@ bool hasSkipGrid(const Octree& tree);
 
 /// CRC-32 of what a skip grid depends on (log2N, the value and bound ranges, every node's
 /// 32-byte file encoding): the section records it, readers and renderers compare it with the
-/// nodes they hold so that a grid made for other nodes is never used. About 5 ms per 1M
-/// nodes (Benchmarks/SkipGridBenchmark --load).
+/// nodes they hold so that a grid made for other nodes is never used: 7 ms for the UNC
+/// head's 194.6K nodes on 2 cores (Benchmarks/SkipGridFileBenchmark).
 uint32_t skipGridKey(const Octree& tree);
 
 /// tree.skipGridSection for tree's grid: kept where it already holds this grid for these
-/// nodes, else compressed anew (0.1-0.3 s for a depth-6 grid); cleared without a grid.
+/// nodes, else compressed anew (0.24 CPU s for a depth-6 grid); cleared without a grid.
 bool packSkipGrid(Octree& tree, std::string* err = nullptr);
 
 /// The section's bytes for tree's grid (tree.skipGridSection where it matches, else a fresh
