@@ -757,19 +757,11 @@ bool readOctree(const std::string& path, Octree& tree, int maxLevels, std::strin
       *err = path + ": " + *err;
     return false;
   }
-  // The skip-grid section (bounded by planRead): all of it for a full read, its fixed part
-  // for a prefix read, which leaves the grid out.
-  std::vector<unsigned char> trailing;
+  std::vector<unsigned char> trailing; // the skip-grid section, bounded by planRead
   const uint64_t trailingBytes = fileSize - std::min(fileSize, s.fileBytes);
-  if (trailingBytes > 0)
-  {
-    trailing.resize(keep == static_cast<int>(s.nodesPerLevel.size())
-        ? static_cast<size_t>(trailingBytes)
-        : static_cast<size_t>(std::min<uint64_t>(trailingBytes, SkipGridSectionHeader)));
-    if (::lseek(fd, static_cast<off_t>(s.fileBytes), SEEK_SET) < 0 ||
-      !readAll(fd, trailing.data(), trailing.size()))
-      return fail(err, errnoText("cannot read the skip grid section of", path));
-  }
+  if (!readTrailingBytes(fd, s.fileBytes, trailingBytes,
+        keep == static_cast<int>(s.nodesPerLevel.size()), trailing))
+    return fail(err, errnoText("cannot read the skip grid section of", path));
   if (!finishRead(s, keep, out, tree, err, trailing.data(), trailing.size(), trailingBytes))
   {
     if (err)

@@ -10,8 +10,10 @@
 #include "rbf/Crc32.h"
 
 #include <lzma.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <new>
 #include <sstream>
 
@@ -301,6 +303,26 @@ bool readTrailingSection(const unsigned char* p, size_t have, uint64_t total, bo
   {
     m << total << " bytes after the last node are not a skip grid section";
     return fail(err, m.str());
+  }
+  return true;
+}
+
+bool readTrailingBytes(int fd, uint64_t at, uint64_t total, bool full, std::vector<unsigned char>& out)
+{
+  out.resize(static_cast<size_t>(full ? total : std::min<uint64_t>(total, SkipGridSectionHeader)));
+  size_t done = 0;
+  while (done < out.size())
+  {
+    const ssize_t r = ::pread(fd, out.data() + done, out.size() - done, static_cast<off_t>(at + done));
+    if (r < 0 && errno == EINTR)
+      continue;
+    if (r <= 0)
+    {
+      if (r == 0)
+        errno = EIO; // the file shrank while being read
+      return false;
+    }
+    done += static_cast<size_t>(r);
   }
   return true;
 }

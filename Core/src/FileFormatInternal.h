@@ -11,6 +11,7 @@
 #include <cstring>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace rbf
 {
@@ -127,6 +128,10 @@ bool decodeCompactLevel(const unsigned char* p, PackedNode* nodes, size_t n, int
  */
 bool readTrailingSection(const unsigned char* p, size_t have, uint64_t total, bool full,
   Octree& tree, std::string* err);
+
+/// The `total` bytes after a file's last level (at offset `at` of fd): all of them for a
+/// full read, the section's fixed part for a prefix read. False with errno on a read error.
+bool readTrailingBytes(int fd, uint64_t at, uint64_t total, bool full, std::vector<unsigned char>& out);
 
 } // namespace fileio
 } // namespace rbf

@@ -8,6 +8,7 @@
 #include "RBFExpatWorkaround.h"
 
 #include "rbf/CompactNode.h"
+#include "rbf/Bounds.h"
 #include "rbf/FileFormat.h"
 
 #include <vtkImageData.h>
@@ -156,17 +157,27 @@ int main(int argc, char** argv)
     RBF_CHECK(c.info.encoding == rbf::NodeEncoding::Compact);
     RBF_CHECK(rbf::compact::latticeProblem(c).empty());
     RBF_CHECK(p.info.encoding == rbf::NodeEncoding::Paper32);
-    RBF_CHECK(slurp(op).size() == 512 + 32 * p.nodes.size());
+    // The file ends with the skip grid the fit made (the renderers' default depth).
+    RBF_CHECK(rbf::hasSkipGrid(p) && p.skipGridDepth == rbf::defaultSkipGridDepth(p));
+    RBF_CHECK(slurp(op).size() == 512 + 32 * p.nodes.size() + p.skipGridSection.size());
     std::printf("--encoding: compact %zu nodes, %zu bytes, RMS %.4f %%; paper32 %zu nodes, %zu "
                 "bytes, RMS %.4f %%\n",
       c.nodes.size(), slurp(oc).size(), c.info.results.rmsPercent, p.nodes.size(),
       slurp(op).size(), p.info.results.rmsPercent);
-    RBF_CHECK(slurp(oc).size() < 576 + 13 * c.nodes.size());
+    RBF_CHECK(rbf::hasSkipGrid(c));
+    RBF_CHECK(slurp(oc).size() < 576 + 13 * c.nodes.size() + c.skipGridSection.size());
     const std::string info = capture("info", "'" + oc + "'");
     RBF_CHECK(info.find("version 2, compact nodes") != std::string::npos);
     RBF_CHECK(info.find("bits per input voxel") != std::string::npos);
+    RBF_CHECK(info.find("skip grid: stored, depth") != std::string::npos);
     const std::string infoPaper = capture("info", "'" + op + "'");
     RBF_CHECK(infoPaper.find("version 1, 32-byte nodes") != std::string::npos);
+    // --skip-grid-depth 0: the nodes alone, and rbf info says so.
+    const std::string on = dir + "/enc-nogrid.rbf";
+    RBF_CHECK(run("'" + vti + "' -o '" + on + "' --node-rms 2 --encoding paper32 --skip-grid-depth 0") == 0);
+    RBF_CHECK(slurp(on).size() == 512 + 32 * p.nodes.size());
+    RBF_CHECK(capture("info", "'" + on + "'").find("skip grid: none in the file") != std::string::npos);
+    RBF_CHECK(run("'" + vti + "' -o '" + on + "' --skip-grid-depth 9") == 2);
     RBF_CHECK(run("'" + vti + "' -o '" + dir + "/enc-bad.rbf' --encoding zfp") == 2);
     RBF_CHECK(!exists(dir + "/enc-bad.rbf"));
   }
