@@ -219,7 +219,9 @@ public:
    * made about 8x faster and takes 8x less memory (7: 4.6 MiB, 6: 585 KiB, 5: 73 KiB), at
    * some frame time where coarse leaves border visible matter (Docs/Rendering.md, "Skip
    * grid depth and code width"). Never changes the image. Changing it remakes the grid before the next
-   * frame. Initial value is 6.
+   * frame. An input that carries a grid of this depth for its own nodes (field data
+   * RBFSkipGrid: vtkRBFOctreeFitter's, a .rbf file's skip-grid section) is used as it is.
+   * Initial value is 6.
    */
   vtkSetClampMacro(SkipGridDepth, int, 1, 8);
   vtkGetMacro(SkipGridDepth, int);
