@@ -447,10 +447,25 @@ bool vtkRBFOctreeConverter::ToHyperTreeGrid(const rbf::Octree& tree, vtkHyperTre
   addInts(fd, "RBFLevels", &levels, 1);
   double countD = static_cast<double>(count), bytes = 32.0 * static_cast<double>(count);
   addDoubles(fd, "RBFCount", &countD, 1);
+  // The skip grid, where the octree has one, as the file's section (compressed, with the key
+  // of the nodes it belongs to), so that it travels to the writer and the mapper.
+  std::vector<unsigned char> section;
+  if (rbf::hasSkipGrid(tree))
+  {
+    section = rbf::encodeSkipGridSection(tree, err);
+    if (section.empty())
+      return false;
+    vtkNew<vtkUnsignedCharArray> a;
+    a->SetName("RBFSkipGrid");
+    a->SetNumberOfValues(static_cast<vtkIdType>(section.size()));
+    std::copy(section.begin(), section.end(), a->GetPointer(0));
+    fd->AddArray(a);
+  }
   // RBFNodeBytes: the nodes as held in memory (32 bytes each, whatever the file's encoding);
-  // RBFFileBytes: the .rbf file in the octree's encoding (Docs/FileFormat.md).
+  // RBFFileBytes: the .rbf file in the octree's encoding, with its skip-grid section
+  // (Docs/FileFormat.md).
   addDoubles(fd, "RBFNodeBytes", &bytes, 1);
-  double fileBytes = static_cast<double>(rbf::fileSizeFor(tree));
+  double fileBytes = static_cast<double>(rbf::fileSizeFor(tree) + section.size());
   addDoubles(fd, "RBFFileBytes", &fileBytes, 1);
   // What vtkRBFVolumeMapper will hold on the host to render it (CPU backend, default skip
   // grid depth; its GetVolumeMemorySize), so that ParaView's Information panel shows it.
@@ -460,19 +475,6 @@ bool vtkRBFOctreeConverter::ToHyperTreeGrid(const rbf::Octree& tree, vtkHyperTre
          gridBytes = static_cast<double>(rm.skipGrid);
   addDoubles(fd, "RBFRenderMemoryBytes", &renderBytes, 1);
   addDoubles(fd, "RBFSkipGridBytes", &gridBytes, 1);
-  // The skip grid, where the octree has one, as the file's section (compressed, with the key
-  // of the nodes it belongs to), so that it travels to the writer and the mapper.
-  if (rbf::hasSkipGrid(tree))
-  {
-    const std::vector<unsigned char> section = rbf::encodeSkipGridSection(tree, err);
-    if (section.empty())
-      return false;
-    vtkNew<vtkUnsignedCharArray> a;
-    a->SetName("RBFSkipGrid");
-    a->SetNumberOfValues(static_cast<vtkIdType>(section.size()));
-    std::copy(section.begin(), section.end(), a->GetPointer(0));
-    fd->AddArray(a);
-  }
   htg->Modified();
   return true;
 }

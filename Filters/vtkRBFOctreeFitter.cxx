@@ -569,7 +569,7 @@ int vtkRBFOctreeFitter::RequestData(
   this->NumberOfLevels = report.levels;
   this->RMSErrorPercent = tree.info.results.rmsPercent;
   this->MaxErrorPercent = tree.info.results.maxPercent;
-  this->Bytes = static_cast<vtkTypeInt64>(rbf::fileSizeFor(tree));
+  this->Bytes = static_cast<vtkTypeInt64>(rbf::fileSizeFor(tree) + tree.skipGridSection.size());
   this->FitSeconds = report.seconds;
   this->UpdateProgress(1.0);
   return 1;

@@ -281,7 +281,7 @@ public:
   vtkGetMacro(NumberOfLevels, int);
   vtkGetMacro(RMSErrorPercent, double);
   vtkGetMacro(MaxErrorPercent, double);
-  /// Size of the octree as a .rbf file in its NodeEncoding (rbf::fileSizeFor).
+  /// Size of the octree as a .rbf file in its NodeEncoding, with its skip-grid section.
   vtkGetMacro(Bytes, vtkTypeInt64);
   vtkGetMacro(FitSeconds, double);
   ///@}

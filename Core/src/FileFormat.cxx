@@ -680,7 +680,8 @@ bool readOctreeFromMemory(const void* data, size_t size, Octree& tree, int maxLe
   if (!decodeBody(s, body, keep, out, err))
     return false;
   const uint64_t trailing = size > s.fileBytes ? size - s.fileBytes : 0;
-  return finishRead(s, keep, out, tree, err, static_cast<const unsigned char*>(data) + s.fileBytes,
+  return finishRead(s, keep, out, tree, err,
+    trailing ? static_cast<const unsigned char*>(data) + s.fileBytes : nullptr,
     static_cast<size_t>(trailing), trailing);
 }
 

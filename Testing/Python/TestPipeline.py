@@ -137,9 +137,12 @@ def case(name, image, truth=None, rms_target=1.0, min_foreground_psnr=28.0):
     writer = rbfvolume.vtkRBFOctreeWriter()
     writer.SetInputConnection(fitter.GetOutputPort())
     writer.SetFileName(rbf_path)
-    # The file holds compact nodes (the fitter's default encoding): RBFFileBytes says its size.
+    # The file holds compact nodes (the fitter's default encoding) and the fitter's skip grid
+    # (its section, the field data RBFSkipGrid): RBFFileBytes says its size.
+    grid = htg.GetFieldData().GetAbstractArray("RBFSkipGrid")
+    grid_bytes = grid.GetNumberOfValues() if grid else 0
     t.check(writer.Write() == 1 and os.path.getsize(rbf_path) == field(htg, "RBFFileBytes")
-            and os.path.getsize(rbf_path) < 576 + 13 * count,
+            and grid_bytes > 44 and os.path.getsize(rbf_path) - grid_bytes < 576 + 13 * count,
             "%s: wrote %s (%d bytes)" % (name, rbf_path, os.path.getsize(rbf_path)))
     reader = rbfvolume.vtkRBFOctreeReader()
     reader.SetFileName(rbf_path)

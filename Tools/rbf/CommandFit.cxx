@@ -576,7 +576,8 @@ void printReport(const FitOptions& o, const rbf::FitInput& in, double dataBytes,
     human(static_cast<double>(pathBytes(o.input))).c_str(), widths[static_cast<int>(o.p.widthMethod)],
     o.p.blend, rep.seconds, rep.passes, rep.passes == 1 ? "" : "s",
     static_cast<unsigned long long>(rep.rbfs), rep.levels,
-    human(static_cast<double>(rbf::fileSizeFor(tree))).c_str(), tree.info.results.rmsPercent,
+    human(static_cast<double>(rbf::fileSizeFor(tree) + tree.skipGridSection.size())).c_str(),
+    tree.info.results.rmsPercent,
     tree.info.results.maxPercent);
 }
 

@@ -49,7 +49,7 @@ int indexInfo(const char* path)
       return 1;
     }
     nodes += tree.nodes.size();
-    bytes += rbf::fileSizeFor(tree);
+    bytes += rbf::fileSizeFor(tree) + tree.skipGridSection.size();
     std::printf("  piece %zu: %s, extent %d %d %d %d %d %d, fitted %d x %d x %d (with ghosts), "
                 "%zu nodes, %d levels, RMS %.4g %% of its range\n",
       i, p.source.c_str(), p.extent[0], p.extent[1], p.extent[2], p.extent[3], p.extent[4],
