@@ -100,8 +100,8 @@ size_t xzBytes(const std::vector<unsigned char>& in)
   lzma_filter filters[2] = { { LZMA_FILTER_LZMA2, &opt }, { LZMA_VLI_UNKNOWN, nullptr } };
   std::vector<unsigned char> out(lzma_stream_buffer_bound(in.size()));
   size_t pos = 0;
-  if (lzma_stream_buffer_encode(filters, LZMA_CHECK_NONE, nullptr, in.data(), in.size(),
-        out.data(), &pos, out.size()) != LZMA_OK)
+  if (lzma_stream_buffer_encode(filters, LZMA_CHECK_NONE, nullptr, in.data(), in.size(), out.data(),
+        &pos, out.size()) != LZMA_OK)
     die("xz failed");
   return pos;
 }
@@ -162,39 +162,49 @@ int main(int argc, char** argv)
   const std::vector<unsigned char> section = tree.skipGridSection;
   for (int r = 0; r < reps; ++r)
   {
-    openBuild.add([&] {
-      rbf::Octree t;
-      if (!rbf::readOctree(without, t, 0, &err) || !rbf::ensureSkipGrid(t) || !rbf::hasSkipGrid(t))
-        die(err);
-    });
-    openStored.add([&] {
-      rbf::Octree t;
-      if (!rbf::readOctree(with, t, 0, &err) || !rbf::ensureSkipGrid(t) || !rbf::hasSkipGrid(t))
-        die(err);
-      if (t.skipGrid != tree.skipGrid)
-        die("the stored grid differs from the one written");
-    });
+    openBuild.add(
+      [&]
+      {
+        rbf::Octree t;
+        if (!rbf::readOctree(without, t, 0, &err) || !rbf::ensureSkipGrid(t) ||
+          !rbf::hasSkipGrid(t))
+          die(err);
+      });
+    openStored.add(
+      [&]
+      {
+        rbf::Octree t;
+        if (!rbf::readOctree(with, t, 0, &err) || !rbf::ensureSkipGrid(t) || !rbf::hasSkipGrid(t))
+          die(err);
+        if (t.skipGrid != tree.skipGrid)
+          die("the stored grid differs from the one written");
+      });
     rbf::Octree t;
-    readNodes.add([&] {
-      if (!rbf::readOctree(without, t, 0, &err))
-        die(err);
-    });
-    decode.add([&] {
-      if (!rbf::decodeSkipGridSection(section.data(), section.size(), t, &err))
-        die(err);
-    });
+    readNodes.add(
+      [&]
+      {
+        if (!rbf::readOctree(without, t, 0, &err))
+          die(err);
+      });
+    decode.add(
+      [&]
+      {
+        if (!rbf::decodeSkipGridSection(section.data(), section.size(), t, &err))
+          die(err);
+      });
     volatile uint32_t k = 0;
     key.add([&] { k = rbf::skipGridKey(t); });
     t.skipGridSection.clear();
-    pack.add([&] {
-      if (!rbf::packSkipGrid(t, &err) || t.skipGridSection != section)
-        die("packing again gave other bytes: " + err);
-    });
+    pack.add(
+      [&]
+      {
+        if (!rbf::packSkipGrid(t, &err) || t.skipGridSection != section)
+          die("packing again gave other bytes: " + err);
+      });
   }
   std::printf("\n| step | wall s | CPU s |\n|---|---|---|\n");
-  auto row = [](const char* name, const Timing& t) {
-    std::printf("| %s | %.4f | %.4f |\n", name, median(t.wall), median(t.cpu));
-  };
+  auto row = [](const char* name, const Timing& t)
+  { std::printf("| %s | %.4f | %.4f |\n", name, median(t.wall), median(t.cpu)); };
   row("open to grid ready, grid made at load", openBuild);
   row("open to grid ready, grid stored in the file", openStored);
   row("  read the nodes alone", readNodes);
@@ -202,15 +212,14 @@ int main(int argc, char** argv)
   row("  node key alone", key);
   row("compress the grid (the fitter, once)", pack);
   std::printf("\nopen to grid ready: stored / made = %.4f (wall), %.4f (CPU); %d reps\n",
-    median(openStored.wall) / median(openBuild.wall), median(openStored.cpu) / median(openBuild.cpu),
-    reps);
+    median(openStored.wall) / median(openBuild.wall),
+    median(openStored.cpu) / median(openBuild.cpu), reps);
 
   std::printf("\n| codec | bytes | %% of the node bytes |\n|---|---|---|\n");
   const std::vector<unsigned char> cells = cellsOf(tree.skipGrid, false),
                                    planes = cellsOf(tree.skipGrid, true);
-  auto codec = [&](const char* name, size_t bytes) {
-    std::printf("| %s | %zu | %.1f |\n", name, bytes, 100.0 * double(bytes) / double(nodeBytes));
-  };
+  auto codec = [&](const char* name, size_t bytes)
+  { std::printf("| %s | %zu | %.1f |\n", name, bytes, 100.0 * double(bytes) / double(nodeBytes)); };
   codec("none (2-byte cells)", cells.size());
   codec("zlib 9, cells", zlibBytes(cells));
   codec("zlib 9, code planes", zlibBytes(planes));

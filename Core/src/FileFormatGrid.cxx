@@ -62,8 +62,8 @@ uint32_t dictionaryFor(uint64_t bytes)
 }
 
 /// Whether a stored section holds exactly this grid for this key.
-bool sectionMatches(const std::vector<unsigned char>& s, const Octree& tree, uint32_t key,
-  uint32_t gridCrc)
+bool sectionMatches(
+  const std::vector<unsigned char>& s, const Octree& tree, uint32_t key, uint32_t gridCrc)
 {
   return s.size() >= SkipGridSectionHeader + 4 && get32(s.data() + GTag) == SkipGridSectionTag &&
     get32(s.data() + GDepth) == static_cast<uint32_t>(tree.skipGridDepth) &&
@@ -213,8 +213,8 @@ bool decodeSkipGridSection(const void* data, size_t size, Octree& tree, std::str
   const uint32_t crc = crc32(h, size - 4);
   if (crc != get32(h + size - 4))
   {
-    m << "checksum mismatch (stored 0x" << std::hex << get32(h + size - 4) << ", computed 0x"
-      << crc << "): the file is corrupt";
+    m << "checksum mismatch (stored 0x" << std::hex << get32(h + size - 4) << ", computed 0x" << crc
+      << "): the file is corrupt";
     return fail(err, m.str());
   }
   if (get32(h + GCodec) != SkipGridCodecXZPlanes)
@@ -249,8 +249,8 @@ bool decodeSkipGridSection(const void* data, size_t size, Octree& tree, std::str
   const uint32_t key = skipGridKey(tree);
   if (get32(h + GKey) != key)
   {
-    m << "made for other nodes (key 0x" << std::hex << get32(h + GKey) << ", these nodes' 0x"
-      << key << ")";
+    m << "made for other nodes (key 0x" << std::hex << get32(h + GKey) << ", these nodes' 0x" << key
+      << ")";
     return fail(err, m.str());
   }
   // Sizes are bounded by the depth (at most 38 MB at depth 8) before anything is allocated;
@@ -268,8 +268,8 @@ bool decodeSkipGridSection(const void* data, size_t size, Octree& tree, std::str
   }
   uint64_t memlimit = 2 * uint64_t(dictionaryFor(2 * cells)) + (1u << 20);
   size_t inPos = SkipGridSectionHeader, outPos = 0;
-  const lzma_ret r = lzma_stream_buffer_decode(&memlimit, 0, nullptr, h, &inPos, size - 4,
-    planes.data(), &outPos, planes.size());
+  const lzma_ret r = lzma_stream_buffer_decode(
+    &memlimit, 0, nullptr, h, &inPos, size - 4, planes.data(), &outPos, planes.size());
   if (r != LZMA_OK || inPos != size - 4 || outPos != planes.size())
   {
     m << "the compressed grid does not decode to " << planes.size() << " bytes (lzma_ret "
@@ -291,8 +291,8 @@ bool decodeSkipGridSection(const void* data, size_t size, Octree& tree, std::str
 //------------------------------------------------------------------------------
 namespace fileio
 {
-bool readTrailingSection(const unsigned char* p, size_t have, uint64_t total, bool full,
-  Octree& tree, std::string* err)
+bool readTrailingSection(
+  const unsigned char* p, size_t have, uint64_t total, bool full, Octree& tree, std::string* err)
 {
   if (full)
     return decodeSkipGridSection(p, have, tree, err);
@@ -307,13 +307,15 @@ bool readTrailingSection(const unsigned char* p, size_t have, uint64_t total, bo
   return true;
 }
 
-bool readTrailingBytes(int fd, uint64_t at, uint64_t total, bool full, std::vector<unsigned char>& out)
+bool readTrailingBytes(
+  int fd, uint64_t at, uint64_t total, bool full, std::vector<unsigned char>& out)
 {
   out.resize(static_cast<size_t>(full ? total : std::min<uint64_t>(total, SkipGridSectionHeader)));
   size_t done = 0;
   while (done < out.size())
   {
-    const ssize_t r = ::pread(fd, out.data() + done, out.size() - done, static_cast<off_t>(at + done));
+    const ssize_t r =
+      ::pread(fd, out.data() + done, out.size() - done, static_cast<off_t>(at + done));
     if (r < 0 && errno == EINTR)
       continue;
     if (r <= 0)

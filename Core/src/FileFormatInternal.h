@@ -131,7 +131,8 @@ bool readTrailingSection(const unsigned char* p, size_t have, uint64_t total, bo
 
 /// The `total` bytes after a file's last level (at offset `at` of fd): all of them for a
 /// full read, the section's fixed part for a prefix read. False with errno on a read error.
-bool readTrailingBytes(int fd, uint64_t at, uint64_t total, bool full, std::vector<unsigned char>& out);
+bool readTrailingBytes(
+  int fd, uint64_t at, uint64_t total, bool full, std::vector<unsigned char>& out);
 
 } // namespace fileio
 } // namespace rbf

@@ -75,8 +75,8 @@ void layout(const Bytes& b, uint64_t fileBytes, const rbf::Octree& tree)
   std::vector<unsigned char> planes(2 * cells);
   uint64_t memlimit = 1ull << 30;
   size_t in = 40, out = 0;
-  RBF_CHECK(lzma_stream_buffer_decode(&memlimit, 0, nullptr, s, &in, size - 4, planes.data(),
-              &out, planes.size()) == LZMA_OK);
+  RBF_CHECK(lzma_stream_buffer_decode(&memlimit, 0, nullptr, s, &in, size - 4, planes.data(), &out,
+              planes.size()) == LZMA_OK);
   RBF_CHECK(out == planes.size() && in == size - 4);
   RBF_CHECK(le32(s + 32) == rbf::crc32(planes.data(), planes.size()));
   RBF_CHECK(tree.skipGrid.size() == cells);

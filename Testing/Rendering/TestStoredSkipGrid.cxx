@@ -115,8 +115,7 @@ std::vector<unsigned char> frame(vtkHyperTreeGrid* htg, WarningCount* warnings =
   RBF_CHECK(px != nullptr);
   if (!px)
     return {};
-  return std::vector<unsigned char>(
-    px->GetPointer(0), px->GetPointer(0) + px->GetNumberOfValues());
+  return std::vector<unsigned char>(px->GetPointer(0), px->GetPointer(0) + px->GetNumberOfValues());
 }
 
 size_t lit(const std::vector<unsigned char>& rgba)
@@ -150,8 +149,8 @@ int main(int argc, char* argv[])
   RBF_CHECK(vtkRBFOctreeConverter::FromHyperTreeGrid(withoutGrid(fitted), made, &err));
   RBF_CHECK(!rbf::hasSkipGrid(made));
   RBF_CHECK(rbf::ensureSkipGrid(made) && made.skipGrid == tree.skipGrid);
-  std::printf("fit: %zu RBFs, grid depth %d, %zu bytes stored for %zu decoded\n",
-    tree.nodes.size(), tree.skipGridDepth, stored.size(), 2 * tree.skipGrid.size());
+  std::printf("fit: %zu RBFs, grid depth %d, %zu bytes stored for %zu decoded\n", tree.nodes.size(),
+    tree.skipGridDepth, stored.size(), 2 * tree.skipGrid.size());
 
   // 2. Writer and reader carry it; a file without it reads too.
   const std::string with = dir + "/storedgrid-with.rbf", without = dir + "/storedgrid-without.rbf";
@@ -171,8 +170,7 @@ int main(int argc, char* argv[])
   vtkNew<vtkRBFOctreeReader> reader2;
   reader2->SetFileName(without.c_str());
   reader2->Update();
-  vtkHyperTreeGrid* readWithout =
-    vtkHyperTreeGrid::SafeDownCast(reader2->GetOutputDataObject(0));
+  vtkHyperTreeGrid* readWithout = vtkHyperTreeGrid::SafeDownCast(reader2->GetOutputDataObject(0));
   RBF_CHECK(gridBytes(readWithout).empty() && readWithout->GetTree(0) != nullptr);
 
   // 3. The same image from the stored grid as from one made at load.

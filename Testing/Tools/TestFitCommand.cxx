@@ -174,9 +174,11 @@ int main(int argc, char** argv)
     RBF_CHECK(infoPaper.find("version 1, 32-byte nodes") != std::string::npos);
     // --skip-grid-depth 0: the nodes alone, and rbf info says so.
     const std::string on = dir + "/enc-nogrid.rbf";
-    RBF_CHECK(run("'" + vti + "' -o '" + on + "' --node-rms 2 --encoding paper32 --skip-grid-depth 0") == 0);
+    RBF_CHECK(run("'" + vti + "' -o '" + on +
+                "' --node-rms 2 --encoding paper32 --skip-grid-depth 0") == 0);
     RBF_CHECK(slurp(on).size() == 512 + 32 * p.nodes.size());
-    RBF_CHECK(capture("info", "'" + on + "'").find("skip grid: none in the file") != std::string::npos);
+    RBF_CHECK(capture("info", "'" + on + "'").find("skip grid: none in the file") !=
+      std::string::npos);
     RBF_CHECK(run("'" + vti + "' -o '" + on + "' --skip-grid-depth 9") == 2);
     RBF_CHECK(run("'" + vti + "' -o '" + dir + "/enc-bad.rbf' --encoding zfp") == 2);
     RBF_CHECK(!exists(dir + "/enc-bad.rbf"));

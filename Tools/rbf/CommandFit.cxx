@@ -786,7 +786,8 @@ int fitMain(int argc, char** argv)
   printReport(o, in, dataBytes, tree, rep);
   if (rbf::hasSkipGrid(tree))
     std::printf("skip grid: depth %d, made in %.2f s, stored in %s (%.1f%% of the node bytes)\n",
-      tree.skipGridDepth, gridSeconds, human(static_cast<double>(tree.skipGridSection.size())).c_str(),
+      tree.skipGridDepth, gridSeconds,
+      human(static_cast<double>(tree.skipGridSection.size())).c_str(),
       100.0 * static_cast<double>(tree.skipGridSection.size()) /
         static_cast<double>(rbf::fileSizeFor(tree)));
   return 0;
