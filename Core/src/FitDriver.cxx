@@ -227,7 +227,13 @@ bool fitPass(const Setup& S, const Rule& rule, PassResult& out, std::vector<floa
       return false;
     }
   }
-  if (!wholeVolumeError(S, recon, progressLo, progressHi, out))
+  if (S.params.refitIterations > 0)
+  {
+    const double lo = progressLo + (progressHi - progressLo) * maxDepth / (maxDepth + 1.0);
+    if (!refitPassResult(S, recon, lo, progressHi, out))
+      return false;
+  }
+  else if (!wholeVolumeError(S, recon, progressLo, progressHi, out))
     return false;
   out.ok = true;
   return true;
@@ -268,6 +274,14 @@ std::string checkInput(const FitInput& input, const FitParameters& params)
     return "blend must be 1, 4 or 8";
   if (params.encoding != NodeEncoding::Paper32 && params.encoding != NodeEncoding::Compact)
     return "unknown node encoding";
+  if (params.refitIterations > 0 && input.wholeDims[0] != 0)
+    return "the joint refit (refit iterations > 0) is not available in a distributed fit: "
+           "its solve couples every sample with every node; set the refit iterations to 0";
+  if (params.refitIterations > 0 && params.blend == 4)
+    return "the joint refit needs 1- or 8-sample blending (4-sample weights are renormalised "
+           "per sample): use blend 8 or set the refit iterations to 0";
+  if (params.refitIterations > 10000)
+    return "refit iterations must be at most 10000";
   return std::string();
 }
 
@@ -675,6 +689,9 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   rep.rmsAbsolute = rms;
   rep.lowMemory = S.lowMemory;
   rep.maxAbsolute = best.maxAbs;
+  rep.refitIterations = best.refit.iterations;
+  rep.refitKept = best.refitKept;
+  rep.refitBytes = best.refit.bytes;
   if (control.progress)
     control.progress(1.0, "done");
   if (report)

@@ -217,6 +217,8 @@ struct PassResult
   uint64_t nodes = 0; // nodes of the whole volume's octree (tree.nodes.size() without pieces)
   bool ok = false;
   bool saturated = true; // every node that could be subdivided was: more refinement is impossible
+  RefitStats refit;       // the joint refit of this pass, if any
+  bool refitKept = false;
 };
 
 /// State of a pass after one level's error pass, before its subdivision: a later pass
@@ -434,6 +436,24 @@ bool syncDepth(const Setup& S, int d, const PassState& ps, bool failed, bool uns
   bool& stable, PassResult& out, std::string* err);
 /// A distributed piece's octree without the fine depths' nodes beyond its input.
 void pruneToData(const Setup& S, Octree& tree);
+
+// FitRefit.cxx
+/**
+ * The joint refit of nodes' weights to the input's samples (dims, cube 2^log2N, blend 1 or 8;
+ * refitOctree); false when aborted or the result is not finite (nodes unchanged then).
+ */
+bool refitWeights(const FitInput& in, const int dims[3], int log2N, int blend, int iterations,
+  int threads, const FitControl* control, std::vector<PackedNode>& nodes, RefitStats* stats,
+  double progressLo, double progressHi);
+/// Every level's weights onto the compact lattice; false when beyond it.
+bool quantizeAllLevels(std::vector<PackedNode>& nodes);
+/**
+ * The end of a pass with FitParameters::refitIterations: the pass's whole-volume error, the
+ * joint refit (compact: requantised), its error from scratch, and the better of the two kept
+ * in out. False when aborted.
+ */
+bool refitPassResult(const Setup& S, std::vector<float>& recon, double progressLo,
+  double progressHi, PassResult& out);
 
 // FitDriver.cxx
 /**

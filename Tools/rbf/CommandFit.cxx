@@ -69,6 +69,9 @@ void usage()
     "                   version 2; the fit's values are put on their lattice, so the\n"
     "                   reported errors are the file's) or the paper's 32-byte node\n"
     "                   (version 1) (default compact)\n"
+    "  --refit N        N conjugate-gradient iterations of the joint least-squares refit\n"
+    "                   of all weights after each fit's structure is fixed (0: off;\n"
+    "                   default 0; blend 1 or 8, not with --pieces)\n"
     "  --threads N      OpenMP threads (default all; the output is the same for any N)\n"
     "  --memory auto|low|recon   error passes without (low) or with (recon) a float copy\n"
     "                   of the volume; same octree, low ~2x the time (default auto: low for\n"
@@ -191,6 +194,16 @@ int parseFitOption(FitOptions& o, int argc, char** argv, int& i)
       : a == "--node-rms"          ? rbf::ThresholdMode::NodeRMS
                                    : rbf::ThresholdMode::MaxAbsolute;
     ++o.modes;
+  }
+  else if (a == "--refit")
+  {
+    if (!need(1))
+      return 2;
+    char* end = nullptr;
+    const long n = std::strtol(argv[++i], &end, 10);
+    if (!end || *end || n < 0 || n > 10000)
+      return bad(argv[i]);
+    p.refitIterations = static_cast<uint32_t>(n);
   }
   else if (a == "--max-levels")
   {
@@ -559,6 +572,10 @@ void printReport(const FitOptions& o, const rbf::FitInput& in, double dataBytes,
     static_cast<unsigned long long>(rep.rbfs), rep.levels,
     human(static_cast<double>(rbf::fileSizeFor(tree))).c_str(), tree.info.results.rmsPercent,
     tree.info.results.maxPercent);
+  if (o.p.refitIterations > 0)
+    std::printf("refit: %d iterations, %s, %s\n", rep.refitIterations,
+      rep.refitKept ? "kept" : "not kept (no lower error)",
+      human(static_cast<double>(rep.refitBytes)).c_str());
 }
 
 /**

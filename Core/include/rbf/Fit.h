@@ -149,6 +149,18 @@ struct FitReport
   bool lowMemory = false;   // the error passes ran without the whole-volume reconstruction
   double nodeThreshold = 0; // the per-node threshold actually used, fraction of the range
   uint64_t wholeRbfs = 0;   // nodes of the whole volume's octree (a piece's out has fewer)
+  int refitIterations = 0;  // conjugate-gradient iterations the kept fit's refit ran
+  bool refitKept = false;   // the refitted weights were kept (they lowered the error)
+  size_t refitBytes = 0;    // memory the refit allocated (FitParameters::refitIterations)
+};
+
+/// What one joint refit did (refitOctree, FitParameters::refitIterations).
+struct RefitStats
+{
+  int iterations = 0;    // conjugate-gradient iterations run
+  double residual0 = 0;  // preconditioned normal-equation residual at the start ...
+  double residual = 0;   // ... and at the end
+  size_t bytes = 0;      // memory the refit allocated
 };
 
 /**
@@ -178,5 +190,18 @@ struct FitReport
  */
 bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
   std::string* err, const FitControl& control = FitControl(), FitReport* report = nullptr);
+
+/**
+ * The joint least-squares refit of the weights alone (Docs/Fitting.md "Joint refit"): keeps
+ * the octree's structure, centres and widths and solves every node's (w0, w1) together,
+ * minimising the squared error of F (with the octree's fit blend, 1 or 8) over the input's
+ * samples plus a ridge of 1e-6 of each weight's diagonal towards its current value, by
+ * `iterations` steps of block-Jacobi preconditioned conjugate gradients (fewer when converged).
+ * A compact octree's weights are put back on its lattice; the bounds are recomputed; the
+ * fit results become unknown (-1). input.dims must be the octree's. False (tree unchanged,
+ * *err) on bad input, blend 4, abort.
+ */
+bool refitOctree(const FitInput& input, Octree& tree, int iterations, std::string* err,
+  const FitControl& control = FitControl(), RefitStats* stats = nullptr);
 
 } // namespace rbf

@@ -136,6 +136,11 @@ struct FitParameters
   /// The file does not store it: its version gives OctreeInfo::encoding, and readers set
   /// this to the same.
   NodeEncoding encoding = NodeEncoding::Compact;
+  /// Conjugate-gradient iterations of the joint least-squares refit of every node's weights
+  /// over the input's samples once a fit's structure and widths are fixed (Docs/Fitting.md
+  /// "Joint refit"); 0 keeps the level-by-level weights. Blend 1 or 8 only; not in a
+  /// distributed fit. Stored in the file header.
+  uint32_t refitIterations = 0;
 };
 
 struct FitResults
