@@ -54,7 +54,7 @@ enum Offset : size_t
   OffBlend = 148,
   OffThreshold = 152,
   OffFitMaxLevels = 160,
-  OffReserved1 = 164,
+  OffFitRefit = 164,
   OffRmsPercent = 168,
   OffMaxPercent = 176,
   OffFitSeconds = 184,
@@ -211,6 +211,8 @@ bool checkWritable(
   }
   if (info.fit.maxLevels > static_cast<uint32_t>(MaxLevels))
     return fail(err, "cannot write: fit maximum level count above 24");
+  if (info.fit.refitIterations > MaxRefitIterations)
+    return fail(err, "cannot write: fit refit iterations above 10000");
   if (!std::isfinite(info.fit.threshold) || !std::isfinite(info.results.rmsPercent) ||
     !std::isfinite(info.results.maxPercent) || !std::isfinite(info.results.seconds))
     return fail(err, "cannot write: fit threshold or results are not finite");
@@ -259,6 +261,7 @@ void fillHeader(unsigned char* h, const Octree& tree, const std::vector<uint64_t
   put32(h + OffBlend, info.fit.blend);
   putF64(h + OffThreshold, info.fit.threshold);
   put32(h + OffFitMaxLevels, info.fit.maxLevels);
+  put32(h + OffFitRefit, info.fit.refitIterations);
   putF64(h + OffRmsPercent, info.results.rmsPercent);
   putF64(h + OffMaxPercent, info.results.maxPercent);
   putF64(h + OffFitSeconds, info.results.seconds);
@@ -390,7 +393,7 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
       << "): the file is corrupt";
     return fail(err, m.str());
   }
-  if (!allZero(h + OffReserved0, 4) || !allZero(h + OffReserved1, 4) ||
+  if (!allZero(h + OffReserved0, 4) ||
     !allZero(
       h + OffReserved2, (v2 ? size_t(FileHeaderSize) : size_t(OffHeaderCrc)) - OffReserved2) ||
     (v2 && !allZero(h + OffReserved3, OffHeaderCrcCompact - OffReserved3)))
@@ -502,6 +505,10 @@ bool readFileHeader(const void* data, size_t size, FileSummary& s, std::string* 
   info.fit.encoding = s.encoding;
   if (info.fit.maxLevels > static_cast<uint32_t>(MaxLevels))
     return fail(err, "fit maximum level count above 24");
+  // Offset 164 was reserved (zero) before the refit: older files read as no refit.
+  info.fit.refitIterations = get32(h + OffFitRefit);
+  if (info.fit.refitIterations > MaxRefitIterations)
+    return fail(err, "fit refit iterations above 10000");
   info.results.rmsPercent = getF64(h + OffRmsPercent);
   info.results.maxPercent = getF64(h + OffMaxPercent);
   info.results.seconds = getF64(h + OffFitSeconds);

@@ -230,7 +230,7 @@ bool fitPass(const Setup& S, const Rule& rule, PassResult& out, std::vector<floa
   if (S.params.refitIterations > 0)
   {
     const double lo = progressLo + (progressHi - progressLo) * maxDepth / (maxDepth + 1.0);
-    if (!refitPassResult(S, recon, lo, progressHi, out))
+    if (!refitPassResult(S, lo, progressHi, out))
       return false;
   }
   else if (!wholeVolumeError(S, recon, progressLo, progressHi, out))
@@ -280,7 +280,7 @@ std::string checkInput(const FitInput& input, const FitParameters& params)
   if (params.refitIterations > 0 && params.blend == 4)
     return "the joint refit needs 1- or 8-sample blending (4-sample weights are renormalised "
            "per sample): use blend 8 or set the refit iterations to 0";
-  if (params.refitIterations > 10000)
+  if (params.refitIterations > MaxRefitIterations)
     return "refit iterations must be at most 10000";
   return std::string();
 }
@@ -398,6 +398,9 @@ bool fitMaxAbsolute(const Setup& S, double range, std::vector<float>& recon, Pas
     double lo = 0.05 + (FitPassesEnd - 0.05) * pass / 8.0,
            hi = 0.05 + (FitPassesEnd - 0.05) * (pass + 1) / 8.0;
     if (!fitPass(S, rule, pr, recon, lo, hi, 0, err, nullptr, nullptr, Bracket()))
+      return false;
+    // The bound is checked on the evaluator's error, not the refit's float64 estimate.
+    if (S.params.refitIterations > 0 && !exactError(S, pr))
       return false;
     rep.passes = pass + 1;
     rep.nodeThreshold = t / range;
@@ -655,6 +658,11 @@ bool fitOctree(const FitInput& input, const FitParameters& params, Octree& out,
       ok = fitGlobalRMS(S, range, recon, best, rep, &perr);
     if (!ok)
       return fail(perr.empty() ? "aborted" : perr);
+    // The refit's passes measured in float64 (the search's decisions); the reported error
+    // is the evaluator's on the stored function.
+    if (params.refitIterations > 0 && params.thresholdMode != ThresholdMode::MaxAbsolute &&
+      !exactError(S, best))
+      return fail("aborted");
   }
 
   out.nodes = std::move(best.tree.nodes);

@@ -440,20 +440,23 @@ void pruneToData(const Setup& S, Octree& tree);
 // FitRefit.cxx
 /**
  * The joint refit of nodes' weights to the input's samples (dims, cube 2^log2N, blend 1 or 8;
- * refitOctree); false when aborted or the result is not finite (nodes unchanged then).
+ * refitOctree); compact: the result is put on the lattice. stats gets the float64 errors of
+ * the weights before and after (as stored). False when aborted, or when the result is not
+ * finite or beyond the lattice (nodes unchanged then).
  */
 bool refitWeights(const FitInput& in, const int dims[3], int log2N, int blend, int iterations,
-  int threads, const FitControl* control, std::vector<PackedNode>& nodes, RefitStats* stats,
-  double progressLo, double progressHi);
+  bool compact, int threads, const FitControl* control, std::vector<PackedNode>& nodes,
+  RefitStats* stats, double progressLo, double progressHi);
 /// Every level's weights onto the compact lattice; false when beyond it.
 bool quantizeAllLevels(std::vector<PackedNode>& nodes);
 /**
- * The end of a pass with FitParameters::refitIterations: the pass's whole-volume error, the
- * joint refit (compact: requantised), its error from scratch, and the better of the two kept
- * in out. False when aborted.
+ * The end of a pass with FitParameters::refitIterations: the joint refit (compact:
+ * requantised) and the weights with the lower error kept in out, out.sse/maxAbs from the
+ * refit's float64 evaluation (exactError gives the evaluator's). False when aborted.
  */
-bool refitPassResult(const Setup& S, std::vector<float>& recon, double progressLo,
-  double progressHi, PassResult& out);
+bool refitPassResult(const Setup& S, double progressLo, double progressHi, PassResult& out);
+/// out.sse/maxAbs of out.tree by the evaluator from scratch (what the sampler computes).
+bool exactError(const Setup& S, PassResult& out);
 
 // FitDriver.cxx
 /**

@@ -235,12 +235,21 @@ void adjointSlab(const Columns& C, const double* r, int s, int z0, int z1,
       {
         const double* row = r + static_cast<size_t>(z - z0) * plane +
           static_cast<size_t>(C.lo[3 * i + 1] + ty) * nx + C.lo[3 * i];
-        double t0 = 0, t1 = 0;
-        for (int tx = 0; tx < lx; ++tx)
+        // Four partial sums a dot product: independent chains (and SIMD) for long rows.
+        double a0[4] = { 0, 0, 0, 0 }, a1[4] = { 0, 0, 0, 0 };
+        int tx = 0;
+        for (; tx + 4 <= lx; tx += 4)
+          for (int l = 0; l < 4; ++l)
+          {
+            a0[l] += bx[tx + l] * row[tx + l];
+            a1[l] += bx[lx + tx + l] * row[tx + l];
+          }
+        for (; tx < lx; ++tx)
         {
-          t0 += bx[tx] * row[tx];
-          t1 += bx[lx + tx] * row[tx];
+          a0[0] += bx[tx] * row[tx];
+          a1[0] += bx[lx + tx] * row[tx];
         }
+        const double t0 = (a0[0] + a0[1]) + (a0[2] + a0[3]), t1 = (a1[0] + a1[1]) + (a1[2] + a1[3]);
         u0 += by[ty] * t0;
         u1 += by[ly + ty] * t1;
       }
@@ -285,11 +294,50 @@ double dot(const std::vector<double>& a, const std::vector<double>& b)
   return s;
 }
 
+/// Squared-error sum and max |error| of A x against the input's samples (float64).
+template <class Rd>
+bool errorOf(const Columns& C, const Rd& rd, const std::vector<double>& x,
+  std::vector<double>& slab, int threads, const FitControl* control, double& sse, double& mx)
+{
+  const size_t plane = static_cast<size_t>(C.dims[0]) * C.dims[1];
+  std::vector<double> ps(static_cast<size_t>(C.dims[2])), pm(static_cast<size_t>(C.dims[2]));
+  for (int s = 0; s < C.slabs; ++s)
+  {
+    const int z0 = s * C.slabZ, z1 = std::min(C.dims[2], z0 + C.slabZ);
+    forwardSlab(C, x, z0, z1, slab, threads);
+    if (stop(control))
+      return false;
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (int z = z0; z < z1; ++z)
+    {
+      const double* q = slab.data() + static_cast<size_t>(z - z0) * plane;
+      const size_t base = static_cast<size_t>(z) * plane;
+      double a = 0, m = 0;
+      for (size_t k = 0; k < plane; ++k)
+      {
+        const double e = q[k] - rd(base + k);
+        a += e * e;
+        m = std::max(m, std::fabs(e));
+      }
+      ps[static_cast<size_t>(z)] = a;
+      pm[static_cast<size_t>(z)] = m;
+    }
+  }
+  sse = 0;
+  mx = 0;
+  for (int z = 0; z < C.dims[2]; ++z)
+  {
+    sse += ps[static_cast<size_t>(z)];
+    mx = std::max(mx, pm[static_cast<size_t>(z)]);
+  }
+  return true;
+}
+
 } // namespace
 
 bool refitWeights(const FitInput& in, const int dims[3], int log2N, int blend, int iterations,
-  int threads, const FitControl* control, std::vector<PackedNode>& nodes, RefitStats* stats,
-  double progressLo, double progressHi)
+  bool compact, int threads, const FitControl* control, std::vector<PackedNode>& nodes,
+  RefitStats* stats, double progressLo, double progressHi)
 {
   RefitStats st;
   const size_t n = nodes.size();
@@ -416,11 +464,28 @@ bool refitWeights(const FitInput& in, const int dims[3], int log2N, int blend, i
     if (!std::isfinite(w0) || !std::isfinite(w1))
       return false; // (cannot happen with a positive definite system; keep what was fitted)
   }
+  std::vector<PackedNode> refit = nodes;
   for (size_t i = 0; i < n; ++i)
   {
-    nodes[i].w0 = static_cast<float>(x[2 * i]);
-    nodes[i].w1 = static_cast<float>(x[2 * i + 1]);
+    refit[i].w0 = static_cast<float>(x[2 * i]);
+    refit[i].w1 = static_cast<float>(x[2 * i + 1]);
   }
+  if (compact && !quantizeAllLevels(refit))
+    return false;
+  // The errors of the weights as stored (float32 or the lattice), before and after.
+  bool ok = true;
+  withReader(in, [&](auto rd) {
+    ok = errorOf(C, rd, x0, slab, threads, control, st.sseBefore, st.maxBefore);
+    for (size_t i = 0; i < n && ok; ++i)
+    {
+      x[2 * i] = refit[i].w0;
+      x[2 * i + 1] = refit[i].w1;
+    }
+    ok = ok && errorOf(C, rd, x, slab, threads, control, st.sseAfter, st.maxAfter);
+  });
+  if (!ok)
+    return false;
+  nodes.swap(refit);
   if (stats)
     *stats = st;
   return true;
@@ -442,43 +507,37 @@ bool quantizeAllLevels(std::vector<PackedNode>& nodes)
   return true;
 }
 
-bool refitPassResult(const Setup& S, std::vector<float>& recon, double progressLo,
-  double progressHi, PassResult& out)
+bool refitPassResult(const Setup& S, double progressLo, double progressHi, PassResult& out)
 {
-  // The fit's own function first (its running reconstruction, where there is one).
-  const double mid = progressLo + 0.1 * (progressHi - progressLo);
-  if (!wholeVolumeError(S, recon, progressLo, mid, out))
-    return false;
   std::vector<PackedNode> nodes = out.tree.nodes;
-  const double lo = mid, hi = progressHi - 0.1 * (progressHi - progressLo);
   RefitStats st;
-  bool ok = refitWeights(S.in, S.dims, S.L, blendOf(S),
-    static_cast<int>(S.params.refitIterations), S.threads, S.control, nodes, &st, lo, hi);
+  const bool ok = refitWeights(S.in, S.dims, S.L, blendOf(S),
+    static_cast<int>(S.params.refitIterations), S.params.encoding == NodeEncoding::Compact,
+    S.threads, S.control, nodes, &st, progressLo, progressHi);
   if (aborted(S))
     return false;
-  if (ok && S.params.encoding == NodeEncoding::Compact)
-    ok = quantizeAllLevels(nodes);
-  if (!ok)
-    return true; // keep the level-by-level weights
-  // The refitted function's error, from scratch (the running reconstruction is stale).
-  PassResult trial;
-  trial.tree.info = out.tree.info;
-  trial.tree.nodes = std::move(nodes);
+  out.refit = st;
+  out.refitKept = ok && st.sseAfter < st.sseBefore;
+  if (ok)
+  {
+    // Least squares cannot raise the squared error in float64; rounding the weights to
+    // float32 or the lattice can, in principle: keep the better.
+    if (out.refitKept)
+      out.tree.nodes.swap(nodes);
+    out.sse = out.refitKept ? st.sseAfter : st.sseBefore;
+    out.maxAbs = out.refitKept ? st.maxAfter : st.maxBefore;
+  }
+  return ok || exactError(S, out);
+}
+
+bool exactError(const Setup& S, PassResult& out)
+{
+  // From scratch: the running reconstruction, if any, holds the level-by-level weights.
   Setup fresh = S;
   fresh.lowMemory = true;
-  if (!wholeVolumeError(fresh, recon, hi, progressHi, trial))
-    return false;
-  // Least squares cannot raise the squared error in float64; the stored weights (float32,
-  // the compact lattice) and the float32 evaluator can, by rounding: keep the better.
-  out.refit = st;
-  if (trial.sse < out.sse)
-  {
-    out.refitKept = true;
-    out.tree.nodes = std::move(trial.tree.nodes);
-    out.sse = trial.sse;
-    out.maxAbs = trial.maxAbs;
-  }
-  return true;
+  std::vector<float> none;
+  const double p = S.control && S.control->progress ? FitPassesEnd : 0;
+  return wholeVolumeError(fresh, none, p, p, out);
 }
 
 } // namespace fit
@@ -514,10 +573,11 @@ bool refitOctree(const FitInput& input, Octree& tree, int iterations, std::strin
 #endif
   std::vector<PackedNode> nodes = tree.nodes;
   if (!fit::refitWeights(input, tree.info.dims, static_cast<int>(tree.info.log2N), blend,
-        iterations, threads, &control, nodes, stats, 0.0, 0.9))
-    return fail(fit::stop(&control) ? "aborted" : "the refit produced non-finite weights");
-  if (tree.info.encoding == NodeEncoding::Compact && !fit::quantizeAllLevels(nodes))
-    return fail("refitted weights beyond the compact encoding's range");
+        iterations, tree.info.encoding == NodeEncoding::Compact, threads, &control, nodes, stats,
+        0.0, 0.9))
+    return fail(fit::stop(&control)
+        ? "aborted"
+        : "the refitted weights are not finite or beyond the compact encoding's range");
   Octree out = tree;
   out.nodes = std::move(nodes);
   out.tails.clear();

@@ -161,6 +161,8 @@ struct RefitStats
   double residual0 = 0;  // preconditioned normal-equation residual at the start ...
   double residual = 0;   // ... and at the end
   size_t bytes = 0;      // memory the refit allocated
+  double sseBefore = 0, maxBefore = 0; // float64 error of the weights before (sum of squares,
+  double sseAfter = 0, maxAfter = 0;   // max |F - v| over the samples) and after the refit
 };
 
 /**

@@ -121,6 +121,9 @@ enum class NodeEncoding : uint32_t
   Compact = 1
 };
 
+/// Largest FitParameters::refitIterations the fitter and the file accept.
+constexpr uint32_t MaxRefitIterations = 10000;
+
 struct FitParameters
 {
   WidthMethod widthMethod = WidthMethod::MLE;
