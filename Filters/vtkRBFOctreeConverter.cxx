@@ -178,6 +178,8 @@ void vtkRBFOctreeConverter::InfoToFieldData(const rbf::OctreeInfo& info, vtkFiel
   addInts(fd, "RBFConstantMode", fitInts + 2, 1);
   addInts(fd, "RBFFitBlend", fitInts + 3, 1);
   addInts(fd, "RBFFitMaxLevels", fitInts + 4, 1);
+  int refit = static_cast<int>(info.fit.refitIterations);
+  addInts(fd, "RBFFitRefitIterations", &refit, 1);
   // The lattice the values lie on (0 the paper's 32-byte values, 1 compact): writing the
   // grid back keeps the file's encoding; the per-level weight scales follow from the values.
   int encoding = static_cast<int>(info.encoding);
@@ -246,6 +248,9 @@ bool vtkRBFOctreeConverter::InfoFromFieldData(vtkFieldData* fd, rbf::OctreeInfo&
     fit.blend = static_cast<uint32_t>(v[0]);
   if (getValues(fd, "RBFFitMaxLevels", v, 1, nullptr) && v[0] >= 0 && v[0] <= rbf::MaxLevels)
     fit.maxLevels = static_cast<uint32_t>(v[0]);
+  if (getValues(fd, "RBFFitRefitIterations", v, 1, nullptr) && v[0] >= 0 &&
+    v[0] <= rbf::MaxRefitIterations)
+    fit.refitIterations = static_cast<uint32_t>(v[0]);
   if (getValues(fd, "RBFThreshold", v, 1, nullptr) && std::isfinite(v[0]))
     fit.threshold = v[0];
   if (getValues(fd, "RBFRMSPercent", v, 1, nullptr))

@@ -486,6 +486,14 @@ int vtkRBFOctreeFitter::RequestData(
   if (fitRange > 0 && whole > 0 && std::isfinite(fitRange) && std::isfinite(whole))
     p.threshold = this->Threshold * whole / fitRange;
   p.maxLevels = static_cast<uint32_t>(this->MaximumLevels);
+  p.refitIterations = static_cast<uint32_t>(this->RefitIterations);
+  if (dist && p.refitIterations > 0)
+  {
+    // Every process sees the same setting, so all fit alike without it.
+    vtkWarningMacro("the joint refit is not available in a distributed fit (its solve couples "
+                    "every sample with every node): fitting without it");
+    p.refitIterations = 0;
+  }
 
   std::atomic<bool> abortFlag(false);
   rbf::FitControl control;
@@ -602,6 +610,7 @@ void vtkRBFOctreeFitter::PrintSelf(ostream& os, vtkIndent indent)
      << (this->NodeEncoding == ENCODING_COMPACT ? "Compact" : "Paper32") << "\n";
   os << indent << "Blend: " << this->Blend << "\n";
   os << indent << "MaximumLevels: " << this->MaximumLevels << "\n";
+  os << indent << "RefitIterations: " << this->RefitIterations << "\n";
   os << indent << "Component: " << this->Component << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "MemoryMode: "

@@ -198,6 +198,19 @@ public:
 
   ///@{
   /**
+   * Conjugate-gradient iterations of the joint least-squares refit of every node's weights
+   * (w0, w1) over the input's samples, run at the end of each fit once its structure and
+   * widths are fixed (rbf::FitParameters::refitIterations, Docs/Fitting.md "Joint refit");
+   * with the global-RMS threshold the search then meets the target with fewer RBFs. 0 keeps
+   * the level-by-level weights. Needs Blend 1 or 8. A distributed fit (several MPI
+   * processes) runs without it and warns. Initial value is 0.
+   */
+  vtkSetClampMacro(RefitIterations, int, 0, 10000);
+  vtkGetMacro(RefitIterations, int);
+  ///@}
+
+  ///@{
+  /**
    * Component of the input array to fit. Initial value is 0.
    */
   vtkSetClampMacro(Component, int, 0, VTK_INT_MAX);
@@ -291,6 +304,7 @@ protected:
   int NodeEncoding = ENCODING_COMPACT;
   int Blend = 8;
   int MaximumLevels = 0;
+  int RefitIterations = 0;
   int Component = 0;
   int NumberOfThreads = 0;
   int MemoryMode = MEMORY_AUTO;

@@ -63,6 +63,11 @@
         <IntRangeDomain name="range" min="0" max="24" />
         <Documentation>Levels of the octree at most (1 = the root only); 0 refines down to the full resolution.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="RefitIterations" command="SetRefitIterations" default_values="0"
+                         number_of_elements="1">
+        <IntRangeDomain name="range" min="0" max="10000" />
+        <Documentation>Conjugate-gradient iterations of the joint least-squares refit of all weights after each fit's structure is fixed (0 = off). With the global RMS threshold the target is met with fewer RBFs (Docs/Fitting.md, "Joint refit"); about 10 iterations take most of the gain. Needs blend 1 or 8; a distributed fit over several processes runs without it.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="WidthMethod" command="SetWidthMethod" default_values="0"
                          number_of_elements="1" panel_visibility="advanced">
         <EnumerationDomain name="enum">

@@ -251,7 +251,7 @@ int main()
     p.thresholdMode = rbf::ThresholdMode::NodeRMS;
     p.threshold = 0.01;
     double previous = 0;
-    for (uint32_t it : { 0u, 1u, 3u, 10u, 40u })
+    for (uint32_t it : { 0u, 1u, 4u, 10u })
     {
       p.refitIterations = it;
       rbf::FitControl c;
