@@ -12,6 +12,10 @@ into a venv of its own) compresses the same float32 array at fixed rates.
 Run with Debian's Python (it sees vtkmodules) and a build of this project:
 
     /usr/bin/python3 Benchmarks/rate_distortion.py --build build [--quick] [--plot rd.png]
+        [--refit 0,10]
+
+Each target is fitted once per ``--refit`` iteration count (default 0 and 10: without and
+with the joint least-squares refit of the weights), so the table compares them in one run.
 
 Volumes come from ../shared/data (``--data``); missing ones are skipped with a message.
 """
@@ -164,20 +168,22 @@ def measure_volume(name, args, rbf):
     rows = []
     if args.quick and not args.targets:
         targets = [targets[0], targets[-1]]
-    for target in args.targets or targets:
-        out = os.path.join(args.work, "%s-rms%g.rbf" % (name, target))
-        t0 = time.time()
-        if not os.path.exists(out):
-            subprocess.run([rbf, "fit", src, "-o", out, "--rms", str(target)], check=True,
-                           stdout=subprocess.DEVNULL)
-        fit_s = time.time() - t0
-        e = sample_octree(out).astype(np.float64) - ref
-        nodes, render = octree_bytes(rbf, out)
-        rows.append(dict(volume=name, method="RBF octree", setting="--rms %g%%" % target,
-                         bpv=nodes * 8.0 / voxels,
-                         render_bpv=None if render is None else render * 8.0 / voxels,
-                         rms=100 * float(np.sqrt(np.mean(e * e))) / (hi - lo),
-                         max=100 * float(np.abs(e).max()) / (hi - lo), fit_s=fit_s))
+    for refit in args.refit:
+        for target in args.targets or targets:
+            out = os.path.join(args.work, "%s-rms%g-refit%d.rbf" % (name, target, refit))
+            t0 = time.time()
+            if not os.path.exists(out):
+                subprocess.run([rbf, "fit", src, "-o", out, "--rms", str(target), "--refit",
+                                str(refit)], check=True, stdout=subprocess.DEVNULL)
+            fit_s = time.time() - t0
+            e = sample_octree(out).astype(np.float64) - ref
+            nodes, render = octree_bytes(rbf, out)
+            method = "RBF octree" + (", refit %d" % refit if refit else "")
+            rows.append(dict(volume=name, method=method, setting="--rms %g%%" % target,
+                             bpv=nodes * 8.0 / voxels,
+                             render_bpv=None if render is None else render * 8.0 / voxels,
+                             rms=100 * float(np.sqrt(np.mean(e * e))) / (hi - lo),
+                             max=100 * float(np.abs(e).max()) / (hi - lo), fit_s=fit_s))
     for z in zfp_rows(args.work, vol, args.rates):
         rows.append(dict(volume=name, method="ZFP fixed rate", setting="rate %g" % z["rate"],
                          bpv=z["bpv"], render_bpv=z["bpv"], rms=z["rms"], max=z["max"],
@@ -189,12 +195,13 @@ def measure_volume(name, args, rbf):
 
 def print_table(rows):
     print("\n| volume | method | setting | bits/voxel (file nodes) | bits/voxel (render memory) "
-          "| RMS % of range | max % of range |")
-    print("|---|---|---|---|---|---|---|")
+          "| RMS % of range | max % of range | fit s |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         rb = "-" if r["render_bpv"] is None else "%.3f" % r["render_bpv"]
-        print("| %s | %s | %s | %.3f | %s | %.3f | %.2f |" % (
-            r["volume"], r["method"], r["setting"], r["bpv"], rb, r["rms"], r["max"]))
+        fs = "-" if r["fit_s"] is None else "%.1f" % r["fit_s"]
+        print("| %s | %s | %s | %.3f | %s | %.3f | %.2f | %s |" % (
+            r["volume"], r["method"], r["setting"], r["bpv"], rb, r["rms"], r["max"], fs))
 
 
 def plot(rows, path):
@@ -204,9 +211,12 @@ def plot(rows, path):
     vols = list(dict.fromkeys(r["volume"] for r in rows))
     fig, axes = plt.subplots(1, len(vols), figsize=(4 * len(vols), 3.4), squeeze=False)
     for ax, v in zip(axes[0], vols):
-        curves = (("RBF octree", "bpv", "o-", "RBF octree, file (compact nodes)"),
-                  ("RBF octree", "render_bpv", "o:", "RBF octree, render memory"),
-                  ("ZFP fixed rate", "bpv", "s--", "ZFP fixed rate"))
+        methods = list(dict.fromkeys(r["method"] for r in rows if r["method"] != "ZFP fixed rate"))
+        curves = []
+        for m in methods:
+            curves.append((m, "bpv", "o-", m + ", file (compact nodes)"))
+            curves.append((m, "render_bpv", "o:", m + ", render memory"))
+        curves.append(("ZFP fixed rate", "bpv", "s--", "ZFP fixed rate"))
         for method, key, style, label in curves:
             pts = sorted((r[key], r["rms"]) for r in rows
                          if r["volume"] == v and r["method"] == method and r[key] is not None)
@@ -233,6 +243,8 @@ def main():
     ap.add_argument("--volumes", default="head,rm,stent,neghip")
     ap.add_argument("--targets", help="RMS targets, %% of range (default: per volume)")
     ap.add_argument("--rates", default="0.5,1,2,4", help="ZFP fixed rates, bits per value")
+    ap.add_argument("--refit", default="0,10",
+                    help="rbf fit --refit iteration counts, each fitted at every target")
     ap.add_argument("--quick", action="store_true",
                     help="the first and last target of each volume, rates 1 and 2")
     ap.add_argument("--plot", help="write RMS against bits per voxel to this PNG")
@@ -241,6 +253,7 @@ def main():
         args.rates = "1,2"
     args.targets = [float(t) for t in args.targets.split(",")] if args.targets else None
     args.rates = [float(r) for r in args.rates.split(",")]
+    args.refit = [int(r) for r in args.refit.split(",")]
     args.build = os.path.abspath(args.build)
     rbf = os.path.join(args.build, "bin", "rbf")
     if not os.path.exists(rbf):

@@ -9,6 +9,7 @@
 //   one the evaluator measures on the stored function (also after a write and read);
 // - abort, blend 4 and a distributed fit are refused with a message; threads do not matter.
 #include "Check.h"
+#include "FileBytes.h"
 #include "FitTestUtil.h"
 #include "HandBuilt.h"
 
@@ -283,6 +284,13 @@ int main()
         RBF_CHECK(rbf::readOctreeFromMemory(bytes.data(), bytes.size(), back, 0, &err));
         RBF_CHECK(rbftest::sameNodes(back, o.tree));
         RBF_CHECK(back.info.fit.refitIterations == 10);
+        // Header offset 164 holds the count (checked: at most 10000).
+        RBF_CHECK(rbftest::le32(bytes.data() + 164) == 10);
+        rbftest::Bytes badCount = bytes;
+        rbftest::set32(badCount, 164, 10001);
+        rbftest::reseal(badCount);
+        RBF_CHECK(!rbf::readOctreeFromMemory(badCount.data(), badCount.size(), back, 0, &err) &&
+          err.find("refit") != std::string::npos);
         RBF_CHECK_NEAR(100 * rmsOf(back, vol, dims, 8) / range, o.tree.info.results.rmsPercent, 1e-9);
         // Any thread count: the same octree.
         rbf::FitControl one;
