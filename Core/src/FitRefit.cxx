@@ -69,8 +69,8 @@ double axisBlend(int i, int k, int res, int N, int blend)
 }
 
 /// Depth and cell of every node from the BFS numbering.
-void nodeCells(const std::vector<PackedNode>& nodes, std::vector<uint8_t>& depth,
-  std::vector<Cell>& cell)
+void nodeCells(
+  const std::vector<PackedNode>& nodes, std::vector<uint8_t>& depth, std::vector<Cell>& cell)
 {
   depth.assign(nodes.size(), 0);
   cell.assign(nodes.size(), Cell{ 0, 0, 0 });
@@ -82,14 +82,14 @@ void nodeCells(const std::vector<PackedNode>& nodes, std::vector<uint8_t>& depth
     for (uint32_t c = 0; c < 8 && c0 + c < nodes.size(); ++c)
     {
       depth[c0 + c] = static_cast<uint8_t>(depth[i] + 1);
-      cell[c0 + c] = Cell{ 2 * cell[i].x + (c & 1), 2 * cell[i].y + ((c >> 1) & 1),
-        2 * cell[i].z + (c >> 2) };
+      cell[c0 + c] =
+        Cell{ 2 * cell[i].x + (c & 1), 2 * cell[i].y + ((c >> 1) & 1), 2 * cell[i].z + (c >> 2) };
     }
   }
 }
 
 void buildColumns(const std::vector<PackedNode>& nodes, const int dims[3], int log2N, int blend,
-  Columns& C)
+  Columns& C, int threads)
 {
   const size_t n = nodes.size();
   const int N = 1 << log2N;
@@ -118,7 +118,7 @@ void buildColumns(const std::vector<PackedNode>& nodes, const int dims[3], int l
     }
   }
   C.tab.assign(total, 0.0);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
   for (long long ii = 0; ii < static_cast<long long>(n); ++ii)
   {
     const size_t i = static_cast<size_t>(ii);
@@ -146,7 +146,8 @@ void buildColumns(const std::vector<PackedNode>& nodes, const int dims[3], int l
   C.slabs = (nz + C.slabZ - 1) / C.slabZ;
   C.planeStart.assign(static_cast<size_t>(nz) + 1, 0);
   C.slabStart.assign(static_cast<size_t>(C.slabs) + 1, 0);
-  auto live = [&](size_t i) { return C.len[3 * i] > 0 && C.len[3 * i + 1] > 0 && C.len[3 * i + 2] > 0; };
+  auto live = [&](size_t i)
+  { return C.len[3 * i] > 0 && C.len[3 * i + 1] > 0 && C.len[3 * i + 2] > 0; };
   for (size_t i = 0; i < n; ++i)
     if (live(i))
     {
@@ -210,8 +211,8 @@ void forwardSlab(const Columns& C, const std::vector<double>& p, int z0, int z1,
 }
 
 /// out += A^T r over the planes [z0, z1) of slab s (r: those planes, x fastest).
-void adjointSlab(const Columns& C, const double* r, int s, int z0, int z1,
-  std::vector<double>& out, int threads)
+void adjointSlab(
+  const Columns& C, const double* r, int s, int z0, int z1, std::vector<double>& out, int threads)
 {
   const int nx = C.dims[0];
   const size_t plane = static_cast<size_t>(nx) * C.dims[1];
@@ -294,6 +295,43 @@ double dot(const std::vector<double>& a, const std::vector<double>& b)
   return s;
 }
 
+/// Each node's 2x2 diagonal block of A^T A (separable: products of per-axis sums), the
+/// ridge on the diagonal and whether any sample sees the node.
+void diagonalBlocks(const Columns& C, size_t n, std::vector<double>& d00, std::vector<double>& d01,
+  std::vector<double>& d11, std::vector<double>& ridge, std::vector<uint8_t>& live)
+{
+  d00.assign(n, 0.0);
+  d01.assign(n, 0.0);
+  d11.assign(n, 0.0);
+  ridge.assign(2 * n, 0.0);
+  live.assign(n, 0);
+  for (size_t i = 0; i < n; ++i)
+  {
+    double a = 1, b = 1, g = 1;
+    for (int ax = 0; ax < 3; ++ax)
+    {
+      const int len = C.len[3 * i + ax];
+      const double* t = C.tab.data() + C.off[3 * i + ax];
+      double sa = 0, sb = 0, sg = 0;
+      for (int k = 0; k < len; ++k)
+      {
+        sa += t[k] * t[k];
+        sb += t[k] * t[len + k];
+        sg += t[len + k] * t[len + k];
+      }
+      a *= sa;
+      b *= sb;
+      g *= sg;
+    }
+    live[i] = a > 0 && g > 0;
+    d00[i] = a;
+    d01[i] = b;
+    d11[i] = g;
+    ridge[2 * i] = Ridge * a;
+    ridge[2 * i + 1] = Ridge * g;
+  }
+}
+
 /// Squared-error sum and max |error| of A x against the input's samples (float64).
 template <class Rd>
 bool errorOf(const Columns& C, const Rd& rd, const std::vector<double>& x,
@@ -342,7 +380,7 @@ bool refitWeights(const FitInput& in, const int dims[3], int log2N, int blend, i
   RefitStats st;
   const size_t n = nodes.size();
   Columns C;
-  buildColumns(nodes, dims, log2N, blend, C);
+  buildColumns(nodes, dims, log2N, blend, C, threads);
   const size_t plane = static_cast<size_t>(dims[0]) * dims[1];
   std::vector<double> slab(plane * static_cast<size_t>(C.slabZ));
   st.bytes = C.tab.size() * sizeof(double) + slab.size() * sizeof(double) +
@@ -353,50 +391,29 @@ bool refitWeights(const FitInput& in, const int dims[3], int log2N, int blend, i
 
   // Right-hand side c = A^T v (the input's samples, slab by slab) and the diagonal blocks.
   std::vector<double> c(2 * n, 0.0);
-  withReader(in, [&](auto rd) {
-    for (int s = 0; s < C.slabs; ++s)
+  withReader(in,
+    [&](auto rd)
     {
-      const int z0 = s * C.slabZ, z1 = std::min(dims[2], z0 + C.slabZ);
-      const long long m = static_cast<long long>(plane) * (z1 - z0);
-      const size_t base = static_cast<size_t>(z0) * plane;
+      for (int s = 0; s < C.slabs; ++s)
+      {
+        const int z0 = s * C.slabZ, z1 = std::min(dims[2], z0 + C.slabZ);
+        const long long m = static_cast<long long>(plane) * (z1 - z0);
+        const size_t base = static_cast<size_t>(z0) * plane;
 #pragma omp parallel for schedule(static) num_threads(threads)
-      for (long long k = 0; k < m; ++k)
-        slab[static_cast<size_t>(k)] = rd(base + static_cast<size_t>(k));
-      adjointSlab(C, slab.data(), s, z0, z1, c, threads);
-    }
-  });
+        for (long long k = 0; k < m; ++k)
+          slab[static_cast<size_t>(k)] = rd(base + static_cast<size_t>(k));
+        adjointSlab(C, slab.data(), s, z0, z1, c, threads);
+      }
+    });
   if (stop(control))
     return false;
-  std::vector<double> d00(n, 0.0), d01(n, 0.0), d11(n, 0.0), ridge(2 * n, 0.0);
-  std::vector<uint8_t> live(n, 0);
-  for (size_t i = 0; i < n; ++i)
-  {
-    double a = 1, b = 1, g = 1;
-    for (int ax = 0; ax < 3; ++ax)
-    {
-      const int len = C.len[3 * i + ax];
-      const double* t = C.tab.data() + C.off[3 * i + ax];
-      double sa = 0, sb = 0, sg = 0;
-      for (int k = 0; k < len; ++k)
-      {
-        sa += t[k] * t[k];
-        sb += t[k] * t[len + k];
-        sg += t[len + k] * t[len + k];
-      }
-      a *= sa;
-      b *= sb;
-      g *= sg;
-    }
-    live[i] = a > 0 && g > 0;
-    d00[i] = a;
-    d01[i] = b;
-    d11[i] = g;
-    ridge[2 * i] = Ridge * a;
-    ridge[2 * i + 1] = Ridge * g;
-  }
+  std::vector<double> d00, d01, d11, ridge;
+  std::vector<uint8_t> live;
+  diagonalBlocks(C, n, d00, d01, d11, ridge, live);
   // Preconditioner: the inverse of each node's 2x2 diagonal block (ridge included; positive
   // definite: d01^2 <= d00 d11 by Cauchy-Schwarz). Nodes without samples stay as they are.
-  auto precondition = [&](const std::vector<double>& r, std::vector<double>& z) {
+  auto precondition = [&](const std::vector<double>& r, std::vector<double>& z)
+  {
     for (size_t i = 0; i < n; ++i)
     {
       if (!live[i])
@@ -474,15 +491,17 @@ bool refitWeights(const FitInput& in, const int dims[3], int log2N, int blend, i
     return false;
   // The errors of the weights as stored (float32 or the lattice), before and after.
   bool ok = true;
-  withReader(in, [&](auto rd) {
-    ok = errorOf(C, rd, x0, slab, threads, control, st.sseBefore, st.maxBefore);
-    for (size_t i = 0; i < n && ok; ++i)
+  withReader(in,
+    [&](auto rd)
     {
-      x[2 * i] = refit[i].w0;
-      x[2 * i + 1] = refit[i].w1;
-    }
-    ok = ok && errorOf(C, rd, x, slab, threads, control, st.sseAfter, st.maxAfter);
-  });
+      ok = errorOf(C, rd, x0, slab, threads, control, st.sseBefore, st.maxBefore);
+      for (size_t i = 0; i < n && ok; ++i)
+      {
+        x[2 * i] = refit[i].w0;
+        x[2 * i + 1] = refit[i].w1;
+      }
+      ok = ok && errorOf(C, rd, x, slab, threads, control, st.sseAfter, st.maxAfter);
+    });
   if (!ok)
     return false;
   nodes.swap(refit);
@@ -545,7 +564,8 @@ bool exactError(const Setup& S, PassResult& out)
 bool refitOctree(const FitInput& input, Octree& tree, int iterations, std::string* err,
   const FitControl& control, RefitStats* stats)
 {
-  auto fail = [&](const char* m) {
+  auto fail = [&](const char* m)
+  {
     if (err)
       *err = m;
     return false;
@@ -586,7 +606,8 @@ bool refitOctree(const FitInput& input, Octree& tree, int iterations, std::strin
   out.info.results.rmsPercent = -1;
   out.info.results.maxPercent = -1;
   BoundsControl bounds;
-  bounds.progress = [&control](double f) {
+  bounds.progress = [&control](double f)
+  {
     if (control.progress)
       control.progress(0.9 + 0.1 * f, "bounds");
     return fit::stop(&control);

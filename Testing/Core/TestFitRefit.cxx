@@ -291,15 +291,16 @@ int main()
         rbftest::reseal(badCount);
         RBF_CHECK(!rbf::readOctreeFromMemory(badCount.data(), badCount.size(), back, 0, &err) &&
           err.find("refit") != std::string::npos);
-        RBF_CHECK_NEAR(100 * rmsOf(back, vol, dims, 8) / range, o.tree.info.results.rmsPercent, 1e-9);
+        RBF_CHECK_NEAR(
+          100 * rmsOf(back, vol, dims, 8) / range, o.tree.info.results.rmsPercent, 1e-9);
         // Any thread count: the same octree.
         rbf::FitControl one;
         one.threads = 1;
         rbf::FitControl two;
         two.threads = 2;
         const rbftest::FitOutcome a = rbftest::runFit(in, p, one), b = rbftest::runFit(in, p, two);
-        RBF_CHECK(a.ok && b.ok && rbftest::sameNodes(a.tree, b.tree) &&
-          rbftest::sameNodes(a.tree, o.tree));
+        RBF_CHECK(
+          a.ok && b.ok && rbftest::sameNodes(a.tree, b.tree) && rbftest::sameNodes(a.tree, o.tree));
       }
     }
     // Global RMS: the refit reaches the target with fewer RBFs.
@@ -329,7 +330,8 @@ int main()
     rbf::FitControl c;
     c.abort = &stop;
     bool sawRefit = false;
-    c.progress = [&](double, const char* phase) {
+    c.progress = [&](double, const char* phase)
+    {
       if (std::string(phase) == "refit")
       {
         sawRefit = true;
