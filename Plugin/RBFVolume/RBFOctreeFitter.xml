@@ -68,6 +68,11 @@
         <IntRangeDomain name="range" min="0" max="8" />
         <Documentation>Finest depth of the renderers' skip grid, made at the end of the fit and carried with the octree (field data RBFSkipGrid, the .rbf file's skip-grid section) so that the RBF volume representation loads it instead of making it; 0 makes none. Default 6, the representation's default.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="RefitIterations" command="SetRefitIterations" default_values="0"
+                         number_of_elements="1">
+        <IntRangeDomain name="range" min="0" max="10000" />
+        <Documentation>Conjugate-gradient iterations of the joint least-squares refit of all weights after each fit's structure is fixed (0 = off). With the global RMS threshold the target is met with fewer RBFs (Docs/Fitting.md, "Joint refit"); about 10 iterations take most of the gain. Needs blend 1 or 8; a distributed fit over several processes runs without it.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="WidthMethod" command="SetWidthMethod" default_values="0"
                          number_of_elements="1" panel_visibility="advanced">
         <EnumerationDomain name="enum">

@@ -121,6 +121,9 @@ enum class NodeEncoding : uint32_t
   Compact = 1
 };
 
+/// Largest FitParameters::refitIterations the fitter and the file accept.
+constexpr uint32_t MaxRefitIterations = 10000;
+
 struct FitParameters
 {
   WidthMethod widthMethod = WidthMethod::MLE;
@@ -136,6 +139,11 @@ struct FitParameters
   /// The file does not store it: its version gives OctreeInfo::encoding, and readers set
   /// this to the same.
   NodeEncoding encoding = NodeEncoding::Compact;
+  /// Conjugate-gradient iterations of the joint least-squares refit of every node's weights
+  /// over the input's samples once a fit's structure and widths are fixed (Docs/Fitting.md
+  /// "Joint refit"); 0 keeps the level-by-level weights. Blend 1 or 8 only; not in a
+  /// distributed fit. Stored in the file header.
+  uint32_t refitIterations = 0;
 };
 
 struct FitResults
