@@ -79,7 +79,7 @@ void usage()
     "                   (default 6, the renderers' default; 0: none)\n"
     "  --refit N        N conjugate-gradient iterations of the joint least-squares refit\n"
     "                   of all weights after each fit's structure is fixed (0: off;\n"
-    "                   default 0; blend 1 or 8, not with --pieces)\n"
+    "                   default 0; blend 1 or 8; with --pieces each piece is refitted)\n"
     "  --threads N      OpenMP threads (default all; the output is the same for any N)\n"
     "  --memory auto|low|recon   error passes without (low) or with (recon) a float copy\n"
     "                   of the volume; same octree, low ~2x the time (default auto: low for\n"
@@ -689,6 +689,7 @@ int fitPieces(const FitOptions& o, vtkAlgorithm* reader)
   fitter->SetComponent(o.component);
   fitter->SetNumberOfThreads(o.threads);
   fitter->SetSkipGridDepth(o.skipGridDepth);
+  fitter->SetRefitIterations(static_cast<int>(o.p.refitIterations));
   fitter->SetMemoryMode(o.memory == rbf::FitControl::Memory::Low ? vtkRBFOctreeFitter::MEMORY_LOW
       : o.memory == rbf::FitControl::Memory::Reconstruction
       ? vtkRBFOctreeFitter::MEMORY_RECONSTRUCTION
