@@ -15,6 +15,7 @@
 #include "rbf/FileFormat.h"
 #include "rbf/Octree.h"
 
+#include <vtkAbstractArray.h>
 #include <vtkCallbackCommand.h>
 #include <vtkCellData.h>
 #include <vtkCharArray.h>
@@ -22,6 +23,7 @@
 #include <vtkDoubleArray.h>
 #include <vtkExecutive.h>
 #include <vtkFloatArray.h>
+#include <vtkFieldData.h>
 #include <vtkHyperTreeGrid.h>
 #include <vtkIdTypeArray.h>
 #include <vtkImageData.h>
@@ -166,10 +168,15 @@ int main(int, char**)
     RBF_CHECK(fit->GetNumberOfRBFs() == static_cast<vtkIdType>(t.nodes.size()));
     RBF_CHECK(fit->GetNumberOfLevels() == t.levels());
     // Bytes: the .rbf file of the fit, compact nodes by default (12 bytes and a child bit a
-    // node after the 576-byte header).
+    // node after the 576-byte header), then the skip-grid section the fit carries (field
+    // data RBFSkipGrid: the section's bytes).
     RBF_CHECK(t.info.encoding == rbf::NodeEncoding::Compact);
-    RBF_CHECK(fit->GetBytes() == static_cast<vtkTypeInt64>(rbf::fileSizeFor(t)));
-    RBF_CHECK(fit->GetBytes() < 576 + 13 * fit->GetNumberOfRBFs());
+    vtkAbstractArray* grid = htg->GetFieldData()->GetAbstractArray("RBFSkipGrid");
+    RBF_CHECK(grid != nullptr);
+    const vtkTypeInt64 gridBytes = grid ? grid->GetNumberOfValues() : 0;
+    RBF_CHECK(gridBytes > 44); // the section's frame and some payload
+    RBF_CHECK(fit->GetBytes() == static_cast<vtkTypeInt64>(rbf::fileSizeFor(t)) + gridBytes);
+    RBF_CHECK(fit->GetBytes() - gridBytes < 576 + 13 * fit->GetNumberOfRBFs());
     RBF_CHECK_NEAR(fit->GetRMSErrorPercent(), rms, 1e-6);
     RBF_CHECK_NEAR(fit->GetMaxErrorPercent(), mx, 1e-5);
     RBF_CHECK(fit->GetRMSErrorPercent() <= 3.0);
