@@ -128,13 +128,24 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
     return true;
   }
   this->release();
-  if (host.nodeCount > 0 && !host.nodes)
+  const bool compactForm = host.compact != nullptr;
+  if (host.nodeCount > 0 && !host.nodes &&
+    !(compactForm && host.childRank && host.compactTable && host.levels <= MaxLevels))
   {
     if (err)
       *err = "CudaOctreeBuffer: null node pointer";
     return false;
   }
-  const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(PackedNode);
+  // Compact: the 12-byte nodes, their child-rank index and the decode table in one
+  // allocation, each part on a 256-byte boundary; no node constants (32 bytes a node).
+  const std::size_t count = host.nodeCount;
+  const auto align = [](std::size_t b) { return (b + 255) & ~static_cast<std::size_t>(255); };
+  const std::size_t rankAt = compactForm ? align(count * sizeof(CompactNode)) : 0;
+  const std::size_t tableAt =
+    compactForm ? rankAt + align((count + 63) / 64 * sizeof(ChildRankBlock)) : 0;
+  const std::size_t bytes = count == 0 ? 0
+    : compactForm ? tableAt + sizeof(float) * compactTableSize(host.levels)
+                  : count * sizeof(PackedNode);
   if (bytes > 0)
   {
     std::size_t freeB = 0, totalB = 0;
@@ -157,8 +168,19 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
       this->Nodes = nullptr;
       return false;
     }
-    if (!ok(cudaMemcpy(this->Nodes, host.nodes, bytes, cudaMemcpyHostToDevice),
-          "cudaMemcpy(octree nodes)", err))
+    char* dst = static_cast<char*>(this->Nodes);
+    const bool copied = compactForm
+      ? ok(cudaMemcpy(dst, host.compact, count * sizeof(CompactNode), cudaMemcpyHostToDevice),
+          "cudaMemcpy(compact nodes)", err) &&
+        ok(cudaMemcpy(dst + rankAt, host.childRank, (count + 63) / 64 * sizeof(ChildRankBlock),
+             cudaMemcpyHostToDevice),
+          "cudaMemcpy(child ranks)", err) &&
+        ok(cudaMemcpy(dst + tableAt, host.compactTable,
+             sizeof(float) * compactTableSize(host.levels), cudaMemcpyHostToDevice),
+          "cudaMemcpy(compact table)", err)
+      : ok(cudaMemcpy(dst, host.nodes, bytes, cudaMemcpyHostToDevice), "cudaMemcpy(octree nodes)",
+          err);
+    if (!copied)
     {
       this->release();
       return false;
@@ -166,7 +188,13 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
   }
   this->Bytes = bytes;
   this->View = host;
-  this->View.nodes = static_cast<const PackedNode*>(this->Nodes);
+  char* base = static_cast<char*>(this->Nodes);
+  this->View.nodes = compactForm ? nullptr : static_cast<const PackedNode*>(this->Nodes);
+  this->View.compact = compactForm ? reinterpret_cast<const CompactNode*>(base) : nullptr;
+  this->View.childRank =
+    compactForm && base ? reinterpret_cast<const ChildRankBlock*>(base + rankAt) : nullptr;
+  this->View.compactTable =
+    compactForm && base ? reinterpret_cast<const float*>(base + tableAt) : nullptr;
   this->View.terms = nullptr;
   this->View.tails = nullptr;
   this->View.tailScale = 0.0f;
@@ -214,7 +242,9 @@ void CudaOctreeBuffer::uploadTerms(const OctreeView& host)
 {
   // The node constants save the ray caster recomputing them per sample (H100: the 1024^2
   // target frames 23 % / 19 % faster, Docs/CUDA.md); without room for them it recomputes.
-  if (host.nodeCount == 0)
+  // Not for compact nodes: the terms would take 32 bytes a node beside their 12 (the
+  // render-time memory the compact form exists to save); the kernels decode each term.
+  if (host.nodeCount == 0 || host.compact)
     return;
   const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(NodeTerm);
   std::vector<NodeTerm> terms(host.nodeCount);
@@ -231,7 +261,11 @@ void CudaOctreeBuffer::uploadTails(const OctreeView& host)
   // The host's tail bounds, when it has them (without: every sample is evaluated).
   if (host.nodeCount == 0 || !host.tails)
     return;
-  const std::size_t bytes = static_cast<std::size_t>(host.nodeCount) * sizeof(uint32_t);
+  // Compact views bound the subdivided nodes only, (n - 1) / 8 of them (strict BFS).
+  const std::size_t entries = host.compact ? (host.nodeCount - 1) / 8 : host.nodeCount;
+  const std::size_t bytes = entries * sizeof(uint32_t);
+  if (bytes == 0)
+    return;
   this->Tails = uploadOptional(host.tails, bytes);
   if (!this->Tails)
     return;

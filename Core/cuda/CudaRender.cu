@@ -118,8 +118,8 @@ uint64_t nodeFingerprint(const OctreeView& v)
       h *= 1099511628211ull;
     }
   };
-  const void* ptr = v.nodes;
-  mix(&ptr, sizeof ptr);
+  const void* ptr[2] = { v.nodes, v.compact };
+  mix(ptr, sizeof ptr);
   mix(&v.nodeCount, sizeof v.nodeCount);
   mix(&v.levels, sizeof v.levels);
   // The side buffers ride with the nodes: a remade skip grid (another depth) or tail bounds
@@ -137,6 +137,16 @@ uint64_t nodeFingerprint(const OctreeView& v)
       mix(&v.nodes[i], sizeof(PackedNode));
     }
   }
+  if (v.compact && v.nodeCount)
+  {
+    const uint32_t samples = v.nodeCount < 4096u ? v.nodeCount : 4096u;
+    for (uint32_t s = 0; s < samples; ++s)
+    {
+      uint64_t i = samples > 1 ? static_cast<uint64_t>(s) * (v.nodeCount - 1) / (samples - 1) : 0;
+      mix(&v.compact[i], sizeof(CompactNode));
+    }
+    mix(v.compactTable, sizeof(float) * compactTableSize(v.levels));
+  }
   return h == 0 ? 1 : h; // 0 never matches a held buffer's "nothing"
 }
 
@@ -151,7 +161,8 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
       *err = "cudaRender: empty image";
     return false;
   }
-  if (p.tree.nodeCount > 0 && !p.tree.nodes)
+  if (p.tree.nodeCount > 0 && !p.tree.nodes &&
+    !(p.tree.compact && p.tree.childRank && p.tree.compactTable))
   {
     if (err)
       *err = "cudaRender: no node buffer";

@@ -50,6 +50,11 @@ bool onWeightLattice(float w, int e)
 
 } // namespace
 
+float widthMantissa(int k)
+{
+  return WidthMantissa[k & 31];
+}
+
 float widthValue(uint8_t code, int depth)
 {
   return std::ldexp(WidthMantissa[code & 31], (code >> 5) - 4 - depth);

@@ -19,7 +19,7 @@ struct Visit
 
 void visitChildren(const OctreeView& tree, const Visit& v, std::vector<Visit>& out)
 {
-  const uint32_t first = tree.nodes[v.node].firstChild;
+  const uint32_t first = nodeFirstChild(tree, v.node);
   if (first == 0 || first > tree.nodeCount || tree.nodeCount - first < 8)
     return;
   for (int b = 0; b < 8; ++b)
@@ -30,14 +30,15 @@ void visitChildren(const OctreeView& tree, const Visit& v, std::vector<Visit>& o
 void emit(const OctreeView& tree, const Visit& v, NodeTerm* out)
 {
   const float cellSize = 1.0f / static_cast<float>(1 << v.depth);
-  out[v.node] = nodeTerm(tree.nodes[v.node], v.cx * cellSize, v.cy * cellSize, v.cz * cellSize,
-    cellSize);
+  OctreeView plain = tree;
+  plain.terms = nullptr;
+  out[v.node] = slotTerm(plain, v.node, v.depth, v.cx, v.cy, v.cz, cellSize);
 }
 } // namespace
 
 void computeNodeTerms(const OctreeView& tree, NodeTerm* out)
 {
-  if (tree.nodeCount == 0 || !tree.nodes || !out)
+  if (tree.nodeCount == 0 || (!tree.nodes && !tree.compact) || !out)
     return;
   // Breadth-first to a frontier of a few thousand subtrees, then each subtree depth-first on
   // its own thread. Depth is bounded by the tree's levels (a corrupt child index that

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "rbf/Octree.h"
 
+#include "rbf/CompactNode.h"
+
 #include <cfloat>
 #include <cmath>
 #include <sstream>
@@ -19,14 +21,25 @@ uint32_t cubeLog2ForDims(const int dims[3])
   return l;
 }
 
+std::size_t CompactNodes::bytes() const
+{
+  return nodes.size() * sizeof(CompactNode) + rank.size() * sizeof(ChildRankBlock) +
+    table.size() * sizeof(float) + tails.size() * sizeof(uint32_t);
+}
+
 int Octree::levels() const { return static_cast<int>(nodesPerLevel().size()); }
+
+std::size_t Octree::nodeCount() const
+{
+  return nodes.empty() ? compact.nodes.size() : nodes.size();
+}
 
 std::vector<uint64_t> Octree::nodesPerLevel() const
 {
   // BFS numbering: level d is a contiguous range; walk it by counting children.
   std::vector<uint64_t> counts;
   if (nodes.empty())
-    return counts;
+    return compact.perLevel;
   uint64_t begin = 0, end = 1;
   while (begin < end && end <= nodes.size())
   {
@@ -46,15 +59,25 @@ std::vector<uint64_t> Octree::nodesPerLevel() const
 OctreeView Octree::view() const
 {
   OctreeView v;
-  v.nodes = nodes.data();
-  v.nodeCount = static_cast<uint32_t>(nodes.size());
-  v.levels = levels();
+  const std::size_t cn = compact.nodes.size();
+  const bool packed = cn > 0 && (nodes.empty() || nodes.size() == cn) &&
+    compact.rank.size() == (cn + 63) / 64 &&
+    compact.table.size() == static_cast<std::size_t>(compactTableSize(
+                              static_cast<int>(compact.perLevel.size())));
+  v.nodes = packed ? nullptr : nodes.data();
+  v.nodeCount = static_cast<uint32_t>(packed ? cn : nodes.size());
+  v.levels = packed ? static_cast<int32_t>(compact.perLevel.size()) : levels();
   v.boundLo = static_cast<float>(info.boundLo);
   v.boundScale = static_cast<float>((info.boundHi - info.boundLo) / 65535.0);
   v.terms = nullptr;
-  const bool tailed = !tails.empty() && tails.size() == nodes.size();
-  v.tails = tailed ? tails.data() : nullptr;
-  v.tailScale = tailed ? tailScale : 0.0f;
+  // Compact: one tail bound per subdivided node ((n - 1) / 8 of them, strict BFS).
+  const bool tailed = packed ? !compact.tails.empty() && compact.tails.size() == (cn - 1) / 8
+                             : !tails.empty() && tails.size() == nodes.size();
+  v.tails = tailed ? (packed ? compact.tails.data() : tails.data()) : nullptr;
+  v.tailScale = tailed ? (packed ? compact.tailScale : tailScale) : 0.0f;
+  v.compact = packed ? compact.nodes.data() : nullptr;
+  v.childRank = packed ? compact.rank.data() : nullptr;
+  v.compactTable = packed ? compact.table.data() : nullptr;
   const bool gridded = skipGridDepth >= 0 && skipGridDepth < 11 && skipGridDepth >= 1 &&
     skipGrid.size() == skipGridOffset(skipGridDepth + 1) && skipGridWindowValid(skipGridWindow);
   v.skipGrid = gridded ? skipGrid.data() : nullptr;
@@ -183,6 +206,7 @@ void Octree::truncateLevels(int maxLevels)
 {
   if (maxLevels < 1)
     maxLevels = 1;
+  expandCompactNodes(*this); // where only the compact form is held
   std::vector<uint64_t> counts = nodesPerLevel();
   if (static_cast<int>(counts.size()) <= maxLevels)
     return;
@@ -190,6 +214,7 @@ void Octree::truncateLevels(int maxLevels)
   for (int d = 0; d < maxLevels; ++d)
     keep += counts[d];
   uint64_t lastBegin = keep - counts[maxLevels - 1];
+  compact = CompactNodes(); // renderers make it again from the truncated nodes
   nodes.resize(keep);
   for (uint64_t i = lastBegin; i < keep; ++i)
     nodes[i].firstChild = 0;

@@ -187,7 +187,8 @@ std::string validateParams(const RenderParams& p)
     s << "image size " << p.width << "x" << p.height << " is not in 1..32768";
   else if (!p.rgbaOut && !p.rgba8Out && !p.depthOut)
     s << "no output buffer";
-  else if (p.tree.nodeCount > 0 && !p.tree.nodes)
+  else if (p.tree.nodeCount > 0 && !p.tree.nodes &&
+    !(p.tree.compact && p.tree.childRank && p.tree.compactTable))
     s << "octree has nodes but no node buffer";
   else if (p.blend != 1 && p.blend != 4 && p.blend != 8)
     s << "blend must be 1, 4 or 8 (got " << p.blend << ")";

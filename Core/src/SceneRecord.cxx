@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "rbf/SceneRecord.h"
 
+#include "rbf/CompactNode.h"
+
 #include "rbf/Bounds.h"
 
 #include <cstddef>
@@ -58,8 +60,30 @@ bool fail(std::string* err, const std::string& m)
 
 bool writeSceneRecord(const std::string& path, const RenderParams& p, std::string* err)
 {
-  if (p.width <= 0 || p.height <= 0 || (p.tree.nodeCount > 0 && !p.tree.nodes))
+  if (p.width <= 0 || p.height <= 0 || (p.tree.nodeCount > 0 && !p.tree.nodes && !p.tree.compact))
     return fail(err, "scene record: no image or no nodes");
+  // A record holds 32-byte nodes: a compact view's are decoded (the same function), and its
+  // tail bounds (one per subdivided node) are left out (the same image).
+  std::vector<PackedNode> decoded;
+  const PackedNode* nodes = p.tree.nodes;
+  if (p.tree.compact)
+  {
+    decoded.resize(p.tree.nodeCount);
+    uint64_t levelEnd = 1, next = 1;
+    int depth = 0;
+    for (uint32_t i = 0; i < p.tree.nodeCount; ++i)
+    {
+      if (i == levelEnd)
+      {
+        ++depth;
+        levelEnd = next;
+      }
+      decoded[i] = compactToPacked(p.tree, i, depth);
+      next += decoded[i].firstChild ? 8 : 0;
+    }
+    nodes = decoded.data();
+  }
+  const bool tails = p.tree.tails && p.tree.nodeCount > 0 && !p.tree.compact;
   const size_t pixels = static_cast<size_t>(p.width) * static_cast<size_t>(p.height);
   Header h;
   std::memcpy(h.magic, Magic, 8);
@@ -70,7 +94,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   h.height = static_cast<uint32_t>(p.height);
   h.flags = (p.depthLimit ? HasDepthLimit : 0) | (p.rgbaOut ? HasRGBA : 0) |
     (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0) |
-    (p.tree.tails && p.tree.nodeCount > 0 ? HasTails : 0);
+    (tails ? HasTails : 0);
   // The grid the frame skipped with, so a replay (the CUDA one above all) runs the same
   // jumps; without it the image is the same (skipping never changes it), the work is not.
   const uint64_t grid =
@@ -82,6 +106,9 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   q.tree.terms = nullptr; // a replay computes terms from the nodes (the same function)
   q.tree.tails = nullptr;
   q.tree.skipGrid = nullptr;
+  q.tree.compact = nullptr;
+  q.tree.childRank = nullptr;
+  q.tree.compactTable = nullptr;
   q.tree.skipGridDepth = grid ? p.tree.skipGridDepth : -1;
   q.depthLimit = nullptr;
   q.rgbaOut = nullptr;
@@ -94,7 +121,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
       return fail(err, "scene record: cannot write " + tmp);
     f.write(reinterpret_cast<const char*>(&h), sizeof(h));
     f.write(reinterpret_cast<const char*>(&q), sizeof(q));
-    f.write(reinterpret_cast<const char*>(p.tree.nodes),
+    f.write(reinterpret_cast<const char*>(nodes),
       static_cast<std::streamsize>(sizeof(PackedNode) * p.tree.nodeCount));
     if (h.flags & HasTails)
       f.write(reinterpret_cast<const char*>(p.tree.tails),
@@ -142,11 +169,13 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   if (std::memcmp(h.magic, Magic, 8) != 0 || h.version != Version)
     return fail(err, path + ": not a version-1 scene record");
   // Older records differ only in OctreeView's length: the view ends before its terms pointer
-  // (24 bytes), before its tails (32 bytes) or before its skip grid (48 bytes); the rest of
+  // (24 bytes), before its tails (32 bytes), before its skip grid (48 bytes) or before its
+  // compact-node pointers (64 bytes, which records always write null); the rest of
   // RenderParams follows unchanged.
   constexpr size_t ViewNow = offsetof(RenderParams, width);
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
-      offsetof(OctreeView, skipGrid) == 48 && ViewNow == 64,
+      offsetof(OctreeView, skipGrid) == 48 && offsetof(OctreeView, compact) == 64 &&
+      ViewNow == 88,
     "RenderParams layout");
   // Records made before gradient opacity, piece clipping or exactEvaluation end RenderParams
   // before them: they load with gradient opacity and piece clipping off, and exact (what they
@@ -163,7 +192,7 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
     "appended in this order");
   size_t viewBytes = 0, tailBytes = 0;
   for (size_t tail : { size_t(0), LightsBytes, NormalBytes, ExactBytes, PieceBytes, GradientBytes })
-    for (size_t v : { ViewNow, size_t(48), size_t(32), size_t(24) })
+    for (size_t v : { ViewNow, size_t(64), size_t(48), size_t(32), size_t(24) })
       if (h.paramsSize == sizeof(RenderParams) - (ViewNow - v) - tail)
       {
         viewBytes = v;
@@ -213,6 +242,9 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   rec.params.tree.terms = nullptr;
   rec.params.tree.tails = nullptr;
   rec.params.tree.skipGrid = nullptr;
+  rec.params.tree.compact = nullptr;
+  rec.params.tree.childRank = nullptr;
+  rec.params.tree.compactTable = nullptr;
   if (!grid) // recorded without (or before records kept it): a replay skips by node bounds
     rec.params.tree.skipGridDepth = -1;
   rec.nodes.resize(h.nodeCount);

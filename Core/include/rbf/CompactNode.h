@@ -27,6 +27,8 @@ constexpr uint32_t NodeBytes = 12;
 constexpr int WidthStepsPerOctave = 32;
 constexpr int WidthCodeOfCell = 128; // sigma = cell
 float widthValue(uint8_t code, int depth);
+/// 2^(k / 32), k = 0..31, as the float32 widthValue scales (the table renderers decode with).
+float widthMantissa(int k);
 /// Nearest code on the log scale, clamped to 0..255.
 uint8_t nearestWidthCode(double sigma, int depth);
 /// True (and *code) when sigma is a lattice value of this depth.
@@ -83,6 +85,24 @@ void coarsenBounds(Octree& tree);
 std::string latticeProblem(const Octree& tree);
 
 } // namespace compact
+
+/**
+ * Make tree.compact, the 12-byte nodes renderers read (OctreeView::compact), from tree.nodes:
+ * the nodes as in a version-2 file's level blocks, the child-rank index, the decode table
+ * and, when tree.tails holds one bound per node, the subdivided nodes' tail bounds. With
+ * dropNodes, tree.nodes and tree.tails are freed (view() reads only the compact form;
+ * expandCompactNodes brings them back). False with *err (tree unchanged) for an empty octree,
+ * one off the lattice (compact::latticeProblem) or one not in strict breadth-first order.
+ */
+bool compactOctreeNodes(Octree& tree, bool dropNodes, std::string* err = nullptr);
+
+/// tree.nodes decoded from tree.compact where they were dropped (the floats readOctree gives
+/// for the same version-2 bytes); the per-node tail bounds are not restored (tree.tails
+/// stays empty). Nothing when tree.nodes is not empty.
+void expandCompactNodes(Octree& tree);
+
+/// Compact node `node` of a compact view, at its depth, as the file reader's PackedNode.
+PackedNode compactToPacked(const OctreeView& view, uint32_t node, int depth);
 
 /**
  * Put an octree on the compact lattice (lossy): widths to the nearest code, each level's

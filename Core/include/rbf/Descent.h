@@ -33,7 +33,7 @@ RBF_HOSTDEV RBF_INLINE int cellIndex(float p, int res)
 RBF_HOSTDEV RBF_INLINE uint32_t childNode(
   const OctreeView& tree, uint32_t parent, int cx, int cy, int cz)
 {
-  const uint32_t first = loadFirstChild(tree.nodes + parent);
+  const uint32_t first = nodeFirstChild(tree, parent);
   if (first == 0)
     return NoNode;
   return first + static_cast<uint32_t>((cx & 1) | ((cy & 1) << 1) | ((cz & 1) << 2));

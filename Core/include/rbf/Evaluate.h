@@ -254,13 +254,35 @@ RBF_HOSTDEV RBF_INLINE NodeTerm nodeTerm(
   return t;
 }
 
-/// The term of node nd, whose cell at its depth is (cx, cy, cz): precomputed when the view
-/// carries terms, else from the node (the same bits: computeNodeTerms calls nodeTerm).
+/// nodeTerm of a compact node at its depth (CompactView.h): the same floats as nodeTerm of
+/// the PackedNode the file reader decodes from it, bit for bit (1 / sigma through the
+/// reciprocal table: compactInverseWidth).
+RBF_HOSTDEV RBF_INLINE NodeTerm compactNodeTerm(const CompactNode& n, const float* table,
+  int depth, float lox, float loy, float loz, float cellSize)
+{
+  NodeTerm t;
+  t.mx = lox + dequantizeCentre(n.q[0]) * cellSize;
+  t.my = loy + dequantizeCentre(n.q[1]) * cellSize;
+  t.mz = loz + dequantizeCentre(n.q[2]) * cellSize;
+  t.ix = compactInverseWidth(table, n.s[0], depth);
+  t.iy = compactInverseWidth(table, n.s[1], depth);
+  t.iz = compactInverseWidth(table, n.s[2], depth);
+  t.w0 = compactWeight(table, n.w0, depth, 0);
+  t.w1 = compactWeight(table, n.w1, depth, 1);
+  return t;
+}
+
+/// The term of node nd at `depth`, whose cell there is (cx, cy, cz), cellSize = 2^-depth:
+/// precomputed when the view carries terms, else from the node in either form (the same
+/// bits: computeNodeTerms calls this).
 RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
-  const OctreeView& tree, uint32_t nd, int cx, int cy, int cz, float cellSize)
+  const OctreeView& tree, uint32_t nd, int depth, int cx, int cy, int cz, float cellSize)
 {
   if (tree.terms)
     return loadTerm(tree.terms + nd);
+  if (tree.compact)
+    return compactNodeTerm(loadCompactNode(tree.compact + nd), tree.compactTable, depth,
+      cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
   return nodeTerm(loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
 }
 
@@ -276,7 +298,7 @@ namespace detail
 template <int Blend, bool Grad, bool Fast = false>
 RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, int i,
   const SlotWeights<Blend>& w, const AxisState& ax, const AxisState& ay, const AxisState& az,
-  float cellSize, float px, float py, float pz)
+  int depth, float cellSize, float px, float py, float pz)
 {
   SlotSum r{ 0.0f, 0.0f, 0.0f, 0.0f };
   if (node == NoNode || w.wt[i] <= 0.0f)
@@ -285,7 +307,7 @@ RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, i
   const int cx = (s & 1) ? ax.nbr : ax.own;
   const int cy = (s & 2) ? ay.nbr : ay.own;
   const int cz = (s & 4) ? az.nbr : az.own;
-  const NodeTerm t = slotTerm(tree, node, cx, cy, cz, cellSize);
+  const NodeTerm t = slotTerm(tree, node, depth, cx, cy, cz, cellSize);
   slotContribution<Blend, Grad, Fast>(
     w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0, t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
   return r;
@@ -313,7 +335,16 @@ namespace detail
 RBF_HOSTDEV RBF_INLINE bool tailMisses(
   const OctreeView& tree, uint32_t node, float value, const TailCull& cull)
 {
-  const uint32_t q = tree.tails[node];
+  uint32_t index = node;
+  if (tree.compact)
+  {
+    // Compact views bound subdivided nodes only (by child rank): a leaf is not tested.
+    bool sub;
+    index = childRank(tree.childRank, node, &sub);
+    if (!sub)
+      return false;
+  }
+  const uint32_t q = tree.tails[index];
   const float tlo = static_cast<float>(static_cast<int>(q & 0xFFFFu) - 32768) * tree.tailScale;
   const float thi = static_cast<float>(static_cast<int>(q >> 16) - 32768) * tree.tailScale;
   return value + thi < cull.lo || value + tlo > cull.hi;
@@ -397,9 +428,9 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
     const float cellSize = 1.0f / static_cast<float>(res);
     const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
       return grad ? detail::nodeSlot<Blend, true, Fast>(tree, slotNode[i], i, w, ax, ay, az,
-                      cellSize, px, py, pz)
+                      d, cellSize, px, py, pz)
                   : detail::nodeSlot<Blend, false, Fast>(tree, slotNode[i], i, w, ax, ay, az,
-                      cellSize, px, py, pz);
+                      d, cellSize, px, py, pz);
     });
     value += sum.v;
     if (grad)
@@ -487,9 +518,22 @@ RBF_HOSTDEV inline CellHit locate(const OctreeView& tree, Vec3 u, int maxLevel)
 /// Dequantised conservative bounds of F over a node's cell.
 RBF_HOSTDEV RBF_INLINE void nodeBounds(const OctreeView& tree, uint32_t node, float* lo, float* hi)
 {
-  const PackedNode& n = tree.nodes[node];
-  *lo = tree.boundLo + static_cast<float>(n.vmin) * tree.boundScale;
-  *hi = tree.boundLo + static_cast<float>(n.vmax) * tree.boundScale;
+  uint32_t vmin, vmax;
+  if (tree.compact)
+  {
+    // The 16-bit codes of the 8-bit ones (code8 * 257), as the file reader makes them.
+    const CompactNode n = loadCompactNode(tree.compact + node);
+    vmin = n.vmin * 257u;
+    vmax = n.vmax * 257u;
+  }
+  else
+  {
+    const PackedNode& n = tree.nodes[node];
+    vmin = n.vmin;
+    vmax = n.vmax;
+  }
+  *lo = tree.boundLo + static_cast<float>(vmin) * tree.boundScale;
+  *hi = tree.boundLo + static_cast<float>(vmax) * tree.boundScale;
 }
 
 } // namespace rbf

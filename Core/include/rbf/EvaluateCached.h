@@ -168,7 +168,7 @@ struct SlotCache
             const float cellSize = 1.0f / static_cast<float>(res);
             const int cx = (s & 1) ? nbr[0] : own[0], cy = (s & 2) ? nbr[1] : own[1],
                       cz = (s & 4) ? nbr[2] : own[2];
-            t = slotTerm(tree, nd, cx, cy, cz, cellSize);
+            t = slotTerm(tree, nd, d, cx, cy, cz, cellSize);
           }
           const int td = Terms ? d : 0;
           term.mx[i][td] = t.mx;
@@ -456,7 +456,7 @@ RBF_HOSTDEV RBF_INLINE void cachedNodes(const OctreeView& tree, const SlotCache<
     const float cellSize = 1.0f / static_cast<float>(res);
     const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
       return detail::nodeSlot<Blend, Grad, Fast>(
-        tree, cache.node[d][i], i, w, ax, ay, az, cellSize, px, py, pz);
+        tree, cache.node[d][i], i, w, ax, ay, az, d, cellSize, px, py, pz);
     });
     s->v += sum.v;
     if (Grad)

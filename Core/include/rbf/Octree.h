@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The RBF octree: a breadth-first linear buffer of PackedNode plus the metadata that maps
 // it to the world. OctreeView is the trivially copyable handle that the evaluator and the
-// CPU/CUDA ray casters read (on the GPU the node buffer is uploaded as-is).
+// CPU/CUDA ray casters read (on the GPU the node buffer is uploaded as-is), of the 32-byte
+// nodes or of the compact ones (CompactView.h).
 #pragma once
 
+#include "rbf/CompactView.h"
 #include "rbf/Node.h"
+#include "rbf/NodeLoad.h"
 #include "rbf/NodeTerm.h"
 
 #include <string>
@@ -57,7 +60,24 @@ struct OctreeView
   /// step >= 1 and base + 255 * step <= 65535 (computeSkipGrid puts the data's value range
   /// in it: 254 steps over the values a transfer function sees, not over the bound range).
   uint32_t skipGridWindow;
+  /// Optional: the nodes as 12-byte compact nodes (CompactView.h) with their child-rank
+  /// index and decode table (compactTableSize(levels) floats), in place of `nodes` (null
+  /// then). Every accessor (nodeFirstChild, slotTerm, nodeBounds, tailMisses) decodes the
+  /// floats the file reader puts into PackedNode. In compact views `tails` holds one entry
+  /// per subdivided node, by child rank (leaves have no tail bound: their sample is one
+  /// node's term away from done).
+  const CompactNode* compact = nullptr;
+  const ChildRankBlock* childRank = nullptr;
+  const float* compactTable = nullptr;
 };
+
+/// A node's firstChild (0 = leaf) in either node form.
+RBF_HOSTDEV RBF_INLINE uint32_t nodeFirstChild(const OctreeView& tree, uint32_t node)
+{
+  if (tree.compact)
+    return compactFirstChild(tree.childRank, node);
+  return loadFirstChild(tree.nodes + node);
+}
 
 /// The 16-bit node codes of a skip-grid cell q under window w (OctreeView::skipGridWindow):
 /// lo code 0 is node code 0 (the bound range's floor: bounds below the window), hi code 255
@@ -113,7 +133,8 @@ enum class ConstantMode : uint32_t
  *            level, 8-bit bound codes. Only octrees whose values lie on that lattice
  *            (rbf/CompactNode.h) can be written so: the fitter's with this encoding, files
  *            of version 2, or rbf::quantizeOctree's result.
- * In memory every octree is PackedNode (32 bytes) either way; the renderers read that.
+ * In memory an octree is PackedNode (32 bytes) either way; renderers convert octrees on
+ * the lattice to compact nodes (Octree::compact) and read those.
  */
 enum class NodeEncoding : uint32_t
 {
@@ -161,11 +182,30 @@ struct OctreeInfo
   NodeEncoding encoding = NodeEncoding::Paper32;
 };
 
+/**
+ * The compact form of an octree's nodes that the renderers read (OctreeView::compact;
+ * compactOctreeNodes in CompactNode.h makes it, expandCompactNodes turns it back into
+ * PackedNode): while it holds nodeCount nodes, Octree::view() points at it.
+ */
+struct CompactNodes
+{
+  std::vector<CompactNode> nodes;
+  std::vector<ChildRankBlock> rank;  // ceil(n / 64) blocks
+  std::vector<float> table;          // compactTableSize(levels)
+  std::vector<uint64_t> perLevel;    // nodes per depth
+  std::vector<uint32_t> tails;       // per subdivided node (OctreeView::tails), or empty
+  float tailScale = 0.0f;
+  /// Host bytes of all of it.
+  std::size_t bytes() const;
+};
+
 class Octree
 {
 public:
   OctreeInfo info;
-  std::vector<PackedNode> nodes; // breadth-first
+  /// Breadth-first. May be empty while `compact` holds the nodes (a renderer's octree).
+  std::vector<PackedNode> nodes;
+  CompactNodes compact;
   /// OctreeView::tails (computeTailBounds, which renderers call; empty after a fit or a
   /// read); used by view() only while it has one entry per node.
   std::vector<uint32_t> tails;
@@ -179,6 +219,8 @@ public:
 
   int levels() const;                         // number of depths present
   std::vector<uint64_t> nodesPerLevel() const; // size levels()
+  /// Nodes of the octree in either form (nodes.size(), or the compact form's count).
+  std::size_t nodeCount() const;
   uint32_t cubeSide() const { return 1u << info.log2N; }
 
   OctreeView view() const;
