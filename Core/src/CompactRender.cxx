@@ -117,6 +117,13 @@ bool compactOctreeNodes(Octree& tree, bool dropNodes, std::string* err)
         c.tails.push_back(tree.tails[j]);
     c.tailScale = tree.tailScale;
   }
+  else if (tree.compact.nodes.size() == n && tree.compact.tails.size() == subdivided)
+  {
+    // Made again from the nodes it was decoded into (ensureSkipGrid): its tails still hold
+    // (every pass that changes the nodes clears the compact form).
+    c.tails = std::move(tree.compact.tails);
+    c.tailScale = tree.compact.tailScale;
+  }
   tree.compact = std::move(c);
   if (dropNodes)
   {

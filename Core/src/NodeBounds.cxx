@@ -423,7 +423,9 @@ bool computeConservativeBounds(Octree& tree, const BoundsControl& control)
     tree.nodes[i].vmin = quantizeLower(bound[i].lo - margin, lo, hi);
     tree.nodes[i].vmax = quantizeUpper(bound[i].hi + margin, lo, hi);
   }
-  // New node bounds make any tail bounds and skip grid stale (they share the margin's scale).
+  // New node bounds make any tail bounds and skip grid stale (they share the margin's scale),
+  // and the compact form's bound codes.
+  tree.compact = CompactNodes();
   tree.tails.clear();
   tree.tailScale = 0.0f;
   tree.skipGrid.clear();

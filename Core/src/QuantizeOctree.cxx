@@ -10,6 +10,8 @@ namespace rbf
 bool quantizeOctree(Octree& tree, std::string* err)
 {
   Octree q = tree;
+  expandCompactNodes(q);
+  q.compact = CompactNodes(); // the values change
   std::vector<uint64_t> perLevel = q.nodesPerLevel();
   size_t begin = 0;
   for (size_t d = 0; d < perLevel.size(); ++d)

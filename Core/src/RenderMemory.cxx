@@ -2,6 +2,7 @@
 #include "rbf/RenderMemory.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 #include "rbf/EvaluateCached.h"
 
 namespace rbf
@@ -10,17 +11,29 @@ namespace rbf
 RenderMemory renderMemory(const Octree& tree)
 {
   RenderMemory m;
-  m.nodes = tree.nodes.size() * sizeof(PackedNode);
-  m.tails = tree.tails.size() * sizeof(uint32_t);
+  const std::size_t compactTails = tree.compact.tails.size() * sizeof(uint32_t);
+  m.nodes = tree.nodes.size() * sizeof(PackedNode) + tree.compact.bytes() - compactTails;
+  m.tails = tree.tails.size() * sizeof(uint32_t) + compactTails;
   m.skipGrid = tree.skipGrid.size() * sizeof(uint16_t);
   return m;
+}
+
+bool renderNodesCompact(const Octree& tree)
+{
+  if (tree.nodes.empty())
+    return !tree.compact.nodes.empty();
+  return compact::latticeProblem(tree).empty();
 }
 
 RenderMemory plannedRenderMemory(const Octree& tree, int gridDepth, bool tails)
 {
   RenderMemory m;
-  m.nodes = tree.nodes.size() * sizeof(PackedNode);
-  m.tails = tails ? tree.nodes.size() * sizeof(uint32_t) : 0;
+  const std::size_t n = tree.nodeCount();
+  const bool packed = n > 0 && renderNodesCompact(tree);
+  m.nodes = packed ? n * sizeof(CompactNode) + (n + 63) / 64 * sizeof(ChildRankBlock) +
+      sizeof(float) * static_cast<std::size_t>(compactTableSize(tree.levels()))
+                   : n * sizeof(PackedNode);
+  m.tails = tails && n > 0 ? (packed ? (n - 1) / 8 : n) * sizeof(uint32_t) : 0;
   const int d = gridDepth > 0 && !tree.nodes.empty() ? skipGridDepthFor(tree, gridDepth) : 0;
   m.skipGrid = d >= 1 ? skipGridOffset(d + 1) * sizeof(uint16_t) : 0;
   return m;

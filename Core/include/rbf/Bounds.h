@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include "rbf/CompactNode.h"
 #include "rbf/Octree.h"
 
 #include <functional>
@@ -50,9 +51,19 @@ bool computeConservativeBounds(Octree& tree, const BoundsControl& control = Boun
  */
 bool computeTailBounds(Octree& tree, const BoundsControl& control = BoundsControl());
 
-/// computeTailBounds unless the tree already has one tail per node.
+/// computeTailBounds unless the tree already has one tail per node (in compact form: per
+/// subdivided node; a compact-only tree is decoded for the pass and dropped again).
 inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = BoundsControl())
 {
+  if (tree.nodes.empty() && !tree.compact.nodes.empty())
+  {
+    if (tree.compact.tails.size() == (tree.compact.nodes.size() - 1) / 8)
+      return true;
+    expandCompactNodes(tree);
+    const bool ok = computeTailBounds(tree, control);
+    compactOctreeNodes(tree, true);
+    return ok;
+  }
   if (tree.tails.size() != tree.nodes.size())
     return computeTailBounds(tree, control);
   return true;
@@ -123,6 +134,14 @@ inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control
     return true;
   if (tree.skipGridDepth == d && tree.skipGrid.size() == skipGridOffset(d + 1))
     return true;
+  if (tree.nodes.empty() && !tree.compact.nodes.empty())
+  {
+    // A compact-only tree: decoded for the pass, dropped again (its tail bounds kept).
+    expandCompactNodes(tree);
+    const bool ok = computeSkipGrid(tree, d, control);
+    compactOctreeNodes(tree, true);
+    return ok;
+  }
   return computeSkipGrid(tree, d, control);
 }
 
