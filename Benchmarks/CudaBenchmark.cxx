@@ -10,6 +10,14 @@
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
 //                 [--no-tails] [--no-grid] [--grid-depth D] [--mip] [--census]
 //                 [--anchor-raw FILE nx ny nz uint16|uint8|float32] [--normals central|analytic]
+//                 [--nodes both|compact|paper32]
+//
+// --nodes: which node form each scene renders from (default both, one after the other in
+// the same run): compact, the 12-byte nodes renderers read for octrees on the compact
+// lattice (OctreeView::compact; an octree off it, the synthetic one, is put on it first with
+// rbf::quantizeOctree, so its function differs slightly), or paper32, the 32-byte nodes
+// with the CUDA backend's per-node constants. Each scene prints the device bytes of its
+// octree (nodes, node constants, tail bounds, skip grid; frame buffers apart).
 //
 // --normals: the shading normal (RenderParams::normal; default central differences, the
 // mapper's default).
@@ -28,6 +36,7 @@
 // Gaussian set to the residual of the coarser levels at its cell centre. Its node count,
 // depth profile, value bounds and empty space are what matter for the timing.
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 #include "rbf/CudaRender.h"
 #include "rbf/Render.h"
 
@@ -240,6 +249,7 @@ struct Scene
   std::string name;
   rbf::Octree tree;
   bool head = false;
+  bool compact = false; // rendered from compact nodes (--nodes)
 };
 
 rbf::NormalMode gNormal = rbf::NormalMode::CentralDifference; // --normals
@@ -520,6 +530,7 @@ int main(int argc, char** argv)
   bool useGrid = true;
   int gridDepth = -1; // -1: rbf::defaultSkipGridDepth
   bool mip = false;
+  std::string nodeForms = "both";
   for (int i = 1; i < argc; ++i)
   {
     std::string a = argv[i];
@@ -595,6 +606,15 @@ int main(int argc, char** argv)
       need(1), csvPath = argv[++i];
     else if (a == "--census")
       doCensus = true;
+    else if (a == "--nodes")
+    {
+      need(1), nodeForms = argv[++i];
+      if (nodeForms != "both" && nodeForms != "compact" && nodeForms != "paper32")
+      {
+        std::fprintf(stderr, "--nodes: both, compact or paper32\n");
+        return 2;
+      }
+    }
     else
     {
       std::fprintf(stderr, "unknown argument %s (see the comment at the top of CudaBenchmark.cxx)\n", a.c_str());
@@ -722,6 +742,36 @@ int main(int argc, char** argv)
       s->tree.nodes.size(), s->tree.levels(), msSince(t0) / 1000);
     scenes.push_back(std::move(s));
   }
+  {
+    // The node forms asked for: a compact copy beside (both) or in place of (compact) each
+    // scene, put on the lattice where it is not.
+    std::vector<std::unique_ptr<Scene>> forms;
+    for (auto& s : scenes)
+    {
+      std::unique_ptr<Scene> c;
+      if (nodeForms != "paper32")
+      {
+        c.reset(new Scene(*s));
+        const bool onLattice = rbf::compact::latticeProblem(c->tree).empty();
+        std::string err;
+        if (!onLattice && !rbf::quantizeOctree(c->tree, &err))
+        {
+          std::fprintf(stderr, "%s: %s\n", s->name.c_str(), err.c_str());
+          return 1;
+        }
+        c->name += onLattice ? " compact" : " compact (quantised)";
+        c->compact = true;
+      }
+      if (nodeForms != "compact")
+      {
+        s->name += " 32-byte";
+        forms.push_back(std::move(s));
+      }
+      if (c)
+        forms.push_back(std::move(c));
+    }
+    scenes.swap(forms);
+  }
   for (auto& s : scenes)
   {
     Clock::time_point tt = Clock::now();
@@ -747,6 +797,15 @@ int main(int argc, char** argv)
     std::vector<uint64_t> per = s->tree.nodesPerLevel();
     std::printf("%s: %zu nodes (%.0f MiB), per level:", s->name.c_str(), s->tree.nodes.size(),
       s->tree.nodes.size() * 32.0 / 1048576);
+    if (s->compact)
+    {
+      std::string err;
+      if (!rbf::compactOctreeNodes(s->tree, true, &err))
+      {
+        std::fprintf(stderr, "%s: %s\n", s->name.c_str(), err.c_str());
+        return 1;
+      }
+    }
     for (uint64_t n : per)
       std::printf(" %llu", (unsigned long long)n);
     std::printf("\n");
@@ -863,6 +922,11 @@ int main(int argc, char** argv)
         }
       }
     }
+    if (useCuda)
+      std::printf("%s: device bytes of the octree %.1f MiB (%zu bytes; frame buffers apart: "
+                  "%.1f MiB)\n",
+        s.name.c_str(), gpu.octreeDeviceBytes() / 1048576.0, gpu.octreeDeviceBytes(),
+        (gpu.deviceBytes() - gpu.octreeDeviceBytes()) / 1048576.0);
   }
 
   std::printf("\n| scene | image | blend | LOD | CUDA kernel ms | CUDA frame ms | CPU ms (%d thr) | CPU/CUDA | "

@@ -28,6 +28,7 @@
 
 #include "rbf/Blend.h"
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 #include "rbf/Evaluate.h"
 #include "rbf/Render.h"
 #include "rbf/RenderMemory.h"
@@ -240,6 +241,10 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   const double span = tailsWanted(this->Backend, in.Levels) ? 0.6 : 0.0;
   ensureTails(this, in.Tree, in.Levels, in.TailsTried, span);
   ensureGrid(this, in.Tree, in.GridDepthTried, span, 1.0 - span);
+  // An octree on the compact lattice (every default fit, every version-2 file) is rendered
+  // from its 12-byte nodes and the 32-byte ones are freed (Docs/Rendering.md, "Render-time
+  // memory"); any other keeps its 32-byte nodes (compactOctreeNodes says no).
+  rbf::compactOctreeNodes(in.Tree, true, nullptr);
   in.Tree.worldBounds(in.Bounds);
   in.Piece = rbfmapper::pieceClipFromFieldData(htg->GetFieldData());
   for (int i = 0; i < 6 && in.Piece.Faces; ++i)

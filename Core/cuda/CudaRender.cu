@@ -337,6 +337,13 @@ std::size_t CudaRenderContext::deviceBytes() const
     this->State->frames.bytes();
 }
 
+std::size_t CudaRenderContext::octreeDeviceBytes() const
+{
+  std::lock_guard<std::mutex> lock(this->State->mutex);
+  const CudaOctreeBuffer& n = this->State->nodes;
+  return n.bytes() + n.termBytes() + n.tailBytes() + n.skipGridBytes();
+}
+
 std::string CudaRenderContext::lastError() const
 {
   std::lock_guard<std::mutex> lock(this->State->mutex);

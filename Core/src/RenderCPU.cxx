@@ -247,6 +247,7 @@ void CudaRenderContext::release() {}
 bool CudaRenderContext::holdsDeviceData() const { return false; }
 int CudaRenderContext::uploads() const { return 0; }
 std::size_t CudaRenderContext::deviceBytes() const { return 0; }
+std::size_t CudaRenderContext::octreeDeviceBytes() const { return 0; }
 std::string CudaRenderContext::lastError() const { return std::string(); }
 void CudaRenderContext::setCompositeWavefront(bool on) { this->State->wavefront = on; }
 bool CudaRenderContext::compositeWavefront() const { return this->State->wavefront; }

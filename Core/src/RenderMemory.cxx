@@ -34,7 +34,7 @@ RenderMemory plannedRenderMemory(const Octree& tree, int gridDepth, bool tails)
       sizeof(float) * static_cast<std::size_t>(compactTableSize(tree.levels()))
                    : n * sizeof(PackedNode);
   m.tails = tails && n > 0 ? (packed ? (n - 1) / 8 : n) * sizeof(uint32_t) : 0;
-  const int d = gridDepth > 0 && !tree.nodes.empty() ? skipGridDepthFor(tree, gridDepth) : 0;
+  const int d = gridDepth > 0 && n > 0 ? skipGridDepthFor(tree, gridDepth) : 0;
   m.skipGrid = d >= 1 ? skipGridOffset(d + 1) * sizeof(uint16_t) : 0;
   return m;
 }

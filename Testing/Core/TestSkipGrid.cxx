@@ -21,6 +21,7 @@
 #include "HandBuilt.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 #include "rbf/Evaluate.h"
 #include "rbf/RayCast.h"
 #include "rbf/RenderMemory.h"
@@ -354,17 +355,30 @@ int main()
     const rbf::RenderMemory bare = rbf::renderMemory(m);
     RBF_CHECK(bare.nodes == 32 * m.nodes.size() && bare.tails == 0 && bare.skipGrid == 0 &&
       bare.frame == 0 && bare.total() == bare.nodes);
+    // The fit lies on the compact lattice: renderers hold its compact nodes (12 bytes a
+    // node, 16 per 64 of child ranks, the decode table) and a tail per subdivided node.
+    const size_t n = m.nodes.size();
+    RBF_CHECK(rbf::renderNodesCompact(m));
+    const size_t compactBytes =
+      12 * n + 16 * ((n + 63) / 64) + sizeof(float) * (64 + 2 * size_t(m.levels()));
     const rbf::RenderMemory planned = rbf::plannedRenderMemory(m, g, true);
     size_t cells = 0;
     for (int d = 1; d <= g; ++d)
       cells += size_t(1) << (3 * d);
-    RBF_CHECK(planned.skipGrid == 2 * cells && planned.tails == 4 * m.nodes.size());
+    RBF_CHECK(planned.skipGrid == 2 * cells && planned.tails == 4 * ((n - 1) / 8));
+    RBF_CHECK(planned.nodes == compactBytes);
     RBF_CHECK(rbf::ensureSkipGrid(m, g) && rbf::ensureTailBounds(m));
+    RBF_CHECK(rbf::compactOctreeNodes(m, true));
     const rbf::RenderMemory made = rbf::renderMemory(m);
     std::printf("render memory: %zu bytes planned, %zu held (nodes %zu, tails %zu, grid %zu)\n",
       planned.octree(), made.octree(), made.nodes, made.tails, made.skipGrid);
     RBF_CHECK(made.octree() == planned.octree() && made.skipGrid == 2 * m.skipGrid.size());
-    RBF_CHECK(rbf::plannedRenderMemory(m, 0, false).octree() == bare.nodes);
+    RBF_CHECK(rbf::plannedRenderMemory(m, 0, false).octree() == compactBytes);
+    // Off the lattice (a weight moved off it): the 32-byte nodes.
+    rbf::Octree off = t;
+    off.nodes[0].w0 = std::nextafter(off.nodes[0].w0, 1e30f);
+    RBF_CHECK(!rbf::renderNodesCompact(off));
+    RBF_CHECK(rbf::plannedRenderMemory(off, 0, false).octree() == bare.nodes);
     RBF_CHECK(!rbf::tailBoundsWanted(false, 12) && rbf::tailBoundsWanted(false, 13) &&
       rbf::tailBoundsWanted(true, 1));
   }

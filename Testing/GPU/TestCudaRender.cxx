@@ -3,15 +3,18 @@
 // rounding: max channel difference <= 2/255 and RMSE <= 0.5/255, depth equal on nearly every
 // pixel) on every scene of core.TestRayCast and more (all blend modes x 1/4/8 blending x LOD,
 // jitter, shading, cropping, clipping, depth limit, 8-bit output, odd image sizes), plus
-// the CUDA image against the closed-form MIP of a Gaussian, and the node-buffer caching.
+// the CUDA image against the closed-form MIP of a Gaussian, the node-buffer caching, and
+// octrees in compact form (12-byte nodes) on both backends.
 #include "Check.h"
 #include "GpuTest.h"
 #include "HandBuilt.h"
 
 #include "rbf/Bounds.h"
+#include "rbf/CompactNode.h"
 #include "rbf/CudaRender.h"
 #include "rbf/Render.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -331,6 +334,55 @@ void sceneRandomTrees()
   }
 }
 
+/// Compact nodes (OctreeView::compact: what renderers read for octrees on the compact
+/// lattice): the CUDA frame against the CPU frame of the same compact view, the CPU frame bit
+/// for bit the 32-byte one, and the device copy smaller than the 32-byte one's.
+void sceneCompactTrees()
+{
+  static const char* modes[] = { "composite", "MIP", "MinIP", "isosurface" };
+  for (int k = 0; k < 2; ++k)
+  {
+    rbf::Octree t = k == 0 ? rbftest::randomTree(5, 12, 0.6) : rbftest::randomTree(6, 21, 0.45);
+    std::string err;
+    RBF_CHECK(rbf::quantizeOctree(t, &err));
+    rbf::computeTailBounds(t);
+    rbf::ensureSkipGrid(t);
+    rbf::Octree c = t;
+    RBF_CHECK(rbf::compactOctreeNodes(c, true, &err));
+    RBF_CHECK(c.view().compact != nullptr && c.view().tails != nullptr);
+    size_t bytes32 = 0, bytesCompact = 0;
+    for (int blend : { 1, 4, 8 })
+      for (int lod = 0; lod < 2; ++lod)
+        for (int mode = 0; mode < 4; ++mode)
+        {
+          Frame f, g;
+          setupRandomScene(f, c, blend, lod, mode, 48, 40);
+          setupRandomScene(g, t, blend, lod, mode, 48, 40);
+          if (k == 1)
+            for (Frame* h : { &f, &g })
+            {
+              double eye[3] = { 90, 70, 110 }, focal[3] = { 32, 30, 31 }, up[3] = { 0, 1, 0 };
+              RBF_CHECK(
+                rbf::setLookAtCamera(*h->p, t, eye, focal, up, 40, false, 1, 1, 400, 48, 40));
+              h->p->tree = h == &f ? c.view() : t.view();
+            }
+          char name[128];
+          std::snprintf(name, sizeof name, "compact %s tree, %s, blend %d, LOD %d",
+            k ? "deeper" : "random", modes[mode], blend, lod);
+          compareBackends(f, name);
+          bytesCompact = std::max(bytesCompact, gpu().deviceBytes());
+          RBF_CHECK(renderFrame(f, rbf::Backend::CPU));
+          RBF_CHECK(renderFrame(g, rbf::Backend::CPU));
+          RBF_CHECK(f.rgba == g.rgba && f.depth == g.depth);
+          RBF_CHECK(renderFrame(g, rbf::Backend::CUDA));
+          bytes32 = std::max(bytes32, gpu().deviceBytes());
+        }
+    std::printf("compact %s tree (%zu nodes): device bytes %zu compact, %zu with 32-byte nodes\n",
+      k ? "deeper" : "random", t.nodes.size(), bytesCompact, bytes32);
+    RBF_CHECK(bytesCompact < bytes32);
+  }
+}
+
 void sceneClipCropDepthLimit()
 {
   rbf::Octree t = rbftest::randomTree(5, 5, 0.5);
@@ -460,6 +512,7 @@ int main()
   sceneCompositeConstant();
   sceneIsoBall();
   sceneRandomTrees();
+  sceneCompactTrees();
   sceneClipCropDepthLimit();
   cachingAndErrors();
   std::printf("%d scenes: worst max channel difference %.2e (limit %.2e), worst RMSE %.2e (limit %.2e)\n",

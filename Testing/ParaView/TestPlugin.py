@@ -102,7 +102,9 @@ def scene(name, image_source, array, fit_properties):
     t.check(count is not None and count >= 1, "%s: Information shows RBFCount" % name)
     t.check(nbytes == 32 * count, "%s: Information shows RBFNodeBytes = 32 x RBFCount" % name)
     # Render memory: the nodes and the mapper's skip grid at its default depth 6 (or log2N - 1
-    # if coarser): 2 bytes a cell over the grids 1..d, (8^(d+1) - 8) / 7 cells.
+    # if coarser): 2 bytes a cell over the grids 1..d, (8^(d+1) - 8) / 7 cells. A fit in
+    # compact nodes (a file of version 2, not 512 + 32 bytes a node) renders from 12-byte
+    # nodes, 16 bytes of child ranks per 64 nodes and a decode table of 64 + 2 x levels floats.
     log2n = field(fit, "RBFLog2N")
     d = min(6, int(log2n) - 1)
     grid = 2 * (8 ** (d + 1) - 8) // 7 if d >= 1 else 0
@@ -110,8 +112,12 @@ def scene(name, image_source, array, fit_properties):
     print("%s: render memory %s bytes (skip grid %d)" % (name, rmem, grid))
     t.check(field(fit, "RBFSkipGridBytes") == grid,
             "%s: Information shows RBFSkipGridBytes = the depth-%d grid's %d bytes" % (name, d, grid))
-    t.check(rmem == nbytes + grid,
-            "%s: Information shows RBFRenderMemoryBytes = nodes + skip grid" % name)
+    compact = field(fit, "RBFFileBytes") != 512 + 32 * count
+    node_mem = (12 * count + 16 * ((int(count) + 63) // 64) + 4 * (64 + 2 * levels)
+                if compact else nbytes)
+    t.check(rmem == node_mem + grid,
+            "%s: Information shows RBFRenderMemoryBytes = %s nodes + skip grid"
+            % (name, "compact" if compact else "32-byte"))
     t.check(levels is not None and levels >= 1, "%s: Information shows RBFLevels" % name)
     t.check(rms is not None and 0 <= rms < 100, "%s: Information shows the RMS error" % name)
     t.check(vmax_err is not None and vmax_err >= rms, "%s: Information shows the max error" % name)

@@ -29,6 +29,7 @@
 
 #include "rbf/Bounds.h"
 #include "rbf/Render.h"
+#include "rbf/RenderMemory.h"
 
 #include <cstring>
 #include <map>
@@ -321,9 +322,11 @@ int main(int argc, char* argv[])
     std::fprintf(stderr, "scene too empty for a meaningful comparison\n");
     status = 1;
   }
-  // What the mapper keeps for the volume: the nodes and the skip grid, and the tail bounds
-  // only where a frame may use them (the CUDA backend; the CPU's cached evaluation never
-  // stops early, and this octree is shallower than its descent cache).
+  // What the mapper keeps for the volume: the nodes (the fit lies on the compact lattice, so
+  // its 12-byte compact nodes with 16 bytes of child ranks per 64 nodes and the decode
+  // table) and the skip grid, and the tail bounds (one per subdivided node) only where a
+  // frame may use them (the CUDA backend; the CPU's cached evaluation never stops early, and
+  // this octree is shallower than its descent cache).
   {
     rbf::Octree t;
     std::string e;
@@ -333,8 +336,14 @@ int main(int argc, char* argv[])
       status = 1;
     }
     const long long nodes = static_cast<long long>(t.nodes.size());
-    const long long expected = nodes * static_cast<long long>(sizeof(rbf::PackedNode)) +
-      (rbf::cudaAvailable() ? 4 * nodes : 0) + 2 * static_cast<long long>(t.skipGrid.size());
+    if (!rbf::renderNodesCompact(t))
+    {
+      std::fprintf(stderr, "the fit is not on the compact lattice\n");
+      status = 1;
+    }
+    const long long expected = 12 * nodes + 16 * ((nodes + 63) / 64) + 4 * (64 + 2 * t.levels()) +
+      (rbf::cudaAvailable() ? 4 * ((nodes - 1) / 8) : 0) +
+      2 * static_cast<long long>(t.skipGrid.size());
     const long long got = static_cast<long long>(mapper->GetVolumeMemorySize());
     std::printf("volume memory %lld bytes (%lld nodes, %zu grid cells; expected %lld)\n", got,
       nodes, t.skipGrid.size(), expected);

@@ -110,8 +110,9 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, "(" + std::to_string(gpuBytes) + " bytes)"));
   }
   // 1b. rbf info of the same octree in compact nodes: version 2, each level's bytes (child
-  //     mask + 12 a node) and weight scales, the file's bytes per node; render memory is the
-  //     same (the renderer holds 32-byte nodes either way).
+  //     mask + 12 a node) and weight scales, the file's bytes per node; render memory of the
+  //     compact nodes the renderers hold for it (12 bytes a node, 16 per 64 nodes of child
+  //     ranks, the decode table; tail bounds for the subdivided nodes only).
   {
     rbf::Octree c = t;
     RBF_CHECK(rbf::quantizeOctree(c, &err));
@@ -135,6 +136,15 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, line));
     RBF_CHECK(has(r.out, "results: unknown")); // quantised: the function changed
     RBF_CHECK(has(r.out, std::to_string(32 * c.nodes.size()) + " in memory (32 bytes each)"));
+    rbf::Octree g = c;
+    RBF_CHECK(rbf::ensureSkipGrid(g) && !g.skipGrid.empty());
+    const unsigned long long n = c.nodes.size();
+    const unsigned long long cpuBytes = 12 * n + 16 * ((n + 63) / 64) +
+      4 * (64 + 2 * perLevel.size()) + 2ull * g.skipGrid.size();
+    const unsigned long long gpuBytes = cpuBytes + 4 * ((n - 1) / 8);
+    RBF_CHECK(has(r.out, "compact, skip "));
+    RBF_CHECK(has(r.out, "tails 0.00; " + std::to_string(cpuBytes) + " bytes); with the CUDA"));
+    RBF_CHECK(has(r.out, "(" + std::to_string(gpuBytes) + " bytes)"));
   }
 
   // 2. rbf sample with every option, read back with VTK's reader, against the reference.

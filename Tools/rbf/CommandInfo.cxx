@@ -180,9 +180,12 @@ int infoMain(int argc, char** argv)
     const rbf::RenderMemory cpu = rbf::plannedRenderMemory(
       tree, rbf::preferredSkipGridDepth, rbf::tailBoundsWanted(false, levels));
     const rbf::RenderMemory gpu = rbf::plannedRenderMemory(tree, rbf::preferredSkipGridDepth, true);
-    std::printf("render memory: %.2f MiB host (nodes %.2f, skip %.2f at depth %d, tails %.2f; "
+    // Octrees on the compact lattice render from 12-byte nodes (rbf::renderNodesCompact).
+    std::printf("render memory: %.2f MiB host (nodes %.2f %s, skip %.2f at depth %d, tails %.2f; "
                 "%llu bytes); with the CUDA backend %.2f MiB host (%llu bytes)\n",
-      cpu.octree() * mib, cpu.nodes * mib, cpu.skipGrid * mib, rbf::defaultSkipGridDepth(tree),
+      cpu.octree() * mib, cpu.nodes * mib,
+      rbf::renderNodesCompact(tree) ? "compact" : "32-byte", cpu.skipGrid * mib,
+      rbf::defaultSkipGridDepth(tree),
       cpu.tails * mib, static_cast<unsigned long long>(cpu.octree()), gpu.octree() * mib,
       static_cast<unsigned long long>(gpu.octree()));
   }

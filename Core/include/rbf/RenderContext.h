@@ -30,11 +30,14 @@ public:
   int uploads() const;
 
   /**
-   * Device bytes held now: the octree's copy (nodes, node constants, tail bounds, skip grid)
+   * Device bytes held now: the octree's copy (octreeDeviceBytes)
    * and the frame buffers kept from frame to frame (parameters, image, depth, wavefront
    * queues), as allocated. 0 after release() and without CUDA.
    */
   std::size_t deviceBytes() const;
+  /// The octree's share of deviceBytes(): nodes (32-byte, or compact with their child-rank
+  /// index and decode table), node constants (32-byte nodes only), tail bounds, skip grid.
+  std::size_t octreeDeviceBytes() const;
 
   /**
    * Why the last CUDA frame through this context failed ("" when it succeeded or none ran).
