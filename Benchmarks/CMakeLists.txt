@@ -14,6 +14,10 @@ endforeach()
 # Skip grid build time and size of fitted octrees (VTK-free); Docs/Rendering.md has the table.
 add_executable(SkipGridBenchmark SkipGridBenchmark.cxx)
 target_link_libraries(SkipGridBenchmark PRIVATE rbfcore)
+# Render-time memory and CPU frame time of the 32-byte and the compact node forms
+# (VTK-free); Docs/Rendering.md, "Render-time memory", has the table.
+add_executable(CompactRenderBenchmark CompactRenderBenchmark.cxx)
+target_link_libraries(CompactRenderBenchmark PRIVATE rbfcore)
 
 # CUDA ray caster (VTK-free: links only rbfcore, so the GPU pack needs no VTK libraries);
 # Docs/CUDA.md has the command lines and the table.
