@@ -274,10 +274,13 @@ public:
   /// Seconds of the last frame's ray casting (without display).
   vtkGetMacro(LastRenderTime, double);
 
-  /// Bytes the mapper keeps for the volume on the host: the 32-byte octree nodes, the skip
-  /// grid and, once a frame may use them, the tail bounds (4 bytes per node; made only for
-  /// the CUDA backend (Auto with a usable device, or CUDA) and for octrees deeper than the
-  /// CPU's descent cache, 12 levels: the CPU's cached evaluation has no use for them).
+  /// Bytes the mapper keeps for the volume on the host: the octree nodes (the compact 12-byte
+  /// nodes with their child-rank index where the octree lies on the compact lattice, as every
+  /// default fit and version-2 file does; else 32 bytes a node), the skip grid and, once a
+  /// frame may use them, the tail bounds (4 bytes per node, or per subdivided node in compact
+  /// form; made only for the CUDA backend (Auto with a usable device, or CUDA) and for
+  /// octrees deeper than the CPU's descent cache, 12 levels: the CPU's cached evaluation has
+  /// no use for them).
   vtkIdType GetVolumeMemorySize();
 
   /**

@@ -38,7 +38,9 @@ bool cudaProbe(std::size_t requiredBytes, CudaDeviceInfo* info, std::string* rea
 std::string cudaDescribe(const CudaDeviceInfo& info);
 
 /**
- * A device copy of an octree's node buffer that persists between frames. ensure() uploads
+ * A device copy of an octree's node buffer that persists between frames: the 32-byte nodes
+ * (with their node constants, termBytes), or a compact view's 12-byte nodes, child-rank
+ * index and decode table in one allocation (bytes(); no node constants). ensure() uploads
  * only when the owner's data version (e.g. the input's MTime) or the node count changed,
  * and frees the previous copy first; release() (also the destructor) frees it.
  */
@@ -50,7 +52,8 @@ public:
   CudaOctreeBuffer(const CudaOctreeBuffer&) = delete;
   CudaOctreeBuffer& operator=(const CudaOctreeBuffer&) = delete;
 
-  /// host.nodes is host memory. Returns false (and holds nothing) when the upload failed.
+  /// host's node buffers are host memory. Returns false (and holds nothing) when the upload
+  /// failed.
   bool ensure(const OctreeView& host, uint64_t version, std::string* err);
   void release();
 
