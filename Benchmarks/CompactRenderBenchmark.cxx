@@ -133,8 +133,8 @@ bool benchFile(const std::string& path, int size, int reps, const std::vector<in
   // The CUDA backend's host copy: the same plus its tail bounds (per node / per subdivided).
   const double cuda32 = (m32.octree() + (m32.tails ? 0 : 4 * n)) * mib;
   const double cudaC = (mc.octree() + (mc.tails ? 0 : 4 * ((n - 1) / 8))) * mib;
-  std::printf("\n%s: %zu nodes, %d levels, raw %.2f MiB (%d byte(s) a sample)\n", path.c_str(),
-    n, paper.levels(), raw, rawBytes);
+  std::printf("\n%s: %zu nodes, %d levels, raw %.2f MiB (%d byte(s) a sample)\n", path.c_str(), n,
+    paper.levels(), raw, rawBytes);
   std::printf("| nodes | nodes MiB | skip grid MiB | tails MiB | render memory MiB (CPU) | x raw | "
               "with CUDA tails MiB | x raw |\n|---|---|---|---|---|---|---|---|\n");
   std::printf("| 32-byte | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | %.3f |\n", m32.nodes * mib,
@@ -143,8 +143,9 @@ bool benchFile(const std::string& path, int size, int reps, const std::vector<in
   std::printf("| compact | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | %.3f |\n", mc.nodes * mib,
     mc.skipGrid * mib, mc.tails * mib, mc.octree() * mib, mc.octree() * mib / raw, cudaC,
     cudaC / raw);
-  std::printf("\n| blend | 32-byte ms (median of %d) | compact ms | compact / 32-byte | same image |\n"
-              "|---|---|---|---|---|\n",
+  std::printf(
+    "\n| blend | 32-byte ms (median of %d) | compact ms | compact / 32-byte | same image |\n"
+    "|---|---|---|---|---|\n",
     reps);
   for (int blend : blends)
   {
@@ -161,8 +162,8 @@ bool benchFile(const std::string& path, int size, int reps, const std::vector<in
       tb.push_back(renderMs(*b, ib));
     }
     const double ma = median(ta), mb = median(tb);
-    std::printf("| %d | %.1f | %.1f | %.3f | %s |\n", blend, ma, mb, mb / ma,
-      ia == ib ? "yes" : "NO");
+    std::printf(
+      "| %d | %.1f | %.1f | %.3f | %s |\n", blend, ma, mb, mb / ma, ia == ib ? "yes" : "NO");
     std::fflush(stdout);
   }
   return true;
@@ -191,8 +192,9 @@ int main(int argc, char** argv)
       rawBytes = std::max(1, std::atoi(argv[++i]));
     else if (!a.empty() && a[0] == '-')
     {
-      std::fprintf(stderr, "unknown argument %s (see the comment at the top of "
-                           "CompactRenderBenchmark.cxx)\n",
+      std::fprintf(stderr,
+        "unknown argument %s (see the comment at the top of "
+        "CompactRenderBenchmark.cxx)\n",
         a.c_str());
       return 2;
     }
@@ -201,8 +203,9 @@ int main(int argc, char** argv)
   }
   if (files.empty())
   {
-    std::fprintf(stderr, "usage: CompactRenderBenchmark FILE.rbf... [--size N] [--reps N] "
-                         "[--blends 1,4,8] [--grid-depth D] [--raw-bytes B]\n");
+    std::fprintf(stderr,
+      "usage: CompactRenderBenchmark FILE.rbf... [--size N] [--reps N] "
+      "[--blends 1,4,8] [--grid-depth D] [--raw-bytes B]\n");
     return 2;
   }
   std::printf("CPU backend, %d^2 frames, skip grid depth %d\n", size, gridDepth);

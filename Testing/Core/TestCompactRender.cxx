@@ -32,7 +32,10 @@
 namespace
 {
 
-bool sameBits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool sameBits(float a, float b)
+{
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 /// tree (on the lattice, with tail bounds) as compact-only: nodes dropped.
 rbf::Octree compactCopy(const rbf::Octree& tree)
@@ -233,7 +236,8 @@ void checkTree(rbf::Octree t, const char* name, unsigned seed)
   // Memory: 12 bytes a node, 16 per 64 nodes, the table and one tail per subdivided node.
   const rbf::RenderMemory m = rbf::renderMemory(c);
   const size_t n = t.nodes.size();
-  RBF_CHECK(m.nodes == 12 * n + 16 * ((n + 63) / 64) +
+  RBF_CHECK(m.nodes ==
+    12 * n + 16 * ((n + 63) / 64) +
       sizeof(float) * static_cast<size_t>(rbf::compactTableSize(t.levels())));
   RBF_CHECK(m.tails == 4 * ((n - 1) / 8));
   RBF_CHECK(m.skipGrid == rbf::renderMemory(t).skipGrid);

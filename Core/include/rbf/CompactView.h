@@ -44,7 +44,10 @@ static_assert(sizeof(ChildRankBlock) == 16, "ChildRankBlock is one 16-byte word"
 constexpr int CompactTableMantissa = 0;
 constexpr int CompactTableReciprocal = 32;
 constexpr int CompactTableScales = 64;
-constexpr int compactTableSize(int levels) { return CompactTableScales + 2 * levels; }
+constexpr int compactTableSize(int levels)
+{
+  return CompactTableScales + 2 * levels;
+}
 
 namespace detail
 {
@@ -98,7 +101,8 @@ RBF_HOSTDEV RBF_INLINE int popcount64(uint64_t x)
 }
 
 /// How many nodes before `node` are subdivided, and (*subdivided) whether it is.
-RBF_HOSTDEV RBF_INLINE uint32_t childRank(const ChildRankBlock* rank, uint32_t node, bool* subdivided)
+RBF_HOSTDEV RBF_INLINE uint32_t childRank(
+  const ChildRankBlock* rank, uint32_t node, bool* subdivided)
 {
   const ChildRankBlock b = loadRankBlock(rank + (node >> 6));
   const uint64_t bit = 1ull << (node & 63u);
@@ -134,8 +138,7 @@ RBF_HOSTDEV RBF_INLINE float compactWidth(const float* table, uint8_t s, int dep
 /// < MaxLevels (all values normal).
 RBF_HOSTDEV RBF_INLINE float compactInverseWidth(const float* table, uint8_t s, int depth)
 {
-  return tableEntry(table, CompactTableReciprocal + (s & 31)) *
-    detail::pow2f(4 + depth - (s >> 5));
+  return tableEntry(table, CompactTableReciprocal + (s & 31)) * detail::pow2f(4 + depth - (s >> 5));
 }
 
 /// w0 / w1 of a node at depth d: code * 2^e (compact::weightValue's float: exact).
