@@ -62,8 +62,8 @@ OctreeView Octree::view() const
   const std::size_t cn = compact.nodes.size();
   const bool packed = cn > 0 && (nodes.empty() || nodes.size() == cn) &&
     compact.rank.size() == (cn + 63) / 64 &&
-    compact.table.size() == static_cast<std::size_t>(compactTableSize(
-                              static_cast<int>(compact.perLevel.size())));
+    compact.table.size() ==
+      static_cast<std::size_t>(compactTableSize(static_cast<int>(compact.perLevel.size())));
   v.nodes = packed ? nullptr : nodes.data();
   v.nodeCount = static_cast<uint32_t>(packed ? cn : nodes.size());
   v.levels = packed ? static_cast<int32_t>(compact.perLevel.size()) : levels();

@@ -93,8 +93,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   h.width = static_cast<uint32_t>(p.width);
   h.height = static_cast<uint32_t>(p.height);
   h.flags = (p.depthLimit ? HasDepthLimit : 0) | (p.rgbaOut ? HasRGBA : 0) |
-    (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0) |
-    (tails ? HasTails : 0);
+    (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0) | (tails ? HasTails : 0);
   // The grid the frame skipped with, so a replay (the CUDA one above all) runs the same
   // jumps; without it the image is the same (skipping never changes it), the work is not.
   const uint64_t grid =
@@ -174,8 +173,7 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   // RenderParams follows unchanged.
   constexpr size_t ViewNow = offsetof(RenderParams, width);
   static_assert(offsetof(OctreeView, terms) == 24 && offsetof(OctreeView, tails) == 32 &&
-      offsetof(OctreeView, skipGrid) == 48 && offsetof(OctreeView, compact) == 64 &&
-      ViewNow == 88,
+      offsetof(OctreeView, skipGrid) == 48 && offsetof(OctreeView, compact) == 64 && ViewNow == 88,
     "RenderParams layout");
   // Records made before gradient opacity, piece clipping or exactEvaluation end RenderParams
   // before them: they load with gradient opacity and piece clipping off, and exact (what they

@@ -139,8 +139,8 @@ int main(int argc, char* argv[])
     rbf::Octree g = c;
     RBF_CHECK(rbf::ensureSkipGrid(g) && !g.skipGrid.empty());
     const unsigned long long n = c.nodes.size();
-    const unsigned long long cpuBytes = 12 * n + 16 * ((n + 63) / 64) +
-      4 * (64 + 2 * perLevel.size()) + 2ull * g.skipGrid.size();
+    const unsigned long long cpuBytes =
+      12 * n + 16 * ((n + 63) / 64) + 4 * (64 + 2 * perLevel.size()) + 2ull * g.skipGrid.size();
     const unsigned long long gpuBytes = cpuBytes + 4 * ((n - 1) / 8);
     RBF_CHECK(has(r.out, "compact, skip "));
     RBF_CHECK(has(r.out, "tails 0.00; " + std::to_string(cpuBytes) + " bytes); with the CUDA"));

@@ -183,10 +183,9 @@ int infoMain(int argc, char** argv)
     // Octrees on the compact lattice render from 12-byte nodes (rbf::renderNodesCompact).
     std::printf("render memory: %.2f MiB host (nodes %.2f %s, skip %.2f at depth %d, tails %.2f; "
                 "%llu bytes); with the CUDA backend %.2f MiB host (%llu bytes)\n",
-      cpu.octree() * mib, cpu.nodes * mib,
-      rbf::renderNodesCompact(tree) ? "compact" : "32-byte", cpu.skipGrid * mib,
-      rbf::defaultSkipGridDepth(tree),
-      cpu.tails * mib, static_cast<unsigned long long>(cpu.octree()), gpu.octree() * mib,
+      cpu.octree() * mib, cpu.nodes * mib, rbf::renderNodesCompact(tree) ? "compact" : "32-byte",
+      cpu.skipGrid * mib, rbf::defaultSkipGridDepth(tree), cpu.tails * mib,
+      static_cast<unsigned long long>(cpu.octree()), gpu.octree() * mib,
       static_cast<unsigned long long>(gpu.octree()));
   }
   std::printf("RBFs per input sample: %.4g\n", samples ? double(tree.nodes.size()) / samples : 0.0);

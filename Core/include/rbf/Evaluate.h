@@ -257,8 +257,8 @@ RBF_HOSTDEV RBF_INLINE NodeTerm nodeTerm(
 /// nodeTerm of a compact node at its depth (CompactView.h): the same floats as nodeTerm of
 /// the PackedNode the file reader decodes from it, bit for bit (1 / sigma through the
 /// reciprocal table: compactInverseWidth).
-RBF_HOSTDEV RBF_INLINE NodeTerm compactNodeTerm(const CompactNode& n, const float* table,
-  int depth, float lox, float loy, float loz, float cellSize)
+RBF_HOSTDEV RBF_INLINE NodeTerm compactNodeTerm(const CompactNode& n, const float* table, int depth,
+  float lox, float loy, float loz, float cellSize)
 {
   NodeTerm t;
   t.mx = lox + dequantizeCentre(n.q[0]) * cellSize;

@@ -190,10 +190,10 @@ struct OctreeInfo
 struct CompactNodes
 {
   std::vector<CompactNode> nodes;
-  std::vector<ChildRankBlock> rank;  // ceil(n / 64) blocks
-  std::vector<float> table;          // compactTableSize(levels)
-  std::vector<uint64_t> perLevel;    // nodes per depth
-  std::vector<uint32_t> tails;       // per subdivided node (OctreeView::tails), or empty
+  std::vector<ChildRankBlock> rank; // ceil(n / 64) blocks
+  std::vector<float> table;         // compactTableSize(levels)
+  std::vector<uint64_t> perLevel;   // nodes per depth
+  std::vector<uint32_t> tails;      // per subdivided node (OctreeView::tails), or empty
   float tailScale = 0.0f;
   /// Host bytes of all of it.
   std::size_t bytes() const;
