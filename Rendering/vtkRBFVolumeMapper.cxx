@@ -59,6 +59,7 @@ struct vtkRBFVolumeMapper::Internals
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
   int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
+  bool OffLattice = false;         // compactOctreeNodes refused this input: 32-byte nodes
   rbfmapper::PieceClip Piece;      // the box this piece of a split volume renders
   rbfmapper::ImageDisplay Display; // Render()'s image onto the viewport
 };
@@ -93,6 +94,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , UseSkipGrid(1)
   , ExactEvaluation(0)
   , SkipGridDepth(rbf::preferredSkipGridDepth)
+  , CompactDeviceNodes(0)
   , ShadingNormal(NORMAL_CENTRAL_DIFFERENCE)
   , LastRenderTime(0.0)
   , SceneRecordDirectory(nullptr)
@@ -157,6 +159,29 @@ void ensureTails(
   if (!rbf::ensureTailBounds(tree, bounds))
   {
     vtkWarningWithObjectMacro(self, "tail bounds aborted: rendering without the early out");
+  }
+}
+
+// The node form the next frame reads: the compact 12-byte nodes where the octree is on the
+// compact lattice, except for CUDA frames without CompactDeviceNodes, which upload the 32-byte
+// nodes with their terms (the faster kernels). Switching forms drops the tail bounds of the
+// other form (compact ones bound subdivided nodes only), so they are made again.
+void ensureNodeForm(vtkRBFVolumeMapper* self, rbf::Octree& tree, bool& tailsTried, bool& offLattice)
+{
+  const int backend = self->GetBackend();
+  const bool cudaFrame = backend == vtkRBFVolumeMapper::BACKEND_CUDA ||
+    (backend == vtkRBFVolumeMapper::BACKEND_AUTO && rbf::cudaAvailable());
+  const bool packedWanted = cudaFrame && !self->GetCompactDeviceNodes();
+  const bool isCompact = !tree.compact.nodes.empty();
+  if (packedWanted && isCompact)
+  {
+    rbf::expandCompactNodes(tree);
+    tree.compact = rbf::CompactNodes();
+    tailsTried = false;
+  }
+  else if (!packedWanted && !isCompact && !offLattice)
+  {
+    offLattice = !rbf::compactOctreeNodes(tree, true, nullptr);
   }
 }
 
@@ -242,6 +267,7 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   // cores, so they show progress (with tails: tails 0-60 %, grid 60-100 %). Aborted, the
   // octree renders without them (the same image, slower).
   in.TailsTried = false;
+  in.OffLattice = false;
   in.GridDepthTried = 0;
   in.Levels = in.Tree.levels();
   const double span = tailsWanted(this->Backend, in.Levels) ? 0.6 : 0.0;
@@ -249,8 +275,9 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   ensureGrid(this, in.Tree, in.GridDepthTried, span, 1.0 - span);
   // An octree on the compact lattice (every default fit, every version-2 file) is rendered
   // from its 12-byte nodes and the 32-byte ones are freed (Docs/Rendering.md, "Render-time
-  // memory"); any other keeps its 32-byte nodes (compactOctreeNodes says no).
-  rbf::compactOctreeNodes(in.Tree, true, nullptr);
+  // memory"), but for CUDA frames without CompactDeviceNodes; any other octree keeps its
+  // 32-byte nodes (compactOctreeNodes says no).
+  ensureNodeForm(this, in.Tree, in.TailsTried, in.OffLattice);
   in.Tree.worldBounds(in.Bounds);
   in.Piece = rbfmapper::pieceClipFromFieldData(htg->GetFieldData());
   for (int i = 0; i < 6 && in.Piece.Faces; ++i)
@@ -430,6 +457,7 @@ bool vtkRBFVolumeMapper::RenderFrame(vtkRenderer* ren, vtkVolume* vol, int width
   rbfmapper::cameraMatrices(v.Camera, vol->GetMatrix(), aspect, ndcToWorld, worldToData);
 
   // Before the parameters: the frame's view of the octree points at the tails and the grid.
+  ensureNodeForm(this, in.Tree, in.TailsTried, in.OffLattice);
   ensureTails(this, in.Tree, in.Levels, in.TailsTried, 1.0);
   ensureGrid(this, in.Tree, in.GridDepthTried, 0.0, 1.0);
   std::unique_ptr<rbf::RenderParams> params(new rbf::RenderParams);
@@ -574,6 +602,7 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
   os << indent << "ExactEvaluation: " << (this->ExactEvaluation ? "On" : "Off") << "\n";
   os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
+  os << indent << "CompactDeviceNodes: " << (this->CompactDeviceNodes ? "On" : "Off") << "\n";
   os << indent << "ShadingNormal: " << this->GetShadingNormalAsString() << "\n";
   os << indent << "SceneRecordDirectory: "
      << (this->SceneRecordDirectory ? this->SceneRecordDirectory : "(none)") << "\n";

@@ -227,6 +227,23 @@ public:
   vtkGetMacro(SkipGridDepth, int);
   ///@}
 
+  ///@{
+  /**
+   * Node form of the CUDA backend's frames for an octree on the compact lattice (every
+   * default fit, every version-2 file). Off: the device holds the 32-byte nodes with their
+   * precomputed terms and per-node tail bounds (about 68 bytes a node; the host keeps the
+   * 32-byte nodes for the upload), the fastest frames. On: the device renders from the
+   * 12-byte compact nodes as the CPU backend always does (about 12.5 bytes a node with the
+   * child-rank index and tail bounds: 5x less device memory), decoding each term, at about
+   * 1.6x the kernel time (Docs/CUDA.md, "Node form on the device"). Never changes the image
+   * beyond float rounding. Octrees off the lattice use 32-byte nodes either way. Initial
+   * value is off.
+   */
+  vtkSetMacro(CompactDeviceNodes, vtkTypeBool);
+  vtkGetMacro(CompactDeviceNodes, vtkTypeBool);
+  vtkBooleanMacro(CompactDeviceNodes, vtkTypeBool);
+  ///@}
+
   enum ShadingNormalType
   {
     NORMAL_ANALYTIC = 0,
@@ -333,6 +350,7 @@ protected:
   vtkTypeBool UseSkipGrid;
   vtkTypeBool ExactEvaluation;
   int SkipGridDepth;
+  vtkTypeBool CompactDeviceNodes;
   int ShadingNormal;
   double LastRenderTime;
   char* SceneRecordDirectory;

@@ -146,9 +146,25 @@ Compare compareBackends(Frame& f, const char* name)
     return c;
   if (rbf::effectiveBlendMode(*f.p) == rbf::BlendMode::Composite)
     checkWavefront(f, name);
+  // An isosurface ray that grazes the surface hits it or not by the last bit of the value
+  // (the backends' sums differ within 1e-6 of the range: FMA contraction on the device), and
+  // its pixel then differs wholly. Such pixels, found as depths apart, are kept out of the
+  // colour criteria and counted: at most 0.2 % of the covered pixels (one pixel at least).
+  const bool iso = rbf::effectiveBlendMode(*f.p) == rbf::BlendMode::Isosurface;
+  auto depthApart = [&](size_t px)
+  {
+    const float a = depthCpu[px], b = f.depth[px];
+    return !(std::fabs(a - b) <= 1e-3f * (1.0f + std::fabs(a)));
+  };
+  size_t grazing = 0;
   double sum2 = 0;
   for (size_t i = 0; i < rgbaCpu.size(); ++i)
   {
+    if (iso && depthApart(i / 4))
+    {
+      grazing += i % 4 == 0;
+      continue;
+    }
     double d = std::fabs(double(f.rgba[i]) - rgbaCpu[i]);
     if (!(d == d))
       d = 1e9; // NaN
@@ -171,6 +187,10 @@ Compare compareBackends(Frame& f, const char* name)
   worstRmse = std::max(worstRmse, c.rmse);
   std::printf("%-44s max %.2e  rmse %.2e  8-bit max %g  depth mismatch %.3f%%  covered %.0f px\n",
     name, c.maxDiff, c.rmse, c.maxDiff8, 100 * c.depthMismatch, c.covered);
+  if (grazing)
+    std::printf("%-44s %zu grazing pixel(s) apart (hit on one backend only), left out above\n",
+      name, grazing);
+  RBF_CHECK(static_cast<double>(grazing) <= std::max(1.0, 0.002 * c.covered));
   RBF_CHECK(c.maxDiff <= 2.0 / 255.0);
   RBF_CHECK(c.rmse <= 0.5 / 255.0);
   RBF_CHECK(c.maxDiff8 <= 2.0);

@@ -341,8 +341,13 @@ int main(int argc, char* argv[])
       std::fprintf(stderr, "the fit is not on the compact lattice\n");
       status = 1;
     }
-    const long long expected = 12 * nodes + 16 * ((nodes + 63) / 64) + 4 * (64 + 2 * t.levels()) +
-      (rbf::cudaAvailable() ? 4 * ((nodes - 1) / 8) : 0) +
+    // (With a usable device and CompactDeviceNodes off the mapper keeps the 32-byte nodes,
+    // which the CUDA frames upload, and a tail bound per node.)
+    const bool packed = rbf::cudaAvailable() && !mapper->GetCompactDeviceNodes();
+    const long long expected =
+      (packed ? 32 * nodes + 4 * nodes
+              : 12 * nodes + 16 * ((nodes + 63) / 64) + 4 * (64 + 2 * t.levels()) +
+            (rbf::cudaAvailable() ? 4 * ((nodes - 1) / 8) : 0)) +
       2 * static_cast<long long>(t.skipGrid.size());
     const long long got = static_cast<long long>(mapper->GetVolumeMemorySize());
     std::printf("volume memory %lld bytes (%lld nodes, %zu grid cells; expected %lld)\n", got,
