@@ -228,6 +228,12 @@
         <IntRangeDomain name="range" min="1" max="8" />
         <Documentation>Finest depth of the empty-space skip grid (2^depth cells per axis): 6 takes 585 KiB, each step up 8x more memory and time to make it, at some frame time. Never changes the image.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty command="SetCompactDeviceNodes" default_values="0"
+                         name="RBFCompactDeviceNodes" label="Compact Device Nodes"
+                         number_of_elements="1" panel_visibility="advanced">
+        <BooleanDomain name="bool" />
+        <Documentation>CUDA backend: render from the 12-byte compact nodes on the GPU (about 5x less device memory, about 1.6x the kernel time) instead of the 32-byte nodes with their precomputed terms. The CPU backend always renders from compact nodes where the octree is on the compact lattice.</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty command="SetShadingNormal" default_values="1"
                          name="RBFShadingNormal" label="Shading Normal"
                          number_of_elements="1" panel_visibility="advanced">

@@ -181,6 +181,7 @@ void copyMapperSettings(vtkRBFVolumeMapper* from, vtkRBFVolumeMapper* to)
   to->SetAutoAdjustSampleDistances(from->GetAutoAdjustSampleDistances());
   to->SetUseJittering(from->GetUseJittering());
   to->SetSkipGridDepth(from->GetSkipGridDepth());
+  to->SetCompactDeviceNodes(from->GetCompactDeviceNodes());
   to->SetInteractiveUpdateRate(from->GetInteractiveUpdateRate());
   to->SetMaximumInteractiveScale(from->GetMaximumInteractiveScale());
   to->SetImageSampleDistance(from->GetImageSampleDistance());
@@ -676,6 +677,10 @@ void vtkRBFVolumeRepresentation::SetSampleDistance(double distance)
 void vtkRBFVolumeRepresentation::SetLODMaximumReduction(int levels)
 {
   this->VolumeMapper->SetLODMaximumReduction(levels);
+}
+void vtkRBFVolumeRepresentation::SetCompactDeviceNodes(int on)
+{
+  this->VolumeMapper->SetCompactDeviceNodes(on);
 }
 void vtkRBFVolumeRepresentation::SetSkipGridDepth(int depth)
 {
