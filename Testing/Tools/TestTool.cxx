@@ -142,9 +142,12 @@ int main(int argc, char* argv[])
     const unsigned long long cpuBytes =
       12 * n + 16 * ((n + 63) / 64) + 4 * (64 + 2 * perLevel.size()) + 2ull * g.skipGrid.size();
     const unsigned long long gpuBytes = cpuBytes + 4 * ((n - 1) / 8);
+    // CUDA frames: the 32-byte nodes and a tail bound each, or compact device nodes.
+    const unsigned long long packedBytes = 36 * n + 2ull * g.skipGrid.size();
     RBF_CHECK(has(r.out, "compact, skip "));
     RBF_CHECK(has(r.out, "tails 0.00; " + std::to_string(cpuBytes) + " bytes); with the CUDA"));
-    RBF_CHECK(has(r.out, "(" + std::to_string(gpuBytes) + " bytes)"));
+    RBF_CHECK(has(r.out, "(" + std::to_string(packedBytes) + " bytes), "));
+    RBF_CHECK(has(r.out, "with compact device nodes (" + std::to_string(gpuBytes) + " bytes)"));
   }
 
   // 2. rbf sample with every option, read back with VTK's reader, against the reference.

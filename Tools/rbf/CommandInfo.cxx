@@ -189,13 +189,22 @@ int infoMain(int argc, char** argv)
     const rbf::RenderMemory cpu = rbf::plannedRenderMemory(
       tree, rbf::preferredSkipGridDepth, rbf::tailBoundsWanted(false, levels));
     const rbf::RenderMemory gpu = rbf::plannedRenderMemory(tree, rbf::preferredSkipGridDepth, true);
-    // Octrees on the compact lattice render from 12-byte nodes (rbf::renderNodesCompact).
+    // Octrees on the compact lattice render from 12-byte nodes (rbf::renderNodesCompact) on
+    // the CPU; CUDA frames keep the 32-byte nodes and a tail bound per node on the host for
+    // the upload unless the mapper's CompactDeviceNodes is on (then `gpu`).
+    const bool compact = rbf::renderNodesCompact(tree);
+    const uint64_t packed =
+      (sizeof(rbf::PackedNode) + sizeof(uint32_t)) * tree.nodes.size() + gpu.skipGrid;
     std::printf("render memory: %.2f MiB host (nodes %.2f %s, skip %.2f at depth %d, tails %.2f; "
-                "%llu bytes); with the CUDA backend %.2f MiB host (%llu bytes)\n",
-      cpu.octree() * mib, cpu.nodes * mib, rbf::renderNodesCompact(tree) ? "compact" : "32-byte",
-      cpu.skipGrid * mib, rbf::defaultSkipGridDepth(tree), cpu.tails * mib,
-      static_cast<unsigned long long>(cpu.octree()), gpu.octree() * mib,
-      static_cast<unsigned long long>(gpu.octree()));
+                "%llu bytes); with the CUDA backend %.2f MiB host (%llu bytes)",
+      cpu.octree() * mib, cpu.nodes * mib, compact ? "compact" : "32-byte", cpu.skipGrid * mib,
+      rbf::defaultSkipGridDepth(tree), cpu.tails * mib,
+      static_cast<unsigned long long>(cpu.octree()), (compact ? packed : gpu.octree()) * mib,
+      static_cast<unsigned long long>(compact ? packed : gpu.octree()));
+    if (compact)
+      std::printf(", %.2f MiB with compact device nodes (%llu bytes)", gpu.octree() * mib,
+        static_cast<unsigned long long>(gpu.octree()));
+    std::printf("\n");
   }
   std::printf("RBFs per input sample: %.4g\n", samples ? double(tree.nodes.size()) / samples : 0.0);
   std::printf("fit: widths %s, threshold %g %% (%s), constant %s, blend %u, max levels %s\n",
