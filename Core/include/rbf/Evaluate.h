@@ -272,6 +272,14 @@ RBF_HOSTDEV RBF_INLINE NodeTerm compactNodeTerm(const CompactNode& n, const floa
   return t;
 }
 
+/// compactNodeTerm of node nd of a compact view, out of line on the device (RBF_COLD).
+RBF_HOSTDEV RBF_COLD NodeTerm compactSlotTerm(
+  const OctreeView& tree, uint32_t nd, int depth, int cx, int cy, int cz, float cellSize)
+{
+  return compactNodeTerm(loadCompactNode(tree.compact + nd), tree.compactTable, depth,
+    cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
+}
+
 /// The term of node nd at `depth`, whose cell there is (cx, cy, cz), cellSize = 2^-depth:
 /// precomputed when the view carries terms, else from the node in either form (the same
 /// bits: computeNodeTerms calls this).
@@ -281,8 +289,7 @@ RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
   if (tree.terms)
     return loadTerm(tree.terms + nd);
   if (tree.compact)
-    return compactNodeTerm(loadCompactNode(tree.compact + nd), tree.compactTable, depth,
-      cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
+    return compactSlotTerm(tree, nd, depth, cx, cy, cz, cellSize);
   return nodeTerm(loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
 }
 
@@ -332,18 +339,21 @@ struct TailCull
 
 namespace detail
 {
+/// The tail-bound index of a compact view's node: its child rank, NoNode for a leaf
+/// (compact views bound subdivided nodes only). Out of line on the device (RBF_COLD).
+RBF_HOSTDEV RBF_COLD uint32_t compactTailIndex(const OctreeView& tree, uint32_t node)
+{
+  bool sub;
+  const uint32_t rank = childRank(tree.childRank, node, &sub);
+  return sub ? rank : NoNode;
+}
+
 RBF_HOSTDEV RBF_INLINE bool tailMisses(
   const OctreeView& tree, uint32_t node, float value, const TailCull& cull)
 {
-  uint32_t index = node;
-  if (tree.compact)
-  {
-    // Compact views bound subdivided nodes only (by child rank): a leaf is not tested.
-    bool sub;
-    index = childRank(tree.childRank, node, &sub);
-    if (!sub)
-      return false;
-  }
+  const uint32_t index = tree.compact ? compactTailIndex(tree, node) : node;
+  if (index == NoNode)
+    return false;
   const uint32_t q = tree.tails[index];
   const float tlo = static_cast<float>(static_cast<int>(q & 0xFFFFu) - 32768) * tree.tailScale;
   const float thi = static_cast<float>(static_cast<int>(q >> 16) - 32768) * tree.tailScale;
@@ -515,16 +525,23 @@ RBF_HOSTDEV inline CellHit locate(const OctreeView& tree, Vec3 u, int maxLevel)
   return h;
 }
 
+/// A compact node's 16-bit bound codes (vmin | vmax << 16): the 8-bit ones times 257, as the
+/// file reader makes them. Out of line on the device (RBF_COLD).
+RBF_HOSTDEV RBF_COLD uint32_t compactBoundCodes(const OctreeView& tree, uint32_t node)
+{
+  const CompactNode n = loadCompactNode(tree.compact + node);
+  return (n.vmin * 257u) | ((n.vmax * 257u) << 16);
+}
+
 /// Dequantised conservative bounds of F over a node's cell.
 RBF_HOSTDEV RBF_INLINE void nodeBounds(const OctreeView& tree, uint32_t node, float* lo, float* hi)
 {
   uint32_t vmin, vmax;
   if (tree.compact)
   {
-    // The 16-bit codes of the 8-bit ones (code8 * 257), as the file reader makes them.
-    const CompactNode n = loadCompactNode(tree.compact + node);
-    vmin = n.vmin * 257u;
-    vmax = n.vmax * 257u;
+    const uint32_t codes = compactBoundCodes(tree, node);
+    vmin = codes & 0xFFFFu;
+    vmax = codes >> 16;
   }
   else
   {

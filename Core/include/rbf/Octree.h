@@ -71,11 +71,17 @@ struct OctreeView
   const float* compactTable = nullptr;
 };
 
+/// compactFirstChild, out of line on the device (RBF_COLD).
+RBF_HOSTDEV RBF_COLD uint32_t compactFirstChildCold(const ChildRankBlock* rank, uint32_t node)
+{
+  return compactFirstChild(rank, node);
+}
+
 /// A node's firstChild (0 = leaf) in either node form.
 RBF_HOSTDEV RBF_INLINE uint32_t nodeFirstChild(const OctreeView& tree, uint32_t node)
 {
   if (tree.compact)
-    return compactFirstChild(tree.childRank, node);
+    return compactFirstChildCold(tree.childRank, node);
   return loadFirstChild(tree.nodes + node);
 }
 
