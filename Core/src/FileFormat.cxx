@@ -83,22 +83,6 @@ uint32_t headerSizeOf(uint32_t version)
   return version == FileVersionCompact ? FileHeaderSizeCompact : FileHeaderSize;
 }
 
-void encodeNode(unsigned char* p, const PackedNode& n)
-{
-  put32(p + 0, n.firstChild);
-  put16(p + 4, n.vmax);
-  put16(p + 6, n.vmin);
-  putF32(p + 8, n.w0);
-  putF32(p + 12, n.w1);
-  p[16] = n.mu[0];
-  p[17] = n.mu[1];
-  p[18] = n.mu[2];
-  p[19] = 0;
-  putF32(p + 20, n.sigma[0]);
-  putF32(p + 24, n.sigma[1]);
-  putF32(p + 28, n.sigma[2]);
-}
-
 void decodeNode(const unsigned char* p, PackedNode& n)
 {
   n.firstChild = get32(p + 0);

@@ -98,21 +98,7 @@ uint32_t skipGridKey(const Octree& tree)
   {
     const size_t n = std::min(Block, tree.nodes.size() - begin);
     for (size_t i = 0; i < n; ++i)
-    {
-      const PackedNode& v = tree.nodes[begin + i];
-      unsigned char* p = buf + 32 * i;
-      put32(p, v.firstChild);
-      put16(p + 4, v.vmax);
-      put16(p + 6, v.vmin);
-      putF32(p + 8, v.w0);
-      putF32(p + 12, v.w1);
-      p[16] = v.mu[0];
-      p[17] = v.mu[1];
-      p[18] = v.mu[2];
-      p[19] = 0;
-      for (int a = 0; a < 3; ++a)
-        putF32(p + 20 + 4 * a, v.sigma[a]);
-    }
+      encodeNode(buf + 32 * i, tree.nodes[begin + i]);
     crc = crc32(buf, 32 * n, crc);
   }
   return crc;

@@ -46,6 +46,22 @@ inline void putF64(unsigned char* p, double d)
   std::memcpy(&v, &d, 8);
   put64(p, v);
 }
+/// One node as the version-1 file stores it (32 bytes, little endian, padding zero).
+inline void encodeNode(unsigned char* p, const PackedNode& n)
+{
+  put32(p + 0, n.firstChild);
+  put16(p + 4, n.vmax);
+  put16(p + 6, n.vmin);
+  putF32(p + 8, n.w0);
+  putF32(p + 12, n.w1);
+  p[16] = n.mu[0];
+  p[17] = n.mu[1];
+  p[18] = n.mu[2];
+  p[19] = 0;
+  putF32(p + 20, n.sigma[0]);
+  putF32(p + 24, n.sigma[1]);
+  putF32(p + 28, n.sigma[2]);
+}
 inline uint32_t get32(const unsigned char* p)
 {
   return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
