@@ -22,6 +22,7 @@
 // FILE.rbf: e.g. RenderBenchmark's cached fits (/tmp/rbf-bench/unc256.rbf). Threads: OpenMP's
 // default (OMP_NUM_THREADS). Prints the wall time and the process CPU time of each build.
 // VTK-free.
+#include "BenchmarkTiming.h"
 #include "rbf/Bounds.h"
 #include "rbf/Evaluate.h"
 #include "rbf/FileFormat.h"
@@ -47,19 +48,8 @@
 
 namespace
 {
-// Process CPU time (all threads): on a VM shared with other work the wall time of a build
-// swings with the load, the CPU time it takes much less.
-double cpuSeconds()
-{
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-double median(std::vector<double> v)
-{
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using rbfbench::cpuSeconds;
+using rbfbench::median;
 // The machine's load average over the last minute (the VM is shared): /proc/loadavg.
 std::string loadAverage()
 {

@@ -16,6 +16,7 @@
 // split into their lo and hi code planes (the file uses xz of the planes).
 //
 // Threads: OpenMP's default (OMP_NUM_THREADS). VTK-free.
+#include "BenchmarkTiming.h"
 #include "rbf/Bounds.h"
 #include "rbf/FileFormat.h"
 
@@ -36,17 +37,8 @@
 
 namespace
 {
-double cpuSeconds()
-{
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-double median(std::vector<double> v)
-{
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using rbfbench::cpuSeconds;
+using rbfbench::median;
 
 struct Timing
 {
