@@ -31,11 +31,16 @@ namespace
 // copy serialises the transfer-function lookups, which differ across a warp. MinBlocksPerSM = 4
 // caps registers at 64 with 256-thread blocks; the occupancy it buys outweighs the extra
 // instructions (Docs/CUDA.md).
+// One copy per node form (Mode: RayNodesPaper32 or RayNodesCompact; NodeForm in Octree.h).
+template <int Mode>
 struct RayFunctor
 {
   static constexpr int MinBlocksPerSM = 4;
   const RenderParams* __restrict__ p;
-  __device__ void operator()(int x, int y) const { castRay<detail::RayCacheNone>(*p, x, y); }
+  __device__ void operator()(int x, int y) const
+  {
+    castRay<detail::RayCacheNone | Mode>(*p, x, y);
+  }
 };
 
 template <typename F>
@@ -242,7 +247,9 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   if (wavefront > 0)
     launched = true;
   else
-    launched = launchRays<RayFunctor>(dp, w, h, ks, err);
+    launched = d.tree.compact
+      ? launchRays<RayFunctor<detail::RayNodesCompact>>(dp, w, h, ks, err)
+      : launchRays<RayFunctor<detail::RayNodesPaper32>>(dp, w, h, ks, err);
   if (!launched)
     return false;
   if (!ok(cudaEventRecord(fb.stop, 0), "cudaEventRecord", err) ||

@@ -72,7 +72,13 @@ struct InitRays
   }
 };
 
-template <int Blend>
+/// RayCacheMode bits of the kernels' evaluator for a node form (their only one).
+constexpr int formMode(NodeForm f)
+{
+  return f == NodeForm::Compact ? detail::RayNodesCompact : detail::RayNodesPaper32;
+}
+
+template <int Blend, NodeForm Form>
 struct MarchRays
 {
   const RenderParams* __restrict__ p;
@@ -88,7 +94,7 @@ struct MarchRays
     WfRay& r = rays[active[slot]];
     const detail::RaySetup s = r.s;
     detail::CompositeMarch m = r.m;
-    detail::RayEval<Blend, detail::RayCacheNone> ev;
+    detail::RayEval<Blend, detail::RayCacheNone | formMode(Form)> ev;
     float4* out = samples + static_cast<size_t>(slot) * n;
     int2* st = steps + static_cast<size_t>(slot) * n;
     int c = 0;
@@ -105,7 +111,7 @@ struct MarchRays
   }
 };
 
-template <int Blend>
+template <int Blend, NodeForm Form>
 struct ShadeSamples
 {
   // The per-pixel kernel's register budget (Docs/CUDA.md: 64 registers, 4 blocks of 256).
@@ -140,7 +146,7 @@ struct ShadeSamples
       withGrad = detail::gridSkippable(
         q.tree, gd, u, cell, [lo, hi](float a, float b) { return a >= lo && b <= hi; });
     }
-    detail::RayEval<Blend, detail::RayCacheNone> ev;
+    detail::RayEval<Blend, detail::RayCacheNone | formMode(Form)> ev;
     float r = 0.0f, g = 0.0f, b = 0.0f;
     const float a = detail::shadeCompositeSample(q, ev, u, level, view, withGrad, &r, &g, &b);
     shaded[i] = make_float4(r, g, b, a);
@@ -197,7 +203,7 @@ constexpr int WavefrontSamples = 32;
 constexpr std::size_t SampleBytes = sizeof(float4) + sizeof(int2) + sizeof(float4);
 constexpr std::size_t SampleBudget = std::size_t(2) << 30;
 
-template <int Blend>
+template <int Blend, NodeForm Form>
 bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, WavefrontBuffers& b,
   CudaKernelStats* ks, std::string* err, bool* noMemory)
 {
@@ -259,8 +265,8 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
     return false;
   while (count > 0)
   {
-    MarchRays<Blend> march{ dp, active, rays, samples, steps, counts, n };
-    ShadeSamples<Blend> shade{ dp, active, rays, samples, counts, shaded, n };
+    MarchRays<Blend, Form> march{ dp, active, rays, samples, steps, counts, n };
+    ShadeSamples<Blend, Form> shade{ dp, active, rays, samples, counts, shaded, n };
     CompositeRays comp{ dp, active, rays, steps, shaded, counts, flags, n };
     if (!parallelFor1D(march, count, 0, err) || !parallelFor1D(shade, count * n, 0, err) ||
       !parallelFor1D(comp, count, 0, err))
@@ -274,7 +280,7 @@ bool renderBlend(const RenderParams& d, const RenderParams* dp, int n, Wavefront
       return false;
     std::swap(active, spare);
   }
-  *ks = statsFor1D<ShadeSamples<Blend>>();
+  *ks = statsFor1D<ShadeSamples<Blend, Form>>();
   return true;
 }
 
@@ -299,7 +305,8 @@ struct WavefrontKind
         *err = "wavefront: only composite frames";
       return false;
     }
-    return renderBlend<Blend>(d, dp, n, b, ks, err, noMemory);
+    return d.tree.compact ? renderBlend<Blend, NodeForm::Compact>(d, dp, n, b, ks, err, noMemory)
+                          : renderBlend<Blend, NodeForm::Paper32>(d, dp, n, b, ks, err, noMemory);
   }
 };
 

@@ -30,10 +30,11 @@ RBF_HOSTDEV RBF_INLINE int cellIndex(float p, int res)
 
 /// The child of parent whose cell is cell (cx, cy, cz) of the next depth; NoNode where the
 /// parent is a leaf.
+template <NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE uint32_t childNode(
   const OctreeView& tree, uint32_t parent, int cx, int cy, int cz)
 {
-  const uint32_t first = nodeFirstChild(tree, parent);
+  const uint32_t first = nodeFirstChild<F>(tree, parent);
   if (first == 0)
     return NoNode;
   return first + static_cast<uint32_t>((cx & 1) | ((cy & 1) << 1) | ((cz & 1) << 2));
@@ -64,11 +65,12 @@ struct PointDescent
   }
 
   /// One depth down to the child that holds the point; false (and nothing changed) at a leaf.
+  template <NodeForm F = NodeForm::Either>
   RBF_HOSTDEV RBF_INLINE bool down(const OctreeView& tree)
   {
     const int res = 1 << (depth + 1);
     const int c[3] = { cellIndex(px, res), cellIndex(py, res), cellIndex(pz, res) };
-    const uint32_t child = childNode(tree, node, c[0], c[1], c[2]);
+    const uint32_t child = childNode<F>(tree, node, c[0], c[1], c[2]);
     if (child == NoNode)
       return false;
     node = child;

@@ -222,7 +222,7 @@ RBF_HOSTDEV RBF_INLINE SlotSum pairwiseSlots(int i0, const Leaf& leaf)
 
 /// The node of slot i at depth d (cells cx, cy, cz of that depth) from the slots of depth
 /// d - 1 (location codes: children 2k + bit); ownPrev = the own cells of depth d - 1.
-template <int Blend>
+template <int Blend, NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE uint32_t childSlot(const OctreeView& tree, const uint32_t* prev, int cx,
   int cy, int cz, const int ownPrev[3])
 {
@@ -233,7 +233,7 @@ RBF_HOSTDEV RBF_INLINE uint32_t childSlot(const OctreeView& tree, const uint32_t
   uint32_t parent = prev[Slots<Blend>::index(ps)];
   if (parent == NoNode)
     return NoNode;
-  return childNode(tree, parent, cx, cy, cz);
+  return childNode<F>(tree, parent, cx, cy, cz);
 }
 
 } // namespace detail
@@ -272,24 +272,18 @@ RBF_HOSTDEV RBF_INLINE NodeTerm compactNodeTerm(const CompactNode& n, const floa
   return t;
 }
 
-/// compactNodeTerm of node nd of a compact view, out of line on the device (RBF_COLD).
-RBF_HOSTDEV RBF_COLD NodeTerm compactSlotTerm(
-  const OctreeView& tree, uint32_t nd, int depth, int cx, int cy, int cz, float cellSize)
-{
-  return compactNodeTerm(loadCompactNode(tree.compact + nd), tree.compactTable, depth,
-    cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
-}
-
 /// The term of node nd at `depth`, whose cell there is (cx, cy, cz), cellSize = 2^-depth:
 /// precomputed when the view carries terms, else from the node in either form (the same
-/// bits: computeNodeTerms calls this).
+/// bits: computeNodeTerms calls this). Compact views carry no terms (CudaOctreeBuffer).
+template <NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE NodeTerm slotTerm(
   const OctreeView& tree, uint32_t nd, int depth, int cx, int cy, int cz, float cellSize)
 {
-  if (tree.terms)
+  if (F != NodeForm::Compact && tree.terms)
     return loadTerm(tree.terms + nd);
-  if (tree.compact)
-    return compactSlotTerm(tree, nd, depth, cx, cy, cz, cellSize);
+  if (readsCompact<F>(tree))
+    return compactNodeTerm(loadCompactNode(tree.compact + nd), tree.compactTable, depth,
+      cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
   return nodeTerm(loadNode(tree.nodes + nd), cx * cellSize, cy * cellSize, cz * cellSize, cellSize);
 }
 
@@ -302,7 +296,7 @@ namespace detail
 /// Slot i of a depth from its node (NoNode or weight 0: nothing): the slot's cell, its
 /// NodeTerm (two 128-bit loads on the GPU, of the node or of its precomputed term) and its
 /// contribution. What the plain descent and the node-index cache both evaluate.
-template <int Blend, bool Grad, bool Fast = false>
+template <int Blend, bool Grad, bool Fast = false, NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, int i,
   const SlotWeights<Blend>& w, const AxisState& ax, const AxisState& ay, const AxisState& az,
   int depth, float cellSize, float px, float py, float pz)
@@ -314,7 +308,7 @@ RBF_HOSTDEV RBF_INLINE SlotSum nodeSlot(const OctreeView& tree, uint32_t node, i
   const int cx = (s & 1) ? ax.nbr : ax.own;
   const int cy = (s & 2) ? ay.nbr : ay.own;
   const int cz = (s & 4) ? az.nbr : az.own;
-  const NodeTerm t = slotTerm(tree, node, depth, cx, cy, cz, cellSize);
+  const NodeTerm t = slotTerm<F>(tree, node, depth, cx, cy, cz, cellSize);
   slotContribution<Blend, Grad, Fast>(
     w, i, t.mx, t.my, t.mz, t.ix, t.iy, t.iz, t.w0, t.w1, px, py, pz, r.v, r.gx, r.gy, r.gz);
   return r;
@@ -339,21 +333,19 @@ struct TailCull
 
 namespace detail
 {
-/// The tail-bound index of a compact view's node: its child rank, NoNode for a leaf
-/// (compact views bound subdivided nodes only). Out of line on the device (RBF_COLD).
-RBF_HOSTDEV RBF_COLD uint32_t compactTailIndex(const OctreeView& tree, uint32_t node)
-{
-  bool sub;
-  const uint32_t rank = childRank(tree.childRank, node, &sub);
-  return sub ? rank : NoNode;
-}
-
+/// Compact views bound the subdivided nodes only, by child rank: a leaf has no tail bound.
+template <NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE bool tailMisses(
   const OctreeView& tree, uint32_t node, float value, const TailCull& cull)
 {
-  const uint32_t index = tree.compact ? compactTailIndex(tree, node) : node;
-  if (index == NoNode)
-    return false;
+  uint32_t index = node;
+  if (readsCompact<F>(tree))
+  {
+    bool subdivided;
+    index = childRank(tree.childRank, node, &subdivided);
+    if (!subdivided)
+      return false;
+  }
   const uint32_t q = tree.tails[index];
   const float tlo = static_cast<float>(static_cast<int>(q & 0xFFFFu) - 32768) * tree.tailScale;
   const float thi = static_cast<float>(static_cast<int>(q >> 16) - 32768) * tree.tailScale;
@@ -371,7 +363,7 @@ RBF_HOSTDEV RBF_INLINE bool tailMisses(
  * it here gets exactly evaluate(0..d), bit for bit.
  * cull (value only, grad null): stop early where the sample is known to be invisible.
  */
-template <int Blend, bool Fast = false>
+template <int Blend, bool Fast = false, NodeForm F = NodeForm::Either>
 RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int minLevel,
   int maxLevel, Vec3* grad, float start = 0.0f, TailCull* cull = nullptr)
 {
@@ -412,7 +404,7 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
       for (int i = 0; i < S::count; ++i)
       {
         const int s = S::bits(i);
-        next[i] = detail::childSlot<Blend>(tree, slotNode, (s & 1) ? ax.nbr : ax.own,
+        next[i] = detail::childSlot<Blend, F>(tree, slotNode, (s & 1) ? ax.nbr : ax.own,
           (s & 2) ? ay.nbr : ay.own, (s & 4) ? az.nbr : az.own, ownPrev);
         any = any || next[i] != NoNode;
       }
@@ -427,7 +419,7 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
     if (d < minLevel)
       continue;
     if (cull && d > 0 && tree.tails && slotNode[0] != NoNode &&
-      detail::tailMisses(tree, slotNode[0], value, *cull))
+      detail::tailMisses<F>(tree, slotNode[0], value, *cull))
     {
       cull->culled = true;
       break;
@@ -437,9 +429,9 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
     detail::slotWeights<Blend>(ax, ay, az, w);
     const float cellSize = 1.0f / static_cast<float>(res);
     const detail::SlotSum sum = detail::pairwiseSlots<S::count>(0, [&](int i) {
-      return grad ? detail::nodeSlot<Blend, true, Fast>(tree, slotNode[i], i, w, ax, ay, az,
+      return grad ? detail::nodeSlot<Blend, true, Fast, F>(tree, slotNode[i], i, w, ax, ay, az,
                       d, cellSize, px, py, pz)
-                  : detail::nodeSlot<Blend, false, Fast>(tree, slotNode[i], i, w, ax, ay, az,
+                  : detail::nodeSlot<Blend, false, Fast, F>(tree, slotNode[i], i, w, ax, ay, az,
                       d, cellSize, px, py, pz);
     });
     value += sum.v;
@@ -455,11 +447,11 @@ RBF_HOSTDEV inline float evaluateBlendRange(const OctreeView& tree, Vec3 u, int 
   return value;
 }
 
-template <int Blend>
+template <int Blend, NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE float evaluateBlend(
   const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, TailCull* cull = nullptr)
 {
-  return evaluateBlendRange<Blend>(tree, u, 0, maxLevel, grad, 0.0f, grad ? nullptr : cull);
+  return evaluateBlendRange<Blend, false, F>(tree, u, 0, maxLevel, grad, 0.0f, grad ? nullptr : cull);
 }
 
 /**
@@ -468,11 +460,11 @@ RBF_HOSTDEV RBF_INLINE float evaluateBlend(
  * support, cheaper polynomial), within the error budget of Docs/Rendering.md ("Error
  * budget"; core.TestFastEvaluate). The fitter and the sampler use evaluateBlend.
  */
-template <int Blend>
+template <int Blend, NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE float evaluateBlendFast(
   const OctreeView& tree, Vec3 u, int maxLevel, Vec3* grad, TailCull* cull = nullptr)
 {
-  return evaluateBlendRange<Blend, true>(tree, u, 0, maxLevel, grad, 0.0f, grad ? nullptr : cull);
+  return evaluateBlendRange<Blend, true, F>(tree, u, 0, maxLevel, grad, 0.0f, grad ? nullptr : cull);
 }
 
 /// Runtime blend dispatch: blend is 1, 4 or 8 (anything else is treated as 8).
@@ -525,23 +517,17 @@ RBF_HOSTDEV inline CellHit locate(const OctreeView& tree, Vec3 u, int maxLevel)
   return h;
 }
 
-/// A compact node's 16-bit bound codes (vmin | vmax << 16): the 8-bit ones times 257, as the
-/// file reader makes them. Out of line on the device (RBF_COLD).
-RBF_HOSTDEV RBF_COLD uint32_t compactBoundCodes(const OctreeView& tree, uint32_t node)
-{
-  const CompactNode n = loadCompactNode(tree.compact + node);
-  return (n.vmin * 257u) | ((n.vmax * 257u) << 16);
-}
-
-/// Dequantised conservative bounds of F over a node's cell.
+/// Dequantised conservative bounds of F over a node's cell. A compact node's 8-bit codes
+/// count as their 16-bit equivalents times 257, as the file reader makes them.
+template <NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE void nodeBounds(const OctreeView& tree, uint32_t node, float* lo, float* hi)
 {
   uint32_t vmin, vmax;
-  if (tree.compact)
+  if (readsCompact<F>(tree))
   {
-    const uint32_t codes = compactBoundCodes(tree, node);
-    vmin = codes & 0xFFFFu;
-    vmax = codes >> 16;
+    const CompactNode n = loadCompactNode(tree.compact + node);
+    vmin = n.vmin * 257u;
+    vmax = n.vmax * 257u;
   }
   else
   {

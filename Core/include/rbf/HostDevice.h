@@ -20,16 +20,6 @@
 #endif
 #endif
 
-// The compact node form's decoders on the device: called, not inlined. Inlined into every
-// evaluation they cost the 32-byte form's kernels 26-44 % of their frame time (registers and
-// code at the 64-register budget) although those never take the branch. On the host (and on
-// the host pass of nvcc) they stay inline: the CPU frames are as fast either way.
-#if defined(__CUDA_ARCH__)
-#define RBF_COLD __noinline__
-#else
-#define RBF_COLD RBF_INLINE
-#endif
-
 // Before a host/device function template that calls its argument's member (withFrameKind):
 // instantiated with a host-only member (the CPU tile table, the CUDA wavefront's host loop) it
 // is host code, and nvcc's check of host calls from __host__ __device__ code does not apply.

@@ -71,17 +71,33 @@ struct OctreeView
   const float* compactTable = nullptr;
 };
 
-/// compactFirstChild, out of line on the device (RBF_COLD).
-RBF_HOSTDEV RBF_COLD uint32_t compactFirstChildCold(const ChildRankBlock* rank, uint32_t node)
+/**
+ * The node form an evaluation is compiled for. Either reads OctreeView::compact at run time
+ * (the CPU backend, the fitter, the sampler: there the test costs nothing measurable). The
+ * CUDA kernels are compiled once per form and picked per frame, because the compact decoders
+ * inlined beside the 32-byte loads cost those kernels 26-44 % of their frame time although
+ * the branch is never taken (Docs/CUDA.md, "Node form on the device").
+ */
+enum class NodeForm : int
 {
-  return compactFirstChild(rank, node);
+  Either = 0,
+  Paper32 = 1,
+  Compact = 2
+};
+
+/// Whether a view read under form F holds compact nodes: a constant unless F is Either.
+template <NodeForm F>
+RBF_HOSTDEV RBF_INLINE bool readsCompact(const OctreeView& tree)
+{
+  return F == NodeForm::Compact || (F == NodeForm::Either && tree.compact != nullptr);
 }
 
 /// A node's firstChild (0 = leaf) in either node form.
+template <NodeForm F = NodeForm::Either>
 RBF_HOSTDEV RBF_INLINE uint32_t nodeFirstChild(const OctreeView& tree, uint32_t node)
 {
-  if (tree.compact)
-    return compactFirstChildCold(tree.childRank, node);
+  if (readsCompact<F>(tree))
+    return compactFirstChild(tree.childRank, node);
   return loadFirstChild(tree.nodes + node);
 }
 

@@ -8,6 +8,8 @@
 #include "rbf/Descent.h"
 #include "rbf/RenderParams.h"
 
+#include <type_traits>
+
 namespace rbf
 {
 namespace detail
@@ -141,7 +143,7 @@ RBF_HOSTDEV RBF_INLINE int sampleLevel(const RenderParams& p, float t, float tEn
 /// pred; returns its depth (and cell) or -1. The descent of rbf::locate (PointDescent).
 /// A node's bounds hold for F truncated at its own depth or deeper (rbf::nodeBounds), so
 /// the caller may skip its cell only where every sample in it uses at least that depth.
-template <typename Pred>
+template <NodeForm F = NodeForm::Either, typename Pred>
 RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
   int maxLevel, int* deepest = nullptr)
 {
@@ -149,7 +151,7 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
   PointDescent at(u);
   for (int d = 0; d <= depthLimit; ++d)
   {
-    if (d > 0 && !at.down(tree))
+    if (d > 0 && !at.down<F>(tree))
       return -1;
     cell[0] = at.cell[0];
     cell[1] = at.cell[1];
@@ -157,7 +159,7 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
     if (deepest)
       *deepest = d;
     float lo, hi;
-    nodeBounds(tree, at.node, &lo, &hi);
+    nodeBounds<F>(tree, at.node, &lo, &hi);
     if (pred(lo, hi))
       return d;
   }
@@ -270,17 +272,30 @@ RBF_HOSTDEV RBF_INLINE int lastMemberBefore(
 /// they differ in speed and per-ray memory (DefaultRayCacheMode, RayCast.h). RayCacheFast
 /// added to either evaluates with evaluateBlendFast's arithmetic (RenderParams::
 /// exactEvaluation off): the same descent and skipping, the fast exponential.
+/// RayNodesPaper32 or RayNodesCompact added to the plain evaluator compiles it for that node
+/// form only (NodeForm; the CUDA kernels' copies); without either it reads the view's form
+/// at run time.
 enum RayCacheMode : int
 {
   RayCacheNone = 0,
   RayCacheFast = 1,
-  RayCacheTerms = 2
+  RayCacheTerms = 2,
+  RayNodesPaper32 = 4,
+  RayNodesCompact = 8
 };
+
+/// The node form of a RayCacheMode.
+constexpr NodeForm rayNodeForm(int mode)
+{
+  return (mode & RayNodesCompact) ? NodeForm::Compact
+    : (mode & RayNodesPaper32)    ? NodeForm::Paper32
+                                  : NodeForm::Either;
+}
 
 /// The evaluator of one ray: evaluateBlend (or evaluateBlendFast) and the skip test's
 /// descent, optionally sharing one SlotCache (the skip test reads the own-cell path of the
 /// same descent).
-template <int Blend, int Mode>
+template <int Blend, int Mode, typename = void>
 struct RayEval
 {
   enum : bool
@@ -357,16 +372,16 @@ struct RayEval
   }
 };
 
-/// The plain descent at every sample (the GPU's), exact or fast.
-template <int Blend, bool FastEval>
+/// The plain descent at every sample (the GPU's), exact or fast, for node form F.
+template <int Blend, bool FastEval, NodeForm F>
 struct RayEvalPlain
 {
   RBF_HOSTDEV void reset() {}
   RBF_HOSTDEV float value(
     const OctreeView& tree, Vec3 u, int level, Vec3* grad, TailCull* cull = nullptr)
   {
-    return FastEval ? evaluateBlendFast<Blend>(tree, u, level, grad, cull)
-                    : evaluateBlend<Blend>(tree, u, level, grad, cull);
+    return FastEval ? evaluateBlendFast<Blend, F>(tree, u, level, grad, cull)
+                    : evaluateBlend<Blend, F>(tree, u, level, grad, cull);
   }
   RBF_HOSTDEV float pointValue(const OctreeView& tree, Vec3 u, int level, Vec3* grad = nullptr)
   {
@@ -380,16 +395,13 @@ struct RayEvalPlain
   RBF_HOSTDEV int skippable(const OctreeView& tree, Vec3 u, int cell[3], Pred pred,
     int maxLevel, int* deepest = nullptr)
   {
-    return skippableCell(tree, u, cell, pred, maxLevel, deepest);
+    return skippableCell<F>(tree, u, cell, pred, maxLevel, deepest);
   }
 };
 
-template <int Blend>
-struct RayEval<Blend, RayCacheNone> : RayEvalPlain<Blend, false>
-{
-};
-template <int Blend>
-struct RayEval<Blend, RayCacheNone | RayCacheFast> : RayEvalPlain<Blend, true>
+template <int Blend, int Mode>
+struct RayEval<Blend, Mode, typename std::enable_if<(Mode & RayCacheTerms) == 0>::type>
+  : RayEvalPlain<Blend, (Mode & RayCacheFast) != 0, rayNodeForm(Mode)>
 {
 };
 
