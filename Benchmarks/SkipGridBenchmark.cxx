@@ -64,6 +64,13 @@ std::string loadAverage()
   return s;
 }
 
+std::string budgetName(double b)
+{
+  char s[32];
+  std::snprintf(s, sizeof s, b > 0.0 ? "%.3g" : "dense", b);
+  return s;
+}
+
 /// Median wall and CPU seconds of reps runs of f (setup() before each, untimed).
 void timeRuns(int reps, const std::function<void()>& setup, const std::function<bool()>& f,
   double* wall, double* cpu, bool* ok)
@@ -126,8 +133,8 @@ void loadTable(const std::string& path, int reps)
     std::printf("a pass failed: %s\n", err.c_str());
 }
 
-bool replayScene(
-  const std::string& path, const std::string& rbfPath, const std::vector<int>& depths, int reps)
+bool replayScene(const std::string& path, const std::string& rbfPath, const std::vector<int>& depths,
+  const std::vector<double>& budgets, int reps)
 {
   rbf::SceneRecord rec;
   rbf::Octree tree;
@@ -137,6 +144,9 @@ bool replayScene(
     std::printf("scene skipped: %s\n", err.c_str());
     return false;
   }
+  // The budgets are shares of the node bytes the mapper holds for the file's octree (compact
+  // where its nodes lie on the lattice, as the file's read ones do).
+  const rbf::Octree read = tree;
   // The mapper renders with the node bounds it recomputed (RenderBenchmark says "bounds
   // recomputed"): the same here, and the record's nodes must be those.
   if (!rbf::computeConservativeBounds(tree) || rec.nodes.size() != tree.nodes.size() ||
@@ -149,8 +159,13 @@ bool replayScene(
   }
   std::vector<rbf::Octree> trees(depths.size(), tree);
   for (size_t i = 0; i < depths.size(); ++i)
+  {
     if (depths[i] > 0 && !rbf::computeSkipGrid(trees[i], rbf::skipGridDepthFor(tree, depths[i])))
       return false;
+    // A share of the node bytes the renderers hold (compact ones where they can).
+    if (budgets[i] > 0.0)
+      rbf::sparsifySkipGrid(trees[i], rbf::skipGridBudgetBytes(read, budgets[i]));
+  }
   const size_t px = static_cast<size_t>(rec.params.width) * rec.params.height;
   std::vector<std::vector<double>> wall(depths.size()), cpu(depths.size());
   std::vector<uint8_t> first(4 * px), img(4 * px);
@@ -177,8 +192,8 @@ bool replayScene(
   std::printf("\n# %s (%dx%d, blend %d), median of %d frames per grid, interleaved\n",
     path.substr(path.find_last_of('/') + 1).c_str(), rec.params.width, rec.params.height,
     rec.params.blend, reps);
-  std::printf("| grid depth | grid KiB | wall ms | CPU ms | CPU ratio | finest cells jumpable |\n"
-              "|---|---|---|---|---|---|\n");
+  std::printf("| grid depth | budget | sparse depths | grid KiB | wall ms | CPU ms | CPU ratio | "
+              "finest cells jumpable |\n|---|---|---|---|---|---|---|---|\n");
   const double base = median(cpu[0]);
   for (size_t i = 0; i < depths.size(); ++i)
   {
@@ -198,7 +213,8 @@ bool replayScene(
           }
       jumpable = static_cast<double>(n) / (static_cast<double>(res) * res * res);
     }
-    std::printf("| %d | %.0f | %.0f | %.0f | %.3f | %.1f %% |\n", trees[i].skipGridDepth,
+    std::printf("| %d | %s | %d | %.1f | %.0f | %.0f | %.3f | %.1f %% |\n", trees[i].skipGridDepth,
+      budgetName(budgets[i]).c_str(), trees[i].skipGridSparse,
       trees[i].skipGrid.size() * sizeof(uint16_t) / 1024.0, median(wall[i]), median(cpu[i]),
       median(cpu[i]) / base, 100.0 * jumpable);
   }
@@ -213,17 +229,26 @@ int main(int argc, char** argv)
   std::vector<std::string> files;
   std::string scene;
   std::vector<int> depths = { 5, 6, 7 };
+  std::vector<double> budgets = { 0.0, 0.0, 0.0 }; // per depth: sparse within this share
   int reps = 3;
   for (int i = 1; i < argc; ++i)
   {
     if (!std::strcmp(argv[i], "--depths") && i + 1 < argc)
     {
       depths.clear();
+      budgets.clear();
       for (const char* s = argv[++i]; *s;)
       {
         depths.push_back(std::atoi(s));
-        while (*s && *s != ',')
+        budgets.push_back(0.0);
+        while (*s && *s != ',' && *s != '@')
           ++s;
+        if (*s == '@')
+        {
+          budgets.back() = std::atof(++s);
+          while (*s && *s != ',')
+            ++s;
+        }
         if (*s == ',')
           ++s;
       }
@@ -256,8 +281,9 @@ int main(int argc, char** argv)
     loadTable(path, reps);
   std::printf("\n# grids: median of %d builds, %d threads\n", reps, threads);
   std::printf(
-    "| octree | nodes | node MiB | depth | build s (wall) | build CPU s | grid MiB | %% of nodes | "
-    "finest cells invisible above 5 / 10 / 20 %% |\n|---|---|---|---|---|---|---|---|---|\n");
+    "| octree | nodes | node MiB (renderer's) | depth | budget | sparse depths | build s (wall) | "
+    "build CPU s | sparse CPU s | grid KiB | %% of nodes | finest cells invisible above 5 / 10 / "
+    "20 %% |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int ran = 0;
   for (const std::string& path : files)
   {
@@ -268,50 +294,59 @@ int main(int argc, char** argv)
       std::printf("| %s | skipped: %s | | | | | | |\n", path.c_str(), err.c_str());
       continue;
     }
-    const double nodeMiB = tree.nodes.size() * sizeof(rbf::PackedNode) / 1048576.0;
-    for (int wanted : depths)
+    const double nodeMiB =
+      static_cast<double>(rbf::plannedRenderMemory(tree, 0, false).nodes) / 1048576.0;
+    for (size_t k = 0; k < depths.size(); ++k)
     {
-      const int d = rbf::skipGridDepthFor(tree, wanted);
+      const int d = rbf::skipGridDepthFor(tree, depths[k]);
       if (d < 1)
         continue;
-      std::vector<double> s, cpu;
+      std::vector<double> s, cpu, sparseCpu;
       rbf::Octree t = tree;
       for (int r = 0; r < reps; ++r)
       {
-        t.skipGrid.clear();
-        t.skipGridDepth = -1;
+        t = tree;
         const auto t0 = std::chrono::steady_clock::now();
         const double c0 = cpuSeconds();
         if (!rbf::computeSkipGrid(t, d))
           return 1;
         cpu.push_back(cpuSeconds() - c0);
         s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        const double c1 = cpuSeconds();
+        if (budgets[k] > 0.0)
+          rbf::sparsifySkipGrid(t, rbf::skipGridBudgetBytes(tree, budgets[k]));
+        sparseCpu.push_back(cpuSeconds() - c1);
       }
-      std::sort(s.begin(), s.end());
-      std::sort(cpu.begin(), cpu.end());
       const double gridMiB = t.skipGrid.size() * sizeof(uint16_t) / 1048576.0;
       const rbf::OctreeView v = t.view();
-      const size_t first = rbf::skipGridOffset(d), cells = rbf::skipGridOffset(d + 1) - first;
+      const int res = 1 << d;
       long invisible[3] = { 0, 0, 0 };
       const double fr[3] = { 0.05, 0.10, 0.20 };
-      for (size_t c = 0; c < cells; ++c)
-      {
-        uint32_t clo, chi;
-        rbf::skipGridCodes(v.skipGridWindow, t.skipGrid[first + c], &clo, &chi);
-        const float hi = v.boundLo + static_cast<float>(chi) * v.boundScale;
-        for (int k = 0; k < 3; ++k)
-          invisible[k] +=
-            hi < tree.info.valueMin + fr[k] * (tree.info.valueMax - tree.info.valueMin);
-      }
-      std::printf("| %s | %zu | %.2f | %d | %.3f | %.3f | %.2f | %.1f | %.1f / %.1f / %.1f %% |\n",
+      for (int z = 0; z < res; ++z)
+        for (int y = 0; y < res; ++y)
+          for (int x = 0; x < res; ++x)
+          {
+            const int c[3] = { x, y, z };
+            int from;
+            uint32_t clo, chi;
+            rbf::skipGridCodes(v.skipGridWindow, rbf::skipGridCell(v, d, c, &from), &clo, &chi);
+            const float hi = v.boundLo + static_cast<float>(chi) * v.boundScale;
+            for (int j = 0; j < 3; ++j)
+              invisible[j] +=
+                hi < tree.info.valueMin + fr[j] * (tree.info.valueMax - tree.info.valueMin);
+          }
+      const double cells = static_cast<double>(res) * res * res;
+      std::printf("| %s | %zu | %.2f | %d | %s | %d | %.3f | %.3f | %.4f | %.1f | %.2f | %.1f / "
+                  "%.1f / %.1f %% |\n",
         path.substr(path.find_last_of('/') + 1).c_str(), tree.nodes.size(), nodeMiB, d,
-        s[s.size() / 2], cpu[cpu.size() / 2], gridMiB, 100.0 * gridMiB / nodeMiB,
+        budgetName(budgets[k]).c_str(), t.skipGridSparse, median(s), median(cpu),
+        median(sparseCpu), 1024.0 * gridMiB, 100.0 * gridMiB / nodeMiB,
         100.0 * invisible[0] / cells, 100.0 * invisible[1] / cells, 100.0 * invisible[2] / cells);
       std::fflush(stdout);
       ++ran;
     }
   }
   if (!scene.empty() && ran > 0)
-    return replayScene(scene, files[0], depths, reps) ? 0 : 1;
+    return replayScene(scene, files[0], depths, budgets, reps) ? 0 : 1;
   return ran > 0 ? 0 : 1;
 }

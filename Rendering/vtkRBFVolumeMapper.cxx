@@ -58,6 +58,7 @@ struct vtkRBFVolumeMapper::Internals
   rbf::CudaRenderContext Gpu;      // this mapper's device octree and frame buffers
   bool TailsTried = false;         // ensureTails ran for this input (done or aborted)
   int GridDepthTried = 0;          // the SkipGridDepth ensureGrid last ran for (done or aborted)
+  double GridBudgetTried = -1.0;   // and the SkipGridBudget
   int Levels = 0;                  // Tree.levels(), once per input (it walks the nodes)
   bool OffLattice = false;         // compactOctreeNodes refused this input: 32-byte nodes
   rbfmapper::PieceClip Piece;      // the box this piece of a split volume renders
@@ -94,6 +95,7 @@ vtkRBFVolumeMapper::vtkRBFVolumeMapper()
   , UseSkipGrid(1)
   , ExactEvaluation(0)
   , SkipGridDepth(rbf::preferredSkipGridDepth)
+  , SkipGridBudget(rbf::preferredSkipGridBudget)
   , CompactDeviceNodes(0)
   , ShadingNormal(NORMAL_CENTRAL_DIFFERENCE)
   , LastRenderTime(0.0)
@@ -188,20 +190,30 @@ void ensureNodeForm(vtkRBFVolumeMapper* self, rbf::Octree& tree, bool& tailsTrie
 // The skip grid at the mapper's SkipGridDepth, once per input and depth (an abort leaves
 // the octree without it: the same image, slower); progress base..base + span. Called again
 // before each frame: SkipGridDepth may have changed since the input did.
-void ensureGrid(vtkRBFVolumeMapper* self, rbf::Octree& tree, int& tried, double base, double span)
+void ensureGrid(vtkRBFVolumeMapper* self, rbf::Octree& tree, int& tried, double& triedBudget,
+  double base, double span)
 {
   const int depth = self->GetSkipGridDepth();
-  if (tried == depth || self->GetAbortExecute())
+  const double budget = self->GetSkipGridBudget();
+  if ((tried == depth && triedBudget == budget) || self->GetAbortExecute())
   {
     return;
   }
+  if (tree.skipGridSparse > 0 && triedBudget != budget)
+  {
+    // A sparse grid cannot be made again under another budget: from the nodes it is.
+    tree.skipGrid.clear();
+    tree.skipGridDepth = -1;
+    tree.skipGridSparse = 0;
+  }
   tried = depth;
+  triedBudget = budget;
   rbf::BoundsControl bounds;
   bounds.progress = [self, base, span](double f) {
     self->UpdateProgress(base + span * f);
     return self->GetAbortExecute() != 0;
   };
-  if (!rbf::ensureSkipGrid(tree, depth, bounds))
+  if (!rbf::ensureRenderSkipGrid(tree, depth, budget, bounds))
   {
     vtkWarningWithObjectMacro(
       self, "skip grid aborted: empty-space skipping by the octree's node bounds only");
@@ -269,10 +281,11 @@ bool vtkRBFVolumeMapper::UpdateOctree(std::string* err)
   in.TailsTried = false;
   in.OffLattice = false;
   in.GridDepthTried = 0;
+  in.GridBudgetTried = -1.0;
   in.Levels = in.Tree.levels();
   const double span = tailsWanted(this->Backend, in.Levels) ? 0.6 : 0.0;
   ensureTails(this, in.Tree, in.Levels, in.TailsTried, span);
-  ensureGrid(this, in.Tree, in.GridDepthTried, span, 1.0 - span);
+  ensureGrid(this, in.Tree, in.GridDepthTried, in.GridBudgetTried, span, 1.0 - span);
   // An octree on the compact lattice (every default fit, every version-2 file) is rendered
   // from its 12-byte nodes and the 32-byte ones are freed (Docs/Rendering.md, "Render-time
   // memory"), but for CUDA frames without CompactDeviceNodes; any other octree keeps its
@@ -459,7 +472,7 @@ bool vtkRBFVolumeMapper::RenderFrame(vtkRenderer* ren, vtkVolume* vol, int width
   // Before the parameters: the frame's view of the octree points at the tails and the grid.
   ensureNodeForm(this, in.Tree, in.TailsTried, in.OffLattice);
   ensureTails(this, in.Tree, in.Levels, in.TailsTried, 1.0);
-  ensureGrid(this, in.Tree, in.GridDepthTried, 0.0, 1.0);
+  ensureGrid(this, in.Tree, in.GridDepthTried, in.GridBudgetTried, 0.0, 1.0);
   std::unique_ptr<rbf::RenderParams> params(new rbf::RenderParams);
   rbf::RenderParams& p = *params;
   if (!rbfmapper::buildParams(this, vol->GetProperty(), in.Tree, in.Piece, v, p, &err))
@@ -602,6 +615,7 @@ void vtkRBFVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "UseSkipGrid: " << (this->UseSkipGrid ? "On" : "Off") << "\n";
   os << indent << "ExactEvaluation: " << (this->ExactEvaluation ? "On" : "Off") << "\n";
   os << indent << "SkipGridDepth: " << this->SkipGridDepth << "\n";
+  os << indent << "SkipGridBudget: " << this->SkipGridBudget << "\n";
   os << indent << "CompactDeviceNodes: " << (this->CompactDeviceNodes ? "On" : "Off") << "\n";
   os << indent << "ShadingNormal: " << this->GetShadingNormalAsString() << "\n";
   os << indent << "SceneRecordDirectory: "

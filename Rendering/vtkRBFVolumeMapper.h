@@ -229,6 +229,21 @@ public:
 
   ///@{
   /**
+   * The most memory the skip grid may take, as a share of the node bytes the mapper holds
+   * (12 a node in compact form, 32 otherwise; rbf::sparsifySkipGrid). A grid larger than
+   * that keeps its coarse depths dense and, at its one to three finest depths, only the
+   * 8-cell blocks that narrow their parents' bounds the most; 0 keeps the dense grid
+   * whatever it takes. Never changes the image. Changing it remakes the grid before the
+   * next frame. Initial value is 0.075 (rbf::preferredSkipGridBudget: with the child-rank
+   * index, under 10 % of the compact node bytes at about the dense grid's CPU frame time;
+   * Docs/Rendering.md, "Skip grid depth and code width").
+   */
+  vtkSetClampMacro(SkipGridBudget, double, 0.0, 1.0);
+  vtkGetMacro(SkipGridBudget, double);
+  ///@}
+
+  ///@{
+  /**
    * Node form of the CUDA backend's frames for an octree on the compact lattice (every
    * default fit, every version-2 file). Off: the device holds the 32-byte nodes with their
    * precomputed terms and per-node tail bounds (about 68 bytes a node; the host keeps the
@@ -350,6 +365,7 @@ protected:
   vtkTypeBool UseSkipGrid;
   vtkTypeBool ExactEvaluation;
   int SkipGridDepth;
+  double SkipGridBudget;
   vtkTypeBool CompactDeviceNodes;
   int ShadingNormal;
   double LastRenderTime;

@@ -4,6 +4,7 @@
 #include "rbf/CudaDevice.h"
 #include "rbf/CudaLaunch.h"
 #include "rbf/Evaluate.h"
+#include "rbf/SparseSkipGrid.h"
 
 #include <cuda_runtime.h>
 
@@ -200,6 +201,7 @@ bool CudaOctreeBuffer::ensure(const OctreeView& host, uint64_t version, std::str
   this->View.tailScale = 0.0f;
   this->View.skipGrid = nullptr;
   this->View.skipGridDepth = -1;
+  this->View.skipGridSparse = 0;
   this->uploadTerms(host);
   this->uploadTails(host);
   this->uploadSkipGrid(host);
@@ -280,13 +282,15 @@ void CudaOctreeBuffer::uploadSkipGrid(const OctreeView& host)
   if (host.nodeCount == 0 || !host.skipGrid || host.skipGridDepth < 1 ||
     host.skipGridDepth > 10)
     return;
-  const std::size_t bytes = skipGridOffset(host.skipGridDepth + 1) * sizeof(uint16_t);
+  const std::size_t bytes =
+    skipGridWords(host.skipGrid, host.skipGridDepth, host.skipGridSparse) * sizeof(uint16_t);
   this->SkipGrid = uploadOptional(host.skipGrid, bytes);
   if (!this->SkipGrid)
     return;
   this->SkipGridBytes = bytes;
   this->View.skipGrid = static_cast<const uint16_t*>(this->SkipGrid);
   this->View.skipGridDepth = host.skipGridDepth;
+  this->View.skipGridSparse = host.skipGridSparse;
 }
 
 namespace

@@ -133,6 +133,7 @@ uint64_t nodeFingerprint(const OctreeView& v)
   mix(side, sizeof side);
   mix(&v.skipGridDepth, sizeof v.skipGridDepth);
   mix(&v.skipGridWindow, sizeof v.skipGridWindow);
+  mix(&v.skipGridSparse, sizeof v.skipGridSparse);
   if (v.nodes && v.nodeCount)
   {
     const uint32_t samples = v.nodeCount < 4096u ? v.nodeCount : 4096u;
@@ -185,6 +186,7 @@ bool renderImpl(const RenderParams& p, CudaOctreeBuffer& nodes, uint64_t version
   {
     d.tree.skipGrid = nullptr;
     d.tree.skipGridDepth = -1;
+    d.tree.skipGridSparse = 0;
   }
   d.depthLimit = nullptr;
   d.rgbaOut = nullptr;

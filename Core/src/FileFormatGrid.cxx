@@ -270,6 +270,7 @@ bool decodeSkipGridSection(const void* data, size_t size, Octree& tree, std::str
   tree.skipGrid.swap(grid);
   tree.skipGridDepth = static_cast<int32_t>(depth);
   tree.skipGridWindow = window;
+  tree.skipGridSparse = 0;
   tree.skipGridSection.assign(h, h + size);
   return true;
 }

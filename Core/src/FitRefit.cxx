@@ -603,6 +603,7 @@ bool refitOctree(const FitInput& input, Octree& tree, int iterations, std::strin
   out.tails.clear();
   out.skipGrid.clear();
   out.skipGridDepth = -1;
+  out.skipGridSparse = 0;
   out.info.results.rmsPercent = -1;
   out.info.results.maxPercent = -1;
   BoundsControl bounds;

@@ -430,6 +430,7 @@ bool computeConservativeBounds(Octree& tree, const BoundsControl& control)
   tree.tailScale = 0.0f;
   tree.skipGrid.clear();
   tree.skipGridDepth = -1;
+  tree.skipGridSparse = 0;
   if (control.progress)
     control.progress(1.0);
   return true;

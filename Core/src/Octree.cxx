@@ -2,6 +2,7 @@
 #include "rbf/Octree.h"
 
 #include "rbf/CompactNode.h"
+#include "rbf/SparseSkipGrid.h"
 
 #include <cfloat>
 #include <cmath>
@@ -79,10 +80,13 @@ OctreeView Octree::view() const
   v.childRank = packed ? compact.rank.data() : nullptr;
   v.compactTable = packed ? compact.table.data() : nullptr;
   const bool gridded = skipGridDepth >= 0 && skipGridDepth < 11 && skipGridDepth >= 1 &&
-    skipGrid.size() == skipGridOffset(skipGridDepth + 1) && skipGridWindowValid(skipGridWindow);
+    (skipGridSparse > 0 ? sparseSkipGridValid(skipGrid, skipGridDepth, skipGridSparse)
+                        : skipGrid.size() == skipGridOffset(skipGridDepth + 1)) &&
+    skipGridWindowValid(skipGridWindow);
   v.skipGrid = gridded ? skipGrid.data() : nullptr;
   v.skipGridDepth = gridded ? skipGridDepth : -1;
   v.skipGridWindow = gridded ? skipGridWindow : 0u;
+  v.skipGridSparse = gridded && skipGridSparse > 0 ? skipGridSparse : 0;
   return v;
 }
 
@@ -222,6 +226,13 @@ void Octree::truncateLevels(int maxLevels)
   if (tails.size() > keep)
     tails.resize(keep);
   // Grid d bounds every truncation at depth d or deeper: keep those at most maxLevels - 1.
+  if (skipGridSparse > 0 && skipGridDepth > maxLevels - 1)
+  {
+    // A sparse grid's depths are not a prefix of its buffer: renderers make it again.
+    skipGrid.clear();
+    skipGridDepth = -1;
+    skipGridSparse = 0;
+  }
   if (skipGridDepth > maxLevels - 1)
   {
     skipGridDepth = maxLevels - 1;

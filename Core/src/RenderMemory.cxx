@@ -4,6 +4,9 @@
 #include "rbf/Bounds.h"
 #include "rbf/CompactNode.h"
 #include "rbf/EvaluateCached.h"
+#include "rbf/SparseSkipGrid.h"
+
+#include <algorithm>
 
 namespace rbf
 {
@@ -25,7 +28,7 @@ bool renderNodesCompact(const Octree& tree)
   return compact::latticeProblem(tree).empty();
 }
 
-RenderMemory plannedRenderMemory(const Octree& tree, int gridDepth, bool tails)
+RenderMemory plannedRenderMemory(const Octree& tree, int gridDepth, bool tails, double gridBudget)
 {
   RenderMemory m;
   const std::size_t n = tree.nodeCount();
@@ -36,6 +39,14 @@ RenderMemory plannedRenderMemory(const Octree& tree, int gridDepth, bool tails)
   m.tails = tails && n > 0 ? (packed ? (n - 1) / 8 : n) * sizeof(uint32_t) : 0;
   const int d = gridDepth > 0 && n > 0 ? skipGridDepthFor(tree, gridDepth) : 0;
   m.skipGrid = d >= 1 ? skipGridOffset(d + 1) * sizeof(uint16_t) : 0;
+  if (d >= 1 && gridBudget > 0.0)
+  {
+    const std::size_t budget =
+      static_cast<std::size_t>(std::min(static_cast<double>(m.nodes) * gridBudget, 1e15));
+    const bool held = tree.skipGridDepth == d && tree.skipGridSparse == 0 &&
+      tree.skipGrid.size() == skipGridOffset(d + 1);
+    m.skipGrid = held ? sparseSkipGridBytes(tree, budget) : std::min(m.skipGrid, budget);
+  }
   return m;
 }
 

@@ -96,8 +96,11 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
     (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0) | (tails ? HasTails : 0);
   // The grid the frame skipped with, so a replay (the CUDA one above all) runs the same
   // jumps; without it the image is the same (skipping never changes it), the work is not.
-  const uint64_t grid =
-    p.tree.skipGrid && p.tree.nodeCount > 0 ? gridCells(p.tree.skipGridDepth) : 0;
+  // A sparse grid (a render form of the dense one) is left out: the replay skips by node
+  // bounds, the same image.
+  const uint64_t grid = p.tree.skipGrid && p.tree.nodeCount > 0 && p.tree.skipGridSparse == 0
+    ? gridCells(p.tree.skipGridDepth)
+    : 0;
   if (grid)
     h.flags |= HasSkipGrid8;
   RenderParams q = p;
@@ -109,6 +112,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
   q.tree.childRank = nullptr;
   q.tree.compactTable = nullptr;
   q.tree.skipGridDepth = grid ? p.tree.skipGridDepth : -1;
+  q.tree.skipGridSparse = 0;
   q.depthLimit = nullptr;
   q.rgbaOut = nullptr;
   q.rgba8Out = nullptr;
@@ -243,6 +247,7 @@ bool readSceneRecord(const std::string& path, SceneRecord& rec, std::string* err
   rec.params.tree.compact = nullptr;
   rec.params.tree.childRank = nullptr;
   rec.params.tree.compactTable = nullptr;
+  rec.params.tree.skipGridSparse = 0; // records hold dense grids (older ones: padding here)
   if (!grid) // recorded without (or before records kept it): a replay skips by node bounds
     rec.params.tree.skipGridDepth = -1;
   rec.nodes.resize(h.nodeCount);

@@ -419,6 +419,7 @@ bool computeSkipGrid(Octree& tree, int depth, const BoundsControl& control)
 {
   tree.skipGrid.clear();
   tree.skipGridDepth = -1;
+  tree.skipGridSparse = 0;
   const size_t count = tree.nodes.size();
   const int maxDepth = std::min(8, static_cast<int>(tree.info.log2N) - 1);
   if (count == 0 || depth < 1 || depth > maxDepth || !(tree.info.boundHi > tree.info.boundLo))

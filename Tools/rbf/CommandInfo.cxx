@@ -195,16 +195,29 @@ int infoMain(int argc, char** argv)
     const bool compact = rbf::renderNodesCompact(tree);
     const uint64_t packed =
       (sizeof(rbf::PackedNode) + sizeof(uint32_t)) * tree.nodes.size() + gpu.skipGrid;
-    std::printf("render memory: %.2f MiB host (nodes %.2f %s, skip %.2f at depth %d, tails %.2f; "
+    const bool sparse = cpu.skipGrid < rbf::skipGridOffset(rbf::defaultSkipGridDepth(tree) + 1) * 2;
+    std::printf("render memory: %.2f MiB host (nodes %.2f %s, skip %.2f at depth %d%s, tails %.2f; "
                 "%llu bytes); with the CUDA backend %.2f MiB host (%llu bytes)",
       cpu.octree() * mib, cpu.nodes * mib, compact ? "compact" : "32-byte", cpu.skipGrid * mib,
-      rbf::defaultSkipGridDepth(tree), cpu.tails * mib,
+      rbf::defaultSkipGridDepth(tree), sparse ? " sparse" : "", cpu.tails * mib,
       static_cast<unsigned long long>(cpu.octree()), (compact ? packed : gpu.octree()) * mib,
       static_cast<unsigned long long>(compact ? packed : gpu.octree()));
     if (compact)
       std::printf(", %.2f MiB with compact device nodes (%llu bytes)", gpu.octree() * mib,
         static_cast<unsigned long long>(gpu.octree()));
     std::printf("\n");
+    if (compact && !tree.nodes.empty())
+    {
+      // Skipping and traversal against the 12-byte nodes: the grid, the child-rank index
+      // (16 bytes per 64 nodes) and, for CUDA frames of compact nodes, the tail bounds.
+      const double n = static_cast<double>(tree.nodes.size()), node = 12.0 * n;
+      const double rank = 16.0 * static_cast<double>((tree.nodes.size() + 63) / 64);
+      std::printf("acceleration: %.1f %% of the compact node bytes (skip grid %.1f, child-rank "
+                  "index %.1f), %.1f %% with the tail bounds of compact CUDA frames\n",
+        100.0 * (static_cast<double>(cpu.skipGrid) + rank) / node,
+        100.0 * static_cast<double>(cpu.skipGrid) / node, 100.0 * rank / node,
+        100.0 * (static_cast<double>(gpu.skipGrid + gpu.tails) + rank) / node);
+    }
   }
   std::printf("RBFs per input sample: %.4g\n", samples ? double(tree.nodes.size()) / samples : 0.0);
   std::printf("fit: widths %s, threshold %g %% (%s), constant %s, blend %u, max levels %s\n",

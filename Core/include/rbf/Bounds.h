@@ -3,6 +3,7 @@
 
 #include "rbf/CompactNode.h"
 #include "rbf/Octree.h"
+#include "rbf/SparseSkipGrid.h"
 
 #include <functional>
 
@@ -150,6 +151,31 @@ inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control
 inline bool ensureSkipGrid(Octree& tree, const BoundsControl& control = BoundsControl())
 {
   return ensureSkipGrid(tree, defaultSkipGridDepth(tree), control);
+}
+
+/// The skip grid's share of the node bytes renderers keep it within unless told otherwise
+/// (vtkRBFVolumeMapper's SkipGridBudget; sparsifySkipGrid): the grid, the child-rank index
+/// and the 8-bit tail bounds of compact views stay within 10 % of the node bytes, at the CPU
+/// frame time of the dense grid (Docs/Rendering.md, "Skip grid depth and code width").
+constexpr double preferredSkipGridBudget = 0.075;
+
+/**
+ * The grid a renderer keeps: a grid of depth skipGridDepthFor(tree, depth) (ensureSkipGrid;
+ * a sparse one of that depth is kept as it is), made sparse within `budget` times the node
+ * bytes (sparsifySkipGrid, skipGridBudgetBytes; <= 0: dense, whatever it takes). A caller
+ * that changes the budget clears the grid first.
+ */
+inline bool ensureRenderSkipGrid(
+  Octree& tree, int depth, double budget, const BoundsControl& control = BoundsControl())
+{
+  const int d = skipGridDepthFor(tree, depth);
+  if (d >= 1 && tree.skipGridDepth == d && tree.skipGridSparse > 0)
+    return true;
+  if (!ensureSkipGrid(tree, depth, control))
+    return false;
+  if (budget > 0.0)
+    sparsifySkipGrid(tree, skipGridBudgetBytes(tree, budget));
+  return true;
 }
 
 } // namespace rbf

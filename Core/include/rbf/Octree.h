@@ -45,6 +45,11 @@ struct OctreeView
   /// is returned.
   const uint32_t* tails;
   float tailScale;
+  /// How many of the finest skip-grid depths are sparse (SparseSkipGrid.h,
+  /// rbf::sparsifySkipGrid): 0 = every depth dense, as below; else depths
+  /// skipGridDepth - skipGridSparse + 1 .. skipGridDepth keep 8-cell blocks only where they
+  /// tighten their parent's bound, and a cell without one reads its parent's.
+  int32_t skipGridSparse = 0;
   /// Optional: dense grids of conservative bounds of F, one per depth d = 1..skipGridDepth
   /// (a pyramid, depth 1 first: grid d starts at skipGridOffset(d)), one cell per cell of
   /// depth d (x fastest), as two 8-bit codes (lo | hi << 8, 2 bytes a cell) of the node
@@ -242,10 +247,13 @@ public:
   float tailScale = 0.0f;
   /// OctreeView::skipGrid (computeSkipGrid, which renderers call; empty after a fit or a
   /// read, cleared with the node bounds); used by view() only while it has
-  /// skipGridOffset(skipGridDepth + 1) cells.
+  /// skipGridOffset(skipGridDepth + 1) cells, or the sparse form's words (skipGridSparse).
   std::vector<uint16_t> skipGrid;
   int32_t skipGridDepth = -1;
   uint32_t skipGridWindow = 0; // OctreeView::skipGridWindow
+  /// OctreeView::skipGridSparse: > 0 once sparsifySkipGrid made skipGrid sparse (a render
+  /// form: the file's section and hasSkipGrid take the dense pyramid only).
+  int32_t skipGridSparse = 0;
   /// The .rbf file's skip-grid section that skipGrid was read from or last packed into
   /// (packSkipGrid, rbf/FileFormat.h); written again byte for byte while it still holds this
   /// grid for these nodes, so a read file re-serialises to the same bytes.

@@ -7,6 +7,7 @@
 
 #include "rbf/Descent.h"
 #include "rbf/RenderParams.h"
+#include "rbf/SparseSkipGrid.h"
 
 #include <type_traits>
 
@@ -166,14 +167,17 @@ RBF_HOSTDEV RBF_INLINE int skippableCell(const OctreeView& tree, Vec3 u, int cel
   return -1;
 }
 
-/// Whether cell c of the skip grid of depth d (1..tree.skipGridDepth) is skippable by pred.
+/// Whether cell c of the skip grid of depth d (1..tree.skipGridDepth) is skippable by pred;
+/// *from (optional): the depth whose cell held the bound (skipGridCell: coarser where a
+/// sparse depth kept no block there).
 template <typename Pred>
 RBF_HOSTDEV RBF_INLINE bool gridCellSkippable(
-  const OctreeView& tree, int d, const int c[3], Pred pred)
+  const OctreeView& tree, int d, const int c[3], Pred pred, int* from = nullptr)
 {
-  const int res = 1 << d;
-  const uint32_t q =
-    tree.skipGrid[skipGridOffset(d) + (static_cast<size_t>(c[2]) * res + c[1]) * res + c[0]];
+  int at;
+  const uint32_t q = skipGridCell(tree, d, c, &at);
+  if (from)
+    *from = at;
   uint32_t cl, ch; // node codes, dequantised as nodeBounds does
   skipGridCodes(tree.skipGridWindow, q, &cl, &ch);
   const float lo = tree.boundLo + static_cast<float>(cl) * tree.boundScale;
@@ -188,13 +192,13 @@ RBF_HOSTDEV RBF_INLINE bool gridCellSkippable(
  */
 template <typename Pred>
 RBF_HOSTDEV RBF_INLINE bool gridSkippable(
-  const OctreeView& tree, int d, Vec3 u, int cell[3], Pred pred)
+  const OctreeView& tree, int d, Vec3 u, int cell[3], Pred pred, int* from = nullptr)
 {
   const int res = 1 << d;
   const float pu[3] = { clamp01(u.x), clamp01(u.y), clamp01(u.z) };
   for (int a = 0; a < 3; ++a)
     cell[a] = cellIndex(pu[a], res);
-  return gridCellSkippable(tree, d, cell, pred);
+  return gridCellSkippable(tree, d, cell, pred, from);
 }
 
 /// Distance to the exit of u's cell in the skip grid of depth d = min(the sample's level,
@@ -209,22 +213,27 @@ RBF_HOSTDEV RBF_INLINE float gridJump(const RenderParams& p, Vec3 u, Vec3 dir, f
     return -1.0f;
   const int level = sampleLevel(p, t, tEntry, depthMax);
   const int g = level < p.tree.skipGridDepth ? level : p.tree.skipGridDepth;
-  int cell[3];
-  if (g < 1 || !gridSkippable(p.tree, g, u, cell, pred))
+  int cell[3], from = g;
+  if (g < 1 || !gridSkippable(p.tree, g, u, cell, pred, &from))
     return -1.0f;
   // Climb to the coarsest skippable cell on u's path: air inside a shallow leaf is one
   // jump, not one per finest cell (every grid holds for levels >= its depth, and a coarser
-  // cell's exit is never nearer).
-  int d = g;
+  // cell's exit is never nearer). A sparse grid's bound that came from a coarser depth is
+  // that depth's cell: the climb starts there.
+  int d = from;
+  cell[0] >>= g - from;
+  cell[1] >>= g - from;
+  cell[2] >>= g - from;
   while (d > 1)
   {
     const int c[3] = { cell[0] >> 1, cell[1] >> 1, cell[2] >> 1 };
-    if (!gridCellSkippable(p.tree, d - 1, c, pred))
+    int up = d - 1;
+    if (!gridCellSkippable(p.tree, d - 1, c, pred, &up))
       break;
-    cell[0] = c[0];
-    cell[1] = c[1];
-    cell[2] = c[2];
-    --d;
+    cell[0] = c[0] >> (d - 1 - up);
+    cell[1] = c[1] >> (d - 1 - up);
+    cell[2] = c[2] >> (d - 1 - up);
+    d = up;
   }
   const float te = t + cellExit(u, dir, cell, d);
   return sampleLevel(p, te, tEntry, depthMax) >= d ? te : -1.0f;

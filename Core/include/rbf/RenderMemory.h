@@ -4,6 +4,7 @@
 // device side is rbf::CudaRenderContext::deviceBytes() (RenderContext.h).
 #pragma once
 
+#include "rbf/Bounds.h"
 #include "rbf/Octree.h"
 
 #include <cstddef>
@@ -19,7 +20,7 @@ struct RenderMemory
   std::size_t nodes = 0;
   /// Tail bounds (computeTailBounds): 4 bytes a node, 4 a subdivided node in compact form.
   std::size_t tails = 0;
-  std::size_t skipGrid = 0; // the skip-grid pyramid (2 bytes a cell; computeSkipGrid)
+  std::size_t skipGrid = 0; // the skip grid (computeSkipGrid; sparse: sparsifySkipGrid)
   std::size_t frame = 0;    // per-frame buffers of the caller (image, depth), 0 if none
   /// Nodes and acceleration structures: what the renderer needs for the octree itself.
   std::size_t octree() const { return this->nodes + this->tails + this->skipGrid; }
@@ -33,10 +34,13 @@ RenderMemory renderMemory(const Octree& tree);
  * What a renderer will hold for tree once it has made its structures, without making them:
  * the nodes in the form it renders from (compact where the octree lies on the compact
  * lattice, renderNodesCompact), the skip grid at skipGridDepthFor(tree, gridDepth) (0: none)
+ * within gridBudget of the node bytes (ensureRenderSkipGrid: exact where tree holds the
+ * dense grid of that depth, e.g. a file's; else the budget, an upper bound)
  * and, when `tails`, the tail bounds (the CUDA backend, or octrees deeper than the CPU's
  * descent cache; tailBoundsWanted). frame = 0.
  */
-RenderMemory plannedRenderMemory(const Octree& tree, int gridDepth, bool tails);
+RenderMemory plannedRenderMemory(
+  const Octree& tree, int gridDepth, bool tails, double gridBudget = preferredSkipGridBudget);
 
 /// Whether renderers hold tree's nodes in compact form (compactOctreeNodes): the octree is
 /// already compact, or it lies on the compact lattice (compact::latticeProblem empty).
