@@ -133,8 +133,8 @@ void loadTable(const std::string& path, int reps)
     std::printf("a pass failed: %s\n", err.c_str());
 }
 
-bool replayScene(const std::string& path, const std::string& rbfPath, const std::vector<int>& depths,
-  const std::vector<double>& budgets, int reps)
+bool replayScene(const std::string& path, const std::string& rbfPath,
+  const std::vector<int>& depths, const std::vector<double>& budgets, int reps)
 {
   rbf::SceneRecord rec;
   rbf::Octree tree;
@@ -339,9 +339,9 @@ int main(int argc, char** argv)
       std::printf("| %s | %zu | %.2f | %d | %s | %d | %.3f | %.3f | %.4f | %.1f | %.2f | %.1f / "
                   "%.1f / %.1f %% |\n",
         path.substr(path.find_last_of('/') + 1).c_str(), tree.nodes.size(), nodeMiB, d,
-        budgetName(budgets[k]).c_str(), t.skipGridSparse, median(s), median(cpu),
-        median(sparseCpu), 1024.0 * gridMiB, 100.0 * gridMiB / nodeMiB,
-        100.0 * invisible[0] / cells, 100.0 * invisible[1] / cells, 100.0 * invisible[2] / cells);
+        budgetName(budgets[k]).c_str(), t.skipGridSparse, median(s), median(cpu), median(sparseCpu),
+        1024.0 * gridMiB, 100.0 * gridMiB / nodeMiB, 100.0 * invisible[0] / cells,
+        100.0 * invisible[1] / cells, 100.0 * invisible[2] / cells);
       std::fflush(stdout);
       ++ran;
     }

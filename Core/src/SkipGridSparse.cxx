@@ -36,21 +36,27 @@ uint16_t meet(uint16_t a, uint16_t b)
   return lo <= hi ? static_cast<uint16_t>(lo | (hi << 8)) : a;
 }
 
-struct Block
+// A block's lo codes count at this share of its hi codes' narrowing: they let a ray jump cells
+// above an isovalue or a visible range that ends below the data's top, which transfer
+// functions starting above the air never do.
+constexpr double LoWeight = 0.25;
+
+/// One choice of 8 bytes: a block's hi codes, or its lo codes (which need the hi codes too).
+struct Item
 {
-  double gain; // volume-weighted narrowing of its eight cells' hi codes against the parent's
-  int depth;   // of its cells
+  double gain;     // volume-weighted narrowing of the eight cells' codes against the parent's
+  int depth;       // of its cells
   uint32_t parent; // linear index of the parent cell in depth - 1
+  bool lo;
 };
 
-/// What a dense grid becomes: the tightened pyramid, every block's gain, and the chosen
-/// split (dense depths, kept blocks).
+/// What a dense grid becomes: the tightened pyramid, the split (dense depths) and, per sparse
+/// depth and parent cell, what its block keeps (0 nothing, 1 hi codes, 2 both).
 struct Plan
 {
   std::vector<uint16_t> tight; // the dense pyramid, each cell met with its ancestors
-  std::vector<Block> blocks;   // depths 2..D, by gain (highest first)
   int dense = 0;               // 0: keep the dense grid
-  size_t keep = 0;             // blocks kept (the first `keep` of depth > dense, by gain)
+  std::vector<std::vector<uint8_t>> keep;
   size_t bytes = 0;
 };
 
@@ -60,6 +66,42 @@ size_t fixedBytes(int depth, int dense)
   for (int d = dense + 1; d <= depth; ++d)
     words += sparseGridIndexWords(d);
   return 2 * words;
+}
+
+/// The items by gain (highest first) of every block of depths 2..D of t.
+std::vector<Item> itemsOf(const std::vector<uint16_t>& t, int D)
+{
+  std::vector<Item> items;
+  for (int d = 2; d <= D; ++d)
+  {
+    const uint32_t pr = 1u << (d - 1);
+    const double volume = std::ldexp(1.0, -3 * d);
+    for (uint32_t z = 0; z < pr; ++z)
+      for (uint32_t y = 0; y < pr; ++y)
+        for (uint32_t x = 0; x < pr; ++x)
+        {
+          const uint16_t pq = t[cellOf(d - 1, x, y, z)];
+          const uint32_t ph = pq >> 8, pl = pq & 0xFFu;
+          uint32_t low = 0, all = 0, rise = 0;
+          for (uint32_t c = 0; c < 8; ++c)
+          {
+            const uint16_t q =
+              t[cellOf(d, 2 * x + (c & 1), 2 * y + ((c >> 1) & 1), 2 * z + (c >> 2))];
+            const uint32_t ch = q >> 8;
+            low += std::min(ph, GainCeiling) - std::min(ch, GainCeiling);
+            all += ph - ch;
+            rise += (q & 0xFFu) - pl;
+          }
+          const uint32_t parent = (z * pr + y) * pr + x;
+          if (all > 0 || rise > 0)
+            items.push_back({ volume * (low + all / 256.0), d, parent, false });
+          if (rise > 0)
+            items.push_back({ volume * LoWeight * rise, d, parent, true });
+        }
+  }
+  std::stable_sort(
+    items.begin(), items.end(), [](const Item& a, const Item& b) { return a.gain > b.gain; });
+  return items;
 }
 
 bool planSparse(const Octree& tree, size_t budget, Plan& plan)
@@ -83,60 +125,42 @@ bool planSparse(const Octree& tree, size_t budget, Plan& plan)
   }
   if (budget >= plan.bytes)
     return true; // fits dense
-  for (int d = 2; d <= D; ++d)
-  {
-    const uint32_t pr = 1u << (d - 1);
-    const double volume = std::ldexp(1.0, -3 * d);
-    for (uint32_t z = 0; z < pr; ++z)
-      for (uint32_t y = 0; y < pr; ++y)
-        for (uint32_t x = 0; x < pr; ++x)
-        {
-          const uint32_t ph = t[cellOf(d - 1, x, y, z)] >> 8;
-          uint32_t low = 0, all = 0;
-          for (uint32_t c = 0; c < 8; ++c)
-          {
-            const uint32_t ch =
-              t[cellOf(d, 2 * x + (c & 1), 2 * y + ((c >> 1) & 1), 2 * z + (c >> 2))] >> 8;
-            low += std::min(ph, GainCeiling) - std::min(ch, GainCeiling);
-            all += ph - ch;
-          }
-          if (all > 0)
-            plan.blocks.push_back({ volume * (low + all / 256.0), d, (z * pr + y) * pr + x });
-        }
-  }
-  std::stable_sort(plan.blocks.begin(), plan.blocks.end(),
-    [](const Block& a, const Block& b) { return a.gain > b.gain; });
+  const std::vector<Item> items = itemsOf(t, D);
   // The split with the most gain within the budget: dense depths keep all their blocks'.
   double best = -1.0;
-  for (int dense = std::max(1, D - MaxSparseGridDepths); dense < D; ++dense)
+  const int coarsest = std::max(1, D - MaxSparseGridDepths);
+  for (int dense = coarsest; dense < D; ++dense)
   {
     const size_t fixed = fixedBytes(D, dense);
-    if (fixed > budget)
+    if (fixed > budget && dense > coarsest)
       continue;
-    const size_t room = (budget - fixed) / (2 * SparseBlockWords);
+    std::vector<std::vector<uint8_t>> keep(D + 1);
+    for (int d = dense + 1; d <= D; ++d)
+      keep[d].assign(size_t(1) << (3 * (d - 1)), 0);
+    size_t used = fixed;
     double gain = 0.0;
-    size_t kept = 0;
-    for (const Block& b : plan.blocks)
-      if (b.depth <= dense)
-        gain += b.gain;
-      else if (kept < room)
+    for (const Item& it : items)
+    {
+      if (it.depth <= dense)
       {
-        gain += b.gain;
-        ++kept;
+        gain += it.gain;
+        continue;
       }
+      uint8_t& k = keep[it.depth][it.parent];
+      const size_t cost = 2 * SparseBlockWords * (it.lo ? (k == 0 ? 2 : 1) : (k == 0 ? 1 : 0));
+      if (cost == 0 || used + cost > budget)
+        continue;
+      used += cost;
+      gain += it.gain;
+      k = it.lo ? 2 : std::max<uint8_t>(k, 1);
+    }
     if (gain > best)
     {
       best = gain;
       plan.dense = dense;
-      plan.keep = kept;
-      plan.bytes = fixed + 2 * SparseBlockWords * kept;
+      plan.keep.swap(keep);
+      plan.bytes = used;
     }
-  }
-  if (plan.dense == 0) // not even the index fits: the coarsest sparse split, no blocks
-  {
-    plan.dense = std::max(1, D - MaxSparseGridDepths);
-    plan.keep = 0;
-    plan.bytes = fixedBytes(D, plan.dense);
   }
   return true;
 }
@@ -156,20 +180,21 @@ bool sparseSkipGridValid(const std::vector<uint16_t>& grid, int depth, int spars
     const size_t words = sparseGridIndexWords(d);
     if (sparseGridStart(grid.data(), dense, d) != start || grid.size() < start + words)
       return false;
-    // Each group's count of earlier blocks must be the running sum of the masks, and no mask
-    // may name a parent past the depth's cells.
+    // Each group's offset must be the running sum of its blocks' words, lo codes only in kept
+    // blocks, and no mask may name a parent past the depth's cells.
     const uint64_t parents = uint64_t(1) << (3 * (d - 1));
-    uint32_t before = 0;
-    for (size_t g = start; g < start + words; g += 4)
+    uint64_t before = 0;
+    for (size_t g = start; g < start + words; g += 6)
     {
-      const uint32_t mask = grid[g] | (static_cast<uint32_t>(grid[g + 1]) << 16);
-      const uint64_t first = 32 * ((g - start) / 4);
-      if ((grid[g + 2] | (static_cast<uint32_t>(grid[g + 3]) << 16)) != before ||
-        (parents - first < 32 && (mask >> (parents - first)) != 0))
+      const uint32_t kept = sparseGridWord32(grid.data(), g);
+      const uint32_t full = sparseGridWord32(grid.data(), g + 2);
+      const uint64_t first = 32 * ((g - start) / 6);
+      if (sparseGridWord32(grid.data(), g + 4) != before || (full & ~kept) != 0 ||
+        (parents - first < 32 && (kept >> (parents - first)) != 0))
         return false;
-      before += static_cast<uint32_t>(popcount64(mask));
+      before += SparseBlockWords * static_cast<uint64_t>(popcount64(kept) + popcount64(full));
     }
-    start += words + SparseBlockWords * static_cast<size_t>(before);
+    start += words + before;
     if (grid.size() < start)
       return false;
   }
@@ -198,51 +223,51 @@ bool sparsifySkipGrid(Octree& tree, std::size_t budgetBytes)
   const int D = tree.skipGridDepth;
   if (plan.dense == 0)
     return false; // fits dense: kept as it is (and as the file's section holds it)
-  // Kept blocks, per depth, as a mask over the parents.
-  std::vector<std::vector<uint32_t>> masks(D + 1);
-  for (int d = plan.dense + 1; d <= D; ++d)
-    masks[d].assign((size_t(1) << (3 * (d - 1))) / 32 + 1, 0u);
-  size_t kept = 0;
-  for (const Block& b : plan.blocks)
-    if (b.depth > plan.dense && kept < plan.keep)
-    {
-      masks[b.depth][b.parent >> 5] |= 1u << (b.parent & 31u);
-      ++kept;
-    }
-  std::vector<uint16_t> out(plan.tight.begin(), plan.tight.begin() + skipGridOffset(plan.dense + 1));
+  std::vector<uint16_t> out(
+    plan.tight.begin(), plan.tight.begin() + skipGridOffset(plan.dense + 1));
   out.reserve(plan.bytes / 2);
   const size_t header = out.size();
   out.resize(header + 2 * static_cast<size_t>(D - plan.dense), 0);
+  auto put32 = [&](uint32_t v)
+  {
+    out.push_back(static_cast<uint16_t>(v & 0xFFFFu));
+    out.push_back(static_cast<uint16_t>(v >> 16));
+  };
   for (int d = plan.dense + 1; d <= D; ++d)
   {
     const size_t start = out.size(), h = header + 2 * static_cast<size_t>(d - plan.dense - 1);
     out[h] = static_cast<uint16_t>(start & 0xFFFFu);
     out[h + 1] = static_cast<uint16_t>(start >> 16);
-    const uint32_t pr = 1u << (d - 1);
-    const size_t groups = sparseGridIndexWords(d) / 4;
+    const std::vector<uint8_t>& keep = plan.keep[d];
+    const uint32_t pr = 1u << (d - 1), parents = pr * pr * pr;
     uint32_t before = 0;
-    for (size_t g = 0; g < groups; ++g)
+    for (uint32_t g = 0; g < (parents + 31) / 32; ++g)
     {
-      const uint32_t m = masks[d][g];
-      out.push_back(static_cast<uint16_t>(m & 0xFFFFu));
-      out.push_back(static_cast<uint16_t>(m >> 16));
-      out.push_back(static_cast<uint16_t>(before & 0xFFFFu));
-      out.push_back(static_cast<uint16_t>(before >> 16));
-      before += static_cast<uint32_t>(popcount64(m));
+      uint32_t kept = 0, full = 0;
+      for (uint32_t i = 0; i < 32 && 32 * g + i < parents; ++i)
+      {
+        kept |= (keep[32 * g + i] != 0 ? 1u : 0u) << i;
+        full |= (keep[32 * g + i] == 2 ? 1u : 0u) << i;
+      }
+      put32(kept);
+      put32(full);
+      put32(before);
+      before += static_cast<uint32_t>(SparseBlockWords * (popcount64(kept) + popcount64(full)));
     }
-    for (uint32_t p = 0; p < pr * pr * pr; ++p)
+    for (uint32_t p = 0; p < parents; ++p)
     {
-      if (!((masks[d][p >> 5] >> (p & 31u)) & 1u))
+      if (!keep[p])
         continue;
       const uint32_t x = p % pr, y = (p / pr) % pr, z = p / (pr * pr);
-      for (uint32_t c = 0; c < 8; c += 2)
-      {
-        const uint32_t a =
-          plan.tight[cellOf(d, 2 * x + (c & 1), 2 * y + ((c >> 1) & 1), 2 * z + (c >> 2))] >> 8;
-        const uint32_t b =
-          plan.tight[cellOf(d, 2 * x + 1, 2 * y + ((c >> 1) & 1), 2 * z + (c >> 2))] >> 8;
-        out.push_back(static_cast<uint16_t>(a | (b << 8)));
-      }
+      for (int part = 0; part < (keep[p] == 2 ? 2 : 1); ++part)
+        for (uint32_t c = 0; c < 8; c += 2)
+        {
+          const uint16_t a = plan.tight[cellOf(d, 2 * x, 2 * y + ((c >> 1) & 1), 2 * z + (c >> 2))];
+          const uint16_t b =
+            plan.tight[cellOf(d, 2 * x + 1, 2 * y + ((c >> 1) & 1), 2 * z + (c >> 2))];
+          out.push_back(part == 0 ? static_cast<uint16_t>((a >> 8) | (b & 0xFF00u))
+                                  : static_cast<uint16_t>((a & 0xFFu) | ((b & 0xFFu) << 8)));
+        }
     }
   }
   tree.skipGrid.swap(out);

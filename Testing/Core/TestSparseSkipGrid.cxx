@@ -2,8 +2,8 @@
 // rbf::sparsifySkipGrid (the skip grid's sparse form, SparseSkipGrid.h):
 //  1. conservative against exact evaluation: on random hand-built octrees and a real fit,
 //     for budgets from nothing (the index only) to all blocks, every cell of every depth,
-//     read as the ray caster reads it (gridCellSkippable), holds F at its 2^3 corners (a hair inside) inside
-//     it for 1-, 4- and 8-sample blending truncated at the cell's depth and in full;
+//     read as the ray caster reads it (gridCellSkippable), holds F at its 2^3 corners (a hair
+//     inside) inside it for 1-, 4- and 8-sample blending truncated at the cell's depth and in full;
 //  2. against the dense grid: each cell's sparse bound contains the intersection of the
 //     dense bounds of the cell and its ancestors (each of which holds, core.TestSkipGrid),
 //     its hi code is that intersection's wherever its block was kept, and with room for
@@ -42,11 +42,13 @@ struct Bound
 Bound cellBound(const rbf::OctreeView& v, int d, const int c[3])
 {
   Bound b{ 0.0f, 0.0f };
-  rbf::detail::gridCellSkippable(v, d, c, [&](float lo, float hi) {
-    b.lo = lo;
-    b.hi = hi;
-    return false;
-  });
+  rbf::detail::gridCellSkippable(v, d, c,
+    [&](float lo, float hi)
+    {
+      b.lo = lo;
+      b.hi = hi;
+      return false;
+    });
   return b;
 }
 
@@ -83,11 +85,15 @@ long checkSparse(const rbf::Octree& t, const rbf::Octree& s, bool allKept, long*
           const int c[3] = { x, y, z };
           int from = 0;
           const uint32_t q = rbf::skipGridCell(v, d, c, &from);
+          const long was = bad;
           bad += (q & 0xFFu) > lo || (q >> 8) < hi || from < 1 || from > d;
           if (from == d && d > v.skipGridDepth - v.skipGridSparse)
             bad += (q >> 8) != hi; // a kept block: the met hi code
           if (allKept && d == v.skipGridDepth && (q >> 8) != hi)
             ++bad;
+          if (bad > was && bad < 5)
+            std::printf("  depth %d cell (%d %d %d): codes %u..%u from depth %d, met %u..%u%s\n", d,
+              x, y, z, q & 0xFFu, q >> 8, from, lo, hi, allKept ? " (all kept)" : "");
           const Bound b = cellBound(v, d, c);
           for (int k = 0; k < n * n * n; ++k)
           {
@@ -133,7 +139,8 @@ std::vector<uint8_t> renderImage(const rbf::Octree& t, int mode, double rampFrom
                up[3] = { 0, 1, 0 };
   RBF_CHECK(rbf::setLookAtCamera(p, t, eye, focal, up, 30, false, 1.0, 1.0, 10 * n, 48, 40));
   const double lo = t.info.valueMin, hi = t.info.valueMax, from = lo + rampFrom * (hi - lo);
-  rbf::fillTransferTable(p.tf, lo, hi, { { lo, 0, 0, 0 }, { from, 0.2, 0.4, 0.6 }, { hi, 1, 1, 1 } },
+  rbf::fillTransferTable(p.tf, lo, hi,
+    { { lo, 0, 0, 0 }, { from, 0.2, 0.4, 0.6 }, { hi, 1, 1, 1 } },
     { { lo, 0.0 }, { from, 0.0 }, { hi, 0.5 } });
   p.blendMode = static_cast<rbf::BlendMode>(mode);
   p.blend = 4;
@@ -184,7 +191,7 @@ int main()
         RBF_CHECK(rbf::renderMemory(s).skipGrid == planned);
         // Within the budget, unless even the index does not fit (then the index alone).
         RBF_CHECK(planned <= budget || budget < planned / 2 + 64 || budget == 0);
-        bad += checkSparse(t, s, budget == budgets(t).back() && planned < budget, &checked);
+        bad += checkSparse(t, s, budget == budgets(t).back() && planned + 16 <= budget, &checked);
         ++sparseGrids;
       }
       rbf::Octree d = t;
@@ -217,8 +224,8 @@ int main()
         }
       }
     }
-    std::printf("images: %ld of %ld sparse-grid frames differ from the dense grid's\n", differ,
-      frames);
+    std::printf(
+      "images: %ld of %ld sparse-grid frames differ from the dense grid's\n", differ, frames);
     RBF_CHECK(differ == 0 && frames >= 30);
   }
 
@@ -228,8 +235,7 @@ int main()
     RBF_CHECK(rbf::ensureSkipGrid(t));
     const size_t budget = rbf::skipGridBudgetBytes(t, 0.02);
     RBF_CHECK(budget > 0 && budget < 2 * t.skipGrid.size());
-    const rbf::RenderMemory planned =
-      rbf::plannedRenderMemory(t, t.skipGridDepth, false, 0.02);
+    const rbf::RenderMemory planned = rbf::plannedRenderMemory(t, t.skipGridDepth, false, 0.02);
     rbf::Octree s = t;
     RBF_CHECK(rbf::ensureRenderSkipGrid(s, t.skipGridDepth, 0.02) && s.skipGridSparse > 0);
     RBF_CHECK(planned.skipGrid == rbf::renderMemory(s).skipGrid);
@@ -238,7 +244,8 @@ int main()
     RBF_CHECK(!rbf::hasSkipGrid(s)); // the file's section takes the dense grid only
     // A corrupt index: no grid in the view (skipping by node bounds), never a bad read.
     rbf::Octree c = s;
-    c.skipGrid[rbf::skipGridOffset(c.skipGridDepth - c.skipGridSparse + 1) + 2 * c.skipGridSparse + 2] ^= 1;
+    c.skipGrid[rbf::skipGridOffset(c.skipGridDepth - c.skipGridSparse + 1) + 2 * c.skipGridSparse +
+      2] ^= 1;
     RBF_CHECK(c.view().skipGrid == nullptr && c.view().skipGridSparse == 0);
     c = s;
     c.skipGrid.pop_back();

@@ -18,18 +18,20 @@
 namespace rbf
 {
 
-/// The index of a sparse depth d: per 32 cells of depth d - 1, four 16-bit words: the mask of
-/// the cells whose blocks are kept (low, high half) and the blocks kept before the group (low,
-/// high half). 16-bit words keep every load aligned in the uint16_t buffer on the device.
+/// The index of a sparse depth d: per 32 cells of depth d - 1, six 16-bit words: the mask of
+/// the cells whose blocks are kept, the mask of those whose blocks carry lo codes too (each
+/// low half, high half) and the words of the group's blocks before it (low, high half).
+/// 16-bit words keep every load aligned in the uint16_t buffer on the device.
 RBF_HOSTDEV RBF_INLINE size_t sparseGridIndexWords(int d)
 {
-  return 4 * (((static_cast<size_t>(1) << (3 * (d - 1))) + 31) / 32);
+  return 6 * (((static_cast<size_t>(1) << (3 * (d - 1))) + 31) / 32);
 }
 
 /// A kept block: the eight cells' 8-bit hi codes (cell k = x | y << 1 | z << 2 in byte k),
-/// four words. Their lo codes are the dense ancestor's: transfer functions start above the
-/// air, so the hi code is what lets a ray jump a cell; the lo code only lets it jump a cell
-/// above the visible range, which the dense depths still bound.
+/// four words, and where the block carries them, their lo codes, four more. Without, a cell's
+/// lo code is its dense ancestor's: transfer functions start above the air, so the hi code is
+/// what lets a ray jump most cells; the lo code lets it jump those above the visible range
+/// or an isovalue, where that narrows enough to pay.
 constexpr size_t SparseBlockWords = 4;
 
 /// Where the sparse depth d (denseDepth < d) starts in the grid buffer: the header after the
@@ -40,13 +42,20 @@ RBF_HOSTDEV RBF_INLINE size_t sparseGridStart(const uint16_t* grid, int denseDep
   return grid[h] | (static_cast<size_t>(grid[h + 1]) << 16);
 }
 
-/// Blocks kept at the sparse depth d whose index starts at `start`.
-RBF_HOSTDEV RBF_INLINE uint32_t sparseGridBlocks(const uint16_t* grid, size_t start, int d)
+/// The 32-bit value of words w, w + 1 (low half first).
+RBF_HOSTDEV RBF_INLINE uint32_t sparseGridWord32(const uint16_t* grid, size_t w)
 {
-  const size_t last = start + sparseGridIndexWords(d) - 4;
-  const uint32_t mask = grid[last] | (static_cast<uint32_t>(grid[last + 1]) << 16);
-  const uint32_t before = grid[last + 2] | (static_cast<uint32_t>(grid[last + 3]) << 16);
-  return before + static_cast<uint32_t>(popcount64(mask));
+  return grid[w] | (static_cast<uint32_t>(grid[w + 1]) << 16);
+}
+
+/// Block words of the sparse depth d whose index starts at `start`.
+RBF_HOSTDEV RBF_INLINE size_t sparseGridBlockWords(const uint16_t* grid, size_t start, int d)
+{
+  const size_t last = start + sparseGridIndexWords(d) - 6;
+  return sparseGridWord32(grid, last + 4) +
+    SparseBlockWords *
+    static_cast<size_t>(
+      popcount64(sparseGridWord32(grid, last)) + popcount64(sparseGridWord32(grid, last + 2)));
 }
 
 /// Words (2 bytes each) of a grid buffer of finest depth `depth` with `sparse` sparse depths.
@@ -55,37 +64,37 @@ RBF_HOSTDEV RBF_INLINE size_t skipGridWords(const uint16_t* grid, int depth, int
   if (sparse <= 0)
     return skipGridOffset(depth + 1);
   const size_t start = sparseGridStart(grid, depth - sparse, depth);
-  return start + sparseGridIndexWords(depth) +
-    SparseBlockWords * static_cast<size_t>(sparseGridBlocks(grid, start, depth));
+  return start + sparseGridIndexWords(depth) + sparseGridBlockWords(grid, start, depth);
 }
 
 /// The 8-bit code pair (skipGridCodes) of cell c of depth d (1..tree.skipGridDepth) in either
 /// form; *from: the depth whose cell it was stored at (d in the dense form; coarser where a
 /// sparse depth kept no block there), whose cell contains c.
-RBF_HOSTDEV RBF_INLINE uint32_t skipGridCell(const OctreeView& tree, int d, const int c[3], int* from)
+RBF_HOSTDEV RBF_INLINE uint32_t skipGridCell(
+  const OctreeView& tree, int d, const int c[3], int* from)
 {
   uint32_t x = static_cast<uint32_t>(c[0]), y = static_cast<uint32_t>(c[1]),
            z = static_cast<uint32_t>(c[2]);
+  const uint16_t* grid = tree.skipGrid;
   const int dense = tree.skipGridDepth - tree.skipGridSparse;
   int s = d;
-  uint32_t hi = 0x100u; // none found
+  uint32_t hi = 0x100u, lo = 0x100u; // none found
   for (; s > dense; --s)
   {
-    const size_t start = sparseGridStart(tree.skipGrid, dense, s);
+    const size_t start = sparseGridStart(grid, dense, s);
     const uint32_t pr = 1u << (s - 1);
     const uint32_t p = ((z >> 1) * pr + (y >> 1)) * pr + (x >> 1);
-    const size_t g = start + 4 * static_cast<size_t>(p >> 5);
-    const uint32_t mask = tree.skipGrid[g] | (static_cast<uint32_t>(tree.skipGrid[g + 1]) << 16);
-    const uint32_t bit = 1u << (p & 31u);
-    if (mask & bit)
+    const size_t g = start + 6 * static_cast<size_t>(p >> 5);
+    const uint32_t kept = sparseGridWord32(grid, g), bit = 1u << (p & 31u);
+    if (kept & bit)
     {
-      const uint32_t rank =
-        (tree.skipGrid[g + 2] | (static_cast<uint32_t>(tree.skipGrid[g + 3]) << 16)) +
-        static_cast<uint32_t>(popcount64(mask & (bit - 1u)));
-      const uint32_t k = (z & 1u) << 2 | (y & 1u) << 1 | (x & 1u);
-      const uint32_t w = tree.skipGrid[start + sparseGridIndexWords(s) +
-        SparseBlockWords * static_cast<size_t>(rank) + (k >> 1)];
-      hi = (w >> (8 * (k & 1u))) & 0xFFu;
+      const uint32_t full = sparseGridWord32(grid, g + 2), below = bit - 1u;
+      const size_t b = start + sparseGridIndexWords(s) + sparseGridWord32(grid, g + 4) +
+        SparseBlockWords * static_cast<size_t>(popcount64(kept & below) + popcount64(full & below));
+      const uint32_t k = (z & 1u) << 2 | (y & 1u) << 1 | (x & 1u), byte = 8 * (k & 1u);
+      hi = (grid[b + (k >> 1)] >> byte) & 0xFFu;
+      if (full & bit)
+        lo = (grid[b + SparseBlockWords + (k >> 1)] >> byte) & 0xFFu;
       break;
     }
     x >>= 1;
@@ -95,9 +104,11 @@ RBF_HOSTDEV RBF_INLINE uint32_t skipGridCell(const OctreeView& tree, int d, cons
   *from = s;
   const int shift = s - (s < dense ? s : dense);
   const size_t res = static_cast<size_t>(1) << (s - shift);
-  const uint32_t q = tree.skipGrid[skipGridOffset(s - shift) +
-    ((z >> shift) * res + (y >> shift)) * res + (x >> shift)];
-  return hi > 0xFFu ? q : (q & 0xFFu) | (hi << 8);
+  const uint32_t q =
+    grid[skipGridOffset(s - shift) + ((z >> shift) * res + (y >> shift)) * res + (x >> shift)];
+  if (hi > 0xFFu)
+    return q;
+  return (lo > 0xFFu ? (q & 0xFFu) : lo) | (hi << 8);
 }
 
 #if !defined(__CUDACC__)
