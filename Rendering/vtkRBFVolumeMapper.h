@@ -235,8 +235,8 @@ public:
    * 8-cell blocks that narrow their parents' bounds the most; 0 keeps the dense grid
    * whatever it takes. Never changes the image. Changing it remakes the grid before the
    * next frame. Initial value is 0.075 (rbf::preferredSkipGridBudget: with the child-rank
-   * index, under 10 % of the compact node bytes at about the dense grid's CPU frame time;
-   * Docs/Rendering.md, "Skip grid depth and code width").
+   * index, under 10 % of the compact node bytes at 1.03-1.08x the dense grid's CPU frame
+   * time; Docs/Rendering.md, "Sparse skip grid").
    */
   vtkSetClampMacro(SkipGridBudget, double, 0.0, 1.0);
   vtkGetMacro(SkipGridBudget, double);

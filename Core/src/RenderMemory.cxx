@@ -45,7 +45,7 @@ RenderMemory plannedRenderMemory(const Octree& tree, int gridDepth, bool tails, 
       static_cast<std::size_t>(std::min(static_cast<double>(m.nodes) * gridBudget, 1e15));
     const bool held = tree.skipGridDepth == d && tree.skipGridSparse == 0 &&
       tree.skipGrid.size() == skipGridOffset(d + 1);
-    m.skipGrid = held ? sparseSkipGridBytes(tree, budget) : std::min(m.skipGrid, budget);
+    m.skipGrid = held ? sparseSkipGridBytes(tree, budget) : sparseSkipGridMostBytes(d, budget);
   }
   return m;
 }

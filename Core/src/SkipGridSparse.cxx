@@ -209,6 +209,14 @@ std::size_t skipGridBudgetBytes(const Octree& tree, double fraction)
   return static_cast<std::size_t>(std::min(nodes * fraction, 1e15));
 }
 
+std::size_t sparseSkipGridMostBytes(int depth, std::size_t budgetBytes)
+{
+  const size_t dense = 2 * skipGridOffset(depth + 1);
+  if (depth < 2 || budgetBytes >= dense)
+    return dense;
+  return std::min(dense, std::max(budgetBytes, fixedBytes(depth, std::max(1, depth - MaxSparseGridDepths))));
+}
+
 std::size_t sparseSkipGridBytes(const Octree& tree, std::size_t budgetBytes)
 {
   Plan plan;

@@ -361,7 +361,7 @@ int main()
     RBF_CHECK(rbf::renderNodesCompact(m));
     const size_t compactBytes =
       12 * n + 16 * ((n + 63) / 64) + sizeof(float) * (64 + 2 * size_t(m.levels()));
-    const rbf::RenderMemory planned = rbf::plannedRenderMemory(m, g, true);
+    const rbf::RenderMemory planned = rbf::plannedRenderMemory(m, g, true, 0.0); // dense
     size_t cells = 0;
     for (int d = 1; d <= g; ++d)
       cells += size_t(1) << (3 * d);

@@ -324,13 +324,15 @@ int main(int argc, char* argv[])
   }
   // What the mapper keeps for the volume: the nodes (the fit lies on the compact lattice, so
   // its 12-byte compact nodes with 16 bytes of child ranks per 64 nodes and the decode
-  // table) and the skip grid, and the tail bounds (one per subdivided node) only where a
+  // table) and the skip grid (sparse within SkipGridBudget), and the tail bounds (one per subdivided node) only where a
   // frame may use them (the CUDA backend; the CPU's cached evaluation never stops early, and
   // this octree is shallower than its descent cache).
   {
     rbf::Octree t;
     std::string e;
-    if (!vtkRBFOctreeConverter::FromHyperTreeGrid(htg, t, &e) || !rbf::ensureSkipGrid(t))
+    if (!vtkRBFOctreeConverter::FromHyperTreeGrid(htg, t, &e) ||
+      !rbf::ensureRenderSkipGrid(
+        t, mapper->GetSkipGridDepth(), mapper->GetSkipGridBudget()))
     {
       std::fprintf(stderr, "cannot rebuild the octree: %s\n", e.c_str());
       status = 1;

@@ -90,8 +90,9 @@ int main(int argc, char* argv[])
     RBF_CHECK(r.code == 0);
     RBF_CHECK(has(r.out, "levels: " + std::to_string(perLevel.size())));
     for (size_t d = 0; d < perLevel.size(); ++d)
-      RBF_CHECK(has(r.out, "level " + std::to_string(d) + ": " + std::to_string(perLevel[d]) + " nodes, " +
-        std::to_string(32 * perLevel[d]) + " bytes"));
+      RBF_CHECK(has(r.out,
+        "level " + std::to_string(d) + ": " + std::to_string(perLevel[d]) + " nodes, " +
+          std::to_string(32 * perLevel[d]) + " bytes"));
     RBF_CHECK(has(r.out, "nodes: " + std::to_string(t.nodes.size()) + " "));
     RBF_CHECK(has(r.out, std::to_string(512 + 32 * t.nodes.size()) + " bytes"));
     RBF_CHECK(has(r.out, "volume: 30 x 25 x 20 samples"));
@@ -100,13 +101,22 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, "RMS error 0.625 %, max error 7.5 %"));
     // Render memory: the nodes (32 bytes each) and the skip grid the mapper makes at its
     // default depth (made here, 2 bytes a cell), plus 4 bytes a node of tail bounds with CUDA.
+    // The file holds no grid: the line gives the sparse grid's most bytes, an upper bound
+    // of what the renderer's sparse grid takes.
     rbf::Octree g = t;
-    RBF_CHECK(rbf::ensureSkipGrid(g) && !g.skipGrid.empty());
-    const unsigned long long cpuBytes = 32ull * t.nodes.size() + 2ull * g.skipGrid.size();
+    RBF_CHECK(
+      rbf::ensureRenderSkipGrid(g, rbf::defaultSkipGridDepth(g), rbf::preferredSkipGridBudget) &&
+      !g.skipGrid.empty());
+    const unsigned long long gridBytes = rbf::sparseSkipGridMostBytes(
+      g.skipGridDepth, rbf::skipGridBudgetBytes(t, rbf::preferredSkipGridBudget));
+    RBF_CHECK(gridBytes >= 2ull * g.skipGrid.size());
+    const unsigned long long cpuBytes = 32ull * t.nodes.size() + gridBytes;
     const unsigned long long gpuBytes = cpuBytes + 4ull * t.nodes.size();
     RBF_CHECK(has(r.out, "render memory: "));
-    RBF_CHECK(has(r.out, "at depth " + std::to_string(g.skipGridDepth) + ", tails 0.00; " +
-      std::to_string(cpuBytes) + " bytes); with the CUDA backend"));
+    const bool sparse = gridBytes < 2 * rbf::skipGridOffset(g.skipGridDepth + 1);
+    RBF_CHECK(has(r.out,
+      "at depth " + std::to_string(g.skipGridDepth) + (sparse ? " sparse" : "") + ", tails 0.00; " +
+        std::to_string(cpuBytes) + " bytes); with the CUDA backend"));
     RBF_CHECK(has(r.out, "(" + std::to_string(gpuBytes) + " bytes)"));
   }
   // 1b. rbf info of the same octree in compact nodes: version 2, each level's bytes (child
@@ -126,8 +136,9 @@ int main(int argc, char* argv[])
     {
       const uint64_t lb = (perLevel[d] + 7) / 8 + 12 * perLevel[d];
       bytes += lb;
-      RBF_CHECK(has(r.out, "level " + std::to_string(d) + ": " + std::to_string(perLevel[d]) +
-        " nodes, " + std::to_string(lb) + " bytes, weight scales 2^"));
+      RBF_CHECK(has(r.out,
+        "level " + std::to_string(d) + ": " + std::to_string(perLevel[d]) + " nodes, " +
+          std::to_string(lb) + " bytes, weight scales 2^"));
     }
     RBF_CHECK(has(r.out, "format: version 2, compact nodes, " + std::to_string(bytes) + " bytes"));
     char line[128];
@@ -137,13 +148,18 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, "results: unknown")); // quantised: the function changed
     RBF_CHECK(has(r.out, std::to_string(32 * c.nodes.size()) + " in memory (32 bytes each)"));
     rbf::Octree g = c;
-    RBF_CHECK(rbf::ensureSkipGrid(g) && !g.skipGrid.empty());
+    RBF_CHECK(
+      rbf::ensureRenderSkipGrid(g, rbf::defaultSkipGridDepth(g), rbf::preferredSkipGridBudget) &&
+      !g.skipGrid.empty());
+    const unsigned long long gridBytes = rbf::sparseSkipGridMostBytes(
+      g.skipGridDepth, rbf::skipGridBudgetBytes(c, rbf::preferredSkipGridBudget));
+    RBF_CHECK(gridBytes >= 2ull * g.skipGrid.size());
     const unsigned long long n = c.nodes.size();
     const unsigned long long cpuBytes =
-      12 * n + 16 * ((n + 63) / 64) + 4 * (64 + 2 * perLevel.size()) + 2ull * g.skipGrid.size();
+      12 * n + 16 * ((n + 63) / 64) + 4 * (64 + 2 * perLevel.size()) + gridBytes;
     const unsigned long long gpuBytes = cpuBytes + 4 * ((n - 1) / 8);
     // CUDA frames: the 32-byte nodes and a tail bound each, or compact device nodes.
-    const unsigned long long packedBytes = 36 * n + 2ull * g.skipGrid.size();
+    const unsigned long long packedBytes = 36 * n + gridBytes;
     RBF_CHECK(has(r.out, "compact, skip "));
     RBF_CHECK(has(r.out, "tails 0.00; " + std::to_string(cpuBytes) + " bytes); with the CUDA"));
     RBF_CHECK(has(r.out, "(" + std::to_string(packedBytes) + " bytes), "));
@@ -157,7 +173,8 @@ int main(int argc, char* argv[])
   {
     const int blend = variant ? 4 : 8;
     const int maxLevel = variant ? 2 : 99;
-    std::string cmd = rbfExe + " sample '" + file + "' -o '" + vti + "' --blend " + std::to_string(blend);
+    std::string cmd =
+      rbfExe + " sample '" + file + "' -o '" + vti + "' --blend " + std::to_string(blend);
     if (variant)
       cmd += " --dims 11 7 5 --max-level 2";
     Result r = run(cmd);
@@ -183,11 +200,14 @@ int main(int argc, char* argv[])
       double w[3], u[3];
       img->GetPoint(id, w);
       for (int a = 0; a < 3; ++a)
-        u[a] = static_cast<float>(((w[a] - t.info.origin[a]) / t.info.spacing[a] + 0.5) / t.cubeSide());
+        u[a] =
+          static_cast<float>(((w[a] - t.info.origin[a]) / t.info.spacing[a] + 0.5) / t.cubeSide());
       double truth = rbftest::referenceValue(t, u, maxLevel, blend);
-      worst = std::max(worst, std::fabs(s->GetTuple1(id) - truth) / std::max(1.0, std::fabs(truth)));
+      worst =
+        std::max(worst, std::fabs(s->GetTuple1(id) - truth) / std::max(1.0, std::fabs(truth)));
     }
-    std::printf("rbf sample (blend %d, max level %d) vs float64 reference: %.3g\n", blend, maxLevel, worst);
+    std::printf(
+      "rbf sample (blend %d, max level %d) vs float64 reference: %.3g\n", blend, maxLevel, worst);
     RBF_CHECK(worst <= 1e-6);
   }
 
@@ -233,8 +253,10 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, c.message));
   }
   RBF_CHECK(access(none.c_str(), F_OK) != 0);
-  if (!getenv("RBF_KEEP")) std::remove(file.c_str());
+  if (!getenv("RBF_KEEP"))
+    std::remove(file.c_str());
   std::remove(bad.c_str());
-  if (!getenv("RBF_KEEP")) std::remove(vti.c_str());
+  if (!getenv("RBF_KEEP"))
+    std::remove(vti.c_str());
   return RBF_TEST_RESULT();
 }

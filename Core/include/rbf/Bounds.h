@@ -154,9 +154,9 @@ inline bool ensureSkipGrid(Octree& tree, const BoundsControl& control = BoundsCo
 }
 
 /// The skip grid's share of the node bytes renderers keep it within unless told otherwise
-/// (vtkRBFVolumeMapper's SkipGridBudget; sparsifySkipGrid): the grid, the child-rank index
-/// and the 8-bit tail bounds of compact views stay within 10 % of the node bytes, at the CPU
-/// frame time of the dense grid (Docs/Rendering.md, "Skip grid depth and code width").
+/// (vtkRBFVolumeMapper's SkipGridBudget; sparsifySkipGrid): the grid and the child-rank
+/// index stay under 10 % of the compact node bytes, at 1.03-1.08x the dense grid's CPU frame
+/// time on the head and R-M at their targets (Docs/Rendering.md, "Sparse skip grid").
 constexpr double preferredSkipGridBudget = 0.075;
 
 /**

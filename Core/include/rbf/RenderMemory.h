@@ -35,7 +35,7 @@ RenderMemory renderMemory(const Octree& tree);
  * the nodes in the form it renders from (compact where the octree lies on the compact
  * lattice, renderNodesCompact), the skip grid at skipGridDepthFor(tree, gridDepth) (0: none)
  * within gridBudget of the node bytes (ensureRenderSkipGrid: exact where tree holds the
- * dense grid of that depth, e.g. a file's; else the budget, an upper bound)
+ * dense grid of that depth, e.g. a file's; else an upper bound, sparseSkipGridMostBytes)
  * and, when `tails`, the tail bounds (the CUDA backend, or octrees deeper than the CPU's
  * descent cache; tailBoundsWanted). frame = 0.
  */

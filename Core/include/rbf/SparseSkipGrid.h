@@ -136,6 +136,11 @@ std::size_t skipGridBudgetBytes(const Octree& tree, double fraction);
  */
 bool sparsifySkipGrid(Octree& tree, std::size_t budgetBytes);
 
+/// The most bytes sparsifySkipGrid leaves a dense grid of finest depth `depth` in under
+/// budgetBytes: the budget, or the index alone where even that does not fit, or the dense
+/// bytes where they fit.
+std::size_t sparseSkipGridMostBytes(int depth, std::size_t budgetBytes);
+
 /// The bytes sparsifySkipGrid would leave tree's dense grid in (its dense bytes where it fits
 /// already), without changing tree; 0 without a dense grid.
 std::size_t sparseSkipGridBytes(const Octree& tree, std::size_t budgetBytes);
