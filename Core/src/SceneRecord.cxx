@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "rbf/SceneRecord.h"
 
+#include "rbf/SparseSkipGrid.h"
+
 #include "rbf/CompactNode.h"
 
 #include "rbf/Bounds.h"
@@ -96,11 +98,30 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
     (p.rgba8Out ? HasRGBA8 : 0) | (p.depthOut ? HasDepth : 0) | (tails ? HasTails : 0);
   // The grid the frame skipped with, so a replay (the CUDA one above all) runs the same
   // jumps; without it the image is the same (skipping never changes it), the work is not.
-  // A sparse grid (a render form of the dense one) is left out: the replay skips by node
-  // bounds, the same image.
-  const uint64_t grid = p.tree.skipGrid && p.tree.nodeCount > 0 && p.tree.skipGridSparse == 0
-    ? gridCells(p.tree.skipGridDepth)
-    : 0;
+  const uint64_t grid =
+    p.tree.skipGrid && p.tree.nodeCount > 0 ? gridCells(p.tree.skipGridDepth) : 0;
+  // A sparse grid is written as the dense pyramid of the bounds it gives each cell: the
+  // replay jumps where the frame did (only the lookups differ).
+  std::vector<uint16_t> expanded;
+  const uint16_t* gridCodes = p.tree.skipGrid;
+  if (grid && p.tree.skipGridSparse > 0)
+  {
+    expanded.resize(grid);
+    for (int d = 1; d <= p.tree.skipGridDepth; ++d)
+    {
+      const int res = 1 << d;
+      for (int z = 0; z < res; ++z)
+        for (int y = 0; y < res; ++y)
+          for (int x = 0; x < res; ++x)
+          {
+            const int c[3] = { x, y, z };
+            int from;
+            expanded[skipGridOffset(d) + (size_t(z) * res + y) * res + x] =
+              static_cast<uint16_t>(skipGridCell(p.tree, d, c, &from));
+          }
+    }
+    gridCodes = expanded.data();
+  }
   if (grid)
     h.flags |= HasSkipGrid8;
   RenderParams q = p;
@@ -130,7 +151,7 @@ bool writeSceneRecord(const std::string& path, const RenderParams& p, std::strin
       f.write(reinterpret_cast<const char*>(p.tree.tails),
         static_cast<std::streamsize>(sizeof(uint32_t) * p.tree.nodeCount));
     if (grid)
-      f.write(reinterpret_cast<const char*>(p.tree.skipGrid),
+      f.write(reinterpret_cast<const char*>(gridCodes),
         static_cast<std::streamsize>(sizeof(uint16_t) * grid));
     if (p.depthLimit)
       f.write(reinterpret_cast<const char*>(p.depthLimit),

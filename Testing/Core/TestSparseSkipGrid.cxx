@@ -11,7 +11,8 @@
 //  3. the same images: composite (a ramp starting above the background, so that cells are
 //     jumped), isosurface and MIP frames of the fit and a random tree are bit for bit those
 //     of the dense grid and of no grid;
-//  4. bookkeeping: renderMemory counts the sparse bytes, plannedRenderMemory predicts them
+//  4. bookkeeping: renderMemory counts the sparse bytes, a scene record holds the bounds it
+//     gives every cell, plannedRenderMemory predicts them
 //     for a tree holding the dense grid, a corrupt index leaves the view without a grid,
 //     a truncation drops the sparse grid, a budget above the dense bytes keeps it dense,
 //     ensureRenderSkipGrid keeps a sparse grid of the depth asked for.
@@ -25,10 +26,12 @@
 #include "rbf/RayCast.h"
 #include "rbf/Render.h"
 #include "rbf/RenderMemory.h"
+#include "rbf/SceneRecord.h"
 #include "rbf/SparseSkipGrid.h"
 
 #include <algorithm>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 namespace
@@ -232,6 +235,7 @@ int main()
   // 4. Bookkeeping.
   {
     rbf::Octree t = trees[2];
+    std::string err;
     RBF_CHECK(rbf::ensureSkipGrid(t));
     const size_t budget = rbf::skipGridBudgetBytes(t, 0.02);
     RBF_CHECK(budget > 0 && budget < 2 * t.skipGrid.size());
@@ -250,6 +254,34 @@ int main()
     c = s;
     c.skipGrid.pop_back();
     RBF_CHECK(c.view().skipGrid == nullptr);
+    // A scene record holds the sparse grid as the dense pyramid of the bounds it gives.
+    {
+      rbf::RenderParams p;
+      rbf::setDefaultParams(p);
+      rbf::setOctree(p, s);
+      p.width = 8;
+      p.height = 8;
+      const std::string path = "TestSparseSkipGrid.rbfscene";
+      rbf::SceneRecord rec;
+      RBF_CHECK(rbf::writeSceneRecord(path, p, &err) && rbf::readSceneRecord(path, rec, &err));
+      std::remove(path.c_str());
+      const rbf::OctreeView v = s.view();
+      RBF_CHECK(rec.params.tree.skipGridSparse == 0 &&
+        rec.params.tree.skipGridDepth == v.skipGridDepth &&
+        rec.skipGrid.size() == rbf::skipGridOffset(v.skipGridDepth + 1));
+      long same = 0, cells = 0;
+      for (int d = 1; d <= v.skipGridDepth && !rec.skipGrid.empty(); ++d)
+      {
+        const int res = 1 << d;
+        for (int i = 0; i < res * res * res; ++i, ++cells)
+        {
+          const int c[3] = { i % res, (i / res) % res, i / (res * res) };
+          int from;
+          same += rec.skipGrid[rbf::skipGridOffset(d) + i] == rbf::skipGridCell(v, d, c, &from);
+        }
+      }
+      RBF_CHECK(cells > 0 && same == cells);
+    }
     // Truncated to fewer levels than the grid's depth: dropped, to be made again.
     c = s;
     c.truncateLevels(2);
