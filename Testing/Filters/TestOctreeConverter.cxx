@@ -219,10 +219,15 @@ int main(int argc, char* argv[])
       fd->GetArray("RBFNodesPerLevel")->GetNumberOfTuples() == tree.levels());
     RBF_CHECK(fd->GetAbstractArray("RBFDescription") != nullptr);
     // Render memory (the Information panel's figure): the nodes at 32 bytes and the skip
-    // grid the mapper makes at its default depth, made here (2 bytes a cell).
+    // grid the mapper makes at its default depth and budget: the tree holds no grid, so the
+    // figure is the sparse grid's most bytes, at least what the one made here takes.
     rbf::Octree gridded = tree;
-    RBF_CHECK(rbf::ensureSkipGrid(gridded) && !gridded.skipGrid.empty());
-    const double gridBytes = 2.0 * static_cast<double>(gridded.skipGrid.size());
+    RBF_CHECK(rbf::ensureRenderSkipGrid(gridded, rbf::defaultSkipGridDepth(gridded),
+                rbf::preferredSkipGridBudget) &&
+      !gridded.skipGrid.empty());
+    const double gridBytes = static_cast<double>(rbf::sparseSkipGridMostBytes(gridded.skipGridDepth,
+      rbf::skipGridBudgetBytes(tree, rbf::preferredSkipGridBudget)));
+    RBF_CHECK(gridBytes >= 2.0 * static_cast<double>(gridded.skipGrid.size()));
     RBF_CHECK(fd->GetArray("RBFSkipGridBytes") &&
       fd->GetArray("RBFSkipGridBytes")->GetTuple1(0) == gridBytes);
     RBF_CHECK(fd->GetArray("RBFRenderMemoryBytes") &&

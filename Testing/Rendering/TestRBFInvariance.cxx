@@ -67,6 +67,7 @@ int main(int, char*[])
         for (int fast = 0; fast < 4; ++fast)
         {
           vtkNew<vtkRBFVolumeMapper> m;
+          m->SetSkipGridBudget(0.0); // the dense pyramid, whose cells the depth-3 check counts
           rbfrender::recordScenesIfAsked(m);
           m->SetInputDataObject(htg);
           m->SetBlendMode(mode);
