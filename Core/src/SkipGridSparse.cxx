@@ -214,7 +214,8 @@ std::size_t sparseSkipGridMostBytes(int depth, std::size_t budgetBytes)
   const size_t dense = 2 * skipGridOffset(depth + 1);
   if (depth < 2 || budgetBytes >= dense)
     return dense;
-  return std::min(dense, std::max(budgetBytes, fixedBytes(depth, std::max(1, depth - MaxSparseGridDepths))));
+  const size_t index = fixedBytes(depth, std::max(1, depth - MaxSparseGridDepths));
+  return std::min(dense, std::max(budgetBytes, index));
 }
 
 std::size_t sparseSkipGridBytes(const Octree& tree, std::size_t budgetBytes)
