@@ -8,9 +8,13 @@
 //                 [--save FILE.rbf]] [--synth-nodes 16000000] [--no-synth] [--sizes 512,1024]
 //                 [--blends 1,4,8] [--lods 0,1] [--reps 10] [--cpu all|512|targets|none]
 //                 [--images DIR] [--csv FILE] [--synth-cache FILE.rbf] [--no-cuda]
-//                 [--no-tails] [--no-grid] [--grid-depth D] [--mip] [--census]
+//                 [--no-tails] [--no-grid] [--grid-depth D] [--grid-budget F] [--mip] [--census]
 //                 [--anchor-raw FILE nx ny nz uint16|uint8|float32] [--normals central|analytic]
 //                 [--nodes both|compact|paper32]
+//
+// --grid-budget: the sparse skip grid within F of the node bytes each scene renders from
+// (rbf::sparsifySkipGrid, the mapper's SkipGridBudget; default 0, the dense grid); each scene
+// prints its grid bytes.
 //
 // --nodes: which node form each scene renders from (default both, one after the other in
 // the same run): compact, the 12-byte nodes renderers read for octrees on the compact
@@ -529,6 +533,7 @@ int main(int argc, char** argv)
   bool useTails = true;
   bool useGrid = true;
   int gridDepth = -1; // -1: rbf::defaultSkipGridDepth
+  double gridBudget = 0.0; // --grid-budget
   bool mip = false;
   std::string nodeForms = "both";
   for (int i = 1; i < argc; ++i)
@@ -580,6 +585,8 @@ int main(int argc, char** argv)
       useTails = false; // every sample evaluated in full (the tail bounds' early out off)
     else if (a == "--no-grid")
       useGrid = false; // empty-space skipping by node bounds only (no rbf::computeSkipGrid)
+    else if (a == "--grid-budget" && i + 1 < argc)
+      gridBudget = std::atof(argv[++i]);
     else if (a == "--grid-depth" && i + 1 < argc)
       gridDepth = std::atoi(argv[++i]); // the finest skip grid's depth (1..8)
     else if (a == "--mip")
@@ -809,6 +816,13 @@ int main(int argc, char** argv)
     for (uint64_t n : per)
       std::printf(" %llu", (unsigned long long)n);
     std::printf("\n");
+    // After the node form: the budget is a share of the bytes of the form rendered.
+    if (useGrid && gridBudget > 0.0)
+      rbf::sparsifySkipGrid(s->tree, rbf::skipGridBudgetBytes(s->tree, gridBudget));
+    if (useGrid)
+      std::printf("%s: skip grid %.1f KiB (%d sparse depths)\n", s->name.c_str(),
+        rbf::skipGridWords(s->tree.skipGrid.data(), s->tree.skipGridDepth,
+          s->tree.skipGridSparse) * 2.0 / 1024, s->tree.skipGridSparse);
   }
 
   std::vector<Row> rows;

@@ -403,6 +403,40 @@ void sceneCompactTrees()
   }
 }
 
+/// The sparse skip grid (sparsifySkipGrid, the renderers' default under SkipGridBudget): the
+/// CUDA frame against the CPU frame of the same sparse grid, in both node forms, and the
+/// device copy holding the sparse words only.
+void sceneSparseGrid()
+{
+  static const char* modes[] = { "composite", "MIP", "MinIP", "isosurface" };
+  rbf::Octree t = rbftest::randomTree(6, 21, 0.45);
+  std::string err;
+  RBF_CHECK(rbf::quantizeOctree(t, &err));
+  rbf::computeTailBounds(t);
+  rbf::ensureSkipGrid(t);
+  const size_t dense = rbf::skipGridWords(t.skipGrid.data(), t.skipGridDepth, 0) * 2;
+  RBF_CHECK(rbf::sparsifySkipGrid(t, dense / 4) && t.skipGridSparse > 0);
+  const size_t sparse = rbf::skipGridWords(t.skipGrid.data(), t.skipGridDepth, t.skipGridSparse) * 2;
+  RBF_CHECK(sparse <= dense / 4 + 64);
+  rbf::Octree c = t;
+  RBF_CHECK(rbf::compactOctreeNodes(c, true, &err));
+  for (const rbf::Octree* tree : { &t, &c })
+    for (int blend : { 4, 8 })
+      for (int mode = 0; mode < 4; ++mode)
+      {
+        Frame f;
+        setupRandomScene(f, *tree, blend, mode == 0 ? 1 : 0, mode, 48, 40);
+        double eye[3] = { 90, 70, 110 }, focal[3] = { 32, 30, 31 }, up[3] = { 0, 1, 0 };
+        RBF_CHECK(rbf::setLookAtCamera(*f.p, *tree, eye, focal, up, 40, false, 1, 1, 400, 48, 40));
+        f.p->tree = tree->view();
+        RBF_CHECK(f.p->tree.skipGridSparse == t.skipGridSparse);
+        char name[128];
+        std::snprintf(name, sizeof name, "sparse grid (%zu of %zu bytes), %s, %s, blend %d", sparse,
+          dense, tree == &c ? "compact" : "32-byte", modes[mode], blend);
+        compareBackends(f, name);
+      }
+}
+
 void sceneClipCropDepthLimit()
 {
   rbf::Octree t = rbftest::randomTree(5, 5, 0.5);
@@ -533,6 +567,7 @@ int main()
   sceneIsoBall();
   sceneRandomTrees();
   sceneCompactTrees();
+  sceneSparseGrid();
   sceneClipCropDepthLimit();
   cachingAndErrors();
   std::printf("%d scenes: worst max channel difference %.2e (limit %.2e), worst RMSE %.2e (limit %.2e)\n",
