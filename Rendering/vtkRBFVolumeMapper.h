@@ -234,8 +234,8 @@ public:
    * precomputed terms and per-node tail bounds (about 68 bytes a node; the host keeps the
    * 32-byte nodes for the upload), the fastest frames. On: the device renders from the
    * 12-byte compact nodes as the CPU backend always does (about 12.5 bytes a node with the
-   * child-rank index and tail bounds: 5x less device memory), decoding each term, at about
-   * 1.6x the kernel time (Docs/CUDA.md, "Node form on the device"). Never changes the image
+   * child-rank index and tail bounds: 5x less device memory), decoding each term, at
+   * 1.6-1.75x the kernel time (Docs/CUDA.md, "Node form on the device"). Never changes the image
    * beyond float rounding. Octrees off the lattice use 32-byte nodes either way. Initial
    * value is off.
    */

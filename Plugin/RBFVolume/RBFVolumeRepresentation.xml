@@ -232,7 +232,7 @@
                          name="RBFCompactDeviceNodes" label="Compact Device Nodes"
                          number_of_elements="1" panel_visibility="advanced">
         <BooleanDomain name="bool" />
-        <Documentation>CUDA backend: render from the 12-byte compact nodes on the GPU (about 5x less device memory, about 1.6x the kernel time) instead of the 32-byte nodes with their precomputed terms. The CPU backend always renders from compact nodes where the octree is on the compact lattice.</Documentation>
+        <Documentation>CUDA backend: render from the 12-byte compact nodes on the GPU (about 5x less device memory, 1.6-1.75x the kernel time) instead of the 32-byte nodes with their precomputed terms. The CPU backend always renders from compact nodes where the octree is on the compact lattice.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty command="SetShadingNormal" default_values="1"
                          name="RBFShadingNormal" label="Shading Normal"
