@@ -228,6 +228,12 @@
         <IntRangeDomain name="range" min="1" max="8" />
         <Documentation>Finest depth of the empty-space skip grid (2^depth cells per axis): 6 takes 585 KiB, each step up 8x more memory and time to make it, at some frame time. Never changes the image.</Documentation>
       </IntVectorProperty>
+      <DoubleVectorProperty command="SetSkipGridBudget" default_values="0.075"
+                            name="RBFSkipGridBudget" label="Skip Grid Budget"
+                            number_of_elements="1" panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Share of the node bytes the skip grid may take: where the dense grid needs more, its finest depths keep only the 8-cell blocks that narrow their parents' bounds the most. 0 keeps the dense grid. Never changes the image; a smaller grid skips less empty space.</Documentation>
+      </DoubleVectorProperty>
       <IntVectorProperty command="SetCompactDeviceNodes" default_values="0"
                          name="RBFCompactDeviceNodes" label="Compact Device Nodes"
                          number_of_elements="1" panel_visibility="advanced">

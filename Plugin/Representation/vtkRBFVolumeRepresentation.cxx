@@ -181,6 +181,7 @@ void copyMapperSettings(vtkRBFVolumeMapper* from, vtkRBFVolumeMapper* to)
   to->SetAutoAdjustSampleDistances(from->GetAutoAdjustSampleDistances());
   to->SetUseJittering(from->GetUseJittering());
   to->SetSkipGridDepth(from->GetSkipGridDepth());
+  to->SetSkipGridBudget(from->GetSkipGridBudget());
   to->SetCompactDeviceNodes(from->GetCompactDeviceNodes());
   to->SetInteractiveUpdateRate(from->GetInteractiveUpdateRate());
   to->SetMaximumInteractiveScale(from->GetMaximumInteractiveScale());
@@ -685,6 +686,10 @@ void vtkRBFVolumeRepresentation::SetCompactDeviceNodes(int on)
 void vtkRBFVolumeRepresentation::SetSkipGridDepth(int depth)
 {
   this->VolumeMapper->SetSkipGridDepth(depth);
+}
+void vtkRBFVolumeRepresentation::SetSkipGridBudget(double fraction)
+{
+  this->VolumeMapper->SetSkipGridBudget(fraction);
 }
 void vtkRBFVolumeRepresentation::SetShadingNormal(int normal)
 {

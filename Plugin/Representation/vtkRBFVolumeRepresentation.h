@@ -127,6 +127,7 @@ public:
   void SetAutoAdjustSampleDistances(bool on);
   void SetJittering(bool on);
   void SetSkipGridDepth(int depth);
+  void SetSkipGridBudget(double fraction);
   void SetCompactDeviceNodes(int on);
   void SetExactEvaluation(bool on);
   void SetShadingNormal(int normal);

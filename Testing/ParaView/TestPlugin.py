@@ -181,6 +181,15 @@ def scene(name, image_source, array, fit_properties):
     t.check(pf >= 18.0, "%s: foreground PSNR %.1f dB >= 18" % (name, pf))
     t.compare_baseline(png, "ParaView-%s.png" % name, 0.03)
 
+    # The skip grid's budget never changes the picture (0: always the dense grid).
+    t.check(abs(rep.RBFSkipGridBudget[0] - 0.075) < 1e-12, "%s: Skip Grid Budget defaults to 0.075" % name)
+    rep.RBFSkipGridBudget = 0.0
+    Render(view)
+    dense_png = os.path.join(out, "%s-%s-dense-grid.png" % (name, tag))
+    SaveScreenshot(dense_png, view, ImageResolution=[W, H])
+    t.check(t.rmse(t.read_png(dense_png), img) == 0.0, "%s: Skip Grid Budget 0 gives the same image" % name)
+    rep.RBFSkipGridBudget = 0.075
+
     # Shading and MIP change the picture (the properties reach the mapper).
     rep.Shade = 1
     Render(view)
