@@ -313,6 +313,9 @@
             <Property name="RBFJittering" />
             <Property name="RBFExactEvaluation" />
             <Property name="RBFShadingNormal" />
+            <Property name="RBFSkipGridDepth" />
+            <Property name="RBFSkipGridBudget" />
+            <Property name="RBFCompactDeviceNodes" />
           </PropertyGroup>
         </ExposedProperties>
       </SubProxy>

@@ -102,19 +102,34 @@ def scene(name, image_source, array, fit_properties):
     t.check(count is not None and count >= 1, "%s: Information shows RBFCount" % name)
     t.check(nbytes == 32 * count, "%s: Information shows RBFNodeBytes = 32 x RBFCount" % name)
     # Render memory: the nodes and the mapper's skip grid at its default depth 6 (or log2N - 1
-    # if coarser): 2 bytes a cell over the grids 1..d, (8^(d+1) - 8) / 7 cells. A fit in
-    # compact nodes (a file of version 2, not 512 + 32 bytes a node) renders from 12-byte
-    # nodes, 16 bytes of child ranks per 64 nodes and a decode table of 64 + 2 x levels floats.
+    # if coarser): 2 bytes a cell over the grids 1..d, (8^(d+1) - 8) / 7 cells, or where that
+    # exceeds the default Skip Grid Budget (0.075 of the node bytes) the sparse form, at most
+    # the budget or its fixed part (the dense depths below d - 2 and the sparse depths'
+    # indexes), whichever is larger. A fit in compact nodes (a file of version 2, not
+    # 512 + 32 bytes a node) renders from 12-byte nodes, 16 bytes of child ranks per 64 nodes
+    # and a decode table of 64 + 2 x levels floats.
     log2n = field(fit, "RBFLog2N")
     d = min(6, int(log2n) - 1)
-    grid = 2 * (8 ** (d + 1) - 8) // 7 if d >= 1 else 0
-    rmem = field(fit, "RBFRenderMemoryBytes")
-    print("%s: render memory %s bytes (skip grid %d)" % (name, rmem, grid))
-    t.check(field(fit, "RBFSkipGridBytes") == grid,
-            "%s: Information shows RBFSkipGridBytes = the depth-%d grid's %d bytes" % (name, d, grid))
+    cells = lambda k: (8 ** k - 8) // 7  # skipGridOffset
+    dense = 2 * cells(d + 1) if d >= 1 else 0
     compact = field(fit, "RBFFileBytes") != 512 + 32 * count
     node_mem = (12 * count + 16 * ((int(count) + 63) // 64) + 4 * (64 + 2 * levels)
                 if compact else nbytes)
+    budget = int(0.075 * node_mem)
+    grid = field(fit, "RBFSkipGridBytes")
+    rmem = field(fit, "RBFRenderMemoryBytes")
+    print("%s: render memory %s bytes (skip grid %s, dense %d, budget %d)"
+          % (name, rmem, grid, dense, budget))
+    if dense <= budget or d < 2:
+        t.check(grid == dense,
+                "%s: Information shows RBFSkipGridBytes = the depth-%d grid's %d bytes" % (name, d, dense))
+    else:
+        low = max(1, d - 3)
+        fixed = 2 * (cells(low + 1) + 2 * (d - low) +
+                     sum(6 * ((8 ** (k - 1) + 31) // 32) for k in range(low + 1, d + 1)))
+        t.check(0 < grid <= max(budget, fixed) and grid < dense,
+                "%s: Information shows RBFSkipGridBytes = a sparse depth-%d grid within %d bytes"
+                % (name, d, max(budget, fixed)))
     t.check(rmem == node_mem + grid,
             "%s: Information shows RBFRenderMemoryBytes = %s nodes + skip grid"
             % (name, "compact" if compact else "32-byte"))
@@ -182,7 +197,10 @@ def scene(name, image_source, array, fit_properties):
     t.compare_baseline(png, "ParaView-%s.png" % name, 0.03)
 
     # The skip grid's budget never changes the picture (0: always the dense grid).
-    t.check(abs(rep.RBFSkipGridBudget[0] - 0.075) < 1e-12, "%s: Skip Grid Budget defaults to 0.075" % name)
+    prop = lambda p: rep.GetProperty(p).GetData()
+    t.check(abs(prop("RBFSkipGridBudget") - 0.075) < 1e-12 and prop("RBFSkipGridDepth") == 6
+            and prop("RBFCompactDeviceNodes") == 0,
+            "%s: Skip Grid Budget 0.075, Skip Grid Depth 6, Compact Device Nodes off" % name)
     rep.RBFSkipGridBudget = 0.0
     Render(view)
     dense_png = os.path.join(out, "%s-%s-dense-grid.png" % (name, tag))
