@@ -54,6 +54,22 @@ bool has(const std::string& text, const std::string& what)
   return false;
 }
 
+/// The skip-grid bytes `rbf info` reports for t, whose file holds no grid: the most the
+/// renderer's grid at its default depth and budget can take (at least the grid it makes);
+/// *depth: that grid's depth.
+unsigned long long reportedGridBytes(const rbf::Octree& t, int* depth)
+{
+  rbf::Octree g = t;
+  RBF_CHECK(
+    rbf::ensureRenderSkipGrid(g, rbf::defaultSkipGridDepth(g), rbf::preferredSkipGridBudget) &&
+    !g.skipGrid.empty());
+  const unsigned long long bytes = rbf::sparseSkipGridMostBytes(
+    g.skipGridDepth, rbf::skipGridBudgetBytes(t, rbf::preferredSkipGridBudget));
+  RBF_CHECK(bytes >= 2ull * g.skipGrid.size());
+  *depth = g.skipGridDepth;
+  return bytes;
+}
+
 } // namespace
 
 int main(int argc, char* argv[])
@@ -103,19 +119,14 @@ int main(int argc, char* argv[])
     // default depth (made here, 2 bytes a cell), plus 4 bytes a node of tail bounds with CUDA.
     // The file holds no grid: the line gives the sparse grid's most bytes, an upper bound
     // of what the renderer's sparse grid takes.
-    rbf::Octree g = t;
-    RBF_CHECK(
-      rbf::ensureRenderSkipGrid(g, rbf::defaultSkipGridDepth(g), rbf::preferredSkipGridBudget) &&
-      !g.skipGrid.empty());
-    const unsigned long long gridBytes = rbf::sparseSkipGridMostBytes(
-      g.skipGridDepth, rbf::skipGridBudgetBytes(t, rbf::preferredSkipGridBudget));
-    RBF_CHECK(gridBytes >= 2ull * g.skipGrid.size());
+    int gridDepth = 0;
+    const unsigned long long gridBytes = reportedGridBytes(t, &gridDepth);
     const unsigned long long cpuBytes = 32ull * t.nodes.size() + gridBytes;
     const unsigned long long gpuBytes = cpuBytes + 4ull * t.nodes.size();
     RBF_CHECK(has(r.out, "render memory: "));
-    const bool sparse = gridBytes < 2 * rbf::skipGridOffset(g.skipGridDepth + 1);
+    const bool sparse = gridBytes < 2 * rbf::skipGridOffset(gridDepth + 1);
     RBF_CHECK(has(r.out,
-      "at depth " + std::to_string(g.skipGridDepth) + (sparse ? " sparse" : "") + ", tails 0.00; " +
+      "at depth " + std::to_string(gridDepth) + (sparse ? " sparse" : "") + ", tails 0.00; " +
         std::to_string(cpuBytes) + " bytes); with the CUDA backend"));
     RBF_CHECK(has(r.out, "(" + std::to_string(gpuBytes) + " bytes)"));
   }
@@ -147,13 +158,8 @@ int main(int argc, char* argv[])
     RBF_CHECK(has(r.out, line));
     RBF_CHECK(has(r.out, "results: unknown")); // quantised: the function changed
     RBF_CHECK(has(r.out, std::to_string(32 * c.nodes.size()) + " in memory (32 bytes each)"));
-    rbf::Octree g = c;
-    RBF_CHECK(
-      rbf::ensureRenderSkipGrid(g, rbf::defaultSkipGridDepth(g), rbf::preferredSkipGridBudget) &&
-      !g.skipGrid.empty());
-    const unsigned long long gridBytes = rbf::sparseSkipGridMostBytes(
-      g.skipGridDepth, rbf::skipGridBudgetBytes(c, rbf::preferredSkipGridBudget));
-    RBF_CHECK(gridBytes >= 2ull * g.skipGrid.size());
+    int gridDepth = 0;
+    const unsigned long long gridBytes = reportedGridBytes(c, &gridDepth);
     const unsigned long long n = c.nodes.size();
     const unsigned long long cpuBytes =
       12 * n + 16 * ((n + 63) / 64) + 4 * (64 + 2 * perLevel.size()) + gridBytes;

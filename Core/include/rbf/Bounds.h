@@ -52,22 +52,28 @@ bool computeConservativeBounds(Octree& tree, const BoundsControl& control = Boun
  */
 bool computeTailBounds(Octree& tree, const BoundsControl& control = BoundsControl());
 
+/// pass() over tree's 32-byte nodes, which the bound passes read: a compact-only tree (a
+/// renderer's) is decoded for it and put back in compact form after, keeping what the pass
+/// made (its tail bounds, its grid).
+template <typename Pass>
+inline bool onPackedNodes(Octree& tree, Pass pass)
+{
+  if (!tree.nodes.empty() || tree.compact.nodes.empty())
+    return pass();
+  expandCompactNodes(tree);
+  const bool ok = pass();
+  compactOctreeNodes(tree, true);
+  return ok;
+}
+
 /// computeTailBounds unless the tree already has one tail per node (in compact form: per
-/// subdivided node; a compact-only tree is decoded for the pass and dropped again).
+/// subdivided node).
 inline bool ensureTailBounds(Octree& tree, const BoundsControl& control = BoundsControl())
 {
-  if (tree.nodes.empty() && !tree.compact.nodes.empty())
-  {
-    if (tree.compact.tails.size() == (tree.compact.nodes.size() - 1) / 8)
-      return true;
-    expandCompactNodes(tree);
-    const bool ok = computeTailBounds(tree, control);
-    compactOctreeNodes(tree, true);
-    return ok;
-  }
-  if (tree.tails.size() != tree.nodes.size())
-    return computeTailBounds(tree, control);
-  return true;
+  const bool compactOnly = tree.nodes.empty() && !tree.compact.nodes.empty();
+  const bool held = compactOnly ? tree.compact.tails.size() == (tree.compact.nodes.size() - 1) / 8
+                                : tree.tails.size() == tree.nodes.size();
+  return held || onPackedNodes(tree, [&] { return computeTailBounds(tree, control); });
 }
 
 /**
@@ -136,15 +142,7 @@ inline bool ensureSkipGrid(Octree& tree, int depth, const BoundsControl& control
     return true;
   if (tree.skipGridDepth == d && tree.skipGrid.size() == skipGridOffset(d + 1))
     return true;
-  if (tree.nodes.empty() && !tree.compact.nodes.empty())
-  {
-    // A compact-only tree: decoded for the pass, dropped again (its tail bounds kept).
-    expandCompactNodes(tree);
-    const bool ok = computeSkipGrid(tree, d, control);
-    compactOctreeNodes(tree, true);
-    return ok;
-  }
-  return computeSkipGrid(tree, d, control);
+  return onPackedNodes(tree, [&] { return computeSkipGrid(tree, d, control); });
 }
 
 /// computeSkipGrid at defaultSkipGridDepth unless the tree already has that grid.
